@@ -1,0 +1,24 @@
+# Every dependency comes from a Debian 12 package; a missing one stops configuration with its name.
+# A macro (not a function) so that the variables find_package sets stay visible to the caller.
+macro(occnl_require name debian_package)
+    find_package(${name} ${ARGN} QUIET)
+    if(NOT ${name}_FOUND)
+        message(FATAL_ERROR
+            "OccNL needs ${name}, which was not found. Install the Debian package '${debian_package}' "
+            "(apt-get install ${debian_package}) or run scripts/setup.sh.")
+    endif()
+endmacro()
+
+occnl_require(Eigen3 libeigen3-dev 3.3 NO_MODULE)
+occnl_require(yaml-cpp libyaml-cpp-dev)
+occnl_require(nlohmann_json nlohmann-json3-dev 3.2)
+occnl_require(CLI11 libcli11-dev)
+occnl_require(zstd libzstd-dev)
+occnl_require(TBB libtbb-dev)
+occnl_require(assimp libassimp-dev)
+occnl_require(OpenCV libopencv-dev COMPONENTS core imgproc imgcodecs)
+occnl_require(PCL libpcl-dev COMPONENTS common io)
+if(OCCNL_BUILD_TESTS)
+    occnl_require(GTest libgtest-dev)
+endif()
+find_package(Threads REQUIRED)

@@ -1,0 +1,35 @@
+# libocc: small libraries split by concern. Heavy third-party headers (PCL, OpenCV, assimp) are
+# confined to the one target that needs them.
+
+# occ_add_module(name SOURCES ... DEPS ...) -> target occ_<name>, alias occ::<name>.
+function(occ_add_module name)
+    cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+    add_library(occ_${name} ${ARG_SOURCES})
+    add_library(occ::${name} ALIAS occ_${name})
+    target_include_directories(occ_${name} PUBLIC
+        $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+        $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+    target_link_libraries(occ_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+    set_target_properties(occ_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+    occnl_target_options(occ_${name})
+    install(TARGETS occ_${name} EXPORT OccNLTargets)
+endfunction()
+
+occ_add_module(core
+    SOURCES src/core/GridSpec.cpp src/core/BitPack.cpp src/core/ClassTable.cpp src/core/DataPath.cpp
+            ${OCCNL_VERSION_CPP}
+    PUBLIC_DEPS Eigen3::Eigen)
+add_dependencies(occ_core occnl_version_info)
+target_compile_definitions(occ_core PRIVATE
+    OCCNL_BUILD_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    OCCNL_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/occnl")
+
+occ_add_module(io
+    SOURCES src/io/Files.cpp src/io/TextParse.cpp src/io/PointCloudIo.cpp src/io/PoseIo.cpp
+            src/io/VoxelIo.cpp src/io/ClassTableIo.cpp src/io/KittiSequence.cpp
+    PUBLIC_DEPS occ::core
+    PRIVATE_DEPS yaml-cpp)
+
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl)
+install(EXPORT OccNLTargets NAMESPACE occ:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/OccNL)

@@ -1,0 +1,38 @@
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace occ::io {
+
+namespace fs = std::filesystem;
+
+/// The whole file as bytes. Throws occ::Error("PATH: cannot open ...") when it cannot be read.
+std::vector<std::uint8_t> ReadBytes(const fs::path& path);
+/// The whole file as text.
+std::string ReadText(const fs::path& path);
+
+/// Writes `size` bytes to `path` atomically: to a temporary name beside it, then rename, so a
+/// failure never leaves a half-written file. Parent directories must exist.
+void WriteAtomic(const fs::path& path, const void* data, std::size_t size);
+inline void WriteAtomic(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
+    WriteAtomic(path, bytes.data(), bytes.size());
+}
+inline void WriteAtomic(const fs::path& path, const std::string& text) {
+    WriteAtomic(path, text.data(), text.size());
+}
+
+/// Reads a headerless little-endian array of T. Throws occ::Error naming the file when its size is
+/// not a multiple of sizeof(T) * `group` (for example 4 floats per velodyne point).
+template <typename T>
+std::vector<T> ReadArray(const fs::path& path, std::size_t group, const char* what);
+
+/// "08/velodyne/000012.bin" style: the last `parts` components of `path`, for messages.
+std::string ShortPath(const fs::path& path, int parts = 3);
+
+/// Six-digit zero-padded frame name: 12 -> "000012".
+std::string FrameName(int index);
+
+}  // namespace occ::io

@@ -1,0 +1,73 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "occ/io/PointCloudIo.hpp"
+#include "occ/io/PoseIo.hpp"
+
+namespace occ::io {
+
+namespace fs = std::filesystem;
+
+/// A scan with its point labels (labels empty when the sequence has none, e.g. the test split).
+struct LabeledScan {
+    int index = 0;
+    PointMatrix points;
+    std::vector<std::uint32_t> labels;
+};
+
+/// One SemanticKITTI sequence directory (ROOT/sequences/XX). Opening validates the layout: scans
+/// velodyne/000000.bin .. contiguous, labels/ (if present) with one file per scan, poses.txt with
+/// one line per scan, calib.txt with Tr, times.txt (if present) with one line per scan. Loading a
+/// scan validates its file (size, finite values) and its labels (one per point). Immutable after
+/// Open; Load* are safe to call from several threads.
+class KittiSequence {
+  public:
+    /// Throws occ::Error naming the file and the problem.
+    static KittiSequence Open(const fs::path& dir);
+
+    const fs::path& Dir() const { return dir_; }
+    /// The directory name, e.g. "08".
+    std::string Name() const;
+    int NumScans() const { return num_scans_; }
+    bool HasLabels() const { return has_labels_; }
+    bool HasTimes() const { return !times_.empty(); }
+    /// SSC voxel frames: 0, stride, 2*stride, ..., up to the last scan.
+    std::vector<int> VoxelFrames(int stride = 5) const;
+
+    const Calib& GetCalib() const { return calib_; }
+    /// cam0 pose of a scan as in poses.txt (float32).
+    const Eigen::Matrix4f& CameraPose(int scan) const {
+        return camera_poses_.at(CheckedIndex(scan));
+    }
+    /// Velodyne-frame pose inv(Tr) * P * Tr (float32): maps scan points into scan 0's velodyne
+    /// frame.
+    const Eigen::Matrix4f& Pose(int scan) const { return poses_.at(CheckedIndex(scan)); }
+    double Time(int scan) const { return times_.at(CheckedIndex(scan)); }
+
+    fs::path ScanPath(int scan) const;
+    fs::path LabelPath(int scan) const;
+    /// ROOT/sequences/XX/voxels/NNNNNN.EXT (ext without the dot).
+    fs::path VoxelPath(int frame, const std::string& ext) const;
+
+    PointMatrix LoadScan(int scan) const;
+    /// Labels checked against the scan's point count (throws if the sequence has no labels).
+    std::vector<std::uint32_t> LoadLabels(int scan, long num_points) const;
+    LabeledScan Load(int scan) const;
+
+  private:
+    std::size_t CheckedIndex(int scan) const;
+
+    fs::path dir_;
+    int num_scans_ = 0;
+    bool has_labels_ = false;
+    Calib calib_;
+    std::vector<Eigen::Matrix4f> camera_poses_;
+    std::vector<Eigen::Matrix4f> poses_;
+    std::vector<double> times_;
+};
+
+}  // namespace occ::io

@@ -1,0 +1,51 @@
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "occ/core/GridSpec.hpp"
+
+namespace occ {
+
+class ClassTable;
+
+/// One SSC voxel frame as in SemanticKITTI's `voxels/`: every array has grid.NumVoxels() entries in
+/// file order (see GridSpec::Linear). Bit masks are unpacked to one byte (0/1) per voxel.
+struct VoxelFrame {
+    std::vector<std::uint8_t> input;     ///< `.bin`: occupancy of the current scan alone
+    std::vector<std::uint16_t> labels;   ///< `.label`: RAW semantic ids (0, 10, ..., 252..259)
+    std::vector<std::uint8_t> invalid;   ///< `.invalid`
+    std::vector<std::uint8_t> occluded;  ///< `.occluded`
+};
+
+}  // namespace occ
+
+namespace occ::io {
+
+namespace fs = std::filesystem;
+
+/// Reads a packed 1-bit-per-voxel file (`.bin`, `.invalid`, `.occluded`); its size must be exactly
+/// grid.PackedBytes(). Returns one byte (0/1) per voxel.
+std::vector<std::uint8_t> ReadVoxelBits(const fs::path& path, const GridSpec& grid);
+/// Packs (voxel 0 = most significant bit of byte 0) and writes atomically.
+void WriteVoxelBits(const fs::path& path, const std::vector<std::uint8_t>& bits,
+                    const GridSpec& grid);
+
+/// Reads a voxel `.label` (uint16 raw id per voxel); its size must be 2 * grid.NumVoxels().
+/// With `classes`, every value must be a known raw id (throws naming the voxel and value).
+std::vector<std::uint16_t> ReadVoxelLabels(const fs::path& path, const GridSpec& grid,
+                                           const ClassTable* classes = nullptr);
+void WriteVoxelLabels(const fs::path& path, const std::vector<std::uint16_t>& labels,
+                      const GridSpec& grid);
+
+/// Reads DIR/NAME.{bin,label,invalid,occluded}; files listed in `skip` (e.g. "occluded") stay
+/// empty.
+VoxelFrame ReadVoxelFrame(const fs::path& dir, const std::string& name, const GridSpec& grid,
+                          const std::vector<std::string>& skip = {});
+/// Writes the four files of a frame (each atomically).
+void WriteVoxelFrame(const fs::path& dir, const std::string& name, const VoxelFrame& frame,
+                     const GridSpec& grid);
+
+}  // namespace occ::io

@@ -1,0 +1,95 @@
+#include "occ/io/Files.hpp"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+
+#include "occ/core/Error.hpp"
+
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
+              "SemanticKITTI files are little-endian; OccNL reads them without swapping");
+
+namespace occ::io {
+
+std::vector<std::uint8_t> ReadBytes(const fs::path& path) {
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (f == nullptr) Fail(path.string(), ": cannot open (", std::strerror(errno), ")");
+    std::vector<std::uint8_t> bytes;
+    std::uint8_t buffer[1 << 16];
+    std::size_t n = 0;
+    while ((n = std::fread(buffer, 1, sizeof buffer, f)) > 0)
+        bytes.insert(bytes.end(), buffer, buffer + n);
+    const bool failed = std::ferror(f) != 0;
+    std::fclose(f);
+    if (failed) Fail(path.string(), ": read error");
+    return bytes;
+}
+
+std::string ReadText(const fs::path& path) {
+    const std::vector<std::uint8_t> bytes = ReadBytes(path);
+    return {bytes.begin(), bytes.end()};
+}
+
+void WriteAtomic(const fs::path& path, const void* data, std::size_t size) {
+    const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (f == nullptr) Fail(path.string(), ": cannot write (", std::strerror(errno), ")");
+    const bool ok = (size == 0 || std::fwrite(data, 1, size, f) == size) && std::fflush(f) == 0;
+    if (std::fclose(f) != 0 || !ok) {
+        std::remove(tmp.c_str());
+        Fail(path.string(), ": write failed (disk full?)");
+    }
+    std::error_code ec;
+    fs::rename(tmp, path, ec);
+    if (ec) {
+        std::remove(tmp.c_str());
+        Fail(path.string(), ": cannot rename temporary file (", ec.message(), ")");
+    }
+}
+
+template <typename T>
+std::vector<T> ReadArray(const fs::path& path, std::size_t group, const char* what) {
+    std::error_code ec;
+    const auto size = fs::file_size(path, ec);
+    if (ec) Fail(ShortPath(path), ": cannot open (", ec.message(), ")");
+    const std::size_t unit = sizeof(T) * group;
+    if (size % unit != 0) {
+        Fail(ShortPath(path), ": size ", size, " bytes is not a multiple of ", unit, " (", what,
+             "); the file is truncated or not of this format");
+    }
+    std::vector<T> values(size / sizeof(T));
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (f == nullptr) Fail(ShortPath(path), ": cannot open (", std::strerror(errno), ")");
+    const std::size_t got =
+        values.empty() ? 0 : std::fread(values.data(), sizeof(T), values.size(), f);
+    std::fclose(f);
+    if (got != values.size()) Fail(ShortPath(path), ": read error (file changed while reading?)");
+    return values;
+}
+
+template std::vector<float> ReadArray<float>(const fs::path&, std::size_t, const char*);
+template std::vector<std::uint32_t> ReadArray<std::uint32_t>(const fs::path&, std::size_t,
+                                                             const char*);
+template std::vector<std::uint16_t> ReadArray<std::uint16_t>(const fs::path&, std::size_t,
+                                                             const char*);
+template std::vector<std::uint8_t> ReadArray<std::uint8_t>(const fs::path&, std::size_t,
+                                                           const char*);
+
+std::string ShortPath(const fs::path& path, int parts) {
+    std::vector<fs::path> pieces(path.begin(), path.end());
+    fs::path out;
+    const int n = static_cast<int>(pieces.size());
+    for (int i = std::max(0, n - parts); i < n; ++i) out /= pieces[static_cast<std::size_t>(i)];
+    return out.string();
+}
+
+std::string FrameName(int index) {
+    char name[16];
+    std::snprintf(name, sizeof name, "%06d", index);
+    return name;
+}
+
+}  // namespace occ::io

@@ -1,0 +1,25 @@
+# Tests mirror libocc/: tests/<module>/<Thing>Test.cpp, one executable per module, registered with CTest.
+include(GoogleTest)
+
+function(occnl_add_test module)
+    cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+    set(target occnl_${module}_tests)
+    add_executable(${target} ${ARG_SOURCES})
+    target_link_libraries(${target} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+    target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_compile_definitions(${target} PRIVATE
+        OCCNL_SHARED_SPEC_DIR="${PROJECT_SOURCE_DIR}/../shared/spec"
+        OCCNL_TOOL_PATH="$<TARGET_FILE:occnl>"
+        OCCNL_BUILD_DATA_DIR_FOR_TESTS="${PROJECT_SOURCE_DIR}/libocc/data")
+    occnl_target_options(${target})
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
+endfunction()
+
+occnl_add_test(core
+    SOURCES core/GridSpecTest.cpp core/BitPackTest.cpp core/ClassTableTest.cpp
+    DEPS occ::core)
+occnl_add_test(io
+    SOURCES io/FilesTest.cpp io/TextParseTest.cpp io/PointCloudIoTest.cpp io/PoseIoTest.cpp
+            io/VoxelIoTest.cpp io/ClassTableIoTest.cpp io/KittiSequenceTest.cpp io/ToolTest.cpp
+    DEPS occ::io)
+add_dependencies(occnl_io_tests occnl)

@@ -1,0 +1,8 @@
+# The `occnl` command-line tool: one small file per subcommand, each parses, calls libocc, reports.
+add_executable(occnl
+    main.cpp
+    Progress.cpp
+    CmdInfo.cpp)
+target_link_libraries(occnl PRIVATE occ::io CLI11::CLI11)
+occnl_target_options(occnl)
+install(TARGETS occnl)

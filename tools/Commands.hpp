@@ -1,0 +1,11 @@
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace occ::cli {
+
+/// Each subcommand adds itself to the app; its callback does the work and throws occ::Error on
+/// bad input (main prints one line and exits 1).
+void RegisterInfo(CLI::App& app);
+
+}  // namespace occ::cli

@@ -1,0 +1,34 @@
+// occnl: the OccNL data toolkit. Exit codes: 0 success, 1 bad input or failure, 2 usage error.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "Commands.hpp"
+#include "occ/core/Error.hpp"
+#include "occ/core/Version.hpp"
+
+int main(int argc, char** argv) {
+    CLI::App app{"occnl: SemanticKITTI semantic occupancy under label noise (OccNL toolkit)",
+                 "occnl"};
+    app.set_version_flag(
+        "--version", std::string("occnl ") + occ::Version() + " (commit " + occ::GitCommit() + ")");
+    app.require_subcommand(1);
+    app.footer("Run `occnl <command> --help` for the options and an example of each command.");
+    occ::cli::RegisterInfo(app);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        app.exit(e);
+        return 2;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "occnl: error: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}
