@@ -30,6 +30,12 @@ occ_add_module(io
     PUBLIC_DEPS occ::core
     PRIVATE_DEPS yaml-cpp)
 
+occ_add_module(synth
+    SOURCES src/synth/Geometry.cpp src/synth/Street.cpp src/synth/World.cpp src/synth/Lidar.cpp
+            src/synth/Scenario.cpp src/synth/SynthConfig.cpp src/synth/SequenceWriter.cpp
+    PUBLIC_DEPS occ::core occ::io
+    PRIVATE_DEPS yaml-cpp TBB::tbb)
+
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl)
 install(EXPORT OccNLTargets NAMESPACE occ:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/OccNL)

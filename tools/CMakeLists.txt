@@ -2,7 +2,8 @@
 add_executable(occnl
     main.cpp
     Progress.cpp
-    CmdInfo.cpp)
-target_link_libraries(occnl PRIVATE occ::io CLI11::CLI11)
+    CmdInfo.cpp
+    CmdSynth.cpp)
+target_link_libraries(occnl PRIVATE occ::io occ::synth CLI11::CLI11)
 occnl_target_options(occnl)
 install(TARGETS occnl)

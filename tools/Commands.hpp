@@ -7,5 +7,6 @@ namespace occ::cli {
 /// Each subcommand adds itself to the app; its callback does the work and throws occ::Error on
 /// bad input (main prints one line and exits 1).
 void RegisterInfo(CLI::App& app);
+void RegisterSynth(CLI::App& app);
 
 }  // namespace occ::cli

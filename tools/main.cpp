@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     app.footer("Run `occnl <command> --help` for the options and an example of each command.");
     occ::cli::RegisterInfo(app);
+    occ::cli::RegisterSynth(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,90 @@
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+
+namespace occ::synth {
+
+/// The simulated spinning LiDAR (HDL-64E-like).
+struct LidarConfig {
+    int beams = 64;                   ///< vertical channels, evenly spaced in elevation
+    int azimuth_steps = 2083;         ///< firings per revolution (0.17 deg)
+    double elevation_max_deg = 2.0;   ///< top beam, degrees above horizontal
+    double elevation_min_deg = -24.8; ///< bottom beam
+    double height = 1.73;             ///< sensor above the road, metres
+    double max_range = 80.0;          ///< metres; farther hits give no return
+    double min_range = 0.9;           ///< metres; closer hits give no return
+    double range_noise = 0.02;        ///< standard deviation of the range error, metres
+    double dropout = 0.02;            ///< probability that any return is lost
+    double far_dropout = 0.45;        ///< extra loss probability at max range, growing as (r/max)^2
+    double outlier_rate = 0.0005;     ///< returns replaced by a spurious short range (raw id 1)
+    double rate_hz = 10.0;            ///< scans per second
+};
+
+/// The street: a straight, a left turn of constant radius, another straight.
+struct StreetConfig {
+    double straight_before = 60.0;  ///< metres of straight road before the turn starts
+    double turn_radius = 35.0;      ///< metres, centreline radius of the turn
+    double turn_angle_deg = 80.0;   ///< left turn
+    double margin = 110.0;          ///< the world extends this far beyond the ego path at both ends
+};
+
+/// The ego vehicle's drive (it stays in the right lane of the street).
+struct EgoConfig {
+    double start_s = 15.0;         ///< metres along the centreline at scan 0
+    double speed = 8.0;            ///< mean speed, m/s
+    double speed_wobble = 3.0;     ///< amplitude (m) of a slow sinusoidal lead / lag on the mean
+    double wobble_period = 20.0;   ///< seconds
+    double pitch_deg = 0.5;        ///< amplitude of the body pitch oscillation
+    double roll_deg = 0.3;         ///< amplitude of the body roll oscillation
+};
+
+/// Moving traffic: counts per kind.
+struct TrafficConfig {
+    int same_speed_cars = 2;  ///< in the ego lane at the ego's speed (one ahead, one behind...)
+    int overtaking_cars = 2;  ///< in the left lane of the ego's direction, faster than the ego
+    int oncoming_cars = 4;    ///< in the opposite lanes
+    int starting_cars = 1;    ///< parked (raw 10), then drive off (raw 252) part-way through
+    int trucks = 1;           ///< oncoming moving-truck
+    int buses = 1;            ///< moving-bus
+    int other_vehicles = 1;   ///< moving-other-vehicle
+    int persons = 8;          ///< walking on the sidewalks
+    int bicyclists = 2;       ///< riding at the right edge of the road
+};
+
+/// Static scenery density.
+struct SceneryConfig {
+    double parked_car_spacing = 7.0;   ///< metres between parking slots
+    double parked_car_prob = 0.7;      ///< probability a slot holds a car
+    double tree_spacing = 16.0;        ///< mean metres between trees on each side
+    double pole_spacing = 27.0;        ///< mean metres between poles on each side
+    double sign_prob = 0.45;           ///< probability a pole carries a traffic sign
+    double building_gap_prob = 0.3;    ///< probability of a gap (fence or bushes) between buildings
+    double other_object_spacing = 35.0;  ///< mean metres between other-objects (bins, raw 99)
+};
+
+/// A synthetic sequence: everything `occnl synth` needs besides the seed. Presets are data files
+/// (libocc/data/synth/*.yaml).
+struct SynthConfig {
+    std::string name = "standard";  ///< preset name, recorded in truth/scenario.yaml
+    int scans = 200;                ///< default number of scans
+    LidarConfig lidar;
+    StreetConfig street;
+    EgoConfig ego;
+    TrafficConfig traffic;
+    SceneryConfig scenery;
+    /// Base reflectivity (remission 0..1) per raw semantic id; ids not listed use `default_reflectivity`.
+    std::map<std::uint16_t, double> reflectivity;
+    double default_reflectivity = 0.25;
+
+    /// Throws occ::Error naming the field on values that make no sense.
+    void Validate() const;
+};
+
+/// Loads a preset: a name (`tiny`, `standard`: libocc/data/synth/NAME.yaml) or a path to a YAML
+/// file. Unknown or ill-typed keys throw occ::Error naming the file and the key.
+SynthConfig LoadSynthPreset(const std::string& name_or_path);
+
+}  // namespace occ::synth

@@ -1,0 +1,126 @@
+#include "occ/synth/SequenceWriter.hpp"
+
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <set>
+
+#include "occ/core/Error.hpp"
+#include "occ/core/Version.hpp"
+#include "occ/io/Files.hpp"
+
+namespace occ::synth {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string ScenarioYaml(const Scenario& sc, const SynthWriteOptions& opt) {
+    std::string y;
+    y += "# OccNL synthetic sequence: what made it (occnl synth). Regenerate with the same values.\n";
+    y += "generator: occnl synth " + std::string(Version()) + " (commit " + GitCommit() + ")\n";
+    y += "preset: " + sc.Config().name + "\n";
+    y += "seed: " + std::to_string(sc.Seed()) + "\n";
+    y += "sequence: \"" + opt.sequence + "\"\n";
+    y += "scans: " + std::to_string(sc.NumScans()) + "\n";
+    y += "rate_hz: " + std::to_string(sc.Config().lidar.rate_hz) + "\n";
+    y += "objects:\n";
+    for (const Object& o : sc.GetWorld().Objects()) {
+        const char* motion = o.motion == Motion::kStatic ? "static"
+                             : o.motion == Motion::kFollowEgo ? "follow-ego"
+                                                              : "constant";
+        y += "  - {instance: " + std::to_string(o.instance) + ", kind: " + o.kind +
+             ", static_semantic: " + std::to_string(o.static_semantic) +
+             ", moving_semantic: " + std::to_string(o.moving_semantic) + ", motion: " + motion +
+             ", speed: " + std::to_string(o.speed) + ", start_time: " + std::to_string(o.start_time) + "}\n";
+    }
+    return y;
+}
+
+bool EverMoves(const Object& o) {
+    return o.motion == Motion::kFollowEgo || (o.motion == Motion::kConstant && o.speed != 0.0);
+}
+
+}  // namespace
+
+SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc, const SynthWriteOptions& opt,
+                                    const std::function<void(int)>& progress) {
+    const auto start = std::chrono::steady_clock::now();
+    if (opt.sequence.empty() || opt.sequence.find('/') != std::string::npos) {
+        Fail("synth: invalid sequence name '", opt.sequence, "'");
+    }
+    const fs::path sequences = root / "sequences";
+    const fs::path final_dir = sequences / opt.sequence;
+    std::error_code ec;
+    if (fs::exists(final_dir, ec) && !opt.force) {
+        Fail(final_dir.string(), ": already exists (use --force to replace it)");
+    }
+    fs::create_directories(sequences, ec);
+    if (ec) Fail(sequences.string(), ": cannot create (", ec.message(), ")");
+    const fs::path tmp = sequences / ("." + opt.sequence + ".partial-" + std::to_string(::getpid()));
+    fs::remove_all(tmp, ec);
+    fs::create_directories(tmp / "velodyne");
+    fs::create_directories(tmp / "labels");
+    fs::create_directories(tmp / "truth");
+
+    SynthSummary sum;
+    std::vector<std::int64_t> counts(static_cast<std::size_t>(sc.NumScans()), 0);
+    std::vector<std::vector<TruthBox>> truth(static_cast<std::size_t>(sc.NumScans()));
+    std::vector<std::map<std::uint16_t, std::int64_t>> classes(static_cast<std::size_t>(sc.NumScans()));
+    std::mutex progress_mutex;
+    std::atomic<int> done{0};
+    try {
+        std::unique_ptr<tbb::global_control> limit;
+        if (opt.threads > 0) {
+            limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                          static_cast<std::size_t>(opt.threads));
+        }
+        tbb::parallel_for(0, sc.NumScans(), [&](int i) {
+            const SimulatedScan scan = sc.Scan(i);
+            const std::string name = io::FrameName(i);
+            io::WriteVelodyne(tmp / "velodyne" / (name + ".bin"), scan.points);
+            io::WritePointLabels(tmp / "labels" / (name + ".label"), scan.labels);
+            const auto u = static_cast<std::size_t>(i);
+            counts[u] = scan.points.rows();
+            for (std::uint32_t l : scan.labels) ++classes[u][SemanticOf(l)];
+            truth[u] = sc.Truth(i);
+            const int n = ++done;
+            if (progress) {
+                std::lock_guard<std::mutex> lock(progress_mutex);
+                progress(n);
+            }
+        });
+        std::vector<Eigen::Matrix4d> poses;
+        for (int i = 0; i < sc.NumScans(); ++i) poses.push_back(sc.CameraPose(i));
+        io::WritePoses(tmp / "poses.txt", poses);
+        io::WriteCalib(tmp / "calib.txt", sc.GetCalib());
+        io::WriteTimes(tmp / "times.txt", sc.Times());
+        std::vector<TruthBox> all;
+        for (const auto& t : truth) all.insert(all.end(), t.begin(), t.end());
+        WriteTruthBoxes(tmp / "truth" / "boxes.txt", all);
+        io::WriteAtomic(tmp / "truth" / "scenario.yaml", ScenarioYaml(sc, opt));
+        if (fs::exists(final_dir, ec)) fs::remove_all(final_dir);
+        fs::rename(tmp, final_dir);
+    } catch (...) {
+        fs::remove_all(tmp, ec);
+        throw;
+    }
+    sum.sequence_dir = final_dir;
+    sum.scans = sc.NumScans();
+    sum.min_points = counts.empty() ? 0 : *std::min_element(counts.begin(), counts.end());
+    sum.max_points = counts.empty() ? 0 : *std::max_element(counts.begin(), counts.end());
+    for (std::size_t i = 0; i < counts.size(); ++i) {
+        sum.points += counts[i];
+        for (const auto& [raw, n] : classes[i]) sum.points_per_class[raw] += n;
+    }
+    sum.objects = static_cast<int>(sc.GetWorld().Objects().size());
+    for (const Object& o : sc.GetWorld().Objects()) sum.moving_objects += EverMoves(o) ? 1 : 0;
+    sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return sum;
+}
+
+}  // namespace occ::synth
