@@ -1,11 +1,31 @@
 #!/usr/bin/env bash
-# The main job on the embedded synthetic default: set-up + build, then run the pipeline stages that
-# exist so far, saying what each did. Output goes to ${OCCNL_DEMO_DIR:-<repo>/out/demo}.
+# The main job on the embedded synthetic default: set-up + build, then every pipeline stage that
+# exists so far, saying what each made. Output goes to ${OCCNL_DEMO_DIR:-<repo>/out/demo}.
+#   OCCNL_DEMO_SCANS   scans per synthetic sequence (default 100)
+#   OCCNL_DEMO_PRESET  synthetic preset (default standard)
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build_dir=${OCCNL_BUILD_DIR:-$root/build}
+demo_dir=${OCCNL_DEMO_DIR:-$root/out/demo}
+scans=${OCCNL_DEMO_SCANS:-100}
+preset=${OCCNL_DEMO_PRESET:-standard}
 "$root/scripts/setup.sh"
 occnl="$build_dir/tools/occnl"
 echo "demo: $("$occnl" --version)"
-echo "demo: the data pipeline stages (synthetic sequences, voxelization, packs, training, evaluation)"
-echo "demo: are not built yet; this build provides the SemanticKITTI readers and 'occnl info'."
+
+kitti="$demo_dir/kitti"
+echo
+echo "demo: [1/2] synthetic SemanticKITTI: sequences 00 (train) and 08 (valid), $scans scans each ($preset preset)"
+mkdir -p "$demo_dir"
+"$occnl" synth "$kitti" --sequence 00 --scans "$scans" --seed 1 --preset "$preset" --force
+"$occnl" synth "$kitti" --sequence 08 --scans "$scans" --seed 8 --preset "$preset" --force > "$demo_dir/synth-08.log"
+head -n 2 "$demo_dir/synth-08.log"
+
+echo
+echo "demo: [2/2] validating sequence 08 with the SemanticKITTI readers"
+"$occnl" info "$kitti/sequences/08" --check > "$demo_dir/info-08.log"
+head -n 8 "$demo_dir/info-08.log"
+
+echo
+echo "demo: done. The dataset is in $kitti (SemanticKITTI layout, truth/ holds the true object boxes)."
+echo "demo: not built yet: voxelization and refinement, noisy packs, training, evaluation."

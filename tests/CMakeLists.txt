@@ -23,3 +23,7 @@ occnl_add_test(io
             io/VoxelIoTest.cpp io/ClassTableIoTest.cpp io/KittiSequenceTest.cpp io/ToolTest.cpp
     DEPS occ::io)
 add_dependencies(occnl_io_tests occnl)
+occnl_add_test(synth
+    SOURCES synth/GeometryTest.cpp synth/StreetTest.cpp synth/ScenarioTest.cpp synth/SequenceWriterTest.cpp
+    DEPS occ::synth)
+add_dependencies(occnl_synth_tests occnl)

@@ -30,19 +30,22 @@ void RunSynth(const SynthOptions& opt) {
     write.sequence = opt.sequence;
     write.threads = opt.threads;
     write.force = opt.force;
-    const synth::SynthSummary sum =
-        synth::WriteSyntheticSequence(opt.out_root, scenario, write, [&](int done) { bar.Update(done); });
+    const synth::SynthSummary sum = synth::WriteSyntheticSequence(
+        opt.out_root, scenario, write, [&](int done) { bar.Update(done); });
     bar.Finish();
-    std::printf("wrote %s: %d scans (preset %s, seed %llu) in %.1f s\n", sum.sequence_dir.string().c_str(),
-                sum.scans, config.name.c_str(), static_cast<unsigned long long>(opt.seed), sum.seconds);
-    std::printf("points: %lld (%lld..%lld per scan), %d objects with instance ids, %d of them moving\n",
-                static_cast<long long>(sum.points), static_cast<long long>(sum.min_points),
-                static_cast<long long>(sum.max_points), sum.objects, sum.moving_objects);
+    std::printf("wrote %s: %d scans (preset %s, seed %llu) in %.1f s\n",
+                sum.sequence_dir.string().c_str(), sum.scans, config.name.c_str(),
+                static_cast<unsigned long long>(opt.seed), sum.seconds);
+    std::printf(
+        "points: %lld (%lld..%lld per scan), %d objects with instance ids, %d of them moving\n",
+        static_cast<long long>(sum.points), static_cast<long long>(sum.min_points),
+        static_cast<long long>(sum.max_points), sum.objects, sum.moving_objects);
     const ClassTable& classes = io::DefaultClassTable();
     std::printf("points per class:\n");
     for (const auto& [raw, n] : sum.points_per_class) {
         std::printf("  %3u %-22s %10lld  %6.2f %%\n", unsigned{raw}, classes.Raw(raw).name.c_str(),
-                    static_cast<long long>(n), 100.0 * static_cast<double>(n) / static_cast<double>(sum.points));
+                    static_cast<long long>(n),
+                    100.0 * static_cast<double>(n) / static_cast<double>(sum.points));
     }
 }
 
@@ -50,17 +53,22 @@ void RunSynth(const SynthOptions& opt) {
 
 void RegisterSynth(CLI::App& app) {
     auto opt = std::make_shared<SynthOptions>();
-    CLI::App* cmd = app.add_subcommand("synth", "Write a synthetic sequence in the SemanticKITTI layout");
-    cmd->add_option("OUT_ROOT", opt->out_root, "Dataset root: writes OUT_ROOT/sequences/XX")->required();
+    CLI::App* cmd =
+        app.add_subcommand("synth", "Write a synthetic sequence in the SemanticKITTI layout");
+    cmd->add_option("OUT_ROOT", opt->out_root, "Dataset root: writes OUT_ROOT/sequences/XX")
+        ->required();
     cmd->add_option("--sequence", opt->sequence, "Sequence name")->capture_default_str();
-    cmd->add_option("--scans", opt->scans, "Number of scans (default: the preset's)")->check(CLI::Range(1, 100000));
+    cmd->add_option("--scans", opt->scans, "Number of scans (default: the preset's)")
+        ->check(CLI::Range(1, 100000));
     cmd->add_option("--seed", opt->seed, "World and sensor seed")->capture_default_str();
     cmd->add_option("--preset", opt->preset, "tiny | standard | PATH.yaml")->capture_default_str();
-    cmd->add_option("--threads", opt->threads, "Worker threads (0 = all cores; output is identical)")
+    cmd->add_option("--threads", opt->threads,
+                    "Worker threads (0 = all cores; output is identical)")
         ->capture_default_str();
     cmd->add_flag("--force", opt->force, "Replace an existing sequence directory");
     cmd->footer(
-        "Writes velodyne/, labels/, poses.txt, calib.txt, times.txt and truth/ (true object boxes per scan).\n"
+        "Writes velodyne/, labels/, poses.txt, calib.txt, times.txt and truth/ (true object boxes "
+        "per scan).\n"
         "Example:\n  occnl synth /tmp/synthkitti --sequence 08 --preset tiny --scans 50 --seed 7");
     cmd->callback([opt] { RunSynth(*opt); });
 }

@@ -7,9 +7,12 @@ namespace occ::synth {
 
 double Primitive::FootprintRadius() const {
     switch (shape) {
-        case Shape::kBox: return std::hypot(half.x(), half.y());
-        case Shape::kCylinder: return half.x();
-        case Shape::kEllipsoid: return std::max(half.x(), half.y());
+        case Shape::kBox:
+            return std::hypot(half.x(), half.y());
+        case Shape::kCylinder:
+            return half.x();
+        case Shape::kEllipsoid:
+            return std::max(half.x(), half.y());
     }
     return 0.0;
 }
@@ -42,7 +45,8 @@ std::optional<double> IntersectBox(const Primitive& p, const Ray& ray, double t_
     return std::nullopt;
 }
 
-std::optional<double> IntersectCylinder(const Primitive& p, const Ray& ray, double t_min, double t_max) {
+std::optional<double> IntersectCylinder(const Primitive& p, const Ray& ray, double t_min,
+                                        double t_max) {
     const double r = p.half.x();
     const double z0 = p.center.z() - p.half.z();
     const double z1 = p.center.z() + p.half.z();
@@ -80,7 +84,8 @@ std::optional<double> IntersectCylinder(const Primitive& p, const Ray& ray, doub
     return hit ? std::optional<double>(best) : std::nullopt;
 }
 
-std::optional<double> IntersectEllipsoid(const Primitive& p, const Ray& ray, double t_min, double t_max) {
+std::optional<double> IntersectEllipsoid(const Primitive& p, const Ray& ray, double t_min,
+                                         double t_max) {
     const Eigen::Vector3d o = (ray.origin - p.center).cwiseQuotient(p.half);
     const Eigen::Vector3d u = ray.dir.cwiseQuotient(p.half);
     const double a = u.squaredNorm();
@@ -97,9 +102,12 @@ std::optional<double> IntersectEllipsoid(const Primitive& p, const Ray& ray, dou
 
 std::optional<double> Intersect(const Primitive& p, const Ray& ray, double t_min, double t_max) {
     switch (p.shape) {
-        case Shape::kBox: return IntersectBox(p, ray, t_min, t_max);
-        case Shape::kCylinder: return IntersectCylinder(p, ray, t_min, t_max);
-        case Shape::kEllipsoid: return IntersectEllipsoid(p, ray, t_min, t_max);
+        case Shape::kBox:
+            return IntersectBox(p, ray, t_min, t_max);
+        case Shape::kCylinder:
+            return IntersectCylinder(p, ray, t_min, t_max);
+        case Shape::kEllipsoid:
+            return IntersectEllipsoid(p, ray, t_min, t_max);
     }
     return std::nullopt;
 }
@@ -114,7 +122,8 @@ bool Contains(const Primitive& p, const Eigen::Vector3d& x, double margin) {
             return (q.cwiseAbs() - p.half).maxCoeff() <= margin;
         }
         case Shape::kCylinder:
-            return std::hypot(d.x(), d.y()) <= p.half.x() + margin && std::abs(d.z()) <= p.half.z() + margin;
+            return std::hypot(d.x(), d.y()) <= p.half.x() + margin &&
+                   std::abs(d.z()) <= p.half.z() + margin;
         case Shape::kEllipsoid:
             return d.cwiseQuotient(p.half + Eigen::Vector3d::Constant(margin)).squaredNorm() <= 1.0;
     }

@@ -24,7 +24,8 @@ int BinOf(double azimuth) {
 struct AzimuthBins {
     std::vector<std::vector<int>> bins = std::vector<std::vector<int>>(kBins);
 
-    AzimuthBins(const std::vector<Primitive>& prims, const Eigen::Vector3d& origin, double max_range) {
+    AzimuthBins(const std::vector<Primitive>& prims, const Eigen::Vector3d& origin,
+                double max_range) {
         const double bin_width = kTwoPi / kBins;
         for (int i = 0; i < static_cast<int>(prims.size()); ++i) {
             const Primitive& p = prims[static_cast<std::size_t>(i)];
@@ -41,7 +42,8 @@ struct AzimuthBins {
             const double half = std::asin(std::min(1.0, r / dist)) + bin_width;
             const int n = static_cast<int>(std::ceil(2.0 * half / bin_width)) + 1;
             const int first = BinOf(centre - half);
-            for (int k = 0; k < std::min(n, kBins); ++k) bins[static_cast<std::size_t>((first + k) % kBins)].push_back(i);
+            for (int k = 0; k < std::min(n, kBins); ++k)
+                bins[static_cast<std::size_t>((first + k) % kBins)].push_back(i);
         }
     }
 };
@@ -71,8 +73,9 @@ Eigen::Vector3d LidarSimulator::RayDirection(int beam, int step) const {
     return {std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e)};
 }
 
-SimulatedScan LidarSimulator::Scan(const std::vector<Primitive>& prims, const Eigen::Isometry3d& sensor_to_world,
-                                   std::uint64_t seed, int scan_index, CastMode mode) const {
+SimulatedScan LidarSimulator::Scan(const std::vector<Primitive>& prims,
+                                   const Eigen::Isometry3d& sensor_to_world, std::uint64_t seed,
+                                   int scan_index, CastMode mode) const {
     const Eigen::Vector3d origin = sensor_to_world.translation();
     const Eigen::Matrix3d rot = sensor_to_world.linear();
     const double reach = lidar_.max_range + 1.0;
@@ -89,8 +92,9 @@ SimulatedScan LidarSimulator::Scan(const std::vector<Primitive>& prims, const Ei
             const Eigen::Vector3d u = RayDirection(b, j);
             // The ego body blocks the ray (no return) before anything else can be hit.
             const Ray local{Eigen::Vector3d::Zero(), u};
-            if (std::any_of(ego_body_.begin(), ego_body_.end(),
-                            [&](const Primitive& p) { return Intersect(p, local, 0.0, reach).has_value(); })) {
+            if (std::any_of(ego_body_.begin(), ego_body_.end(), [&](const Primitive& p) {
+                    return Intersect(p, local, 0.0, reach).has_value();
+                })) {
                 continue;
             }
             const Ray ray{origin, rot * u};
@@ -105,7 +109,8 @@ SimulatedScan LidarSimulator::Scan(const std::vector<Primitive>& prims, const Ei
                 }
             }
             const std::vector<int>& candidates =
-                mode == CastMode::kBinned ? bins.bins[static_cast<std::size_t>(BinOf(std::atan2(ray.dir.y(), ray.dir.x())))]
+                mode == CastMode::kBinned ? bins.bins[static_cast<std::size_t>(
+                                                BinOf(std::atan2(ray.dir.y(), ray.dir.x())))]
                                           : all;
             for (const int i : candidates) {
                 const Primitive& p = prims[static_cast<std::size_t>(i)];
@@ -117,17 +122,21 @@ SimulatedScan LidarSimulator::Scan(const std::vector<Primitive>& prims, const Ei
             }
             if (best >= lidar_.max_range || best < lidar_.min_range) continue;
             // Counter-based randomness of this ray: dropout, outlier, range noise, remission.
-            const std::uint64_t ray_id = static_cast<std::uint64_t>(b) * 100003u + static_cast<std::uint64_t>(j);
+            const std::uint64_t ray_id =
+                static_cast<std::uint64_t>(b) * 100003u + static_cast<std::uint64_t>(j);
             const auto scan_id = static_cast<std::uint64_t>(scan_index);
             const double frac = best / lidar_.max_range;
-            if (UnitDouble(CounterHash(seed, scan_id, ray_id, 0)) < lidar_.dropout + lidar_.far_dropout * frac * frac) {
+            if (UnitDouble(CounterHash(seed, scan_id, ray_id, 0)) <
+                lidar_.dropout + lidar_.far_dropout * frac * frac) {
                 continue;
             }
-            double range = best + lidar_.range_noise * Rng::NormalFrom(CounterHash(seed, scan_id, ray_id, 1),
-                                                                        CounterHash(seed, scan_id, ray_id, 2));
+            double range =
+                best + lidar_.range_noise * Rng::NormalFrom(CounterHash(seed, scan_id, ray_id, 1),
+                                                            CounterHash(seed, scan_id, ray_id, 2));
             double refl = reflectivity_[semantic];
             if (UnitDouble(CounterHash(seed, scan_id, ray_id, 3)) < lidar_.outlier_rate) {
-                range = lidar_.min_range + (best - lidar_.min_range) * UnitDouble(CounterHash(seed, scan_id, ray_id, 4));
+                range = lidar_.min_range + (best - lidar_.min_range) *
+                                               UnitDouble(CounterHash(seed, scan_id, ray_id, 4));
                 semantic = 1;  // outlier
                 instance = 0;
                 refl = 0.05;
@@ -141,7 +150,8 @@ SimulatedScan LidarSimulator::Scan(const std::vector<Primitive>& prims, const Ei
         }
     }
     SimulatedScan scan;
-    scan.points = Eigen::Map<const PointMatrix>(xyzr.data(), static_cast<Eigen::Index>(labels.size()), 4);
+    scan.points =
+        Eigen::Map<const PointMatrix>(xyzr.data(), static_cast<Eigen::Index>(labels.size()), 4);
     scan.labels = std::move(labels);
     return scan;
 }

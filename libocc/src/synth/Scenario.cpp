@@ -43,10 +43,12 @@ Scenario::Scenario(const SynthConfig& config, std::uint64_t seed, int num_scans)
       lidar_(config, street_) {
     // Times: the nominal period plus a sub-millisecond jitter, as the real sensor's clock.
     for (int i = 0; i < num_scans; ++i) {
-        const double jitter = 4e-4 * (UnitDouble(CounterHash(seed, 7, static_cast<std::uint64_t>(i))) - 0.5);
+        const double jitter =
+            4e-4 * (UnitDouble(CounterHash(seed, 7, static_cast<std::uint64_t>(i))) - 0.5);
         times_.push_back(i == 0 ? 0.0 : i / config.lidar.rate_hz + jitter);
     }
-    // A KITTI-like Tr: the axis permutation velodyne -> camera, slightly rotated, offset by a few cm.
+    // A KITTI-like Tr: the axis permutation velodyne -> camera, slightly rotated, offset by a few
+    // cm.
     Eigen::Matrix3d axes;
     axes << 0, -1, 0, 0, 0, -1, 1, 0, 0;
     const Eigen::Matrix3d tilt = (Eigen::AngleAxisd(0.0042, Eigen::Vector3d::UnitX()) *
@@ -85,10 +87,13 @@ Eigen::Isometry3d Scenario::SensorToWorld(int i) const {
     const double roll = e.roll_deg * M_PI / 180.0 * std::sin(2.0 * M_PI * t / 5.0 + 1.0);
     return Eigen::Translation3d(xy.x(), xy.y(), config_.lidar.height) *
            Eigen::AngleAxisd(street_.Heading(s), Eigen::Vector3d::UnitZ()) *
-           Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX());
+           Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+           Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX());
 }
 
-Eigen::Isometry3d Scenario::PoseInFirst(int i) const { return SensorToWorld(0).inverse() * SensorToWorld(i); }
+Eigen::Isometry3d Scenario::PoseInFirst(int i) const {
+    return SensorToWorld(0).inverse() * SensorToWorld(i);
+}
 
 Eigen::Matrix4d Scenario::CameraPose(int i) const {
     // T = inv(Tr) * P * Tr  <=>  P = Tr * T * inv(Tr).
@@ -111,7 +116,8 @@ std::vector<TruthBox> Scenario::Truth(int i) const {
         b.moving = st.moving;
         b.half = o.box_half;
         b.box_to_sensor = world_to_sensor * st.pose * Eigen::Translation3d(o.box_center);
-        if (b.box_to_sensor.translation().head<2>().norm() > config_.lidar.max_range + 10.0) continue;
+        if (b.box_to_sensor.translation().head<2>().norm() > config_.lidar.max_range + 10.0)
+            continue;
         boxes.push_back(b);
     }
     return boxes;
@@ -126,10 +132,11 @@ void WriteTruthBoxes(const std::filesystem::path& path, const std::vector<TruthB
     for (const TruthBox& b : boxes) {
         const Eigen::Matrix4d m = b.box_to_sensor.matrix();
         std::snprintf(buf, sizeof buf,
-                      "%d %u %u %d %.6f %.6f %.6f  %.9f %.9f %.9f %.6f  %.9f %.9f %.9f %.6f  %.9f %.9f %.9f %.6f\n",
-                      b.scan, unsigned{b.instance}, unsigned{b.semantic}, b.moving ? 1 : 0, b.half.x(), b.half.y(),
-                      b.half.z(), m(0, 0), m(0, 1), m(0, 2), m(0, 3), m(1, 0), m(1, 1), m(1, 2), m(1, 3), m(2, 0),
-                      m(2, 1), m(2, 2), m(2, 3));
+                      "%d %u %u %d %.6f %.6f %.6f  %.9f %.9f %.9f %.6f  %.9f %.9f %.9f %.6f  %.9f "
+                      "%.9f %.9f %.6f\n",
+                      b.scan, unsigned{b.instance}, unsigned{b.semantic}, b.moving ? 1 : 0,
+                      b.half.x(), b.half.y(), b.half.z(), m(0, 0), m(0, 1), m(0, 2), m(0, 3),
+                      m(1, 0), m(1, 1), m(1, 2), m(1, 3), m(2, 0), m(2, 1), m(2, 2), m(2, 3));
         text += buf;
     }
     io::WriteAtomic(path, text);
@@ -142,7 +149,8 @@ std::vector<TruthBox> ReadTruthBoxes(const std::filesystem::path& path) {
     for (const io::TextLine& line : io::SplitLines(text, what)) {
         if (line.text.front() == '#') continue;
         const std::vector<double> v = io::ParseDoubles(line.text, what, line.number);
-        if (v.size() != 19) Fail(what, " line ", line.number, ": ", v.size(), " numbers, expected 19");
+        if (v.size() != 19)
+            Fail(what, " line ", line.number, ": ", v.size(), " numbers, expected 19");
         TruthBox b;
         b.scan = static_cast<int>(v[0]);
         b.instance = static_cast<std::uint16_t>(v[1]);

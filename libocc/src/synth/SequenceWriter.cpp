@@ -21,7 +21,8 @@ namespace {
 
 std::string ScenarioYaml(const Scenario& sc, const SynthWriteOptions& opt) {
     std::string y;
-    y += "# OccNL synthetic sequence: what made it (occnl synth). Regenerate with the same values.\n";
+    y += "# OccNL synthetic sequence: what made it (occnl synth). Regenerate with the same "
+         "values.\n";
     y += "generator: occnl synth " + std::string(Version()) + " (commit " + GitCommit() + ")\n";
     y += "preset: " + sc.Config().name + "\n";
     y += "seed: " + std::to_string(sc.Seed()) + "\n";
@@ -30,13 +31,14 @@ std::string ScenarioYaml(const Scenario& sc, const SynthWriteOptions& opt) {
     y += "rate_hz: " + std::to_string(sc.Config().lidar.rate_hz) + "\n";
     y += "objects:\n";
     for (const Object& o : sc.GetWorld().Objects()) {
-        const char* motion = o.motion == Motion::kStatic ? "static"
+        const char* motion = o.motion == Motion::kStatic      ? "static"
                              : o.motion == Motion::kFollowEgo ? "follow-ego"
                                                               : "constant";
         y += "  - {instance: " + std::to_string(o.instance) + ", kind: " + o.kind +
              ", static_semantic: " + std::to_string(o.static_semantic) +
              ", moving_semantic: " + std::to_string(o.moving_semantic) + ", motion: " + motion +
-             ", speed: " + std::to_string(o.speed) + ", start_time: " + std::to_string(o.start_time) + "}\n";
+             ", speed: " + std::to_string(o.speed) +
+             ", start_time: " + std::to_string(o.start_time) + "}\n";
     }
     return y;
 }
@@ -47,7 +49,8 @@ bool EverMoves(const Object& o) {
 
 }  // namespace
 
-SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc, const SynthWriteOptions& opt,
+SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc,
+                                    const SynthWriteOptions& opt,
                                     const std::function<void(int)>& progress) {
     const auto start = std::chrono::steady_clock::now();
     if (opt.sequence.empty() || opt.sequence.find('/') != std::string::npos) {
@@ -61,7 +64,8 @@ SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc, co
     }
     fs::create_directories(sequences, ec);
     if (ec) Fail(sequences.string(), ": cannot create (", ec.message(), ")");
-    const fs::path tmp = sequences / ("." + opt.sequence + ".partial-" + std::to_string(::getpid()));
+    const fs::path tmp =
+        sequences / ("." + opt.sequence + ".partial-" + std::to_string(::getpid()));
     fs::remove_all(tmp, ec);
     fs::create_directories(tmp / "velodyne");
     fs::create_directories(tmp / "labels");
@@ -70,14 +74,16 @@ SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc, co
     SynthSummary sum;
     std::vector<std::int64_t> counts(static_cast<std::size_t>(sc.NumScans()), 0);
     std::vector<std::vector<TruthBox>> truth(static_cast<std::size_t>(sc.NumScans()));
-    std::vector<std::map<std::uint16_t, std::int64_t>> classes(static_cast<std::size_t>(sc.NumScans()));
+    std::vector<std::map<std::uint16_t, std::int64_t>> classes(
+        static_cast<std::size_t>(sc.NumScans()));
     std::mutex progress_mutex;
     std::atomic<int> done{0};
     try {
         std::unique_ptr<tbb::global_control> limit;
         if (opt.threads > 0) {
-            limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                          static_cast<std::size_t>(opt.threads));
+            limit =
+                std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                      static_cast<std::size_t>(opt.threads));
         }
         tbb::parallel_for(0, sc.NumScans(), [&](int i) {
             const SimulatedScan scan = sc.Scan(i);

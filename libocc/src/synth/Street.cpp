@@ -54,7 +54,8 @@ StreetPoint Street::FromWorld(const Eigen::Vector2d& q) const {
     double phi = std::atan2(v.x(), -v.y());
     phi = std::clamp(phi, 0.0, theta_);
     consider(l1_ + r_ * phi);
-    consider(l1_ + arc_ + std::max(0.0, (q - end_).dot(Eigen::Vector2d(std::cos(theta_), std::sin(theta_)))));
+    consider(l1_ + arc_ +
+             std::max(0.0, (q - end_).dot(Eigen::Vector2d(std::cos(theta_), std::sin(theta_)))));
     return best;
 }
 

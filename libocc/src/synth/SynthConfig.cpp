@@ -17,11 +17,14 @@ void SynthConfig::Validate() const {
         if (!(v > 0.0)) Fail("synth preset '", name, "': ", field, " must be positive, got ", v);
     };
     const auto unit = [&](double v, const char* field) {
-        if (!(v >= 0.0 && v <= 1.0)) Fail("synth preset '", name, "': ", field, " must be in [0, 1], got ", v);
+        if (!(v >= 0.0 && v <= 1.0))
+            Fail("synth preset '", name, "': ", field, " must be in [0, 1], got ", v);
     };
     if (scans <= 0) Fail("synth preset '", name, "': scans must be positive, got ", scans);
-    if (lidar.beams < 1 || lidar.azimuth_steps < 1) Fail("synth preset '", name, "': lidar needs beams and steps");
-    if (lidar.beams > 100000 || lidar.azimuth_steps > 100000) Fail("synth preset '", name, "': too many rays");
+    if (lidar.beams < 1 || lidar.azimuth_steps < 1)
+        Fail("synth preset '", name, "': lidar needs beams and steps");
+    if (lidar.beams > 100000 || lidar.azimuth_steps > 100000)
+        Fail("synth preset '", name, "': too many rays");
     if (!(lidar.elevation_max_deg > lidar.elevation_min_deg)) {
         Fail("synth preset '", name, "': elevation_max_deg must exceed elevation_min_deg");
     }
@@ -36,11 +39,13 @@ void SynthConfig::Validate() const {
     unit(lidar.far_dropout, "lidar.far_dropout");
     unit(lidar.outlier_rate, "lidar.outlier_rate");
     positive(street.turn_radius, "street.turn_radius");
-    if (street.turn_radius < 30.0) Fail("synth preset '", name, "': street.turn_radius must be >= 30 m");
+    if (street.turn_radius < 30.0)
+        Fail("synth preset '", name, "': street.turn_radius must be >= 30 m");
     positive(street.margin, "street.margin");
     positive(ego.wobble_period, "ego.wobble_period");
     if (ego.speed < 0.0) Fail("synth preset '", name, "': ego.speed must be >= 0");
-    if (std::abs(ego.speed_wobble * 2.0 * M_PI / ego.wobble_period) >= ego.speed && ego.speed_wobble != 0.0) {
+    if (std::abs(ego.speed_wobble * 2.0 * M_PI / ego.wobble_period) >= ego.speed &&
+        ego.speed_wobble != 0.0) {
         Fail("synth preset '", name, "': ego.speed_wobble would make the ego drive backwards");
     }
     positive(scenery.parked_car_spacing, "scenery.parked_car_spacing");
@@ -50,10 +55,12 @@ void SynthConfig::Validate() const {
     unit(scenery.parked_car_prob, "scenery.parked_car_prob");
     unit(scenery.sign_prob, "scenery.sign_prob");
     unit(scenery.building_gap_prob, "scenery.building_gap_prob");
-    for (const int* count : {&traffic.same_speed_cars, &traffic.overtaking_cars, &traffic.oncoming_cars,
-                             &traffic.starting_cars, &traffic.trucks, &traffic.buses, &traffic.other_vehicles,
-                             &traffic.persons, &traffic.bicyclists}) {
-        if (*count < 0 || *count > 50) Fail("synth preset '", name, "': traffic counts must be in 0..50");
+    for (const int* count :
+         {&traffic.same_speed_cars, &traffic.overtaking_cars, &traffic.oncoming_cars,
+          &traffic.starting_cars, &traffic.trucks, &traffic.buses, &traffic.other_vehicles,
+          &traffic.persons, &traffic.bicyclists}) {
+        if (*count < 0 || *count > 50)
+            Fail("synth preset '", name, "': traffic counts must be in 0..50");
     }
 }
 
@@ -68,11 +75,15 @@ void ReadSection(const YAML::Node& node, const std::string& where,
     if (!node.IsMap()) Fail(where, ": expected a mapping");
     for (const auto& entry : node) {
         const std::string key = entry.first.as<std::string>();
-        const auto it = std::find_if(fields.begin(), fields.end(), [&](const auto& f) { return key == f.first; });
+        const auto it = std::find_if(fields.begin(), fields.end(),
+                                     [&](const auto& f) { return key == f.first; });
         if (it == fields.end()) Fail(where, ": unknown key '", key, "'");
         try {
-            std::visit([&](auto* target) { *target = entry.second.as<std::remove_pointer_t<decltype(target)>>(); },
-                       it->second);
+            std::visit(
+                [&](auto* target) {
+                    *target = entry.second.as<std::remove_pointer_t<decltype(target)>>();
+                },
+                it->second);
         } catch (const YAML::Exception&) {
             Fail(where, ".", key, ": ill-typed value '", YAML::Dump(entry.second), "'");
         }
@@ -82,8 +93,9 @@ void ReadSection(const YAML::Node& node, const std::string& where,
 }  // namespace
 
 SynthConfig LoadSynthPreset(const std::string& name_or_path) {
-    const bool is_path = name_or_path.find('/') != std::string::npos ||
-                         (name_or_path.size() > 5 && name_or_path.substr(name_or_path.size() - 5) == ".yaml");
+    const bool is_path =
+        name_or_path.find('/') != std::string::npos ||
+        (name_or_path.size() > 5 && name_or_path.substr(name_or_path.size() - 5) == ".yaml");
     const std::filesystem::path path = is_path ? std::filesystem::path(name_or_path)
                                                : DataDir() / "synth" / (name_or_path + ".yaml");
     const std::string file = path.string();
@@ -101,8 +113,9 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
     if (!root.IsMap()) Fail(file, ": expected a mapping at the top level");
     SynthConfig c;
     c.name = path.stem().string();
-    static const char* kSections[] = {"name", "scans", "lidar", "street", "ego", "traffic", "scenery",
-                                      "reflectivity", "default_reflectivity"};
+    static const char* kSections[] = {"name",    "scans",        "lidar",
+                                      "street",  "ego",          "traffic",
+                                      "scenery", "reflectivity", "default_reflectivity"};
     for (const auto& entry : root) {
         const std::string key = entry.first.as<std::string>();
         if (std::find(std::begin(kSections), std::end(kSections), key) == std::end(kSections)) {
@@ -112,35 +125,59 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
     try {
         if (root["name"]) c.name = root["name"].as<std::string>();
         if (root["scans"]) c.scans = root["scans"].as<int>();
-        if (root["default_reflectivity"]) c.default_reflectivity = root["default_reflectivity"].as<double>();
+        if (root["default_reflectivity"])
+            c.default_reflectivity = root["default_reflectivity"].as<double>();
     } catch (const YAML::Exception&) {
         Fail(file, ": name, scans or default_reflectivity is ill-typed");
     }
     LidarConfig& l = c.lidar;
     ReadSection(root["lidar"], file + ": lidar",
-                {{"beams", &l.beams}, {"azimuth_steps", &l.azimuth_steps}, {"elevation_max_deg", &l.elevation_max_deg},
-                 {"elevation_min_deg", &l.elevation_min_deg}, {"height", &l.height}, {"max_range", &l.max_range},
-                 {"min_range", &l.min_range}, {"range_noise", &l.range_noise}, {"dropout", &l.dropout},
-                 {"far_dropout", &l.far_dropout}, {"outlier_rate", &l.outlier_rate}, {"rate_hz", &l.rate_hz}});
+                {{"beams", &l.beams},
+                 {"azimuth_steps", &l.azimuth_steps},
+                 {"elevation_max_deg", &l.elevation_max_deg},
+                 {"elevation_min_deg", &l.elevation_min_deg},
+                 {"height", &l.height},
+                 {"max_range", &l.max_range},
+                 {"min_range", &l.min_range},
+                 {"range_noise", &l.range_noise},
+                 {"dropout", &l.dropout},
+                 {"far_dropout", &l.far_dropout},
+                 {"outlier_rate", &l.outlier_rate},
+                 {"rate_hz", &l.rate_hz}});
     StreetConfig& s = c.street;
     ReadSection(root["street"], file + ": street",
-                {{"straight_before", &s.straight_before}, {"turn_radius", &s.turn_radius},
-                 {"turn_angle_deg", &s.turn_angle_deg}, {"margin", &s.margin}});
+                {{"straight_before", &s.straight_before},
+                 {"turn_radius", &s.turn_radius},
+                 {"turn_angle_deg", &s.turn_angle_deg},
+                 {"margin", &s.margin}});
     EgoConfig& e = c.ego;
     ReadSection(root["ego"], file + ": ego",
-                {{"start_s", &e.start_s}, {"speed", &e.speed}, {"speed_wobble", &e.speed_wobble},
-                 {"wobble_period", &e.wobble_period}, {"pitch_deg", &e.pitch_deg}, {"roll_deg", &e.roll_deg}});
+                {{"start_s", &e.start_s},
+                 {"speed", &e.speed},
+                 {"speed_wobble", &e.speed_wobble},
+                 {"wobble_period", &e.wobble_period},
+                 {"pitch_deg", &e.pitch_deg},
+                 {"roll_deg", &e.roll_deg}});
     TrafficConfig& t = c.traffic;
     ReadSection(root["traffic"], file + ": traffic",
-                {{"same_speed_cars", &t.same_speed_cars}, {"overtaking_cars", &t.overtaking_cars},
-                 {"oncoming_cars", &t.oncoming_cars}, {"starting_cars", &t.starting_cars}, {"trucks", &t.trucks},
-                 {"buses", &t.buses}, {"other_vehicles", &t.other_vehicles}, {"persons", &t.persons},
+                {{"same_speed_cars", &t.same_speed_cars},
+                 {"overtaking_cars", &t.overtaking_cars},
+                 {"oncoming_cars", &t.oncoming_cars},
+                 {"starting_cars", &t.starting_cars},
+                 {"trucks", &t.trucks},
+                 {"buses", &t.buses},
+                 {"other_vehicles", &t.other_vehicles},
+                 {"persons", &t.persons},
                  {"bicyclists", &t.bicyclists}});
     SceneryConfig& g = c.scenery;
     ReadSection(root["scenery"], file + ": scenery",
-                {{"parked_car_spacing", &g.parked_car_spacing}, {"parked_car_prob", &g.parked_car_prob},
-                 {"tree_spacing", &g.tree_spacing}, {"pole_spacing", &g.pole_spacing}, {"sign_prob", &g.sign_prob},
-                 {"building_gap_prob", &g.building_gap_prob}, {"other_object_spacing", &g.other_object_spacing}});
+                {{"parked_car_spacing", &g.parked_car_spacing},
+                 {"parked_car_prob", &g.parked_car_prob},
+                 {"tree_spacing", &g.tree_spacing},
+                 {"pole_spacing", &g.pole_spacing},
+                 {"sign_prob", &g.sign_prob},
+                 {"building_gap_prob", &g.building_gap_prob},
+                 {"other_object_spacing", &g.other_object_spacing}});
     if (const YAML::Node refl = root["reflectivity"]) {
         if (!refl.IsMap()) Fail(file, ": reflectivity: expected a mapping of class name to value");
         const ClassTable& classes = io::DefaultClassTable();
@@ -148,11 +185,13 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
             const std::string cls = entry.first.as<std::string>();
             const auto it = std::find_if(classes.RawClasses().begin(), classes.RawClasses().end(),
                                          [&](const RawClass& r) { return r.name == cls; });
-            if (it == classes.RawClasses().end()) Fail(file, ": reflectivity: unknown class '", cls, "'");
+            if (it == classes.RawClasses().end())
+                Fail(file, ": reflectivity: unknown class '", cls, "'");
             try {
                 c.reflectivity[it->raw] = entry.second.as<double>();
             } catch (const YAML::Exception&) {
-                Fail(file, ": reflectivity.", cls, ": ill-typed value '", YAML::Dump(entry.second), "'");
+                Fail(file, ": reflectivity.", cls, ": ill-typed value '", YAML::Dump(entry.second),
+                     "'");
             }
         }
     }

@@ -39,8 +39,9 @@ Primitive Ellipsoid(const Eigen::Vector3d& c, const Eigen::Vector3d& r) {
 std::vector<Primitive> PartsOf(const std::string& kind, Rng& rng) {
     const double k = rng.Uniform(0.95, 1.05);
     if (kind == "car") {
-        return {Box(0, 0, 0.25 + 0.425 * k, 2.15 * k, 0.9 * k, 0.425 * k),          // body
-                Box(-0.3 * k, 0, 0.25 + 0.85 * k + 0.28 * k, 1.15 * k, 0.8 * k, 0.28 * k)};  // cabin
+        return {
+            Box(0, 0, 0.25 + 0.425 * k, 2.15 * k, 0.9 * k, 0.425 * k),                   // body
+            Box(-0.3 * k, 0, 0.25 + 0.85 * k + 0.28 * k, 1.15 * k, 0.8 * k, 0.28 * k)};  // cabin
     }
     if (kind == "truck") {
         return {Box(3.1 * k, 0, 0.35 + 1.3 * k, 1.1 * k, 1.2 * k, 1.3 * k),     // cab
@@ -85,7 +86,8 @@ World::World(const SynthConfig& config, std::uint64_t seed, const Street& street
         Eigen::Vector3d hi = -lo;
         for (const Primitive& p : o.parts) {
             const double r = p.FootprintRadius();
-            const Eigen::Vector3d h = p.shape == Shape::kBox ? p.half : Eigen::Vector3d(r, r, p.half.z());
+            const Eigen::Vector3d h =
+                p.shape == Shape::kBox ? p.half : Eigen::Vector3d(r, r, p.half.z());
             lo = lo.cwiseMin(p.center - h);
             hi = hi.cwiseMax(p.center + h);
         }
@@ -94,8 +96,8 @@ World::World(const SynthConfig& config, std::uint64_t seed, const Street& street
     }
 }
 
-void World::PlaceBox(std::uint16_t semantic, double s, double d, Eigen::Vector3d half, double z_bottom,
-                     double yaw_offset) {
+void World::PlaceBox(std::uint16_t semantic, double s, double d, Eigen::Vector3d half,
+                     double z_bottom, double yaw_offset) {
     const Eigen::Vector2d xy = street_.ToWorld(s, d);
     Primitive p = Box(xy.x(), xy.y(), z_bottom + half.z(), half.x(), half.y(), half.z());
     p.yaw = street_.Heading(s) + yaw_offset;
@@ -118,7 +120,8 @@ void World::AddScenery(Rng& rng) {
                     PlaceBox(51, s + gap / 2, side * 13.6, {gap / 2, 0.05, 0.7}, 0.0);
                 } else {
                     for (double b = s + 1.0; b < s + gap - 1.0; b += 2.2) {
-                        const Eigen::Vector2d xy = street_.ToWorld(b, side * rng.Uniform(14.5, 16.0));
+                        const Eigen::Vector2d xy =
+                            street_.ToWorld(b, side * rng.Uniform(14.5, 16.0));
                         const double r = rng.Uniform(0.9, 1.5);
                         Primitive bush = Ellipsoid({xy.x(), xy.y(), 0.6 * r}, {r, r, 0.9 * r});
                         bush.semantic = 70;
@@ -130,12 +133,13 @@ void World::AddScenery(Rng& rng) {
             }
             const double depth = rng.Uniform(7.0, 11.0);
             const double height = rng.Uniform(5.0, 16.0);
-            // In the turn, a building of centreline length `len` spans (R - d) / R times that at its
-            // own offset: longer on the outer side, shorter on the inner one.
+            // In the turn, a building of centreline length `len` spans (R - d) / R times that at
+            // its own offset: longer on the outer side, shorter on the inner one.
             const double stretch = street_.InTurn(s + len / 2)
                                        ? 1.0 - side * (14.0 + depth / 2) / street_.TurnRadius()
                                        : 1.0;
-            PlaceBox(50, s + len / 2, side * (14.0 + depth / 2), {stretch * len / 2, depth / 2, height / 2}, 0.0);
+            PlaceBox(50, s + len / 2, side * (14.0 + depth / 2),
+                     {stretch * len / 2, depth / 2, height / 2}, 0.0);
             s += len + rng.Uniform(0.0, 0.6);
         }
         std::vector<Footprint> taken;
@@ -195,7 +199,8 @@ void World::AddParked(Rng& rng) {
     bool truck_parked = false;
     bool van_parked = false;
     for (const int side : {-1, 1}) {
-        for (double s = street_.SMin() + 4.0; s < street_.SMax() - 4.0; s += sc.parked_car_spacing) {
+        for (double s = street_.SMin() + 4.0; s < street_.SMax() - 4.0;
+             s += sc.parked_car_spacing) {
             if (!street_.HasParking(s, side) || !rng.Bernoulli(sc.parked_car_prob)) continue;
             const double u = rng.Uniform();
             Object* o = nullptr;
@@ -240,7 +245,8 @@ void World::AddTraffic(Rng& rng, double duration) {
     // Ego lane (d = -1.75): cars at the ego's speed, alternately ahead and behind. In fused scans
     // they leave the longest trails.
     for (int k = 0; k < tc.same_speed_cars; ++k) {
-        const double gap = (k % 2 == 0 ? 1.0 : -1.0) * (14.0 + 16.0 * (k / 2)) + rng.Uniform(-1.0, 1.0);
+        const double gap =
+            (k % 2 == 0 ? 1.0 : -1.0) * (14.0 + 16.0 * (k / 2)) + rng.Uniform(-1.0, 1.0);
         add("car", 10, 252, Motion::kFollowEgo, gap, -1.75, v);
     }
     // Left lane of the ego's direction (d = -5.0): faster cars that come from behind and pass.
@@ -302,7 +308,8 @@ ObjectState World::StateAt(const Object& o, double t) const {
     ObjectState st;
     double s = o.s0;
     switch (o.motion) {
-        case Motion::kStatic: break;
+        case Motion::kStatic:
+            break;
         case Motion::kFollowEgo:
             s = EgoArclength(config_.ego, t) + o.s0;
             st.moving = true;
@@ -316,7 +323,8 @@ ObjectState World::StateAt(const Object& o, double t) const {
     st.semantic = st.moving ? o.moving_semantic : o.static_semantic;
     const Eigen::Vector2d xy = street_.ToWorld(s, o.d);
     const double yaw = street_.Heading(s) + (o.facing_back ? kPi : 0.0);
-    st.pose = Eigen::Translation3d(xy.x(), xy.y(), 0.0) * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
+    st.pose = Eigen::Translation3d(xy.x(), xy.y(), 0.0) *
+              Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
     return st;
 }
 

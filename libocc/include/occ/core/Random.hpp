@@ -30,7 +30,7 @@ constexpr double UnitDouble(std::uint64_t x) {
 /// A small sequential generator (SplitMix64) with its own distributions, so the same seed gives
 /// the same numbers with every compiler and standard library (std:: distributions do not).
 class Rng {
-public:
+  public:
     explicit Rng(std::uint64_t seed) : state_(seed) {}
     std::uint64_t Next() {
         state_ += 0x9E3779B97F4A7C15ull;
@@ -54,7 +54,7 @@ public:
         return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
     }
 
-private:
+  private:
     std::uint64_t state_;
 };
 

@@ -24,16 +24,16 @@ struct Primitive {
     Shape shape = Shape::kBox;
     Eigen::Vector3d center = Eigen::Vector3d::Zero();  ///< metres
     Eigen::Vector3d half = Eigen::Vector3d::Ones();    ///< half extents / radii, metres
-    double yaw = 0.0;                                   ///< radians about +z (boxes only)
-    std::uint16_t semantic = 0;                         ///< raw SemanticKITTI id of its points
-    std::uint16_t instance = 0;                         ///< instance id (0 for stuff)
+    double yaw = 0.0;                                  ///< radians about +z (boxes only)
+    std::uint16_t semantic = 0;                        ///< raw SemanticKITTI id of its points
+    std::uint16_t instance = 0;                        ///< instance id (0 for stuff)
 
     /// Radius of the vertical cylinder around `center` that holds the primitive (for culling).
     double FootprintRadius() const;
 };
 
-/// Smallest t in (t_min, t_max) where the ray enters `p`, if any. A ray starting inside a solid hits
-/// it at its exit point's opposite, i.e. not at all: solids are seen from outside only.
+/// Smallest t in (t_min, t_max) where the ray enters `p`, if any. A ray starting inside a solid
+/// hits it at its exit point's opposite, i.e. not at all: solids are seen from outside only.
 std::optional<double> Intersect(const Primitive& p, const Ray& ray, double t_min, double t_max);
 
 /// Whether point x (world) lies inside p, grown by `margin` metres (boxes and cylinders exactly;

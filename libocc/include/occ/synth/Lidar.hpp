@@ -28,19 +28,20 @@ enum class CastMode : std::uint8_t {
 /// counter-based on (seed, scan, ray), so a scan does not depend on threads or order.
 /// Immutable; Scan() is thread-safe.
 class LidarSimulator {
-public:
+  public:
     LidarSimulator(const SynthConfig& config, const Street& street);
 
     /// The scan seen from `sensor_to_world` (velodyne frame -> world) among `primitives`.
-    SimulatedScan Scan(const std::vector<Primitive>& primitives, const Eigen::Isometry3d& sensor_to_world,
-                       std::uint64_t seed, int scan_index, CastMode mode = CastMode::kBinned) const;
+    SimulatedScan Scan(const std::vector<Primitive>& primitives,
+                       const Eigen::Isometry3d& sensor_to_world, std::uint64_t seed, int scan_index,
+                       CastMode mode = CastMode::kBinned) const;
 
     /// Unit direction of ray (beam, step) in the sensor frame; beam 0 is the top beam.
     Eigen::Vector3d RayDirection(int beam, int step) const;
     /// The ego vehicle's body in the sensor frame (it blocks rays and returns nothing).
     const std::vector<Primitive>& EgoBody() const { return ego_body_; }
 
-private:
+  private:
     LidarConfig lidar_;
     const Street* street_;
     std::vector<double> reflectivity_;  // per raw id

@@ -31,7 +31,7 @@ struct TruthBox {
 /// A complete synthetic drive: world, ego trajectory, calibration, times and the LiDAR. Everything
 /// is a pure function of (config, seed, scans). Immutable; Scan() and Truth() are thread-safe.
 class Scenario {
-public:
+  public:
     Scenario(const SynthConfig& config, std::uint64_t seed, int num_scans);
 
     int NumScans() const { return num_scans_; }
@@ -58,7 +58,7 @@ public:
     /// Boxes of every object whose centre is within the LiDAR's range at scan i.
     std::vector<TruthBox> Truth(int i) const;
 
-private:
+  private:
     SynthConfig config_;
     std::uint64_t seed_;
     int num_scans_;

@@ -25,8 +25,8 @@ struct SynthSummary {
     std::int64_t min_points = 0;  ///< fewest points of a scan
     std::int64_t max_points = 0;
     std::map<std::uint16_t, std::int64_t> points_per_class;  ///< raw semantic id -> points
-    int objects = 0;                                          ///< things with an instance id
-    int moving_objects = 0;                                   ///< of which move at some scan
+    int objects = 0;                                         ///< things with an instance id
+    int moving_objects = 0;                                  ///< of which move at some scan
     double seconds = 0.0;
 };
 

@@ -17,11 +17,11 @@ struct StreetPoint {
 /// road |d| < 7 with lane markings, parking strips, sidewalks, then terrain or other-ground.
 /// Immutable; thread-safe.
 class Street {
-public:
-    static constexpr double kLane = 3.5;           ///< lane width, metres (two lanes per direction)
-    static constexpr double kRoadHalf = 7.0;       ///< |d| of the road edge
-    static constexpr double kParkingOuter = 9.5;   ///< |d| of the outer edge of the parking strip
-    static constexpr double kSidewalkOuter = 12.5; ///< |d| of the outer edge of the sidewalk
+  public:
+    static constexpr double kLane = 3.5;          ///< lane width, metres (two lanes per direction)
+    static constexpr double kRoadHalf = 7.0;      ///< |d| of the road edge
+    static constexpr double kParkingOuter = 9.5;  ///< |d| of the outer edge of the parking strip
+    static constexpr double kSidewalkOuter = 12.5;  ///< |d| of the outer edge of the sidewalk
 
     Street(const StreetConfig& config, double s_min, double s_max);
 
@@ -43,7 +43,7 @@ public:
     bool InTurn(double s) const { return s > l1_ && s < l1_ + arc_; }
     double TurnRadius() const { return r_; }
 
-private:
+  private:
     double l1_;     // straight before the turn
     double r_;      // turn radius
     double theta_;  // turn angle, radians

@@ -9,18 +9,18 @@ namespace occ::synth {
 
 /// The simulated spinning LiDAR (HDL-64E-like).
 struct LidarConfig {
-    int beams = 64;                   ///< vertical channels, evenly spaced in elevation
-    int azimuth_steps = 2083;         ///< firings per revolution (0.17 deg)
-    double elevation_max_deg = 2.0;   ///< top beam, degrees above horizontal
-    double elevation_min_deg = -24.8; ///< bottom beam
-    double height = 1.73;             ///< sensor above the road, metres
-    double max_range = 80.0;          ///< metres; farther hits give no return
-    double min_range = 0.9;           ///< metres; closer hits give no return
-    double range_noise = 0.02;        ///< standard deviation of the range error, metres
-    double dropout = 0.02;            ///< probability that any return is lost
-    double far_dropout = 0.45;        ///< extra loss probability at max range, growing as (r/max)^2
-    double outlier_rate = 0.0005;     ///< returns replaced by a spurious short range (raw id 1)
-    double rate_hz = 10.0;            ///< scans per second
+    int beams = 64;                    ///< vertical channels, evenly spaced in elevation
+    int azimuth_steps = 2083;          ///< firings per revolution (0.17 deg)
+    double elevation_max_deg = 2.0;    ///< top beam, degrees above horizontal
+    double elevation_min_deg = -24.8;  ///< bottom beam
+    double height = 1.73;              ///< sensor above the road, metres
+    double max_range = 80.0;           ///< metres; farther hits give no return
+    double min_range = 0.9;            ///< metres; closer hits give no return
+    double range_noise = 0.02;         ///< standard deviation of the range error, metres
+    double dropout = 0.02;             ///< probability that any return is lost
+    double far_dropout = 0.45;     ///< extra loss probability at max range, growing as (r/max)^2
+    double outlier_rate = 0.0005;  ///< returns replaced by a spurious short range (raw id 1)
+    double rate_hz = 10.0;         ///< scans per second
 };
 
 /// The street: a straight, a left turn of constant radius, another straight.
@@ -33,12 +33,12 @@ struct StreetConfig {
 
 /// The ego vehicle's drive (it stays in the right lane of the street).
 struct EgoConfig {
-    double start_s = 15.0;         ///< metres along the centreline at scan 0
-    double speed = 8.0;            ///< mean speed, m/s
-    double speed_wobble = 3.0;     ///< amplitude (m) of a slow sinusoidal lead / lag on the mean
-    double wobble_period = 20.0;   ///< seconds
-    double pitch_deg = 0.5;        ///< amplitude of the body pitch oscillation
-    double roll_deg = 0.3;         ///< amplitude of the body roll oscillation
+    double start_s = 15.0;        ///< metres along the centreline at scan 0
+    double speed = 8.0;           ///< mean speed, m/s
+    double speed_wobble = 3.0;    ///< amplitude (m) of a slow sinusoidal lead / lag on the mean
+    double wobble_period = 20.0;  ///< seconds
+    double pitch_deg = 0.5;       ///< amplitude of the body pitch oscillation
+    double roll_deg = 0.3;        ///< amplitude of the body roll oscillation
 };
 
 /// Moving traffic: counts per kind.
@@ -56,12 +56,12 @@ struct TrafficConfig {
 
 /// Static scenery density.
 struct SceneryConfig {
-    double parked_car_spacing = 7.0;   ///< metres between parking slots
-    double parked_car_prob = 0.7;      ///< probability a slot holds a car
-    double tree_spacing = 16.0;        ///< mean metres between trees on each side
-    double pole_spacing = 27.0;        ///< mean metres between poles on each side
-    double sign_prob = 0.45;           ///< probability a pole carries a traffic sign
-    double building_gap_prob = 0.3;    ///< probability of a gap (fence or bushes) between buildings
+    double parked_car_spacing = 7.0;  ///< metres between parking slots
+    double parked_car_prob = 0.7;     ///< probability a slot holds a car
+    double tree_spacing = 16.0;       ///< mean metres between trees on each side
+    double pole_spacing = 27.0;       ///< mean metres between poles on each side
+    double sign_prob = 0.45;          ///< probability a pole carries a traffic sign
+    double building_gap_prob = 0.3;   ///< probability of a gap (fence or bushes) between buildings
     double other_object_spacing = 35.0;  ///< mean metres between other-objects (bins, raw 99)
 };
 
@@ -75,7 +75,8 @@ struct SynthConfig {
     EgoConfig ego;
     TrafficConfig traffic;
     SceneryConfig scenery;
-    /// Base reflectivity (remission 0..1) per raw semantic id; ids not listed use `default_reflectivity`.
+    /// Base reflectivity (remission 0..1) per raw semantic id; ids not listed use
+    /// `default_reflectivity`.
     std::map<std::uint16_t, double> reflectivity;
     double default_reflectivity = 0.25;
 

@@ -14,9 +14,9 @@ namespace occ::synth {
 
 /// How an object moves along the street.
 enum class Motion : std::uint8_t {
-    kStatic,     ///< never moves
-    kConstant,   ///< constant speed along the street from `start_time` on
-    kFollowEgo   ///< keeps a fixed gap to the ego vehicle (moves at the ego's speed)
+    kStatic,    ///< never moves
+    kConstant,  ///< constant speed along the street from `start_time` on
+    kFollowEgo  ///< keeps a fixed gap to the ego vehicle (moves at the ego's speed)
 };
 
 /// A thing with an instance id: a vehicle, person or bicyclist, parked or moving. Its parts are in
@@ -28,11 +28,11 @@ struct Object {
     std::uint16_t moving_semantic = 0;  ///< raw id while moving (252..259); 0 if it never moves
     std::vector<Primitive> parts;       ///< object frame; semantic/instance filled at posing time
     Motion motion = Motion::kStatic;
-    double s0 = 0.0;          ///< arclength at t = 0 (kFollowEgo: gap to the ego)
-    double d = 0.0;           ///< lateral offset, metres (positive left)
-    double speed = 0.0;       ///< m/s along s (negative: against the street direction)
-    double start_time = 0.0;  ///< seconds; kConstant objects stand still before it
-    bool facing_back = false; ///< faces -s (oncoming traffic, some parked cars)
+    double s0 = 0.0;           ///< arclength at t = 0 (kFollowEgo: gap to the ego)
+    double d = 0.0;            ///< lateral offset, metres (positive left)
+    double speed = 0.0;        ///< m/s along s (negative: against the street direction)
+    double start_time = 0.0;   ///< seconds; kConstant objects stand still before it
+    bool facing_back = false;  ///< faces -s (oncoming traffic, some parked cars)
 
     /// Half extents and centre of the object-frame bounding box of the parts.
     Eigen::Vector3d box_center = Eigen::Vector3d::Zero();
@@ -49,7 +49,7 @@ struct ObjectState {
 /// The whole synthetic world: static scenery (world-frame primitives, instance 0 except parked
 /// things) and objects. Deterministic from the seed; immutable; thread-safe.
 class World {
-public:
+  public:
     /// Builds the world along `street` for a drive of `duration` seconds.
     World(const SynthConfig& config, std::uint64_t seed, const Street& street, double duration);
 
@@ -62,11 +62,12 @@ public:
     /// Every primitive at time t, in the world frame: scenery, then the parts of every object.
     std::vector<Primitive> PrimitivesAt(double t) const;
 
-private:
+  private:
     void AddScenery(Rng& rng);
     void AddParked(Rng& rng);
     void AddTraffic(Rng& rng, double duration);
-    Object& NewObject(const std::string& kind, std::uint16_t static_semantic, std::uint16_t moving_semantic);
+    Object& NewObject(const std::string& kind, std::uint16_t static_semantic,
+                      std::uint16_t moving_semantic);
     void PlaceBox(std::uint16_t semantic, double s, double d, Eigen::Vector3d half, double z_bottom,
                   double yaw_offset = 0.0);
 
