@@ -4,7 +4,9 @@ function(occnl_target_options target)
     if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
         target_compile_options(${target} PRIVATE
             -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion
-            -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual)
+            -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
+            # Bit-exact float32 arithmetic (the official voxelizer's rules): never fuse a*b+c.
+            -ffp-contract=off)
         if(OCCNL_WERROR)
             target_compile_options(${target} PRIVATE -Werror)
         endif()

@@ -36,6 +36,12 @@ occ_add_module(synth
     PUBLIC_DEPS occ::core occ::io
     PRIVATE_DEPS yaml-cpp TBB::tbb)
 
+occ_add_module(fusion
+    SOURCES src/fusion/FusionConfig.cpp src/fusion/ScanWindow.cpp src/fusion/ScanStore.cpp src/fusion/Fuser.cpp
+            src/fusion/RayCaster.cpp src/fusion/RayCasterReference.cpp src/fusion/Voxelizer.cpp
+    PUBLIC_DEPS occ::core occ::io
+    PRIVATE_DEPS yaml-cpp TBB::tbb nlohmann_json::nlohmann_json)
+
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl)
 install(EXPORT OccNLTargets NAMESPACE occ:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/OccNL)

@@ -27,3 +27,6 @@ occnl_add_test(synth
     SOURCES synth/GeometryTest.cpp synth/StreetTest.cpp synth/ScenarioTest.cpp synth/SequenceWriterTest.cpp
     DEPS occ::synth)
 add_dependencies(occnl_synth_tests occnl)
+occnl_add_test(fusion
+    SOURCES fusion/RayCasterTest.cpp fusion/FuserTest.cpp fusion/VoxelizerTest.cpp
+    DEPS occ::fusion occ::synth)

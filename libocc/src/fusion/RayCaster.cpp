@@ -1,0 +1,308 @@
+#include "occ/fusion/RayCaster.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <limits>
+
+#include "occ/core/Error.hpp"
+
+namespace occ::fusion {
+
+namespace {
+
+constexpr std::int8_t kUnknown = -2;
+constexpr std::int8_t kFree = -1;
+constexpr std::int8_t kBlocked = 1;
+
+// Official cmpToAxis: index (T0<T1)<<2 | (T0<T2)<<1 | (T1<T2); ties prefer z over y over x.
+constexpr int kCmpToAxis[8] = {2, 1, 2, 1, 2, 2, 0, 0};
+
+// Voxel centres exactly as VoxelGrid::voxel2position: offset + i * res in float, plus 0.5 * res in
+// double, rounded back to float.
+std::vector<float> Centres(float offset, float res, int n) {
+    std::vector<float> c(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+        c[static_cast<std::size_t>(i)] =
+            static_cast<float>(offset + static_cast<float>(i) * res + 0.5 * res);
+    }
+    return c;
+}
+
+// The official DDA of one ray (VoxelGrid::occludedBy), fast form: indices in file order, the
+// traversed cells written to the pass cache with the ray's result.
+class OfficialPass {
+  public:
+    OfficialPass(const std::vector<std::uint8_t>& occupied, const GridSpec& grid,
+                 std::vector<std::int8_t>& cache)
+        : occ_(occupied.data()),
+          cache_(cache.data()),
+          nx_(grid.dims[0]),
+          ny_(grid.dims[1]),
+          nz_(grid.dims[2]),
+          res_(grid.voxel_size),
+          offset_(grid.origin),
+          cx_(Centres(grid.origin.x(), grid.voxel_size, grid.dims[0])),
+          cy_(Centres(grid.origin.y(), grid.voxel_size, grid.dims[1])),
+          cz_(Centres(grid.origin.z(), grid.voxel_size, grid.dims[2])),
+          traversed_(static_cast<std::size_t>(nx_ + ny_ + nz_ + 8)) {
+        stride_[0] = static_cast<std::int64_t>(ny_) * nz_;
+        stride_[1] = nz_;
+        stride_[2] = 1;
+    }
+
+    void SetEndpoint(const Eigen::Vector3f& e) {
+        end_ = e;
+        // Official position2voxel: (p - offset) / res converted to int, i.e. truncated toward zero.
+        end_cell_[0] = static_cast<int>((e[0] - offset_[0]) / res_);
+        end_cell_[1] = static_cast<int>((e[1] - offset_[1]) / res_);
+        end_cell_[2] = static_cast<int>((e[2] - offset_[2]) / res_);
+    }
+
+    std::int8_t Cast(std::uint32_t index) {
+        int pos[3];
+        pos[0] = static_cast<int>(index / static_cast<std::uint32_t>(stride_[0]));
+        const auto rest = index % static_cast<std::uint32_t>(stride_[0]);
+        pos[1] = static_cast<int>(rest / static_cast<std::uint32_t>(nz_));
+        pos[2] = static_cast<int>(rest % static_cast<std::uint32_t>(nz_));
+        const float start[3] = {cx_[static_cast<std::size_t>(pos[0])],
+                                cy_[static_cast<std::size_t>(pos[1])],
+                                cz_[static_cast<std::size_t>(pos[2])]};
+        const double half = 0.5 * res_;
+        float next[3];
+        float delta[3];
+        int step[3];
+        int out[3];
+        const int size[3] = {nx_, ny_, nz_};
+        for (int a = 0; a < 3; ++a) {
+            const float dir = end_[a] - start[a];
+            if (dir < 0) {
+                next[a] = static_cast<float>(-half / dir);
+                delta[a] = -res_ / dir;
+                step[a] = -1;
+                out[a] = 0;
+            } else {
+                next[a] = static_cast<float>(half / dir);
+                delta[a] = res_ / dir;
+                step[a] = 1;
+                out[a] = size[a];
+            }
+        }
+        std::int64_t idx = index;
+        std::size_t count = 0;
+        std::int8_t result = kFree;
+        for (;;) {
+            if (occ_[idx] != 0) {
+                result = kBlocked;
+                break;
+            }
+            traversed_[count++] = static_cast<std::uint32_t>(idx);
+            const int bits =
+                ((next[0] < next[1]) << 2) + ((next[0] < next[2]) << 1) + (next[1] < next[2]);
+            const int a = kCmpToAxis[bits];
+            pos[a] += step[a];
+            next[a] += delta[a];
+            idx += step[a] * stride_[a];
+            if (pos[a] == out[a]) break;  // left the grid
+            if (pos[0] == end_cell_[0] && pos[1] == end_cell_[1] && pos[2] == end_cell_[2]) break;
+            if (pos[a] < 0) break;  // a -1 step from index 0 (the loop head's bounds test)
+        }
+        steps_ += static_cast<std::int64_t>(count);
+        ++casts_;
+        for (std::size_t n = 0; n < count; ++n) cache_[traversed_[n]] = result;
+        return result;
+    }
+
+    std::int64_t casts_ = 0;
+    std::int64_t steps_ = 0;
+
+  private:
+    const std::uint8_t* occ_;
+    std::int8_t* cache_;
+    int nx_, ny_, nz_;
+    float res_;
+    Eigen::Vector3f offset_;
+    std::vector<float> cx_, cy_, cz_;
+    std::vector<std::uint32_t> traversed_;
+    std::int64_t stride_[3];
+    Eigen::Vector3f end_ = Eigen::Vector3f::Zero();
+    int end_cell_[3] = {0, 0, 0};
+};
+
+Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& grid,
+                    const std::vector<Eigen::Vector3f>& origins) {
+    const auto n = static_cast<std::size_t>(grid.NumVoxels());
+    if (grid.NumVoxels() >= (std::int64_t{1} << 32))
+        Fail("ray casting: grid too large for 32-bit indices");
+    const std::vector<std::uint32_t> order = OfficialVisitOrder(grid);
+    std::vector<std::int8_t> cache(n, kUnknown);
+    std::vector<std::int8_t> state(n, kUnknown);
+    OfficialPass pass(occupied, grid, cache);
+    // Pass 0: toward the current origin (updateOcclusions).
+    pass.SetEndpoint(Eigen::Vector3f::Zero());
+    for (const std::uint32_t idx : order) {
+        if (cache[idx] == kUnknown) cache[idx] = pass.Cast(idx);
+        state[idx] = cache[idx];
+    }
+    Masks masks;
+    masks.occluded.resize(n);
+    for (std::size_t v = 0; v < n; ++v) masks.occluded[v] = state[v] == kBlocked ? 1 : 0;
+    // Passes 1..: voxels already seen (-1) are skipped; the others take min(state, result), i.e.
+    // become free when this origin sees them (updateInvalid). The visits of still-blocked voxels
+    // are kept in visiting order (repeats included), so the skipped ones cost nothing: a voxel free
+    // after a pass would be skipped in every later one.
+    std::vector<std::uint32_t> active;
+    active.reserve(order.size() / 2);
+    for (const std::uint32_t idx : order) {
+        if (state[idx] != kFree) active.push_back(idx);
+    }
+    for (const Eigen::Vector3f& origin : origins) {
+        std::fill(cache.begin(), cache.end(), kUnknown);
+        pass.SetEndpoint(origin);
+        for (const std::uint32_t idx : active) {
+            if (state[idx] == kFree) continue;  // freed earlier in this pass (a repeat visit)
+            if (cache[idx] == kUnknown) cache[idx] = pass.Cast(idx);
+            if (cache[idx] == kFree) state[idx] = kFree;
+        }
+        active.erase(std::remove_if(active.begin(), active.end(),
+                                    [&](std::uint32_t idx) { return state[idx] == kFree; }),
+                     active.end());
+    }
+    masks.invalid.resize(n);
+    for (std::size_t v = 0; v < n; ++v)
+        masks.invalid[v] = (state[v] == kBlocked && occupied[v] == 0) ? 1 : 0;
+    masks.casts = pass.casts_;
+    masks.steps = pass.steps_;
+    return masks;
+}
+
+// Geometric visibility of voxel (i, j, k) from `end`: a full 3D DDA from the voxel centre, every
+// cell tested (the start cell too), stopping at the endpoint's own cell (floor) or when the ray
+// leaves the grid. No cache: each voxel's answer is its own ray's.
+bool GeometricBlocked(const std::uint8_t* occ, const GridSpec& grid, int i, int j, int k,
+                      const Eigen::Vector3d& end, const int end_cell[3], std::int64_t& steps) {
+    const int size[3] = {grid.dims[0], grid.dims[1], grid.dims[2]};
+    const std::int64_t stride[3] = {static_cast<std::int64_t>(size[1]) * size[2], size[2], 1};
+    int pos[3] = {i, j, k};
+    const double res = grid.voxel_size;
+    double t_next[3];
+    double t_delta[3];
+    int step[3];
+    for (int a = 0; a < 3; ++a) {
+        const double start = grid.origin[a] + (pos[a] + 0.5) * res;
+        const double dir = end[a] - start;
+        if (dir == 0.0) {
+            t_next[a] = std::numeric_limits<double>::infinity();
+            t_delta[a] = std::numeric_limits<double>::infinity();
+            step[a] = 0;
+        } else {
+            t_next[a] = 0.5 * res / std::abs(dir);
+            t_delta[a] = res / std::abs(dir);
+            step[a] = dir < 0 ? -1 : 1;
+        }
+    }
+    std::int64_t idx = grid.Linear(i, j, k);
+    if (occ[idx] != 0) return true;  // an occupied voxel is its own occluder
+    for (;;) {
+        if (pos[0] == end_cell[0] && pos[1] == end_cell[1] && pos[2] == end_cell[2]) return false;
+        if (occ[idx] != 0) return true;
+        int a = 0;
+        if (t_next[1] < t_next[a]) a = 1;
+        if (t_next[2] < t_next[a]) a = 2;
+        if (t_next[a] > 1.0) return false;  // reached the endpoint's position inside this cell
+        pos[a] += step[a];
+        t_next[a] += t_delta[a];
+        idx += step[a] * stride[a];
+        ++steps;
+        if (pos[a] < 0 || pos[a] >= size[a]) return false;
+    }
+}
+
+Masks GeometricMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& grid,
+                     const std::vector<Eigen::Vector3f>& origins) {
+    const auto n = static_cast<std::size_t>(grid.NumVoxels());
+    std::vector<std::uint8_t> blocked(n, 0);
+    std::vector<std::int64_t> active(n);
+    for (std::size_t v = 0; v < n; ++v) active[v] = static_cast<std::int64_t>(v);
+    std::atomic<std::int64_t> steps{0};
+    Masks masks;
+    std::vector<Eigen::Vector3f> all = {Eigen::Vector3f::Zero()};
+    all.insert(all.end(), origins.begin(), origins.end());
+    for (std::size_t o = 0; o < all.size(); ++o) {
+        const Eigen::Vector3d end = all[o].cast<double>();
+        int end_cell[3];
+        for (int a = 0; a < 3; ++a) {
+            end_cell[a] = static_cast<int>(std::floor((end[a] - grid.origin[a]) / grid.voxel_size));
+        }
+        std::vector<std::uint8_t> hit(active.size(), 0);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, active.size(), 4096),
+                          [&](const tbb::blocked_range<std::size_t>& r) {
+                              std::int64_t local = 0;
+                              for (std::size_t m = r.begin(); m < r.end(); ++m) {
+                                  const VoxelIndex v = grid.Unravel(active[m]);
+                                  hit[m] = GeometricBlocked(occupied.data(), grid, v[0], v[1], v[2],
+                                                            end, end_cell, local)
+                                               ? 1
+                                               : 0;
+                              }
+                              steps += local;
+                          });
+        masks.casts += static_cast<std::int64_t>(active.size());
+        if (o == 0) {
+            masks.occluded.assign(n, 0);
+            for (std::size_t m = 0; m < active.size(); ++m)
+                masks.occluded[static_cast<std::size_t>(active[m])] = hit[m];
+        }
+        std::size_t kept = 0;
+        for (std::size_t m = 0; m < active.size(); ++m) {
+            if (hit[m] != 0) active[kept++] = active[m];
+        }
+        active.resize(kept);
+    }
+    masks.invalid.assign(n, 0);
+    for (const std::int64_t v : active) {
+        if (occupied[static_cast<std::size_t>(v)] == 0)
+            masks.invalid[static_cast<std::size_t>(v)] = 1;
+    }
+    masks.steps = steps.load();
+    return masks;
+}
+
+}  // namespace
+
+std::vector<std::uint32_t> OfficialVisitOrder(const GridSpec& grid) {
+    const int nx = grid.dims[0];
+    const int ny = grid.dims[1];
+    const int nz = grid.dims[2];
+    std::vector<std::uint32_t> order;
+    // Shells overlap (the j planes of earlier shells reach into later i planes), so some voxels
+    // are visited twice. The repeats matter: a later ray may have overwritten a voxel's cached
+    // result, and the repeat visit copies the new value (official updateOcclusions/updateInvalid).
+    const auto add_column = [&](int i, int j) {
+        for (int k = 0; k < nz; ++k)
+            order.push_back(static_cast<std::uint32_t>(grid.Linear(i, j, k)));
+    };
+    const int shells = std::min(nx, static_cast<int>(std::ceil(0.5 * ny)));
+    for (int o = 0; o < shells; ++o) {
+        const int i_plane = nx - o - 1;
+        for (int j = 0; j < ny; ++j) add_column(i_plane, j);
+        for (int i = 0; i < nx - o - 1; ++i) add_column(i, o);
+        for (int i = 0; i < nx - o - 1; ++i) add_column(i, ny - o - 1);
+    }
+    return order;
+}
+
+Masks ComputeMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& grid,
+                   const std::vector<Eigen::Vector3f>& origins, MaskMode mode) {
+    if (occupied.size() != static_cast<std::size_t>(grid.NumVoxels())) {
+        Fail("ray casting: ", occupied.size(), " occupancy values for a grid of ",
+             grid.NumVoxels());
+    }
+    return mode == MaskMode::kOfficial ? OfficialMasks(occupied, grid, origins)
+                                       : GeometricMasks(occupied, grid, origins);
+}
+
+}  // namespace occ::fusion
