@@ -8,3 +8,4 @@ function(occnl_add_benchmark name)
 endfunction()
 
 occnl_add_benchmark(bench_synth SOURCES perf/BenchSynth.cpp DEPS occ::synth)
+occnl_add_benchmark(bench_voxelize SOURCES perf/BenchVoxelize.cpp DEPS occ::fusion occ::synth TBB::tbb)

@@ -6,6 +6,9 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <limits>
 
 #include "occ/core/Error.hpp"
@@ -13,10 +16,6 @@
 namespace occ::fusion {
 
 namespace {
-
-constexpr std::int8_t kUnknown = -2;
-constexpr std::int8_t kFree = -1;
-constexpr std::int8_t kBlocked = 1;
 
 // Official cmpToAxis: index (T0<T1)<<2 | (T0<T2)<<1 | (T1<T2); ties prefer z over y over x.
 constexpr int kCmpToAxis[8] = {2, 1, 2, 1, 2, 2, 0, 0};
@@ -32,14 +31,33 @@ std::vector<float> Centres(float offset, float res, int n) {
     return c;
 }
 
+// One bit per voxel (file order). The fast path keeps occupancy and the per-pass cache as bits:
+// 256 KiB each for 256 x 256 x 32, so a ray's random accesses stay in the core's L2 cache.
+class BitGrid {
+  public:
+    explicit BitGrid(std::size_t n) : words_((n + 63) / 64, 0) {}
+    bool Get(std::uint32_t i) const { return ((words_[i >> 6] >> (i & 63)) & 1u) != 0; }
+    void Set(std::uint32_t i) { words_[i >> 6] |= std::uint64_t{1} << (i & 63); }
+    void Put(std::uint32_t i, bool v) {
+        const std::uint64_t bit = std::uint64_t{1} << (i & 63);
+        words_[i >> 6] = v ? (words_[i >> 6] | bit) : (words_[i >> 6] & ~bit);
+    }
+    void Reset() { std::fill(words_.begin(), words_.end(), 0); }
+    const std::uint64_t* Data() const { return words_.data(); }
+
+  private:
+    std::vector<std::uint64_t> words_;
+};
+
 // The official DDA of one ray (VoxelGrid::occludedBy), fast form: indices in file order, the
-// traversed cells written to the pass cache with the ray's result.
+// traversed cells written to the pass cache with the ray's result. Only "seen" (-1) versus "hit
+// something" (an index >= 0) matters downstream (occluded: > -1; invalid: min over passes > -1 and
+// not the voxel itself, which only an occupied voxel can be), so results are kept as one bit.
 class OfficialPass {
   public:
-    OfficialPass(const std::vector<std::uint8_t>& occupied, const GridSpec& grid,
-                 std::vector<std::int8_t>& cache)
-        : occ_(occupied.data()),
-          cache_(cache.data()),
+    OfficialPass(const std::vector<std::uint8_t>& occupied, const GridSpec& grid)
+        : occ_(occupied.size()),
+          cache_(occupied.size(), kUnknown),
           nx_(grid.dims[0]),
           ny_(grid.dims[1]),
           nz_(grid.dims[2]),
@@ -49,12 +67,17 @@ class OfficialPass {
           cy_(Centres(grid.origin.y(), grid.voxel_size, grid.dims[1])),
           cz_(Centres(grid.origin.z(), grid.voxel_size, grid.dims[2])),
           traversed_(static_cast<std::size_t>(nx_ + ny_ + nz_ + 8)) {
+        for (std::size_t v = 0; v < occupied.size(); ++v) {
+            if (occupied[v] != 0) occ_.Set(static_cast<std::uint32_t>(v));
+        }
         stride_[0] = static_cast<std::int64_t>(ny_) * nz_;
         stride_[1] = nz_;
         stride_[2] = 1;
     }
 
-    void SetEndpoint(const Eigen::Vector3f& e) {
+    /// Starts a pass toward `e`: a fresh cache.
+    void Begin(const Eigen::Vector3f& e) {
+        std::fill(cache_.begin(), cache_.end(), kUnknown);
         end_ = e;
         // Official position2voxel: (p - offset) / res converted to int, i.e. truncated toward zero.
         end_cell_[0] = static_cast<int>((e[0] - offset_[0]) / res_);
@@ -62,7 +85,20 @@ class OfficialPass {
         end_cell_[2] = static_cast<int>((e[2] - offset_[2]) / res_);
     }
 
-    std::int8_t Cast(std::uint32_t index) {
+    /// The voxel's result in this pass: from the cache, or by casting its ray (which caches it and
+    /// every cell the ray traversed). True = blocked.
+    bool Visit(std::uint32_t index) {
+        if (cache_[index] != kUnknown) return cache_[index] == kHit;
+        const bool result = Cast(index);
+        cache_[index] = result ? kHit : kSeen;
+        return result;
+    }
+
+    std::int64_t casts_ = 0;
+    std::int64_t steps_ = 0;
+
+  private:
+    bool Cast(std::uint32_t index) {
         int pos[3];
         pos[0] = static_cast<int>(index / static_cast<std::uint32_t>(stride_[0]));
         const auto rest = index % static_cast<std::uint32_t>(stride_[0]);
@@ -71,6 +107,8 @@ class OfficialPass {
         const float start[3] = {cx_[static_cast<std::size_t>(pos[0])],
                                 cy_[static_cast<std::size_t>(pos[1])],
                                 cz_[static_cast<std::size_t>(pos[2])]};
+        // Types as in the official code: dir in float, the first crossing from a double half
+        // resolution, the increments in float.
         const double half = 0.5 * res_;
         float next[3];
         float delta[3];
@@ -91,37 +129,68 @@ class OfficialPass {
                 out[a] = size[a];
             }
         }
+        // The loop state lives in scalars (no arrays indexed by the step axis, whose store-to-load
+        // round trips would dominate); the axis update is branch-free selects.
+        float n0 = next[0], n1 = next[1], n2 = next[2];
+        const float d0 = delta[0], d1 = delta[1], d2 = delta[2];
+        int p0 = pos[0], p1 = pos[1], p2 = pos[2];
+        const int s0 = step[0], s1 = step[1], s2 = step[2];
+        const int o0 = out[0], o1 = out[1], o2 = out[2];
+        const std::int64_t i0 = s0 * stride_[0], i1 = s1 * stride_[1], i2 = s2 * stride_[2];
+        const int e0 = end_cell_[0], e1 = end_cell_[1], e2 = end_cell_[2];
         std::int64_t idx = index;
         std::size_t count = 0;
-        std::int8_t result = kFree;
+        bool result = false;
+        const std::uint64_t* occ = occ_.Data();
+        std::uint32_t* traversed = traversed_.data();
         for (;;) {
-            if (occ_[idx] != 0) {
-                result = kBlocked;
+            const auto u = static_cast<std::uint32_t>(idx);
+            if (((occ[u >> 6] >> (u & 63)) & 1u) != 0) {
+                result = true;
                 break;
             }
-            traversed_[count++] = static_cast<std::uint32_t>(idx);
-            const int bits =
-                ((next[0] < next[1]) << 2) + ((next[0] < next[2]) << 1) + (next[1] < next[2]);
+            traversed[count++] = u;
+            const int bits = ((n0 < n1) << 2) + ((n0 < n2) << 1) + (n1 < n2);
             const int a = kCmpToAxis[bits];
-            pos[a] += step[a];
-            next[a] += delta[a];
-            idx += step[a] * stride_[a];
-            if (pos[a] == out[a]) break;  // left the grid
-            if (pos[0] == end_cell_[0] && pos[1] == end_cell_[1] && pos[2] == end_cell_[2]) break;
-            if (pos[a] < 0) break;  // a -1 step from index 0 (the loop head's bounds test)
+            int moved;
+            int limit;
+            if (a == 0) {
+                p0 += s0;
+                n0 += d0;
+                idx += i0;
+                moved = p0;
+                limit = o0;
+            } else if (a == 1) {
+                p1 += s1;
+                n1 += d1;
+                idx += i1;
+                moved = p1;
+                limit = o1;
+            } else {
+                p2 += s2;
+                n2 += d2;
+                idx += i2;
+                moved = p2;
+                limit = o2;
+            }
+            if (moved == limit) break;  // left the grid (or reached index 0 by a -1 step)
+            if (p0 == e0 && p1 == e1 && p2 == e2) break;  // the endpoint's cell
+            if (moved < 0) break;  // a -1 step from index 0 (the loop head's bounds test)
         }
         steps_ += static_cast<std::int64_t>(count);
         ++casts_;
-        for (std::size_t n = 0; n < count; ++n) cache_[traversed_[n]] = result;
+        // Plain byte stores (a bit cache would need read-modify-writes, serialised when
+        // neighbouring cells share a word).
+        const std::uint8_t code = result ? kHit : kSeen;
+        for (std::size_t n = 0; n < count; ++n) cache_[traversed_[n]] = code;
         return result;
     }
 
-    std::int64_t casts_ = 0;
-    std::int64_t steps_ = 0;
-
-  private:
-    const std::uint8_t* occ_;
-    std::int8_t* cache_;
+    static constexpr std::uint8_t kUnknown = 0;
+    static constexpr std::uint8_t kSeen = 1;  // the ray reached the endpoint or left the grid: -1
+    static constexpr std::uint8_t kHit = 2;   // the ray hit an occupied voxel: an index >= 0
+    BitGrid occ_;
+    std::vector<std::uint8_t> cache_;
     int nx_, ny_, nz_;
     float res_;
     Eigen::Vector3f offset_;
@@ -135,45 +204,40 @@ class OfficialPass {
 Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& grid,
                     const std::vector<Eigen::Vector3f>& origins) {
     const auto n = static_cast<std::size_t>(grid.NumVoxels());
-    if (grid.NumVoxels() >= (std::int64_t{1} << 32))
+    if (grid.NumVoxels() >= (std::int64_t{1} << 32)) {
         Fail("ray casting: grid too large for 32-bit indices");
-    const std::vector<std::uint32_t> order = OfficialVisitOrder(grid);
-    std::vector<std::int8_t> cache(n, kUnknown);
-    std::vector<std::int8_t> state(n, kUnknown);
-    OfficialPass pass(occupied, grid, cache);
-    // Pass 0: toward the current origin (updateOcclusions).
-    pass.SetEndpoint(Eigen::Vector3f::Zero());
-    for (const std::uint32_t idx : order) {
-        if (cache[idx] == kUnknown) cache[idx] = pass.Cast(idx);
-        state[idx] = cache[idx];
     }
+    const std::vector<std::uint32_t> order = OfficialVisitOrder(grid);
+    std::vector<std::uint8_t> blocked(n, 0);  // the state: 1 while no pass has seen the voxel
+    OfficialPass pass(occupied, grid);
+    // Pass 0: toward the current origin (updateOcclusions); a repeat visit copies the cache again.
+    pass.Begin(Eigen::Vector3f::Zero());
+    for (const std::uint32_t idx : order) blocked[idx] = pass.Visit(idx) ? 1 : 0;
     Masks masks;
-    masks.occluded.resize(n);
-    for (std::size_t v = 0; v < n; ++v) masks.occluded[v] = state[v] == kBlocked ? 1 : 0;
-    // Passes 1..: voxels already seen (-1) are skipped; the others take min(state, result), i.e.
-    // become free when this origin sees them (updateInvalid). The visits of still-blocked voxels
-    // are kept in visiting order (repeats included), so the skipped ones cost nothing: a voxel free
-    // after a pass would be skipped in every later one.
+    masks.occluded = blocked;
+    // Passes 1..: voxels already seen are skipped; the others take min(state, result), i.e.
+    // become seen when this origin sees them (updateInvalid). The visits of still-blocked voxels
+    // are kept in visiting order (repeats included), so the skipped ones cost nothing: a voxel
+    // seen after a pass would be skipped in every later one.
     std::vector<std::uint32_t> active;
     active.reserve(order.size() / 2);
     for (const std::uint32_t idx : order) {
-        if (state[idx] != kFree) active.push_back(idx);
+        if (blocked[idx] != 0) active.push_back(idx);
     }
     for (const Eigen::Vector3f& origin : origins) {
-        std::fill(cache.begin(), cache.end(), kUnknown);
-        pass.SetEndpoint(origin);
+        pass.Begin(origin);
         for (const std::uint32_t idx : active) {
-            if (state[idx] == kFree) continue;  // freed earlier in this pass (a repeat visit)
-            if (cache[idx] == kUnknown) cache[idx] = pass.Cast(idx);
-            if (cache[idx] == kFree) state[idx] = kFree;
+            if (blocked[idx] == 0) continue;  // seen earlier in this pass (a repeat visit)
+            if (!pass.Visit(idx)) blocked[idx] = 0;
         }
         active.erase(std::remove_if(active.begin(), active.end(),
-                                    [&](std::uint32_t idx) { return state[idx] == kFree; }),
+                                    [&](std::uint32_t idx) { return blocked[idx] == 0; }),
                      active.end());
     }
     masks.invalid.resize(n);
-    for (std::size_t v = 0; v < n; ++v)
-        masks.invalid[v] = (state[v] == kBlocked && occupied[v] == 0) ? 1 : 0;
+    for (std::size_t v = 0; v < n; ++v) {
+        masks.invalid[v] = (blocked[v] != 0 && occupied[v] == 0) ? 1 : 0;
+    }
     masks.casts = pass.casts_;
     masks.steps = pass.steps_;
     return masks;

@@ -42,4 +42,13 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
 std::vector<std::int64_t> DilateDynamic(std::vector<std::uint16_t>& labels, const GridSpec& grid,
                                         const std::vector<std::uint8_t>& is_dynamic);
 
+namespace reference {
+
+/// The naive reference of Fuse: one std::map histogram per voxel, as the official VoxelGrid. The
+/// baseline of the benchmarks.
+FusedGrid FuseOfficial(const std::vector<const FilteredScan*>& scans, const std::vector<Eigen::Matrix4f>& transforms,
+                       const GridSpec& grid);
+
+}  // namespace reference
+
 }  // namespace occ::fusion

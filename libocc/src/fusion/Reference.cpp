@@ -1,11 +1,13 @@
-// The naive reference of the official ray casting: a plain transcription of the rules in
-// shared/spec/semantickitti.md section 4 (VoxelGrid::updateOcclusions, updateInvalid, occludedBy)
-// with none of the fast path's shortcuts. Used as the oracle in tests and the baseline in
-// benchmarks.
+// The naive references of the official voxelizer (voting and ray casting): plain transcriptions of
+// the rules in shared/spec/semantickitti.md section 4 (VoxelGrid::updateOcclusions, updateInvalid,
+// occludedBy) with none of the fast path's shortcuts. Used as the oracle in tests and the baseline
+// in benchmarks.
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "occ/core/Error.hpp"
+#include "occ/fusion/Fuser.hpp"
 #include "occ/fusion/RayCaster.hpp"
 
 namespace occ::fusion::reference {
@@ -18,20 +20,20 @@ class Grid {
         sx_ = spec.dims[0];
         sy_ = spec.dims[1];
         sz_ = spec.dims[2];
-        occupied_.assign(static_cast<std::size_t>(sx_) * static_cast<std::size_t>(sy_) *
-                             static_cast<std::size_t>(sz_),
-                         false);
+        // The official grid: one Voxel (label histogram + count) per cell; "occupied" is count > 0.
+        voxels_.resize(static_cast<std::size_t>(sx_) * static_cast<std::size_t>(sy_) *
+                       static_cast<std::size_t>(sz_));
         // The official grid indexes x fastest: i + j * sx + k * sx * sy.
         for (int i = 0; i < sx_; ++i) {
             for (int j = 0; j < sy_; ++j) {
                 for (int k = 0; k < sz_; ++k) {
-                    occupied_[Index(i, j, k)] =
-                        occupied[static_cast<std::size_t>(spec.Linear(i, j, k))] != 0;
+                    voxels_[Index(i, j, k)].count =
+                        occupied[static_cast<std::size_t>(spec.Linear(i, j, k))] != 0 ? 1u : 0u;
                 }
             }
         }
-        occluded_by_.assign(occupied_.size(), -2);
-        occlusions_.assign(occupied_.size(), -1);
+        occluded_by_.assign(voxels_.size(), -2);
+        occlusions_.assign(voxels_.size(), -1);
     }
 
     std::size_t Index(int i, int j, int k) const {
@@ -80,16 +82,17 @@ class Grid {
         const int end_j = static_cast<int>((endpoint[1] - spec_.origin[1]) / res);
         const int end_k = static_cast<int>((endpoint[2] - spec_.origin[2]) / res);
         static const int kAxis[8] = {2, 1, 2, 1, 2, 2, 0, 0};
-        std::vector<std::size_t> traversed;
+        std::vector<std::uint32_t> traversed;  // per ray, as the official occludedBy
+        traversed.reserve(static_cast<std::size_t>(std::max(sx_, std::max(sy_, sz_))));
         for (;;) {
             if (pos[0] < 0 || pos[1] < 0 || pos[2] < 0) break;
             if (pos[0] >= sx_ || pos[1] >= sy_ || pos[2] >= sz_) break;
             const std::size_t idx = Index(pos[0], pos[1], pos[2]);
-            if (occupied_[idx]) {
-                for (std::size_t t : traversed) occluded_by_[t] = static_cast<int>(idx);
+            if (voxels_[idx].count > 0) {
+                for (std::uint32_t t : traversed) occluded_by_[t] = static_cast<int>(idx);
                 return static_cast<int>(idx);
             }
-            traversed.push_back(idx);
+            traversed.push_back(static_cast<std::uint32_t>(idx));
             const int bits = ((next_t[0] < next_t[1]) << 2) + ((next_t[0] < next_t[2]) << 1) +
                              (next_t[1] < next_t[2]);
             const int a = kAxis[bits];
@@ -98,7 +101,7 @@ class Grid {
             if (pos[a] == out[a]) break;
             if (pos[0] == end_i && pos[1] == end_j && pos[2] == end_k) break;
         }
-        for (std::size_t t : traversed) occluded_by_[t] = -1;
+        for (std::uint32_t t : traversed) occluded_by_[t] = -1;
         return -1;
     }
 
@@ -151,7 +154,11 @@ class Grid {
   private:
     GridSpec spec_;
     int sx_, sy_, sz_;
-    std::vector<bool> occupied_;
+    struct Voxel {
+        std::map<std::uint32_t, std::uint32_t> labels;
+        std::uint32_t count = 0;
+    };
+    std::vector<Voxel> voxels_;
     std::vector<int> occluded_by_;
     std::vector<int> occlusions_;
     std::vector<int> invalid_;
@@ -180,6 +187,48 @@ Masks ComputeMasksOfficial(const std::vector<std::uint8_t>& occupied, const Grid
         }
     }
     return masks;
+}
+
+}  // namespace occ::fusion::reference
+
+namespace occ::fusion::reference {
+
+FusedGrid FuseOfficial(const std::vector<const FilteredScan*>& scans,
+                       const std::vector<Eigen::Matrix4f>& transforms, const GridSpec& spec) {
+    // One std::map histogram per voxel, as the official VoxelGrid::Voxel; plurality in map order
+    // with a strict comparison.
+    std::vector<std::map<std::uint32_t, std::uint32_t>> voxels(
+        static_cast<std::size_t>(spec.NumVoxels()));
+    FusedGrid out;
+    const Eigen::Vector4f offset(spec.origin.x(), spec.origin.y(), spec.origin.z(), 1.0f);
+    for (std::size_t s = 0; s < scans.size(); ++s) {
+        for (std::size_t n = 0; n < scans[s]->Size(); ++n) {
+            const float* q = &scans[s]->xyz[3 * n];
+            const Eigen::Vector4f p = transforms[s] * Eigen::Vector4f(q[0], q[1], q[2], 1.0f);
+            const Eigen::Vector4f tp = p - offset;
+            const auto i = static_cast<std::int32_t>(std::floor(tp.x() / spec.voxel_size));
+            const auto j = static_cast<std::int32_t>(std::floor(tp.y() / spec.voxel_size));
+            const auto k = static_cast<std::int32_t>(std::floor(tp.z() / spec.voxel_size));
+            if (i >= spec.dims[0] || j >= spec.dims[1] || k >= spec.dims[2] || i < 0 || j < 0 ||
+                k < 0)
+                continue;
+            voxels[static_cast<std::size_t>(spec.Linear(i, j, k))][scans[s]->semantic[n]] += 1;
+            ++out.points;
+        }
+    }
+    out.labels.assign(voxels.size(), 0);
+    out.occupied.assign(voxels.size(), 0);
+    for (std::size_t v = 0; v < voxels.size(); ++v) {
+        std::uint32_t max_count = 0;
+        for (const auto& [label, count] : voxels[v]) {
+            if (count > max_count) {
+                max_count = count;
+                out.labels[v] = static_cast<std::uint16_t>(label);
+            }
+        }
+        out.occupied[v] = voxels[v].empty() ? 0 : 1;
+    }
+    return out;
 }
 
 }  // namespace occ::fusion::reference
