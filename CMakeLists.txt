@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(OccNL VERSION 0.1.0 DESCRIPTION "SemanticKITTI semantic occupancy under label noise" LANGUAGES CXX)
+project(OccNL VERSION 0.1.0 DESCRIPTION "SemanticKITTI semantic occupancy under label noise" LANGUAGES C CXX)
 
 # Never force a build type; default to Release only when none was given.
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)

@@ -17,6 +17,8 @@ occnl_require(zstd libzstd-dev)
 occnl_require(TBB libtbb-dev)
 occnl_require(assimp libassimp-dev)
 occnl_require(OpenCV libopencv-dev COMPONENTS core imgproc imgcodecs)
+# Debian's PCL pulls in VTK, whose VTK::mpi target names MPI::MPI_C: define it first.
+find_package(MPI QUIET COMPONENTS C)
 occnl_require(PCL libpcl-dev COMPONENTS common io)
 if(OCCNL_BUILD_TESTS)
     occnl_require(GTest libgtest-dev)

@@ -42,6 +42,19 @@ occ_add_module(fusion
     PUBLIC_DEPS occ::core occ::io
     PRIVATE_DEPS yaml-cpp TBB::tbb nlohmann_json::nlohmann_json)
 
+occ_add_module(labels
+    SOURCES src/labels/Refiner.cpp src/labels/RefineDirectory.cpp
+    PUBLIC_DEPS occ::core occ::io occ::fusion
+    PRIVATE_DEPS nlohmann_json::nlohmann_json)
+
+# PCD export: the only target that includes PCL headers.
+occ_add_module(viz_pcd
+    SOURCES src/viz/PcdExport.cpp
+    PUBLIC_DEPS occ::fusion
+    PRIVATE_DEPS ${PCL_LIBRARIES})
+target_include_directories(occ_viz_pcd SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(occ_viz_pcd PRIVATE ${PCL_DEFINITIONS})
+
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl)
 install(EXPORT OccNLTargets NAMESPACE occ:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/OccNL)

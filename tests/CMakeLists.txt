@@ -30,3 +30,6 @@ add_dependencies(occnl_synth_tests occnl)
 occnl_add_test(fusion
     SOURCES fusion/RayCasterTest.cpp fusion/FuserTest.cpp fusion/VoxelizerTest.cpp
     DEPS occ::fusion occ::synth)
+occnl_add_test(labels
+    SOURCES labels/RefinerTest.cpp
+    DEPS occ::labels occ::synth)

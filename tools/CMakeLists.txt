@@ -3,7 +3,9 @@ add_executable(occnl
     main.cpp
     Progress.cpp
     CmdInfo.cpp
-    CmdSynth.cpp)
-target_link_libraries(occnl PRIVATE occ::io occ::synth CLI11::CLI11)
+    CmdSynth.cpp
+    CmdVoxelize.cpp
+    CmdRefine.cpp)
+target_link_libraries(occnl PRIVATE occ::io occ::synth occ::fusion occ::labels occ::viz_pcd CLI11::CLI11)
 occnl_target_options(occnl)
 install(TARGETS occnl)

@@ -8,5 +8,7 @@ namespace occ::cli {
 /// bad input (main prints one line and exits 1).
 void RegisterInfo(CLI::App& app);
 void RegisterSynth(CLI::App& app);
+void RegisterVoxelize(CLI::App& app);
+void RegisterRefine(CLI::App& app);
 
 }  // namespace occ::cli

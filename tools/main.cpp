@@ -16,6 +16,8 @@ int main(int argc, char** argv) {
     app.footer("Run `occnl <command> --help` for the options and an example of each command.");
     occ::cli::RegisterInfo(app);
     occ::cli::RegisterSynth(app);
+    occ::cli::RegisterVoxelize(app);
+    occ::cli::RegisterRefine(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

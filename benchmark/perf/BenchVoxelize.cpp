@@ -123,8 +123,8 @@ int main(int argc, char** argv) {
     std::vector<int> picked;
     for (int f = 75; static_cast<int>(picked.size()) < frames && f < scans; f += 5)
         picked.push_back(f);
-    const std::vector<int> ref_picked(
-        picked.begin(), picked.begin() + std::min<std::size_t>(picked.size(), ref_frames));
+    std::vector<int> ref_picked = picked;
+    ref_picked.resize(std::min(picked.size(), static_cast<std::size_t>(std::max(0, ref_frames))));
     for (const char* preset : {"mild", "moderate"}) {
         const occ::fusion::FusionConfig c = occ::fusion::TrailingPreset(preset);
         const Run fast1 = Fast(seq, c, picked, 1);

@@ -38,17 +38,20 @@ std::vector<std::uint16_t> ReadVoxelLabels(const fs::path& path, const GridSpec&
                                            const ClassTable* classes) {
     std::vector<std::uint16_t> labels = ReadArray<std::uint16_t>(path, 1, "uint16 per voxel");
     CheckCount(path, labels.size(), static_cast<std::size_t>(grid.NumVoxels()), grid);
-    if (classes != nullptr) {
-        const auto bad = std::find_if(labels.begin(), labels.end(),
-                                      [&](std::uint16_t v) { return !classes->IsKnown(v); });
-        if (bad != labels.end()) {
-            const auto n = bad - labels.begin();
-            const VoxelIndex v = grid.Unravel(n);
-            Fail(ShortPath(path), ": voxel ", n, " (", v[0], ",", v[1], ",", v[2],
-                 ") has unknown raw id ", *bad);
-        }
-    }
+    if (classes != nullptr) CheckVoxelLabels(labels, *classes, path, grid);
     return labels;
+}
+
+void CheckVoxelLabels(const std::vector<std::uint16_t>& labels, const ClassTable& classes,
+                      const fs::path& path, const GridSpec& grid) {
+    const auto bad = std::find_if(labels.begin(), labels.end(),
+                                  [&](std::uint16_t v) { return !classes.IsKnown(v); });
+    if (bad != labels.end()) {
+        const auto n = bad - labels.begin();
+        const VoxelIndex v = grid.Unravel(n);
+        Fail(ShortPath(path), ": voxel ", n, " (", v[0], ",", v[1], ",", v[2],
+             ") has unknown raw id ", *bad);
+    }
 }
 
 void WriteVoxelLabels(const fs::path& path, const std::vector<std::uint16_t>& labels,

@@ -37,6 +37,9 @@ void WriteVoxelBits(const fs::path& path, const std::vector<std::uint8_t>& bits,
 /// With `classes`, every value must be a known raw id (throws naming the voxel and value).
 std::vector<std::uint16_t> ReadVoxelLabels(const fs::path& path, const GridSpec& grid,
                                            const ClassTable* classes = nullptr);
+/// Throws occ::Error naming the file, voxel and value when a label is not a known raw id.
+void CheckVoxelLabels(const std::vector<std::uint16_t>& labels, const ClassTable& classes, const fs::path& path,
+                      const GridSpec& grid);
 void WriteVoxelLabels(const fs::path& path, const std::vector<std::uint16_t>& labels,
                       const GridSpec& grid);
 

@@ -1,0 +1,97 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "occ/core/ClassTable.hpp"
+#include "occ/core/GridSpec.hpp"
+#include "occ/fusion/FusionConfig.hpp"
+#include "occ/fusion/ScanStore.hpp"
+#include "occ/io/KittiSequence.hpp"
+#include "occ/io/VoxelIo.hpp"
+
+namespace occ::labels {
+
+/// Which voxels count as dynamic and how the current instance mask is built (protocol page).
+enum class RefineMode {
+    kMoving,  ///< dynamic = raw moving ids 252-259; one box per instance (full 32-bit point label)
+    kScpnet   ///< SCPNet's loader: dynamic = train ids {1,4,5,6,7,8}; one box per voxel label
+};
+
+/// Ground-truth refinement settings (paper III-B, "following SCPNet").
+struct RefineConfig {
+    RefineMode mode = RefineMode::kMoving;
+    /// Where removed voxels go: false -> empty (label 0); true -> ignored (label 0 and the
+    /// `.invalid` bit set, since 255 is a real raw class id, moving-motorcyclist).
+    bool fill_ignore = false;
+    int margin = 0;      ///< voxels added on every side of each instance box
+    int mask_scans = 0;  ///< following scans whose points also build the mask M_t
+
+    /// The protocol's defaults for a mode: moving fills 0, scpnet fills ignore.
+    static RefineConfig Defaults(RefineMode mode);
+};
+
+/// What a refinement removed in one frame.
+struct RefineReport {
+    int frame = 0;
+    std::int64_t removed = 0;                         ///< voxels removed
+    std::map<std::uint16_t, std::int64_t> per_class;  ///< raw id -> voxels removed
+    int boxes = 0;                                    ///< instance boxes in M_t
+};
+
+/// An inclusive voxel box.
+struct VoxelBox {
+    VoxelIndex lo{0, 0, 0};
+    VoxelIndex hi{-1, -1, -1};
+    bool Contains(int i, int j, int k) const {
+        return i >= lo[0] && i <= hi[0] && j >= lo[1] && j <= hi[1] && k >= lo[2] && k <= hi[2];
+    }
+};
+
+/// The current instance mask M_t: one inclusive voxel box per group of points (grouping and
+/// dynamic classes by mode), grown by `margin` and clipped to the grid. `scans` are the current
+/// scan first, then the following ones, with their transforms into the frame.
+std::vector<VoxelBox> InstanceBoxes(const std::vector<const fusion::FilteredScan*>& scans,
+                                    const std::vector<Eigen::Matrix4f>& transforms,
+                                    const std::vector<std::uint16_t>& labels, const GridSpec& grid,
+                                    const ClassTable& classes, const RefineConfig& config);
+
+/// Refines `frame` in place: every voxel with a dynamic label outside every box of M_t becomes
+/// empty (or ignored). Other voxels are never touched.
+RefineReport Refine(VoxelFrame& frame, const std::vector<const fusion::FilteredScan*>& scans,
+                    const std::vector<Eigen::Matrix4f>& transforms, const GridSpec& grid,
+                    const ClassTable& classes, const RefineConfig& config);
+
+const char* ToString(RefineMode mode);
+/// "moving" or "scpnet"; throws occ::Error otherwise.
+RefineMode ParseRefineMode(const std::string& text);
+
+}  // namespace occ::labels
+
+namespace occ::labels {
+
+/// What a directory refinement did.
+struct RefineRun {
+    std::vector<RefineReport> frames;
+    std::int64_t removed = 0;
+    std::map<std::uint16_t, std::int64_t> per_class;
+};
+
+/// Refines every frame NNNNNN.label of `voxel_dir` (a SemanticKITTI `voxels/` directory or an
+/// `occnl voxelize` output) with the scans of `sequence`, writing the four files of each frame to
+/// `out_dir` (labels refined, `.invalid` updated when filling ignore, `.bin` and `.occluded`
+/// copied) and `refine.json` (configuration and removed voxels per frame and class). The grid is
+/// read from `voxel_dir/voxelize.json` when present, else SemanticKITTI's. Each file is written
+/// atomically.
+RefineRun RefineDirectory(const std::filesystem::path& voxel_dir, const io::KittiSequence& sequence,
+                          const std::filesystem::path& out_dir, const RefineConfig& config,
+                          const ClassTable& classes, const fusion::FusionConfig& filters = {});
+
+/// The grid recorded in `dir/voxelize.json`, or SemanticKITTI's when the file is absent.
+GridSpec GridOfVoxelDir(const std::filesystem::path& dir);
+
+}  // namespace occ::labels

@@ -1,0 +1,106 @@
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
+#include "occ/core/Error.hpp"
+#include "occ/core/Version.hpp"
+#include "occ/fusion/Fuser.hpp"
+#include "occ/io/Files.hpp"
+#include "occ/labels/Refiner.hpp"
+
+namespace occ::labels {
+
+namespace fs = std::filesystem;
+
+GridSpec GridOfVoxelDir(const fs::path& dir) {
+    const fs::path manifest = dir / "voxelize.json";
+    GridSpec grid;
+    std::error_code ec;
+    if (!fs::exists(manifest, ec)) return grid;
+    try {
+        const nlohmann::json j = nlohmann::json::parse(io::ReadText(manifest));
+        const auto& g = j.at("grid");
+        const auto origin = g.at("origin").get<std::vector<float>>();
+        if (origin.size() != 3) Fail(manifest.string(), ": grid.origin needs 3 values");
+        grid.origin = {origin[0], origin[1], origin[2]};
+        grid.voxel_size = g.at("voxel_size").get<float>();
+        grid.dims = g.at("dims").get<std::array<int, 3>>();
+    } catch (const nlohmann::json::exception& e) {
+        Fail(manifest.string(), ": ", e.what());
+    }
+    grid.Validate();
+    return grid;
+}
+
+RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& seq,
+                          const fs::path& out_dir, const RefineConfig& config,
+                          const ClassTable& classes, const fusion::FusionConfig& filters) {
+    std::error_code ec;
+    if (!fs::is_directory(voxel_dir, ec)) Fail(voxel_dir.string(), ": not a directory");
+    const GridSpec grid = GridOfVoxelDir(voxel_dir);
+    std::vector<int> frames;
+    for (const fs::directory_entry& e : fs::directory_iterator(voxel_dir)) {
+        if (e.path().extension() != ".label") continue;
+        const std::string stem = e.path().stem().string();
+        if (stem.size() != 6 || !std::all_of(stem.begin(), stem.end(), ::isdigit)) {
+            Fail(io::ShortPath(e.path()), ": not a six-digit frame name");
+        }
+        frames.push_back(std::stoi(stem));
+    }
+    std::sort(frames.begin(), frames.end());
+    if (frames.empty()) Fail(voxel_dir.string(), ": no NNNNNN.label voxel files");
+    fs::create_directories(out_dir, ec);
+    if (ec) Fail(out_dir.string(), ": cannot create (", ec.message(), ")");
+    RefineRun run;
+    nlohmann::json report_frames = nlohmann::json::array();
+    for (const int f : frames) {
+        if (f >= seq.NumScans()) {
+            Fail(io::ShortPath(voxel_dir / (io::FrameName(f) + ".label")), ": frame ", f,
+                 " but the sequence has ", seq.NumScans(), " scans");
+        }
+        const std::string name = io::FrameName(f);
+        VoxelFrame frame = io::ReadVoxelFrame(voxel_dir, name, grid);
+        io::CheckVoxelLabels(frame.labels, classes, voxel_dir / (name + ".label"), grid);
+        std::vector<fusion::FilteredScan> scans;
+        std::vector<Eigen::Matrix4f> transforms;
+        for (int t = f; t <= std::min(seq.NumScans() - 1, f + config.mask_scans); ++t) {
+            scans.push_back(fusion::FilterScan(seq.Load(t), filters));
+            transforms.push_back(fusion::AnchorTransform(seq.Pose(f), seq.Pose(t)));
+        }
+        std::vector<const fusion::FilteredScan*> ptrs;
+        for (const auto& s : scans) ptrs.push_back(&s);
+        RefineReport r = Refine(frame, ptrs, transforms, grid, classes, config);
+        r.frame = f;
+        io::WriteVoxelFrame(out_dir, name, frame, grid);
+        nlohmann::json per_class = nlohmann::json::object();
+        for (const auto& [raw, n] : r.per_class) {
+            per_class[classes.Raw(raw).name] = n;
+            run.per_class[raw] += n;
+        }
+        report_frames.push_back(
+            {{"frame", f}, {"removed", r.removed}, {"boxes", r.boxes}, {"per_class", per_class}});
+        run.removed += r.removed;
+        run.frames.push_back(r);
+    }
+    nlohmann::json totals = nlohmann::json::object();
+    for (const auto& [raw, n] : run.per_class) totals[classes.Raw(raw).name] = n;
+    const nlohmann::json report = {
+        {"tool", std::string("occnl ") + Version() + " (commit " + GitCommit() + ")"},
+        {"voxels", voxel_dir.string()},
+        {"sequence", seq.Dir().string()},
+        {"config",
+         {{"mode", ToString(config.mode)},
+          {"fill", config.fill_ignore ? "ignore" : "empty"},
+          {"margin", config.margin},
+          {"mask_scans", config.mask_scans}}},
+        {"grid",
+         {{"origin", {grid.origin.x(), grid.origin.y(), grid.origin.z()}},
+          {"voxel_size", grid.voxel_size},
+          {"dims", grid.dims}}},
+        {"removed", run.removed},
+        {"removed_per_class", totals},
+        {"frames", report_frames}};
+    io::WriteAtomic(out_dir / "refine.json", report.dump(2) + "\n");
+    return run;
+}
+
+}  // namespace occ::labels

@@ -1,0 +1,82 @@
+// occnl refine: remove the trails of moving objects from voxel labels (SCPNet-style refinement).
+#include <cstdio>
+#include <memory>
+
+#include "Commands.hpp"
+#include "occ/core/Error.hpp"
+#include "occ/io/ClassTableIo.hpp"
+#include "occ/labels/Refiner.hpp"
+
+namespace occ::cli {
+
+namespace {
+
+struct RefineCliOptions {
+    std::string voxel_dir;
+    std::string sequence_dir;
+    std::string out_dir;
+    std::string mode = "moving";
+    int fill = -1;
+    int margin = 0;
+    int mask_scans = 0;
+    std::string classes;
+};
+
+void RunRefine(const RefineCliOptions& opt) {
+    const io::KittiSequence seq = io::KittiSequence::Open(opt.sequence_dir);
+    std::unique_ptr<ClassTable> own;
+    if (!opt.classes.empty()) own = std::make_unique<ClassTable>(io::LoadClassTable(opt.classes));
+    const ClassTable& classes = own ? *own : io::DefaultClassTable();
+    labels::RefineConfig config = labels::RefineConfig::Defaults(labels::ParseRefineMode(opt.mode));
+    if (opt.fill == 0) config.fill_ignore = false;
+    if (opt.fill == 255) config.fill_ignore = true;
+    if (opt.fill != -1 && opt.fill != 0 && opt.fill != 255)
+        Fail("--fill must be 0 or 255, got ", opt.fill);
+    config.margin = opt.margin;
+    config.mask_scans = opt.mask_scans;
+    const labels::RefineRun run =
+        labels::RefineDirectory(opt.voxel_dir, seq, opt.out_dir, config, classes);
+    std::printf("refined %zu frames (%s, fill %s, margin %d, mask scans %d): %lld voxels removed\n",
+                run.frames.size(), labels::ToString(config.mode),
+                config.fill_ignore ? "255 (ignore)" : "0 (empty)", config.margin, config.mask_scans,
+                static_cast<long long>(run.removed));
+    for (const auto& [raw, n] : run.per_class) {
+        std::printf("  %3u %-22s %10lld\n", unsigned{raw}, classes.Raw(raw).name.c_str(),
+                    static_cast<long long>(n));
+    }
+    std::printf("report: %s/refine.json\n", opt.out_dir.c_str());
+}
+
+}  // namespace
+
+void RegisterRefine(CLI::App& app) {
+    auto opt = std::make_shared<RefineCliOptions>();
+    CLI::App* cmd = app.add_subcommand("refine", "Remove moving-object trails from voxel labels");
+    cmd->add_option("VOXEL_DIR", opt->voxel_dir,
+                    "voxels/ of a sequence, or an `occnl voxelize` output")
+        ->required();
+    cmd->add_option("SEQUENCE_DIR", opt->sequence_dir, "The sequence the voxels were made from")
+        ->required();
+    cmd->add_option("OUT_DIR", opt->out_dir, "Where the refined frames and refine.json go")
+        ->required();
+    cmd->add_option("--mode", opt->mode, "moving (raw 252-259, per instance) | scpnet")
+        ->capture_default_str();
+    cmd->add_option("--fill", opt->fill,
+                    "0: removed voxels become empty; 255: ignored (default: 0 moving, 255 scpnet)");
+    cmd->add_option("--margin", opt->margin, "Voxels added around each instance box")
+        ->capture_default_str();
+    cmd->add_option("--mask-scans", opt->mask_scans,
+                    "Following scans that also build the instance mask")
+        ->capture_default_str();
+    cmd->add_option("--classes", opt->classes,
+                    "A semantic-kitti.yaml to use instead of the shipped one");
+    cmd->footer(
+        "A voxel with a dynamic label outside every box of the current scan's instances is "
+        "removed.\n"
+        "Ignored voxels are written as label 0 with the .invalid bit set (255 is a raw class id).\n"
+        "Example:\n  occnl refine /data/kitti/sequences/08/voxels /data/kitti/sequences/08 "
+        "/tmp/refined-08");
+    cmd->callback([opt] { RunRefine(*opt); });
+}
+
+}  // namespace occ::cli
