@@ -33,3 +33,4 @@ occnl_add_test(fusion
 occnl_add_test(labels
     SOURCES labels/RefinerTest.cpp
     DEPS occ::labels occ::synth)
+add_dependencies(occnl_fusion_tests occnl)

@@ -148,6 +148,34 @@ int main(int argc, char** argv) {
             (ref.fuse / ref.frames) / (fast1.fuse / fast1.frames),
             (ref.cast / ref.frames) / (fast1.cast / fast1.frames));
     }
+    // The official masks against the geometric mode on one mild frame.
+    {
+        occ::fusion::FusionConfig c = occ::fusion::TrailingPreset("mild");
+        occ::fusion::ScanStore store(seq, c);
+        const auto official =
+            occ::fusion::VoxelizeFrame(seq, store, picked.front(), c, occ::io::DefaultClassTable());
+        c.masks = occ::fusion::MaskMode::kGeometric;
+        const auto t0 = Clock::now();
+        const auto geometric =
+            occ::fusion::VoxelizeFrame(seq, store, picked.front(), c, occ::io::DefaultClassTable());
+        const double geo_s = Since(t0);
+        double occ_diff = 0, inv_diff = 0, occ_ones = 0, inv_ones = 0;
+        for (std::size_t v = 0; v < official->voxels.occluded.size(); ++v) {
+            occ_diff += official->voxels.occluded[v] != geometric->voxels.occluded[v];
+            inv_diff += official->voxels.invalid[v] != geometric->voxels.invalid[v];
+            occ_ones += official->voxels.occluded[v];
+            inv_ones += official->voxels.invalid[v];
+        }
+        const double n = static_cast<double>(official->voxels.occluded.size());
+        std::printf(
+            "official vs geometric masks (frame %d, mild): occluded differs on %.0f voxels (%.2f "
+            "%% of the grid, "
+            "%.2f %% of the occluded), invalid on %.0f (%.2f %% of the grid, %.2f %% of the "
+            "invalid); "
+            "geometric frame %.2f s with %d threads\n",
+            picked.front(), occ_diff, 100.0 * occ_diff / n, 100.0 * occ_diff / occ_ones, inv_diff,
+            100.0 * inv_diff / n, 100.0 * inv_diff / inv_ones, geo_s, threads);
+    }
     std::filesystem::remove_all(root);
     return 0;
 }

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
+#include <cstdlib>
 #include <map>
 
 #include "TestUtil.hpp"
@@ -219,6 +221,52 @@ TEST_F(SynthSequence, FramesWithoutLabelledFutureScansAreSkipped) {
     EXPECT_EQ(s.written, (std::vector<int>{0, 5, 20}));
     EXPECT_EQ(s.skipped, (std::vector<int>{10, 15}));
     EXPECT_FALSE(fs::exists(out / "000010.label"));
+}
+
+}  // namespace
+}  // namespace occ::fusion
+
+namespace occ::fusion {
+namespace {
+
+int Shell(const std::string& cmd) {
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST_F(SynthSequence, VoxelizeAndRefineCommands) {
+    test::TempDir out;
+    const std::string tool = OCCNL_TOOL_PATH;
+    const std::string vox = tool + " voxelize " + Dir().string() + " " + (out / "vox").string() +
+                            " --frames 10:20 --future 5 --save-cloud " + (out / "pcd").string() +
+                            " > " + (out / "log").string() + " 2>&1";
+    ASSERT_EQ(Shell(vox), 0) << test::ReadRaw(out / "log").size();
+    for (const int f : {10, 15, 20}) {
+        EXPECT_EQ(fs::file_size(out / "vox" / (io::FrameName(f) + ".label")), 2u * 256 * 256 * 32);
+        EXPECT_GT(fs::file_size(out / "pcd" / (io::FrameName(f) + ".pcd")), 1000u);
+    }
+    EXPECT_FALSE(fs::exists(out / "vox/000005.label"));
+    const std::string ref = tool + " refine " + (out / "vox").string() + " " + Dir().string() +
+                            " " + (out / "ref").string() + " --margin 1 > " +
+                            (out / "log2").string() + " 2>&1";
+    ASSERT_EQ(Shell(ref), 0);
+    EXPECT_TRUE(fs::exists(out / "ref/refine.json"));
+    EXPECT_EQ(fs::file_size(out / "ref/000015.invalid"), 256u * 256 * 32 / 8);
+    // Bad input: one line, exit 1, nothing written.
+    const std::string bad = tool + " voxelize " + (out / "nope").string() + " " +
+                            (out / "vox2").string() + " > " + (out / "err").string() + " 2>&1";
+    EXPECT_EQ(Shell(bad), 1);
+    const auto err = test::ReadRaw(out / "err");
+    const std::string text(err.begin(), err.end());
+    EXPECT_NE(text.find("occnl: error: "), std::string::npos) << text;
+    EXPECT_NE(text.find("nope: not a directory"), std::string::npos) << text;
+    EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1);
+    EXPECT_EQ(Shell(tool + " voxelize " + Dir().string() + " " + (out / "v3").string() +
+                    " --preset extreme 2>/dev/null"),
+              1);
+    EXPECT_EQ(Shell(tool + " refine " + (out / "vox").string() + " " + Dir().string() + " " +
+                    (out / "r3").string() + " --fill 7 2>/dev/null"),
+              1);
 }
 
 }  // namespace

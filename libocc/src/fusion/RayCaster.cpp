@@ -83,13 +83,42 @@ class OfficialPass {
         end_cell_[0] = static_cast<int>((e[0] - offset_[0]) / res_);
         end_cell_[1] = static_cast<int>((e[1] - offset_[1]) / res_);
         end_cell_[2] = static_cast<int>((e[2] - offset_[2]) / res_);
+        // A ray's set-up depends per axis only on its start coordinate on that axis: tabulate it
+        // once per pass (bit-identical to computing it per ray, without divisions per ray).
+        const double half = 0.5 * res_;
+        const std::vector<float>* centres[3] = {&cx_, &cy_, &cz_};
+        const int size[3] = {nx_, ny_, nz_};
+        for (int a = 0; a < 3; ++a) {
+            AxisTable& t = axis_[a];
+            const std::size_t n = centres[a]->size();
+            t.next.resize(n);
+            t.delta.resize(n);
+            t.step.resize(n);
+            t.out.resize(n);
+            for (std::size_t c = 0; c < n; ++c) {
+                // Types as in the official code: dir in float, the first crossing from a double
+                // half resolution, the increment in float.
+                const float dir = e[a] - (*centres[a])[c];
+                if (dir < 0) {
+                    t.next[c] = static_cast<float>(-half / dir);
+                    t.delta[c] = -res_ / dir;
+                    t.step[c] = -1;
+                    t.out[c] = 0;
+                } else {
+                    t.next[c] = static_cast<float>(half / dir);
+                    t.delta[c] = res_ / dir;
+                    t.step[c] = 1;
+                    t.out[c] = size[a];
+                }
+            }
+        }
     }
 
     /// The voxel's result in this pass: from the cache, or by casting its ray (which caches it and
     /// every cell the ray traversed). True = blocked.
-    bool Visit(std::uint32_t index) {
+    bool Visit(std::uint32_t index, int i, int j, int k) {
         if (cache_[index] != kUnknown) return cache_[index] == kHit;
-        const bool result = Cast(index);
+        const bool result = Cast(index, i, j, k);
         cache_[index] = result ? kHit : kSeen;
         return result;
     }
@@ -98,44 +127,17 @@ class OfficialPass {
     std::int64_t steps_ = 0;
 
   private:
-    bool Cast(std::uint32_t index) {
-        int pos[3];
-        pos[0] = static_cast<int>(index / static_cast<std::uint32_t>(stride_[0]));
-        const auto rest = index % static_cast<std::uint32_t>(stride_[0]);
-        pos[1] = static_cast<int>(rest / static_cast<std::uint32_t>(nz_));
-        pos[2] = static_cast<int>(rest % static_cast<std::uint32_t>(nz_));
-        const float start[3] = {cx_[static_cast<std::size_t>(pos[0])],
-                                cy_[static_cast<std::size_t>(pos[1])],
-                                cz_[static_cast<std::size_t>(pos[2])]};
-        // Types as in the official code: dir in float, the first crossing from a double half
-        // resolution, the increments in float.
-        const double half = 0.5 * res_;
-        float next[3];
-        float delta[3];
-        int step[3];
-        int out[3];
-        const int size[3] = {nx_, ny_, nz_};
-        for (int a = 0; a < 3; ++a) {
-            const float dir = end_[a] - start[a];
-            if (dir < 0) {
-                next[a] = static_cast<float>(-half / dir);
-                delta[a] = -res_ / dir;
-                step[a] = -1;
-                out[a] = 0;
-            } else {
-                next[a] = static_cast<float>(half / dir);
-                delta[a] = res_ / dir;
-                step[a] = 1;
-                out[a] = size[a];
-            }
-        }
+    bool Cast(std::uint32_t index, int i, int j, int k) {
+        const auto ui = static_cast<std::size_t>(i);
+        const auto uj = static_cast<std::size_t>(j);
+        const auto uk = static_cast<std::size_t>(k);
         // The loop state lives in scalars (no arrays indexed by the step axis, whose store-to-load
         // round trips would dominate); the axis update is branch-free selects.
-        float n0 = next[0], n1 = next[1], n2 = next[2];
-        const float d0 = delta[0], d1 = delta[1], d2 = delta[2];
-        int p0 = pos[0], p1 = pos[1], p2 = pos[2];
-        const int s0 = step[0], s1 = step[1], s2 = step[2];
-        const int o0 = out[0], o1 = out[1], o2 = out[2];
+        float n0 = axis_[0].next[ui], n1 = axis_[1].next[uj], n2 = axis_[2].next[uk];
+        const float d0 = axis_[0].delta[ui], d1 = axis_[1].delta[uj], d2 = axis_[2].delta[uk];
+        int p0 = i, p1 = j, p2 = k;
+        const int s0 = axis_[0].step[ui], s1 = axis_[1].step[uj], s2 = axis_[2].step[uk];
+        const int o0 = axis_[0].out[ui], o1 = axis_[1].out[uj], o2 = axis_[2].out[uk];
         const std::int64_t i0 = s0 * stride_[0], i1 = s1 * stride_[1], i2 = s2 * stride_[2];
         const int e0 = end_cell_[0], e1 = end_cell_[1], e2 = end_cell_[2];
         std::int64_t idx = index;
@@ -197,41 +199,65 @@ class OfficialPass {
     std::vector<float> cx_, cy_, cz_;
     std::vector<std::uint32_t> traversed_;
     std::int64_t stride_[3];
+    struct AxisTable {
+        std::vector<float> next, delta;
+        std::vector<int> step, out;
+    };
+    AxisTable axis_[3];
     Eigen::Vector3f end_ = Eigen::Vector3f::Zero();
     int end_cell_[3] = {0, 0, 0};
+};
+
+// A visit of the official order: the voxel's file index and its coordinates.
+struct VisitEntry {
+    std::uint32_t index;
+    std::uint16_t i, j, k;
 };
 
 Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& grid,
                     const std::vector<Eigen::Vector3f>& origins) {
     const auto n = static_cast<std::size_t>(grid.NumVoxels());
-    if (grid.NumVoxels() >= (std::int64_t{1} << 32)) {
-        Fail("ray casting: grid too large for 32-bit indices");
+    if (grid.NumVoxels() >= (std::int64_t{1} << 32) || grid.dims[0] > 65535 ||
+        grid.dims[1] > 65535 || grid.dims[2] > 65535) {
+        Fail("ray casting: grid ", grid.Describe(), " is too large");
     }
-    const std::vector<std::uint32_t> order = OfficialVisitOrder(grid);
+    std::vector<VisitEntry> order;
+    {
+        const std::vector<std::uint32_t> linear = OfficialVisitOrder(grid);
+        order.reserve(linear.size());
+        for (const std::uint32_t idx : linear) {
+            const VoxelIndex v = grid.Unravel(idx);
+            order.push_back({idx, static_cast<std::uint16_t>(v[0]),
+                             static_cast<std::uint16_t>(v[1]), static_cast<std::uint16_t>(v[2])});
+        }
+    }
     std::vector<std::uint8_t> blocked(n, 0);  // the state: 1 while no pass has seen the voxel
     OfficialPass pass(occupied, grid);
     // Pass 0: toward the current origin (updateOcclusions); a repeat visit copies the cache again.
     pass.Begin(Eigen::Vector3f::Zero());
-    for (const std::uint32_t idx : order) blocked[idx] = pass.Visit(idx) ? 1 : 0;
+    for (const VisitEntry& v : order) blocked[v.index] = pass.Visit(v.index, v.i, v.j, v.k) ? 1 : 0;
     Masks masks;
     masks.occluded = blocked;
     // Passes 1..: voxels already seen are skipped; the others take min(state, result), i.e.
     // become seen when this origin sees them (updateInvalid). The visits of still-blocked voxels
     // are kept in visiting order (repeats included), so the skipped ones cost nothing: a voxel
-    // seen after a pass would be skipped in every later one.
-    std::vector<std::uint32_t> active;
+    // seen after a pass would be skipped in every later one. Occupied voxels are left out too:
+    // their ray stops at once on themselves, they stay blocked, and no other ray ever writes or
+    // reads their cache entry, so visiting them changes nothing.
+    std::vector<VisitEntry> active;
     active.reserve(order.size() / 2);
-    for (const std::uint32_t idx : order) {
-        if (blocked[idx] != 0) active.push_back(idx);
+    for (const VisitEntry& v : order) {
+        if (blocked[v.index] != 0 && occupied[v.index] == 0) active.push_back(v);
     }
+    order = {};
     for (const Eigen::Vector3f& origin : origins) {
         pass.Begin(origin);
-        for (const std::uint32_t idx : active) {
-            if (blocked[idx] == 0) continue;  // seen earlier in this pass (a repeat visit)
-            if (!pass.Visit(idx)) blocked[idx] = 0;
+        for (const VisitEntry& v : active) {
+            if (blocked[v.index] == 0) continue;  // seen earlier in this pass (a repeat visit)
+            if (!pass.Visit(v.index, v.i, v.j, v.k)) blocked[v.index] = 0;
         }
         active.erase(std::remove_if(active.begin(), active.end(),
-                                    [&](std::uint32_t idx) { return blocked[idx] == 0; }),
+                                    [&](const VisitEntry& v) { return blocked[v.index] == 0; }),
                      active.end());
     }
     masks.invalid.resize(n);
