@@ -3,6 +3,7 @@
 # exists so far, saying what each made. Output goes to ${OCCNL_DEMO_DIR:-<repo>/out/demo}.
 #   OCCNL_DEMO_SCANS   scans per synthetic sequence (default 100)
 #   OCCNL_DEMO_PRESET  synthetic preset (default standard)
+#   OCCNL_DEMO_FRAMES  voxel frames to make, FIRST:LAST (default 0:45)
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build_dir=${OCCNL_BUILD_DIR:-$root/build}
@@ -15,17 +16,28 @@ echo "demo: $("$occnl" --version)"
 
 kitti="$demo_dir/kitti"
 echo
-echo "demo: [1/2] synthetic SemanticKITTI: sequences 00 (train) and 08 (valid), $scans scans each ($preset preset)"
+echo "demo: [1/4] synthetic SemanticKITTI: sequences 00 (train) and 08 (valid), $scans scans each ($preset preset)"
 mkdir -p "$demo_dir"
 "$occnl" synth "$kitti" --sequence 00 --scans "$scans" --seed 1 --preset "$preset" --force
 "$occnl" synth "$kitti" --sequence 08 --scans "$scans" --seed 8 --preset "$preset" --force > "$demo_dir/synth-08.log"
 head -n 2 "$demo_dir/synth-08.log"
 
 echo
-echo "demo: [2/2] validating sequence 08 with the SemanticKITTI readers"
+echo "demo: [2/4] validating sequence 08 with the SemanticKITTI readers"
 "$occnl" info "$kitti/sequences/08" --check > "$demo_dir/info-08.log"
 head -n 8 "$demo_dir/info-08.log"
 
+frames=${OCCNL_DEMO_FRAMES:-0:45}
 echo
-echo "demo: done. The dataset is in $kitti (SemanticKITTI layout, truth/ holds the true object boxes)."
-echo "demo: not built yet: voxelization and refinement, noisy packs, training, evaluation."
+echo "demo: [3/4] voxelizing sequence 08, frames $frames, with the official rules (mild = SemanticKITTI's voxels/)"
+"$occnl" voxelize "$kitti/sequences/08" "$demo_dir/voxels-08-mild" --preset mild --frames "$frames"
+"$occnl" voxelize "$kitti/sequences/08" "$demo_dir/voxels-08-moderate" --preset moderate --frames "$frames"
+
+echo
+echo "demo: [4/4] refining the mild labels (removing the trails of moving objects)"
+"$occnl" refine "$demo_dir/voxels-08-mild" "$kitti/sequences/08" "$demo_dir/voxels-08-refined"
+
+echo
+echo "demo: done. The dataset is in $kitti (SemanticKITTI layout, truth/ holds the true object boxes);"
+echo "demo: voxel frames in $demo_dir/voxels-08-{mild,moderate,refined}."
+echo "demo: not built yet: noisy packs, training, evaluation."

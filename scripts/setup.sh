@@ -9,8 +9,11 @@ set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build_dir=${OCCNL_BUILD_DIR:-$root/build}
-build_type=${OCCNL_BUILD_TYPE:-Release}
-werror=${OCCNL_WERROR:-OFF}
+# Options are passed only when asked for (or on the first configure), so that re-running never
+# flips a configured build and triggers a full rebuild.
+options=()
+[[ -n "${OCCNL_BUILD_TYPE:-}" ]] && options+=(-DCMAKE_BUILD_TYPE="$OCCNL_BUILD_TYPE")
+[[ -n "${OCCNL_WERROR:-}" ]] && options+=(-DOCCNL_WERROR="$OCCNL_WERROR")
 
 packages=(
     cmake ninja-build g++ pkg-config git
@@ -37,10 +40,11 @@ fi
 [[ "${OCCNL_NO_BUILD:-0}" == 1 ]] && exit 0
 
 mkdir -p "$build_dir"
-generator=()
-if [[ ! -f "$build_dir/CMakeCache.txt" ]]; then generator=(-G Ninja); fi
-cmake -S "$root" -B "$build_dir" "${generator[@]}" -DCMAKE_BUILD_TYPE="$build_type" \
-    -DOCCNL_WERROR="$werror" > "$build_dir/configure.log" 2>&1 || {
+if [[ ! -f "$build_dir/CMakeCache.txt" ]]; then
+    options+=(-G Ninja)
+    [[ -z "${OCCNL_BUILD_TYPE:-}" ]] && options+=(-DCMAKE_BUILD_TYPE=Release)
+fi
+cmake -S "$root" -B "$build_dir" "${options[@]}" > "$build_dir/configure.log" 2>&1 || {
     cat "$build_dir/configure.log" >&2
     exit 1
 }
