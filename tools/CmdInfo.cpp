@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "ClassesOption.hpp"
 #include "Commands.hpp"
 #include "Progress.hpp"
 #include "occ/io/ClassTableIo.hpp"
@@ -16,15 +17,12 @@ namespace {
 struct InfoOptions {
     std::string sequence_dir;
     bool check = false;
-    std::string classes;
+    ClassesOption classes;
 };
 
-void RunInfo(const InfoOptions& opt) {
+void RunInfo(InfoOptions& opt) {
     const io::KittiSequence seq = io::KittiSequence::Open(opt.sequence_dir);
-    std::unique_ptr<ClassTable> own_classes;
-    if (!opt.classes.empty())
-        own_classes = std::make_unique<ClassTable>(io::LoadClassTable(opt.classes));
-    const ClassTable& classes = own_classes ? *own_classes : io::DefaultClassTable();
+    const ClassTable& classes = opt.classes.Get();
     double path_length = 0.0;
     for (int s = 1; s < seq.NumScans(); ++s) {
         path_length += (seq.Pose(s).block<3, 1>(0, 3) - seq.Pose(s - 1).block<3, 1>(0, 3)).norm();
@@ -76,8 +74,7 @@ void RegisterInfo(CLI::App& app) {
                     "A sequence directory, e.g. ROOT/sequences/08")
         ->required();
     cmd->add_flag("--check", opt->check, "Read every scan and label file and validate it");
-    cmd->add_option("--classes", opt->classes,
-                    "A semantic-kitti.yaml to use instead of the shipped one");
+    opt->classes.AddTo(cmd);
     cmd->footer("Example:\n  occnl info /data/kitti/dataset/sequences/08 --check");
     cmd->callback([opt] { RunInfo(*opt); });
 }

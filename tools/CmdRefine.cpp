@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "ClassesOption.hpp"
 #include "Commands.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/io/ClassTableIo.hpp"
@@ -19,14 +20,12 @@ struct RefineCliOptions {
     int fill = -1;
     int margin = 0;
     int mask_scans = 0;
-    std::string classes;
+    ClassesOption classes;
 };
 
-void RunRefine(const RefineCliOptions& opt) {
+void RunRefine(RefineCliOptions& opt) {
     const io::KittiSequence seq = io::KittiSequence::Open(opt.sequence_dir);
-    std::unique_ptr<ClassTable> own;
-    if (!opt.classes.empty()) own = std::make_unique<ClassTable>(io::LoadClassTable(opt.classes));
-    const ClassTable& classes = own ? *own : io::DefaultClassTable();
+    const ClassTable& classes = opt.classes.Get();
     labels::RefineConfig config = labels::RefineConfig::Defaults(labels::ParseRefineMode(opt.mode));
     if (opt.fill == 0) config.fill_ignore = false;
     if (opt.fill == 255) config.fill_ignore = true;
@@ -68,8 +67,7 @@ void RegisterRefine(CLI::App& app) {
     cmd->add_option("--mask-scans", opt->mask_scans,
                     "Following scans that also build the instance mask")
         ->capture_default_str();
-    cmd->add_option("--classes", opt->classes,
-                    "A semantic-kitti.yaml to use instead of the shipped one");
+    opt->classes.AddTo(cmd);
     cmd->footer(
         "A voxel with a dynamic label outside every box of the current scan's instances is "
         "removed.\n"

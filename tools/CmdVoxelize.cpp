@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "ClassesOption.hpp"
 #include "Commands.hpp"
 #include "Progress.hpp"
 #include "occ/core/Error.hpp"
@@ -25,7 +26,7 @@ struct VoxelizeCliOptions {
     std::string masks = "official";
     int threads = 0;
     std::string save_cloud;
-    std::string classes;
+    ClassesOption classes;
 };
 
 // "FIRST:LAST" (either side may be empty).
@@ -43,11 +44,9 @@ std::pair<int, int> ParseFrames(const std::string& text) {
     }
 }
 
-void RunVoxelize(const VoxelizeCliOptions& opt) {
+void RunVoxelize(VoxelizeCliOptions& opt) {
     const io::KittiSequence seq = io::KittiSequence::Open(opt.sequence_dir);
-    std::unique_ptr<ClassTable> own;
-    if (!opt.classes.empty()) own = std::make_unique<ClassTable>(io::LoadClassTable(opt.classes));
-    const ClassTable& classes = own ? *own : io::DefaultClassTable();
+    const ClassTable& classes = opt.classes.Get();
     fusion::FusionConfig config = fusion::TrailingPreset(opt.preset);
     if (opt.past >= 0) config.past = opt.past;
     if (opt.future >= 0) config.future = opt.future;
@@ -105,8 +104,7 @@ void RegisterVoxelize(CLI::App& app) {
                     "Worker threads (0 = all cores; output is identical)");
     cmd->add_option("--save-cloud", opt->save_cloud,
                     "Also write each frame's fused labelled cloud as PCD here");
-    cmd->add_option("--classes", opt->classes,
-                    "A semantic-kitti.yaml to use instead of the shipped one");
+    opt->classes.AddTo(cmd);
     cmd->footer(
         "mild reproduces SemanticKITTI's released voxels/ (current + 70 future scans, official "
         "masks).\n"

@@ -1,9 +1,8 @@
 #include "occ/fusion/FusionConfig.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <cmath>
 
+#include "common/YamlFile.hpp"
 #include "occ/core/DataPath.hpp"
 #include "occ/core/Error.hpp"
 
@@ -38,12 +37,7 @@ MaskMode ParseMaskMode(const std::string& text) {
 
 FusionConfig TrailingPreset(const std::string& name, FusionConfig base) {
     const std::string file = DataFile("trailing-presets.yaml").string();
-    YAML::Node root;
-    try {
-        root = YAML::LoadFile(file);
-    } catch (const YAML::Exception& e) {
-        Fail(file, ": ", e.what());
-    }
+    const YAML::Node root = detail::LoadYamlFile(file);
     const YAML::Node preset = root[name];
     if (!preset)
         Fail("unknown trailing preset '", name, "' (mild | moderate | severe, see ", file, ")");

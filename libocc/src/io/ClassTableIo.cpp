@@ -1,9 +1,8 @@
 #include "occ/io/ClassTableIo.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <set>
 
+#include "common/YamlFile.hpp"
 #include "occ/core/DataPath.hpp"
 #include "occ/core/Error.hpp"
 
@@ -30,14 +29,7 @@ YAML::Node Required(const YAML::Node& root, const char* key, const std::string& 
 
 ClassTable LoadClassTable(const std::filesystem::path& path) {
     const std::string file = path.string();
-    YAML::Node root;
-    try {
-        root = YAML::LoadFile(file);
-    } catch (const YAML::BadFile&) {
-        Fail(file, ": cannot open");
-    } catch (const YAML::Exception& e) {
-        Fail(file, ": not valid YAML (", e.what(), ")");
-    }
+    const YAML::Node root = detail::LoadYamlFile(file);
     const YAML::Node labels = Required(root, "labels", file);
     const YAML::Node colors = Required(root, "color_map", file);
     const YAML::Node learning_map = Required(root, "learning_map", file);

@@ -1,11 +1,10 @@
 #include "occ/synth/SynthConfig.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <cmath>
 #include <variant>
 
+#include "common/YamlFile.hpp"
 #include "occ/core/DataPath.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/io/ClassTableIo.hpp"
@@ -102,14 +101,7 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
     if (!is_path && !std::filesystem::exists(path)) {
         Fail("synth: unknown preset '", name_or_path, "' (no ", file, "); presets: tiny, standard");
     }
-    YAML::Node root;
-    try {
-        root = YAML::LoadFile(file);
-    } catch (const YAML::BadFile&) {
-        Fail(file, ": cannot open");
-    } catch (const YAML::Exception& e) {
-        Fail(file, ": not valid YAML (", e.what(), ")");
-    }
+    const YAML::Node root = detail::LoadYamlFile(file);
     if (!root.IsMap()) Fail(file, ": expected a mapping at the top level");
     SynthConfig c;
     c.name = path.stem().string();
