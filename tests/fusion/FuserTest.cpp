@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include "occ/core/Error.hpp"
 #include "occ/fusion/Fuser.hpp"
 #include "occ/fusion/RayCaster.hpp"
 #include "occ/fusion/ScanWindow.hpp"
@@ -150,6 +151,44 @@ TEST(Dilation, GrowsDynamicVoxelsIntoEmptySixNeighbours) {
     two[static_cast<std::size_t>(g.Linear(3, 2, 2))] = 252;
     DilateDynamic(two, g, dynamic);
     EXPECT_EQ(two[static_cast<std::size_t>(g.Linear(2, 2, 2))], 252);
+}
+
+}  // namespace
+}  // namespace occ::fusion
+
+namespace occ::fusion {
+namespace {
+
+TEST(FusionConfig, PresetsFromTheDataFile) {
+    const FusionConfig mild = TrailingPreset("mild");
+    EXPECT_EQ(mild.past, 0);
+    EXPECT_EQ(mild.future, 70);
+    EXPECT_EQ(mild.dilate, 0);
+    const FusionConfig moderate = TrailingPreset("moderate");
+    EXPECT_EQ(moderate.past, 70);
+    EXPECT_EQ(moderate.future, 70);
+    EXPECT_EQ(TrailingPreset("severe").dilate, 1);
+    // The official voxelizer's settings are the defaults.
+    EXPECT_EQ(mild.min_range, 2.5f);
+    EXPECT_EQ(mild.max_range, 70.0f);
+    EXPECT_TRUE(mild.ego_filter);
+    EXPECT_EQ(mild.stride, 5);
+    EXPECT_EQ(mild.grid, GridSpec::SemanticKitti());
+}
+
+TEST(FusionConfig, BadValuesAreRejected) {
+    EXPECT_THROW(TrailingPreset("extreme"), Error);
+    EXPECT_THROW(ParseMaskMode("exact"), Error);
+    FusionConfig c;
+    c.min_range = 80.0f;
+    EXPECT_THROW(c.Validate(), Error);
+    c = FusionConfig{};
+    c.future = -1;
+    EXPECT_THROW(c.Validate(), Error);
+    c = FusionConfig{};
+    c.stride = 0;
+    EXPECT_THROW(c.Validate(), Error);
+    EXPECT_THROW(MakeWindow(10, 10, 0, 70), Error);  // anchor outside the sequence
 }
 
 }  // namespace
