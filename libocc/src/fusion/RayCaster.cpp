@@ -28,18 +28,12 @@ std::vector<float> Centres(float offset, float res, int n) {
     return c;
 }
 
-// One bit per voxel (file order). The fast path keeps occupancy and the per-pass cache as bits:
-// 256 KiB each for 256 x 256 x 32, so a ray's random accesses stay in the core's L2 cache.
+// Occupancy as one bit per voxel (file order): 256 KiB for 256 x 256 x 32, so the rays' random
+// reads stay in the core's L2 cache.
 class BitGrid {
   public:
     explicit BitGrid(std::size_t n) : words_((n + 63) / 64, 0) {}
-    bool Get(std::uint32_t i) const { return ((words_[i >> 6] >> (i & 63)) & 1u) != 0; }
     void Set(std::uint32_t i) { words_[i >> 6] |= std::uint64_t{1} << (i & 63); }
-    void Put(std::uint32_t i, bool v) {
-        const std::uint64_t bit = std::uint64_t{1} << (i & 63);
-        words_[i >> 6] = v ? (words_[i >> 6] | bit) : (words_[i >> 6] & ~bit);
-    }
-    void Reset() { std::fill(words_.begin(), words_.end(), 0); }
     const std::uint64_t* Data() const { return words_.data(); }
 
   private:
@@ -49,7 +43,7 @@ class BitGrid {
 // The official DDA of one ray (VoxelGrid::occludedBy), fast form: indices in file order, the
 // traversed cells written to the pass cache with the ray's result. Only "seen" (-1) versus "hit
 // something" (an index >= 0) matters downstream (occluded: > -1; invalid: min over passes > -1 and
-// not the voxel itself, which only an occupied voxel can be), so results are kept as one bit.
+// not the voxel itself, which only an occupied voxel can be), so a result is one of two codes.
 class OfficialPass {
   public:
     OfficialPass(const std::vector<std::uint8_t>& occupied, const GridSpec& grid)
