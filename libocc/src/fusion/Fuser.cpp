@@ -8,6 +8,27 @@
 
 namespace occ::fusion {
 
+namespace {
+
+// The plurality of a sorted range of raw ids, ties to the lowest (official std::map order with a
+// strict comparison).
+std::uint16_t PluralityOfSorted(const std::uint16_t* first, const std::uint16_t* last) {
+    std::uint16_t best = *first;
+    std::ptrdiff_t best_count = 0;
+    for (const std::uint16_t* run = first; run != last;) {
+        const std::uint16_t* run_end = run;
+        while (run_end != last && *run_end == *run) ++run_end;
+        if (run_end - run > best_count) {
+            best_count = run_end - run;
+            best = *run;
+        }
+        run = run_end;
+    }
+    return best;
+}
+
+}  // namespace
+
 Eigen::Matrix4f AnchorTransform(const Eigen::Matrix4f& anchor_pose,
                                 const Eigen::Matrix4f& scan_pose) {
     // Official fillVoxelGrid: Eigen::Matrix4f ap = anchor_pose.inverse() * points[t]->pose.
@@ -87,21 +108,7 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
             continue;
         }
         std::sort(first, last);
-        // Official saveVoxelGrid: std::map in ascending raw id, replaced only on a strictly larger
-        // count, so ties go to the lowest raw id.
-        std::uint16_t best = *first;
-        std::uint32_t best_count = 0;
-        for (std::uint16_t* run = first; run != last;) {
-            std::uint16_t* run_end = run;
-            while (run_end != last && *run_end == *run) ++run_end;
-            const auto count = static_cast<std::uint32_t>(run_end - run);
-            if (count > best_count) {
-                best_count = count;
-                best = *run;
-            }
-            run = run_end;
-        }
-        out.labels[v] = best;
+        out.labels[v] = PluralityOfSorted(first, last);
     }
     return out;
 }
@@ -135,18 +142,7 @@ std::vector<std::int64_t> DilateDynamic(std::vector<std::uint16_t>& labels, cons
                     for (int b = a; b > 0 && found[b - 1] > found[b]; --b)
                         std::swap(found[b - 1], found[b]);
                 }
-                std::uint16_t best = found[0];
-                int best_count = 0;
-                for (int r = 0; r < count;) {
-                    int e = r;
-                    while (e < count && found[e] == found[r]) ++e;
-                    if (e - r > best_count) {
-                        best_count = e - r;
-                        best = found[r];
-                    }
-                    r = e;
-                }
-                grown.emplace_back(n, best);
+                grown.emplace_back(n, PluralityOfSorted(found, found + count));
             }
         }
     }

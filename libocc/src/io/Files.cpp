@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -84,6 +86,21 @@ std::string ShortPath(const fs::path& path, int parts) {
     const int n = static_cast<int>(pieces.size());
     for (int i = std::max(0, n - parts); i < n; ++i) out /= pieces[static_cast<std::size_t>(i)];
     return out.string();
+}
+
+std::vector<int> ListFrames(const fs::path& dir, const std::string& ext) {
+    std::vector<int> frames;
+    for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+        if (e.path().extension() != ext) continue;
+        const std::string stem = e.path().stem().string();
+        const bool numeric = stem.size() == 6 && std::all_of(stem.begin(), stem.end(), [](char c) {
+                                 return std::isdigit(static_cast<unsigned char>(c)) != 0;
+                             });
+        if (!numeric) Fail(ShortPath(e.path()), ": not a six-digit frame name");
+        frames.push_back(std::stoi(stem));
+    }
+    std::sort(frames.begin(), frames.end());
+    return frames;
 }
 
 std::string FrameName(int index) {

@@ -12,18 +12,7 @@ namespace {
 
 // Collects NNNNNN.ext files of a directory and checks they are 000000 .. N-1 without gaps.
 int CountFrames(const fs::path& dir, const std::string& ext) {
-    std::vector<int> indices;
-    for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
-        const std::string name = e.path().filename().string();
-        if (e.path().extension() != ext) continue;
-        const std::string stem = e.path().stem().string();
-        const bool numeric = stem.size() == 6 && std::all_of(stem.begin(), stem.end(), [](char c) {
-                                 return std::isdigit(static_cast<unsigned char>(c)) != 0;
-                             });
-        if (!numeric) Fail(ShortPath(e.path()), ": not a six-digit frame name");
-        indices.push_back(std::stoi(stem));
-    }
-    std::sort(indices.begin(), indices.end());
+    const std::vector<int> indices = ListFrames(dir, ext);
     for (std::size_t n = 0; n < indices.size(); ++n) {
         if (indices[n] != static_cast<int>(n)) {
             Fail(ShortPath(dir / (FrameName(static_cast<int>(n)) + ext)),

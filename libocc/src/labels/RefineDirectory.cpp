@@ -37,16 +37,7 @@ RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& se
     std::error_code ec;
     if (!fs::is_directory(voxel_dir, ec)) Fail(voxel_dir.string(), ": not a directory");
     const GridSpec grid = GridOfVoxelDir(voxel_dir);
-    std::vector<int> frames;
-    for (const fs::directory_entry& e : fs::directory_iterator(voxel_dir)) {
-        if (e.path().extension() != ".label") continue;
-        const std::string stem = e.path().stem().string();
-        if (stem.size() != 6 || !std::all_of(stem.begin(), stem.end(), ::isdigit)) {
-            Fail(io::ShortPath(e.path()), ": not a six-digit frame name");
-        }
-        frames.push_back(std::stoi(stem));
-    }
-    std::sort(frames.begin(), frames.end());
+    const std::vector<int> frames = io::ListFrames(voxel_dir, ".label");
     if (frames.empty()) Fail(voxel_dir.string(), ": no NNNNNN.label voxel files");
     fs::create_directories(out_dir, ec);
     if (ec) Fail(out_dir.string(), ": cannot create (", ec.message(), ")");

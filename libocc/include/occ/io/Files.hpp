@@ -32,6 +32,10 @@ std::vector<T> ReadArray(const fs::path& path, std::size_t group, const char* wh
 /// "08/velodyne/000012.bin" style: the last `parts` components of `path`, for messages.
 std::string ShortPath(const fs::path& path, int parts = 3);
 
+/// The frame numbers of the NNNNNN<ext> files in `dir` (ext with the dot), sorted. Throws
+/// occ::Error naming the file when such a file's name is not six digits.
+std::vector<int> ListFrames(const fs::path& dir, const std::string& ext);
+
 /// Six-digit zero-padded frame name: 12 -> "000012".
 std::string FrameName(int index);
 
