@@ -9,3 +9,4 @@ endfunction()
 
 occnl_add_benchmark(bench_synth SOURCES perf/BenchSynth.cpp DEPS occ::synth)
 occnl_add_benchmark(bench_voxelize SOURCES perf/BenchVoxelize.cpp DEPS occ::fusion occ::synth TBB::tbb)
+occnl_add_benchmark(bench_eval SOURCES perf/BenchEval.cpp DEPS occ::eval)

@@ -29,7 +29,7 @@ occ_add_module(io
     SOURCES src/io/Files.cpp src/io/TextParse.cpp src/io/PointCloudIo.cpp src/io/PoseIo.cpp
             src/io/VoxelIo.cpp src/io/ClassTableIo.cpp src/io/KittiSequence.cpp
     PUBLIC_DEPS occ::core
-    PRIVATE_DEPS yaml-cpp)
+    PRIVATE_DEPS yaml-cpp nlohmann_json::nlohmann_json)
 
 occ_add_module(synth
     SOURCES src/synth/Geometry.cpp src/synth/Street.cpp src/synth/World.cpp src/synth/Lidar.cpp
@@ -47,6 +47,12 @@ occ_add_module(labels
     SOURCES src/labels/Refiner.cpp src/labels/RefineDirectory.cpp
     PUBLIC_DEPS occ::core occ::io occ::fusion
     PRIVATE_DEPS nlohmann_json::nlohmann_json)
+
+occ_add_module(eval
+    SOURCES src/eval/Confusion.cpp src/eval/Scores.cpp src/eval/GroundTruth.cpp src/eval/Evaluator.cpp
+            src/eval/Reference.cpp
+    PUBLIC_DEPS occ::core occ::io
+    PRIVATE_DEPS TBB::tbb nlohmann_json::nlohmann_json)
 
 # PCD export: the only target that includes PCL headers.
 occ_add_module(viz_pcd

@@ -20,7 +20,7 @@ packages=(
     libeigen3-dev libpcl-dev libopencv-dev libassimp-dev      # the user's four
     libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libzstd-dev libtbb-dev libgtest-dev
     libtorch-dev                                               # trainer only
-    python3 python3-numpy python3-zstandard                    # interop helpers and their tests
+    python3 python3-numpy python3-yaml python3-zstandard       # interop helpers and their tests
 )
 
 missing=()

@@ -10,7 +10,8 @@ function(occnl_add_test module)
     target_compile_definitions(${target} PRIVATE
         OCCNL_SHARED_SPEC_DIR="${PROJECT_SOURCE_DIR}/../shared/spec"
         OCCNL_TOOL_PATH="$<TARGET_FILE:occnl>"
-        OCCNL_BUILD_DATA_DIR_FOR_TESTS="${PROJECT_SOURCE_DIR}/libocc/data")
+        OCCNL_BUILD_DATA_DIR_FOR_TESTS="${PROJECT_SOURCE_DIR}/libocc/data"
+        OCCNL_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
     occnl_target_options(${target})
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
 endfunction()
@@ -34,3 +35,7 @@ occnl_add_test(labels
     SOURCES labels/RefinerTest.cpp
     DEPS occ::labels occ::synth)
 add_dependencies(occnl_fusion_tests occnl)
+occnl_add_test(eval
+    SOURCES eval/ConfusionTest.cpp eval/ScoresTest.cpp eval/EvaluatorTest.cpp eval/EvalToolTest.cpp
+    DEPS occ::eval)
+add_dependencies(occnl_eval_tests occnl)

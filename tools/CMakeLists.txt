@@ -5,7 +5,8 @@ add_executable(occnl
     CmdInfo.cpp
     CmdSynth.cpp
     CmdVoxelize.cpp
-    CmdRefine.cpp)
-target_link_libraries(occnl PRIVATE occ::io occ::synth occ::fusion occ::labels occ::viz_pcd CLI11::CLI11)
+    CmdRefine.cpp
+    CmdEval.cpp)
+target_link_libraries(occnl PRIVATE occ::io occ::synth occ::fusion occ::labels occ::eval occ::viz_pcd CLI11::CLI11)
 occnl_target_options(occnl)
 install(TARGETS occnl)

@@ -10,5 +10,6 @@ void RegisterInfo(CLI::App& app);
 void RegisterSynth(CLI::App& app);
 void RegisterVoxelize(CLI::App& app);
 void RegisterRefine(CLI::App& app);
+void RegisterEval(CLI::App& app);
 
 }  // namespace occ::cli

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
     occ::cli::RegisterSynth(app);
     occ::cli::RegisterVoxelize(app);
     occ::cli::RegisterRefine(app);
+    occ::cli::RegisterEval(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

@@ -1,32 +1,14 @@
 // End-to-end checks of the `occnl` program: exit codes and one-line errors.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-
-#include <array>
-#include <cstdio>
 
 #include "TinySequence.hpp"
+#include "ToolRunner.hpp"
 
 namespace occ {
 namespace {
 
-struct RunResult {
-    int code = -1;
-    std::string output;  // stdout and stderr together
-};
-
-RunResult RunTool(const std::string& args) {
-    RunResult r;
-    const std::string cmd = std::string(OCCNL_TOOL_PATH) + " " + args + " 2>&1";
-    FILE* pipe = ::popen(cmd.c_str(), "r");
-    if (pipe == nullptr) return r;
-    std::array<char, 4096> buf{};
-    while (std::fgets(buf.data(), static_cast<int>(buf.size()), pipe) != nullptr)
-        r.output += buf.data();
-    const int status = ::pclose(pipe);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
+using test::RunResult;
+using test::RunTool;
 
 TEST(Tool, VersionNamesTheCommit) {
     const RunResult r = RunTool("--version");

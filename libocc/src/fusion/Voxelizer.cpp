@@ -7,6 +7,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 
+#include "common/GridJson.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/io/Files.hpp"
@@ -162,10 +163,7 @@ VoxelizeSummary VoxelizeSequence(const io::KittiSequence& seq, const fs::path& o
                           {"max_range", config.max_range},
                           {"ego_filter", config.ego_filter},
                           {"stride", config.stride}};
-    manifest["grid"] = {
-        {"origin", {config.grid.origin.x(), config.grid.origin.y(), config.grid.origin.z()}},
-        {"voxel_size", config.grid.voxel_size},
-        {"dims", config.grid.dims}};
+    manifest["grid"] = detail::GridToJson(config.grid);
     manifest["frames_written"] = sum.written;
     manifest["frames_skipped"] = sum.skipped;
     manifest["class_table"] = classes.Source();

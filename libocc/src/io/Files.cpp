@@ -1,5 +1,7 @@
 #include "occ/io/Files.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -28,6 +30,34 @@ std::vector<std::uint8_t> ReadBytes(const fs::path& path) {
     std::fclose(f);
     if (failed) Fail(path.string(), ": read error");
     return bytes;
+}
+
+void ReadExactInto(const fs::path& path, std::size_t expected, const char* what,
+                   std::vector<std::uint8_t>& buffer) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) Fail(ShortPath(path), ": cannot open (", std::strerror(errno), ")");
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) {
+        ::close(fd);
+        Fail(ShortPath(path), ": cannot stat (", std::strerror(errno), ")");
+    }
+    const auto size = static_cast<std::size_t>(st.st_size);
+    if (size != expected) {
+        ::close(fd);
+        Fail(ShortPath(path), ": ", size, " bytes, expected ", expected, " (", what, ")");
+    }
+    buffer.resize(size);
+    std::size_t done = 0;
+    while (done < size) {
+        const ::ssize_t n = ::read(fd, buffer.data() + done, size - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            ::close(fd);
+            Fail(ShortPath(path), ": read error after ", done, " of ", size, " bytes");
+        }
+        done += static_cast<std::size_t>(n);
+    }
+    ::close(fd);
 }
 
 std::string ReadText(const fs::path& path) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "common/GridJson.hpp"
 #include "occ/core/BitPack.hpp"
 #include "occ/core/ClassTable.hpp"
 #include "occ/core/Error.hpp"
@@ -79,6 +80,23 @@ void WriteVoxelFrame(const fs::path& dir, const std::string& name, const VoxelFr
     WriteVoxelLabels(dir / (name + ".label"), frame.labels, grid);
     WriteVoxelBits(dir / (name + ".invalid"), frame.invalid, grid);
     WriteVoxelBits(dir / (name + ".occluded"), frame.occluded, grid);
+}
+
+GridSpec GridOfVoxelDir(const fs::path& dir) {
+    for (const char* name : {"voxelize.json", "refine.json"}) {
+        const fs::path manifest = dir / name;
+        std::error_code ec;
+        if (!fs::exists(manifest, ec)) continue;
+        nlohmann::json j;
+        try {
+            j = nlohmann::json::parse(ReadText(manifest));
+        } catch (const nlohmann::json::exception& e) {
+            Fail(ShortPath(manifest), ": not valid JSON (", e.what(), ")");
+        }
+        if (!j.contains("grid")) Fail(ShortPath(manifest), ": no \"grid\" entry");
+        return detail::GridFromJson(j.at("grid"), ShortPath(manifest));
+    }
+    return GridSpec::SemanticKitti();
 }
 
 }  // namespace occ::io

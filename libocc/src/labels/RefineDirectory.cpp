@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
+#include "common/GridJson.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/fusion/Fuser.hpp"
@@ -11,32 +12,12 @@ namespace occ::labels {
 
 namespace fs = std::filesystem;
 
-GridSpec GridOfVoxelDir(const fs::path& dir) {
-    const fs::path manifest = dir / "voxelize.json";
-    GridSpec grid;
-    std::error_code ec;
-    if (!fs::exists(manifest, ec)) return grid;
-    try {
-        const nlohmann::json j = nlohmann::json::parse(io::ReadText(manifest));
-        const auto& g = j.at("grid");
-        const auto origin = g.at("origin").get<std::vector<float>>();
-        if (origin.size() != 3) Fail(manifest.string(), ": grid.origin needs 3 values");
-        grid.origin = {origin[0], origin[1], origin[2]};
-        grid.voxel_size = g.at("voxel_size").get<float>();
-        grid.dims = g.at("dims").get<std::array<int, 3>>();
-    } catch (const nlohmann::json::exception& e) {
-        Fail(manifest.string(), ": ", e.what());
-    }
-    grid.Validate();
-    return grid;
-}
-
 RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& seq,
                           const fs::path& out_dir, const RefineConfig& config,
                           const ClassTable& classes, const fusion::FusionConfig& filters) {
     std::error_code ec;
     if (!fs::is_directory(voxel_dir, ec)) Fail(voxel_dir.string(), ": not a directory");
-    const GridSpec grid = GridOfVoxelDir(voxel_dir);
+    const GridSpec grid = io::GridOfVoxelDir(voxel_dir);
     const std::vector<int> frames = io::ListFrames(voxel_dir, ".label");
     if (frames.empty()) Fail(voxel_dir.string(), ": no NNNNNN.label voxel files");
     fs::create_directories(out_dir, ec);
@@ -83,10 +64,7 @@ RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& se
           {"fill", config.fill_ignore ? "ignore" : "empty"},
           {"margin", config.margin},
           {"mask_scans", config.mask_scans}}},
-        {"grid",
-         {{"origin", {grid.origin.x(), grid.origin.y(), grid.origin.z()}},
-          {"voxel_size", grid.voxel_size},
-          {"dims", grid.dims}}},
+        {"grid", detail::GridToJson(grid)},
         {"removed", run.removed},
         {"removed_per_class", totals},
         {"frames", report_frames}};

@@ -14,6 +14,12 @@ std::vector<std::uint8_t> ReadBytes(const fs::path& path);
 /// The whole file as text.
 std::string ReadText(const fs::path& path);
 
+/// Reads the whole file into `buffer` (resized to its size, capacity kept for reuse); the size must
+/// be exactly `expected` bytes, else throws occ::Error("08/voxels/000010.label: N bytes, expected M
+/// (what)"). For hot loops that read many equally sized files.
+void ReadExactInto(const fs::path& path, std::size_t expected, const char* what,
+                   std::vector<std::uint8_t>& buffer);
+
 /// Writes `size` bytes to `path` atomically: to a temporary name beside it, then rename, so a
 /// failure never leaves a half-written file. Parent directories must exist.
 void WriteAtomic(const fs::path& path, const void* data, std::size_t size);

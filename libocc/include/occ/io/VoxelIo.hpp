@@ -43,6 +43,11 @@ void CheckVoxelLabels(const std::vector<std::uint16_t>& labels, const ClassTable
 void WriteVoxelLabels(const fs::path& path, const std::vector<std::uint16_t>& labels,
                       const GridSpec& grid);
 
+/// The grid of a directory of voxel frames: the one recorded in its `voxelize.json` (written by
+/// `occnl voxelize`) or `refine.json` (`occnl refine`), else SemanticKITTI's 256 x 256 x 32. Throws
+/// occ::Error naming the manifest when it is malformed.
+GridSpec GridOfVoxelDir(const fs::path& dir);
+
 /// Reads DIR/NAME.{bin,label,invalid,occluded}; files listed in `skip` (e.g. "occluded") stay
 /// empty.
 VoxelFrame ReadVoxelFrame(const fs::path& dir, const std::string& name, const GridSpec& grid,

@@ -85,13 +85,10 @@ struct RefineRun {
 /// `occnl voxelize` output) with the scans of `sequence`, writing the four files of each frame to
 /// `out_dir` (labels refined, `.invalid` updated when filling ignore, `.bin` and `.occluded`
 /// copied) and `refine.json` (configuration and removed voxels per frame and class). The grid is
-/// read from `voxel_dir/voxelize.json` when present, else SemanticKITTI's. Each file is written
+/// that of io::GridOfVoxelDir(voxel_dir). Each file is written
 /// atomically.
 RefineRun RefineDirectory(const std::filesystem::path& voxel_dir, const io::KittiSequence& sequence,
                           const std::filesystem::path& out_dir, const RefineConfig& config,
                           const ClassTable& classes, const fusion::FusionConfig& filters = {});
-
-/// The grid recorded in `dir/voxelize.json`, or SemanticKITTI's when the file is absent.
-GridSpec GridOfVoxelDir(const std::filesystem::path& dir);
 
 }  // namespace occ::labels

@@ -1,0 +1,76 @@
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "occ/core/ClassTable.hpp"
+#include "occ/core/GridSpec.hpp"
+
+namespace occ::eval {
+
+namespace fs = std::filesystem;
+
+/// One evaluated frame: a sequence ("08") and a frame number (the scan index, 0, 5, ...).
+struct FrameKey {
+    std::string sequence;
+    int frame = 0;
+    bool operator<(const FrameKey& o) const {
+        return sequence != o.sequence ? sequence < o.sequence : frame < o.frame;
+    }
+    bool operator==(const FrameKey& o) const {
+        return sequence == o.sequence && frame == o.frame;
+    }
+};
+
+/// Scratch memory of one thread while loading frames (reused from frame to frame).
+struct FrameBuffers {
+    std::vector<std::uint8_t> labels;   ///< raw bytes of a .label file
+    std::vector<std::uint8_t> invalid;  ///< packed .invalid bits
+    std::vector<std::uint8_t> pred;     ///< raw bytes of a prediction
+    std::vector<std::uint8_t> target;   ///< the evaluation target (see MakeTarget)
+};
+
+/// Where the evaluation targets come from: SemanticKITTI's voxels/, a directory of refined labels
+/// in the same format, or an OccNL pack. Implementations are thread-safe for LoadTarget.
+class GroundTruth {
+  public:
+    virtual ~GroundTruth() = default;
+    virtual const GridSpec& Grid() const = 0;
+    /// The frames to evaluate, sorted by sequence then frame.
+    virtual const std::vector<FrameKey>& Frames() const = 0;
+    /// Fills buffers.target with the frame's target (Grid().NumVoxels() bytes: train id or 255 for
+    /// voxels not evaluated). Throws occ::Error naming the file for broken ground truth.
+    virtual void LoadTarget(const FrameKey& key, FrameBuffers& buffers) const = 0;
+    /// For reports: "SemanticKITTI voxels under /data/kitti".
+    virtual std::string Describe() const = 0;
+    /// The ground-truth frames of another sequence of the same dataset, when known (used to say
+    /// that a submission's sequences look mixed up); empty otherwise.
+    virtual std::vector<int> FramesOfSequence(const std::string& sequence) const;
+};
+
+/// Ground truth from directories of SemanticKITTI voxel frames, one per sequence
+/// (NNNNNN.label raw uint16 ids + NNNNNN.invalid packed bits; the frame set is the .label files,
+/// as evaluate_completion.py lists them). The grid comes from io::GridOfVoxelDir and must agree
+/// across sequences. `describe` names the source in reports.
+std::unique_ptr<GroundTruth> OpenVoxelDirs(const std::map<std::string, fs::path>& dirs,
+                                           const ClassTable& classes, std::string describe);
+
+/// SemanticKITTI's own `voxels/` of `sequences` under `dataset_root` (ROOT/sequences/XX/voxels).
+std::unique_ptr<GroundTruth> OpenDatasetVoxels(const fs::path& dataset_root,
+                                               const std::vector<std::string>& sequences,
+                                               const ClassTable& classes);
+
+/// A labels directory given by the user (e.g. `occnl refine` output): for each sequence XX,
+/// DIR/sequences/XX/voxels, DIR/XX, or DIR itself when one sequence is evaluated and DIR holds
+/// .label files. Throws occ::Error saying which layouts were tried when none fits.
+std::unique_ptr<GroundTruth> OpenLabelsDir(const fs::path& dir,
+                                           const std::vector<std::string>& sequences,
+                                           const fs::path& dataset_root, const ClassTable& classes);
+
+/// "8" -> "08"; throws occ::Error for anything but 1-2 digits.
+std::string NormalizeSequence(const std::string& name);
+
+}  // namespace occ::eval

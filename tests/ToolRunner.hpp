@@ -1,0 +1,30 @@
+#pragma once
+
+// Runs the built `occnl` program (OCCNL_TOOL_PATH) for end-to-end tests of the commands.
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+
+namespace occ::test {
+
+struct RunResult {
+    int code = -1;
+    std::string output;  // stdout and stderr together
+};
+
+inline RunResult RunTool(const std::string& args) {
+    RunResult r;
+    const std::string cmd = std::string(OCCNL_TOOL_PATH) + " " + args + " 2>&1";
+    FILE* pipe = ::popen(cmd.c_str(), "r");
+    if (pipe == nullptr) return r;
+    std::array<char, 4096> buf{};
+    while (std::fgets(buf.data(), static_cast<int>(buf.size()), pipe) != nullptr)
+        r.output += buf.data();
+    const int status = ::pclose(pipe);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+
+}  // namespace occ::test
