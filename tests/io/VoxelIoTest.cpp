@@ -3,6 +3,7 @@
 #include "TestUtil.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/io/ClassTableIo.hpp"
+#include "occ/io/Files.hpp"
 #include "occ/io/VoxelIo.hpp"
 
 namespace occ::io {
@@ -79,6 +80,39 @@ TEST(VoxelFrame, RoundTripAllFour) {
     EXPECT_TRUE(partial.occluded.empty());
     EXPECT_TRUE(partial.input.empty());
     EXPECT_EQ(partial.labels, f.labels);
+}
+
+TEST(GridOfVoxelDir, ManifestsOrSemanticKitti) {
+    test::TempDir dir;
+    EXPECT_EQ(GridOfVoxelDir(dir.path()), GridSpec::SemanticKitti());
+    test::WriteText(dir / "refine.json",
+                    "{\"grid\": {\"origin\": [1, -2, -3], \"voxel_size\": 0.4, \"dims\": [8, 6, 4]}}");
+    const GridSpec g = GridOfVoxelDir(dir.path());
+    EXPECT_EQ(g.dims, (std::array<int, 3>{8, 6, 4}));
+    EXPECT_EQ(g.voxel_size, 0.4f);
+    EXPECT_EQ(g.origin, Eigen::Vector3f(1, -2, -3));
+    test::WriteText(dir / "voxelize.json", "{\"grid\": {\"origin\": [0, 0], \"voxel_size\": 0.2, \"dims\": [8, 6, 4]}}");
+    EXPECT_NE(test::ErrorOf([&] { GridOfVoxelDir(dir.path()); }).find("voxelize.json: grid.origin needs 3 values"),
+              std::string::npos);
+    test::WriteText(dir / "voxelize.json", "{not json");
+    EXPECT_NE(test::ErrorOf([&] { GridOfVoxelDir(dir.path()); }).find("voxelize.json: not valid JSON"),
+              std::string::npos);
+    test::WriteText(dir / "voxelize.json", "{\"grid\": {\"origin\": [0, 0, 0], \"voxel_size\": -1, \"dims\": [8, 6, 4]}}");
+    EXPECT_NE(test::ErrorOf([&] { GridOfVoxelDir(dir.path()); }).find("voxelize.json: "),
+              std::string::npos);
+}
+
+TEST(ReadExactInto, SizeMustMatch) {
+    test::TempDir dir;
+    test::WriteRaw(dir / "a.label", std::vector<std::uint8_t>(10, 7));
+    std::vector<std::uint8_t> buf;
+    ReadExactInto(dir / "a.label", 10, "test", buf);
+    EXPECT_EQ(buf, std::vector<std::uint8_t>(10, 7));
+    EXPECT_NE(test::ErrorOf([&] { ReadExactInto(dir / "a.label", 12, "uint16 per voxel", buf); })
+                  .find("a.label: 10 bytes, expected 12 (uint16 per voxel)"),
+              std::string::npos);
+    EXPECT_NE(test::ErrorOf([&] { ReadExactInto(dir / "b.label", 12, "x", buf); }).find("cannot open"),
+              std::string::npos);
 }
 
 }  // namespace
