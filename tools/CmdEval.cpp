@@ -92,9 +92,10 @@ void RegisterEval(CLI::App& app) {
     cmd->add_option("--sequences", opt->sequences, "Sequences to score")
         ->delimiter(',')
         ->capture_default_str();
-    cmd->add_option("--labels", opt->labels,
-                    "voxels (the dataset's voxels/) or a labels directory: DIR/sequences/XX/voxels, "
-                    "DIR/XX or DIR")
+    cmd->add_option(
+           "--labels", opt->labels,
+           "voxels (the dataset's voxels/) or a labels directory: DIR/sequences/XX/voxels, "
+           "DIR/XX or DIR")
         ->capture_default_str();
     cmd->add_option("--output", opt->output,
                     "scores.json path (or a directory); scores.txt, the official file, goes beside "

@@ -3,10 +3,11 @@
 // transcribed), measured in the same run on the same files (read from the page cache after a
 // warm-up pass).
 //   bench_eval [--frames 815] [--reference-frames 40] [--dir DIR] [--keep]
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstring>
 #include <string>
-#include <unistd.h>
 
 #include "BenchTimer.hpp"
 #include "occ/core/Random.hpp"
@@ -77,11 +78,14 @@ int main(int argc, char** argv) {
     fs::path dir = fs::temp_directory_path() / ("occnl-bench-eval-" + std::to_string(::getpid()));
     bool keep = false;
     for (int i = 1; i < argc; ++i) {
-        if (std::strcmp(argv[i], "--frames") == 0 && i + 1 < argc) frames = std::stoi(argv[++i]);
+        if (std::strcmp(argv[i], "--frames") == 0 && i + 1 < argc)
+            frames = std::stoi(argv[++i]);
         else if (std::strcmp(argv[i], "--reference-frames") == 0 && i + 1 < argc)
             ref_frames = std::stoi(argv[++i]);
-        else if (std::strcmp(argv[i], "--dir") == 0 && i + 1 < argc) dir = argv[++i];
-        else if (std::strcmp(argv[i], "--keep") == 0) keep = true;
+        else if (std::strcmp(argv[i], "--dir") == 0 && i + 1 < argc)
+            dir = argv[++i];
+        else if (std::strcmp(argv[i], "--keep") == 0)
+            keep = true;
     }
     ref_frames = std::min(ref_frames, frames);
     const occ::GridSpec grid = occ::GridSpec::SemanticKitti();
@@ -108,9 +112,8 @@ int main(int argc, char** argv) {
     const auto fast = [&](int threads) {
         occ::eval::EvalOptions opt;
         opt.threads = threads;
-        return occ::bench::MedianSeconds(3, [&] {
-            report = occ::eval::Evaluate(*truth, dir / "pred", classes, opt);
-        });
+        return occ::bench::MedianSeconds(
+            3, [&] { report = occ::eval::Evaluate(*truth, dir / "pred", classes, opt); });
     };
     fast(2);  // warm-up: the files into the page cache
     const double t1 = fast(1);
@@ -121,23 +124,24 @@ int main(int argc, char** argv) {
         pairs.emplace_back(gt_dir / name, pred_dir / name);
     }
     occ::eval::ConfusionMatrix ref_conf;
-    const double tref = occ::bench::MedianSeconds(1, [&] {
-        ref_conf = occ::eval::reference::EvaluatePairs(pairs, grid, classes);
-    });
+    const double tref = occ::bench::MedianSeconds(
+        1, [&] { ref_conf = occ::eval::reference::EvaluatePairs(pairs, grid, classes); });
     const double ref_per_frame = tref / ref_frames;
-    std::printf("%d frames, %.2f G voxels, %.1f %% evaluated; mIoU %.2f %%, completion IoU %.2f %%\n",
-                frames, voxels * 1e-9,
-                100.0 * static_cast<double>(report.scores.evaluated) / voxels,
-                100.0 * report.scores.iou_mean, 100.0 * report.scores.iou_completion);
-    std::printf("naive reference, 1 thread: %8.1f ms/frame  %7.1f M voxels/s  (%d frames; %.1f s "
-                "for all %d)\n",
-                1e3 * ref_per_frame, static_cast<double>(grid.NumVoxels()) / ref_per_frame * 1e-6,
-                ref_frames, ref_per_frame * frames, frames);
+    std::printf(
+        "%d frames, %.2f G voxels, %.1f %% evaluated; mIoU %.2f %%, completion IoU %.2f %%\n",
+        frames, voxels * 1e-9, 100.0 * static_cast<double>(report.scores.evaluated) / voxels,
+        100.0 * report.scores.iou_mean, 100.0 * report.scores.iou_completion);
+    std::printf(
+        "naive reference, 1 thread: %8.1f ms/frame  %7.1f M voxels/s  (%d frames; %.1f s "
+        "for all %d)\n",
+        1e3 * ref_per_frame, static_cast<double>(grid.NumVoxels()) / ref_per_frame * 1e-6,
+        ref_frames, ref_per_frame * frames, frames);
     for (const auto& [threads, t] : {std::pair<int, double>{1, t1}, {2, t2}}) {
-        std::printf("evaluator, %d thread%s:     %8.2f s  %5.2f ms/frame  %7.1f M voxels/s  %6.1fx "
-                    "the reference\n",
-                    threads, threads == 1 ? " " : "s", t, 1e3 * t / frames, voxels / t * 1e-6,
-                    ref_per_frame * frames / t);
+        std::printf(
+            "evaluator, %d thread%s:     %8.2f s  %5.2f ms/frame  %7.1f M voxels/s  %6.1fx "
+            "the reference\n",
+            threads, threads == 1 ? " " : "s", t, 1e3 * t / frames, voxels / t * 1e-6,
+            ref_per_frame * frames / t);
     }
     if (!keep) fs::remove_all(dir);
     return 0;

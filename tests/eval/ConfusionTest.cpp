@@ -15,7 +15,8 @@ const ClassTable& Classes() { return io::DefaultClassTable(); }
 TEST(MakeTarget, LutInvalidBitsAndUnknownIds) {
     // Raw ids: 0 empty, 10 car, 1 outlier (learning_map 0 -> ignored), 252 moving-car -> car,
     // 52 other-structure (ignored), 40 road, 48 sidewalk, 81 traffic-sign, then 9 more.
-    const std::vector<std::uint16_t> raw = {0, 10, 1, 252, 52, 40, 48, 81, 0, 0, 0, 10, 10, 0, 0, 0, 44};
+    const std::vector<std::uint16_t> raw = {0, 10, 1,  252, 52, 40, 48, 81, 0,
+                                            0, 0,  10, 10,  0,  0,  0,  44};
     std::vector<std::uint8_t> invalid(raw.size(), 0);
     invalid[0] = 1;   // MSB of byte 0
     invalid[7] = 1;   // LSB of byte 0
@@ -23,14 +24,17 @@ TEST(MakeTarget, LutInvalidBitsAndUnknownIds) {
     const std::vector<std::uint8_t> packed = PackBits(invalid);
     ASSERT_EQ(packed[0], 0x81);
     std::vector<std::uint8_t> target(raw.size());
-    const TargetCheck check = MakeTarget(raw.data(), packed.data(), raw.size(), EvalLut(Classes()), target.data());
+    const TargetCheck check =
+        MakeTarget(raw.data(), packed.data(), raw.size(), EvalLut(Classes()), target.data());
     EXPECT_EQ(check.unknown_voxel, -1);
-    const std::vector<std::uint8_t> want = {255, 1, 255, 1, 255, 9, 11, 255, 0, 0, 0, 1, 1, 0, 0, 0, 255};
+    const std::vector<std::uint8_t> want = {255, 1, 255, 1, 255, 9, 11, 255, 0,
+                                            0,   0, 1,   1, 0,   0, 0,  255};
     EXPECT_EQ(target, want);
 
     std::vector<std::uint16_t> bad = raw;
     bad[13] = 300;
-    const TargetCheck c2 = MakeTarget(bad.data(), packed.data(), bad.size(), EvalLut(Classes()), target.data());
+    const TargetCheck c2 =
+        MakeTarget(bad.data(), packed.data(), bad.size(), EvalLut(Classes()), target.data());
     EXPECT_EQ(c2.unknown_voxel, 13);
     EXPECT_EQ(c2.unknown_value, 300);
     EXPECT_EQ(target[13], 255);  // unknown ids are not evaluated
@@ -64,10 +68,10 @@ TEST(MakeTarget, FastPathMatchesAPerVoxelLoopOnRandomFrames) {
 
 TEST(AccumulateRaw, HandComputedMatrix) {
     // Target (train ids / 255) and raw predictions for 21 voxels: one 16-voxel block plus a tail.
-    const std::vector<std::uint8_t> target = {0, 0, 0, 1, 1, 9, 9, 255, 0, 0, 0, 0, 0, 0, 0, 0,
-                                              11, 255, 0, 19, 1};
-    const std::vector<std::uint16_t> pred = {0, 10, 40, 10, 0, 40, 48, 10, 0, 0, 0, 0, 0, 0, 0, 0,
-                                             48, 0, 81, 81, 253};
+    const std::vector<std::uint8_t> target = {0, 0, 0, 1, 1, 9,  9,   255, 0,  0, 0,
+                                              0, 0, 0, 0, 0, 11, 255, 0,   19, 1};
+    const std::vector<std::uint16_t> pred = {0, 10, 40, 10, 0, 40, 48, 10, 0,  0,  0,
+                                             0, 0,  0,  0,  0, 48, 0,  81, 81, 253};
     ConfusionMatrix conf;
     EXPECT_EQ(AccumulateRaw(pred.data(), target.data(), pred.size(), EvalLut(Classes()), conf), 0);
     // Exactly: empty-empty voxels are 0 and 8..15 -> 9 voxels.
@@ -104,7 +108,8 @@ TEST(AccumulateRaw, BrokenValuesAreWhereTheOfficialScriptWouldCrash) {
 
 TEST(AccumulateRaw, FastPathMatchesAPerVoxelLoopOnRandomFrames) {
     std::mt19937 rng(7);
-    const std::vector<std::uint16_t> raw_values = {0, 10, 11, 40, 44, 48, 50, 70, 72, 80, 81, 252, 258};
+    const std::vector<std::uint16_t> raw_values = {0,  10, 11, 40, 44,  48, 50,
+                                                   70, 72, 80, 81, 252, 258};
     for (int trial = 0; trial < 20; ++trial) {
         const std::size_t n = 1000 + static_cast<std::size_t>(rng() % 300);
         std::vector<std::uint16_t> pred(n, 0);

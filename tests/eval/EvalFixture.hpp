@@ -33,14 +33,15 @@ inline void WriteEvalSequence(const fs::path& root, const fs::path& pred, const 
     const auto n = static_cast<std::size_t>(grid.NumVoxels());
     fs::create_directories(GtDir(root, seq));
     fs::create_directories(PredDir(pred, seq));
-    WriteText(GtDir(root, seq) / "voxelize.json",
-              "{\"grid\": {\"origin\": [0, -25.6, -2], \"voxel_size\": 0.2, \"dims\": [8, 8, 4]}}\n");
+    WriteText(
+        GtDir(root, seq) / "voxelize.json",
+        "{\"grid\": {\"origin\": [0, -25.6, -2], \"voxel_size\": 0.2, \"dims\": [8, 8, 4]}}\n");
     std::mt19937 rng(seed);
     // Ground truth may hold ignored raw ids (1 outlier, 52, 99); predictions only classes.
-    const std::vector<std::uint16_t> gt_values = {0, 0, 0, 0, 10, 40, 44, 48, 50, 70, 72, 81,
-                                                  252, 254, 1, 52, 99, 30, 11, 15};
-    const std::vector<std::uint16_t> pred_values = {0, 0, 0, 10, 40, 48, 50, 70, 72, 80, 81,
-                                                    252, 31, 18, 20, 49, 51, 71, 13, 16};
+    const std::vector<std::uint16_t> gt_values = {0,  0,  0,   0,   10, 40, 44, 48, 50, 70,
+                                                  72, 81, 252, 254, 1,  52, 99, 30, 11, 15};
+    const std::vector<std::uint16_t> pred_values = {0,  0,   0,  10, 40, 48, 50, 70, 72, 80,
+                                                    81, 252, 31, 18, 20, 49, 51, 71, 13, 16};
     for (const int f : frames) {
         std::vector<std::uint16_t> gt(n), p(n);
         std::vector<std::uint8_t> invalid(n);

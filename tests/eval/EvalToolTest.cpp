@@ -14,9 +14,9 @@ namespace fs = std::filesystem;
 TEST(EvalTool, WritesTheTableJsonAndOfficialScores) {
     test::TempDir d;
     test::WriteEvalSequence(d / "kitti", d / "pred", "08", {0, 5, 10}, 4);
-    const test::RunResult r = test::RunTool("eval --dataset " + (d / "kitti").string() +
-                                            " --predictions " + (d / "pred").string() +
-                                            " --output " + (d / "out/scores.json").string());
+    const test::RunResult r =
+        test::RunTool("eval --dataset " + (d / "kitti").string() + " --predictions " +
+                      (d / "pred").string() + " --output " + (d / "out/scores.json").string());
     ASSERT_EQ(r.code, 0) << r.output;
     EXPECT_NE(r.output.find("traffic-sign"), std::string::npos) << r.output;
     EXPECT_NE(r.output.find("frames scored  3 of 3"), std::string::npos) << r.output;

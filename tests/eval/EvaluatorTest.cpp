@@ -45,8 +45,14 @@ TEST(Evaluate, MatchesTheNaiveReference) {
     const EvalReport r = Evaluate(*gt, d.pred, Classes());
     EXPECT_EQ(r.frames_scored, 8);
     EXPECT_TRUE(r.problems.empty());
-    const ConfusionMatrix want = Reference(
-        d, {{"08", 0}, {"08", 5}, {"08", 10}, {"08", 15}, {"08", 20}, {"09", 0}, {"09", 5}, {"09", 10}});
+    const ConfusionMatrix want = Reference(d, {{"08", 0},
+                                               {"08", 5},
+                                               {"08", 10},
+                                               {"08", 15},
+                                               {"08", 20},
+                                               {"09", 0},
+                                               {"09", 5},
+                                               {"09", 10}});
     EXPECT_EQ(r.confusion, want);
     EXPECT_GT(want.Total(), 1000u);
     EXPECT_EQ(r.scores.evaluated, want.Total());
@@ -63,7 +69,8 @@ TEST(Evaluate, IndependentOfThreadsAndSplitsIntoSums) {
     const EvalReport b = Evaluate(*both, d.pred, Classes(), two);
     EXPECT_EQ(a.confusion, b.confusion);
     // One matrix over all frames: the sum of the per-sequence matrices (not a mean of scores).
-    ConfusionMatrix sum = Evaluate(*OpenDatasetVoxels(d.root, {"08"}, Classes()), d.pred, Classes()).confusion;
+    ConfusionMatrix sum =
+        Evaluate(*OpenDatasetVoxels(d.root, {"08"}, Classes()), d.pred, Classes()).confusion;
     sum.Merge(Evaluate(*OpenDatasetVoxels(d.root, {"09"}, Classes()), d.pred, Classes()).confusion);
     EXPECT_EQ(sum, a.confusion);
 }
@@ -117,7 +124,8 @@ TEST(Validate, MissingExtraAndWrongSizeFrames) {
     EXPECT_EQ(p[0].file, "08/predictions/000005.label");
     EXPECT_EQ(p[0].what, "missing");
     EXPECT_EQ(p[1].file, "08/predictions/000010.label");
-    EXPECT_EQ(p[1].what, "100 bytes, expected 512 (uint16 per voxel of 8x8x4 @ 0.2 m from (0, -25.6, -2))");
+    EXPECT_EQ(p[1].what,
+              "100 bytes, expected 512 (uint16 per voxel of 8x8x4 @ 0.2 m from (0, -25.6, -2))");
     EXPECT_EQ(p[2].what, "extra frame: no ground truth");
     EXPECT_EQ(msg.find('\n'), std::string::npos);
     EXPECT_NE(msg.find("3 problems in 3 of 5 frames"), std::string::npos) << msg;
@@ -137,7 +145,8 @@ TEST(Validate, ValuesThatAreNotClassesNameFrameAndValues) {
     invalid[5] = 1;
     io::WriteVoxelLabels(gt_label, g, grid);
     io::WriteVoxelBits(gt_invalid, invalid, grid);
-    std::vector<std::uint16_t> p = io::ReadVoxelLabels(PredDir(d.pred, "08") / "000015.label", grid);
+    std::vector<std::uint16_t> p =
+        io::ReadVoxelLabels(PredDir(d.pred, "08") / "000015.label", grid);
     p[3] = p[4] = 1;  // ignored class on evaluated voxels: the official script would crash
     p[5] = 52;        // ignored class on a voxel that is not evaluated: fine
     p[200] = 300;     // not a raw id
@@ -155,7 +164,8 @@ TEST(Validate, AllowPartialScoresTheRestAndListsTheSkipped) {
     Data d;
     fs::remove(PredDir(d.pred, "08") / "000005.label");
     const GridSpec grid = test::TinyEvalGrid();
-    std::vector<std::uint16_t> p = io::ReadVoxelLabels(PredDir(d.pred, "08") / "000020.label", grid);
+    std::vector<std::uint16_t> p =
+        io::ReadVoxelLabels(PredDir(d.pred, "08") / "000020.label", grid);
     p[0] = 300;  // not a raw id
     io::WriteVoxelLabels(PredDir(d.pred, "08") / "000020.label", p, grid);
     const auto gt = OpenDatasetVoxels(d.root, {"08"}, Classes());
@@ -194,8 +204,9 @@ TEST(Validate, MixedUpSequencesAreNamed) {
 TEST(Validate, BrokenSubmissionRootAndNames) {
     Data d;
     const auto gt = OpenDatasetVoxels(d.root, {"08"}, Classes());
-    EXPECT_NE(test::ErrorOf([&] { Evaluate(*gt, d.dir / "nowhere", Classes()); })
-                  .find("no sequences/ directory"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  Evaluate(*gt, d.dir / "nowhere", Classes());
+              }).find("no sequences/ directory"),
               std::string::npos);
     test::WriteRaw(PredDir(d.pred, "08") / "frame7.label", {0, 0});
     std::vector<SubmissionProblem> p;
@@ -214,14 +225,17 @@ TEST(Validate, BrokenGroundTruthIsAnErrorNamingTheFile) {
     EXPECT_EQ(test::ErrorOf([&] { Evaluate(*gt, d.pred, Classes()); }),
               "08/voxels/000010.label: voxel 17 (0,4,1) has unknown raw id 777");
     fs::remove(GtDir(d.root, "08") / "000000.invalid");
-    EXPECT_NE(test::ErrorOf([&] { Evaluate(*gt, d.pred, Classes()); })
-                  .find("08/voxels/000000.invalid: cannot open"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  Evaluate(*gt, d.pred, Classes());
+              }).find("08/voxels/000000.invalid: cannot open"),
               std::string::npos);
-    EXPECT_NE(test::ErrorOf([&] { OpenDatasetVoxels(d.root, {"07"}, Classes()); })
-                  .find("no voxel labels for sequence 07"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  OpenDatasetVoxels(d.root, {"07"}, Classes());
+              }).find("no voxel labels for sequence 07"),
               std::string::npos);
-    EXPECT_NE(test::ErrorOf([&] { OpenDatasetVoxels(d.root, {"x8"}, Classes()); })
-                  .find("expected a number"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  OpenDatasetVoxels(d.root, {"x8"}, Classes());
+              }).find("expected a number"),
               std::string::npos);
 }
 
@@ -233,10 +247,12 @@ TEST(LabelsDir, RefinedLayoutsAreFound) {
     // DIR/sequences/XX/voxels.
     const auto both = OpenLabelsDir(d.root, {"08", "09"}, d.root, Classes());
     EXPECT_EQ(both->Frames().size(), 8u);
-    EXPECT_EQ(Evaluate(*both, d.pred, Classes()).confusion,
-              Evaluate(*OpenDatasetVoxels(d.root, {"08", "09"}, Classes()), d.pred, Classes()).confusion);
-    EXPECT_NE(test::ErrorOf([&] { OpenLabelsDir(d.dir.path(), {"08"}, d.root, Classes()); })
-                  .find("no labels for sequence 08"),
+    EXPECT_EQ(
+        Evaluate(*both, d.pred, Classes()).confusion,
+        Evaluate(*OpenDatasetVoxels(d.root, {"08", "09"}, Classes()), d.pred, Classes()).confusion);
+    EXPECT_NE(test::ErrorOf([&] {
+                  OpenLabelsDir(d.dir.path(), {"08"}, d.root, Classes());
+              }).find("no labels for sequence 08"),
               std::string::npos);
 }
 

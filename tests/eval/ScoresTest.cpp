@@ -100,8 +100,9 @@ TEST(NumpyMean, MatchesNumpyBitForBit) {
 TEST(YamlFloat, MatchesPyYaml) {
     if (!test::HavePythonOracle()) GTEST_SKIP() << "needs /usr/bin/python3 with PyYAML";
     test::TempDir dir;
-    std::vector<double> values = {0.0,    1.0,   0.5,     0.1,   1e-4,   1e-5,  1.5e-5, 0.000123,
-                                  123.25, 1e15,  1e16,    2.5e16, 1e100, 1e-300, 0.3333333333333333,
+    std::vector<double> values = {0.0,          1.0,       0.5,       0.1,       1e-4,
+                                  1e-5,         1.5e-5,    0.000123,  123.25,    1e15,
+                                  1e16,         2.5e16,    1e100,     1e-300,    0.3333333333333333,
                                   std::nan(""), 1.0 / 3.0, 2.0 / 3.0, 0.1 + 0.2, 12345678.9};
     std::mt19937_64 rng(5);
     std::uniform_real_distribution<double> u(0.0, 1.0);

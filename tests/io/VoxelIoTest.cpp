@@ -85,19 +85,25 @@ TEST(VoxelFrame, RoundTripAllFour) {
 TEST(GridOfVoxelDir, ManifestsOrSemanticKitti) {
     test::TempDir dir;
     EXPECT_EQ(GridOfVoxelDir(dir.path()), GridSpec::SemanticKitti());
-    test::WriteText(dir / "refine.json",
-                    "{\"grid\": {\"origin\": [1, -2, -3], \"voxel_size\": 0.4, \"dims\": [8, 6, 4]}}");
+    test::WriteText(
+        dir / "refine.json",
+        "{\"grid\": {\"origin\": [1, -2, -3], \"voxel_size\": 0.4, \"dims\": [8, 6, 4]}}");
     const GridSpec g = GridOfVoxelDir(dir.path());
     EXPECT_EQ(g.dims, (std::array<int, 3>{8, 6, 4}));
     EXPECT_EQ(g.voxel_size, 0.4f);
     EXPECT_EQ(g.origin, Eigen::Vector3f(1, -2, -3));
-    test::WriteText(dir / "voxelize.json", "{\"grid\": {\"origin\": [0, 0], \"voxel_size\": 0.2, \"dims\": [8, 6, 4]}}");
-    EXPECT_NE(test::ErrorOf([&] { GridOfVoxelDir(dir.path()); }).find("voxelize.json: grid.origin needs 3 values"),
+    test::WriteText(dir / "voxelize.json",
+                    "{\"grid\": {\"origin\": [0, 0], \"voxel_size\": 0.2, \"dims\": [8, 6, 4]}}");
+    EXPECT_NE(test::ErrorOf([&] {
+                  GridOfVoxelDir(dir.path());
+              }).find("voxelize.json: grid.origin needs 3 values"),
               std::string::npos);
     test::WriteText(dir / "voxelize.json", "{not json");
-    EXPECT_NE(test::ErrorOf([&] { GridOfVoxelDir(dir.path()); }).find("voxelize.json: not valid JSON"),
-              std::string::npos);
-    test::WriteText(dir / "voxelize.json", "{\"grid\": {\"origin\": [0, 0, 0], \"voxel_size\": -1, \"dims\": [8, 6, 4]}}");
+    EXPECT_NE(
+        test::ErrorOf([&] { GridOfVoxelDir(dir.path()); }).find("voxelize.json: not valid JSON"),
+        std::string::npos);
+    test::WriteText(dir / "voxelize.json",
+                    "{\"grid\": {\"origin\": [0, 0, 0], \"voxel_size\": -1, \"dims\": [8, 6, 4]}}");
     EXPECT_NE(test::ErrorOf([&] { GridOfVoxelDir(dir.path()); }).find("voxelize.json: "),
               std::string::npos);
 }
@@ -108,11 +114,13 @@ TEST(ReadExactInto, SizeMustMatch) {
     std::vector<std::uint8_t> buf;
     ReadExactInto(dir / "a.label", 10, "test", buf);
     EXPECT_EQ(buf, std::vector<std::uint8_t>(10, 7));
-    EXPECT_NE(test::ErrorOf([&] { ReadExactInto(dir / "a.label", 12, "uint16 per voxel", buf); })
-                  .find("a.label: 10 bytes, expected 12 (uint16 per voxel)"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  ReadExactInto(dir / "a.label", 12, "uint16 per voxel", buf);
+              }).find("a.label: 10 bytes, expected 12 (uint16 per voxel)"),
               std::string::npos);
-    EXPECT_NE(test::ErrorOf([&] { ReadExactInto(dir / "b.label", 12, "x", buf); }).find("cannot open"),
-              std::string::npos);
+    EXPECT_NE(
+        test::ErrorOf([&] { ReadExactInto(dir / "b.label", 12, "x", buf); }).find("cannot open"),
+        std::string::npos);
 }
 
 }  // namespace

@@ -3,7 +3,6 @@
 // Private to libocc (not installed): the one JSON form of a GridSpec that every manifest records
 // (voxelize.json, refine.json, pack manifests, scores.json).
 #include <nlohmann/json.hpp>
-
 #include <string>
 #include <vector>
 

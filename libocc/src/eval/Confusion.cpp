@@ -134,8 +134,8 @@ TargetCheck MakeTarget(const std::uint16_t* raw, const std::uint8_t* invalid_pac
     return check;
 }
 
-std::int64_t AccumulateRaw(const std::uint16_t* pred_raw, const std::uint8_t* target,
-                           std::size_t n, const EvalLut& lut, ConfusionMatrix& conf) {
+std::int64_t AccumulateRaw(const std::uint16_t* pred_raw, const std::uint8_t* target, std::size_t n,
+                           const EvalLut& lut, ConfusionMatrix& conf) {
     return Accumulate(pred_raw, target, n, lut, conf);
 }
 

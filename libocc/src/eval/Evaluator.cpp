@@ -6,8 +6,8 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cctype>
+#include <chrono>
 #include <cstdio>
 #include <map>
 #include <mutex>
@@ -53,8 +53,10 @@ std::string BadValues(const std::uint16_t* pred, const std::uint8_t* target, std
     std::map<std::uint16_t, std::int64_t> ignored;
     for (std::size_t v = 0; v < n; ++v) {
         const std::uint8_t p = lut[pred[v]];
-        if (p == EvalLut::kUnknown) ++unknown[pred[v]];
-        else if (p >= kNumClasses && target[v] != kNotEvaluated) ++ignored[pred[v]];
+        if (p == EvalLut::kUnknown)
+            ++unknown[pred[v]];
+        else if (p >= kNumClasses && target[v] != kNotEvaluated)
+            ++ignored[pred[v]];
     }
     const auto list = [&](const std::map<std::uint16_t, std::int64_t>& values) {
         std::string out;
@@ -90,8 +92,8 @@ std::string Summary(const std::vector<SubmissionProblem>& problems, int total,
     }
     if (problems.size() > 3) first += Str("; and ", problems.size() - 3, " more");
     return Str("submission ", pred_root.string(), ": ", problems.size(), " problem",
-               problems.size() == 1 ? "" : "s", " in ", frames.size(), " of ", total,
-               " frames (", first, "); nothing was scored (--allow-partial scores the rest)");
+               problems.size() == 1 ? "" : "s", " in ", frames.size(), " of ", total, " frames (",
+               first, "); nothing was scored (--allow-partial scores the rest)");
 }
 
 }  // namespace
@@ -140,10 +142,10 @@ std::vector<SubmissionProblem> CheckSubmissionLayout(const GroundTruth& gt,
             if (ec) {
                 problems.push_back(Problem(seq, f, path, "cannot read (" + ec.message() + ")"));
             } else if (size != expected) {
-                problems.push_back(Problem(seq, f, path,
-                                           Str(size, " bytes, expected ", expected,
-                                               " (uint16 per voxel of ", gt.Grid().Describe(),
-                                               ")")));
+                problems.push_back(
+                    Problem(seq, f, path,
+                            Str(size, " bytes, expected ", expected, " (uint16 per voxel of ",
+                                gt.Grid().Describe(), ")")));
             }
         }
         for (const int f : have) {
@@ -159,8 +161,8 @@ std::vector<SubmissionProblem> CheckSubmissionLayout(const GroundTruth& gt,
                 if (other == seq) continue;
                 const std::vector<int> theirs = gt.FramesOfSequence(other);
                 if (!theirs.empty() && std::set<int>(theirs.begin(), theirs.end()) == have) {
-                    notes.push_back(Str(Where(dir), " holds exactly the frames of sequence ",
-                                        other, ": are the sequences mixed up?"));
+                    notes.push_back(Str(Where(dir), " holds exactly the frames of sequence ", other,
+                                        ": are the sequences mixed up?"));
                 }
             }
         }
@@ -205,8 +207,7 @@ EvalReport Evaluate(const GroundTruth& gt, const fs::path& pred_root, const Clas
     std::mutex mutex;
     std::vector<SubmissionProblem> value_problems;
     int done = 0;
-    tbb::task_arena arena(options.threads > 0 ? options.threads
-                                              : tbb::task_arena::automatic);
+    tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
     arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, todo.size(), 1), [&](const auto& r) {
             Local& local = locals.local();
@@ -233,7 +234,8 @@ EvalReport Evaluate(const GroundTruth& gt, const fs::path& pred_root, const Clas
                     }
                 }
                 std::lock_guard<std::mutex> lock(mutex);
-                if (!problem.empty()) value_problems.push_back(Problem(key.sequence, key.frame, path, problem));
+                if (!problem.empty())
+                    value_problems.push_back(Problem(key.sequence, key.frame, path, problem));
                 ++done;
                 if (options.on_progress) options.on_progress(done, static_cast<int>(todo.size()));
             }
@@ -257,8 +259,7 @@ EvalReport Evaluate(const GroundTruth& gt, const fs::path& pred_root, const Clas
     }
     report.problems = std::move(problems);
     report.scores = Score(report.confusion);
-    report.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return report;
 }
 
@@ -282,12 +283,13 @@ std::string ReportJson(const EvalReport& report, const GroundTruth& gt, const fs
     nlohmann::json per_class = nlohmann::json::array();
     for (int c = 0; c < kNumClasses; ++c) {
         const ClassScore& s = report.scores.classes[static_cast<std::size_t>(c)];
-        per_class.push_back({{"id", c},
-                             {"name", c == 0 ? std::string("empty") : OfficialClassName(classes, c)},
-                             {"iou", s.iou},
-                             {"tp", s.tp},
-                             {"fp", s.fp},
-                             {"fn", s.fn}});
+        per_class.push_back(
+            {{"id", c},
+             {"name", c == 0 ? std::string("empty") : OfficialClassName(classes, c)},
+             {"iou", s.iou},
+             {"tp", s.tp},
+             {"fp", s.fp},
+             {"fn", s.fn}});
     }
     j["classes"] = per_class;
     nlohmann::json matrix = nlohmann::json::array();
@@ -300,8 +302,10 @@ std::string ReportJson(const EvalReport& report, const GroundTruth& gt, const fs
                       {"matrix", matrix}};
     nlohmann::json problems = nlohmann::json::array();
     for (const SubmissionProblem& p : report.problems) {
-        problems.push_back(
-            {{"sequence", p.key.sequence}, {"frame", p.key.frame}, {"file", p.file}, {"what", p.what}});
+        problems.push_back({{"sequence", p.key.sequence},
+                            {"frame", p.key.frame},
+                            {"file", p.file},
+                            {"what", p.what}});
     }
     j["skipped"] = problems;
     j["notes"] = report.notes;

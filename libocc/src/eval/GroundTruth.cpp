@@ -13,10 +13,10 @@ namespace occ::eval {
 std::vector<int> GroundTruth::FramesOfSequence(const std::string&) const { return {}; }
 
 std::string NormalizeSequence(const std::string& name) {
-    const bool digits = !name.empty() && name.size() <= 2 &&
-                        std::all_of(name.begin(), name.end(), [](char c) {
-                            return std::isdigit(static_cast<unsigned char>(c)) != 0;
-                        });
+    const bool digits =
+        !name.empty() && name.size() <= 2 && std::all_of(name.begin(), name.end(), [](char c) {
+            return std::isdigit(static_cast<unsigned char>(c)) != 0;
+        });
     if (!digits) Fail("sequence \"", name, "\": expected a number such as 08");
     return name.size() == 1 ? "0" + name : name;
 }
@@ -74,8 +74,8 @@ class VoxelDirs final : public GroundTruth {
                           b.invalid);
         b.target.resize(n);
         const TargetCheck check =
-            MakeTarget(reinterpret_cast<const std::uint16_t*>(b.labels.data()), b.invalid.data(),
-                       n, lut_, b.target.data());
+            MakeTarget(reinterpret_cast<const std::uint16_t*>(b.labels.data()), b.invalid.data(), n,
+                       lut_, b.target.data());
         if (check.unknown_voxel >= 0) {
             const VoxelIndex v = grid_.Unravel(check.unknown_voxel);
             Fail(io::ShortPath(label_path), ": voxel ", check.unknown_voxel, " (", v[0], ",", v[1],
@@ -124,14 +124,14 @@ std::unique_ptr<GroundTruth> OpenDatasetVoxels(const fs::path& dataset_root,
         }
         dirs[seq] = dir;
     }
-    return std::make_unique<VoxelDirs>(dirs, classes,
-                                       "SemanticKITTI voxels under " + dataset_root.string(),
-                                       dataset_root);
+    return std::make_unique<VoxelDirs>(
+        dirs, classes, "SemanticKITTI voxels under " + dataset_root.string(), dataset_root);
 }
 
 std::unique_ptr<GroundTruth> OpenLabelsDir(const fs::path& dir,
                                            const std::vector<std::string>& sequences,
-                                           const fs::path& dataset_root, const ClassTable& classes) {
+                                           const fs::path& dataset_root,
+                                           const ClassTable& classes) {
     std::map<std::string, fs::path> dirs;
     for (const std::string& s : sequences) {
         const std::string seq = NormalizeSequence(s);

@@ -21,7 +21,8 @@ ConfusionMatrix EvaluatePairs(
         // remap_lut is max(learning_map) + 100 long: a larger value is an IndexError.
         for (std::size_t v = 0; v < pred.size(); ++v) {
             if (!classes.IsKnown(pred[v]))
-                Fail(io::ShortPath(pred_path), ": value ", pred[v], " at voxel ", v, " is not a raw id");
+                Fail(io::ShortPath(pred_path), ": value ", pred[v], " at voxel ", v,
+                     " is not a raw id");
         }
         const std::vector<std::uint16_t> target = io::ReadVoxelLabels(gt_path, grid);
         std::filesystem::path invalid_path = gt_path;

@@ -68,8 +68,8 @@ TargetCheck MakeTarget(const std::uint16_t* raw, const std::uint8_t* invalid_pac
 /// (anywhere: its LUT lookup fails) and ignored ids (1, 52, 99) where the voxel is evaluated (an
 /// index outside the matrix). When it is > 0 the caller must treat the frame as broken (conf has
 /// been updated with the other voxels only).
-std::int64_t AccumulateRaw(const std::uint16_t* pred_raw, const std::uint8_t* target,
-                           std::size_t n, const EvalLut& lut, ConfusionMatrix& conf);
+std::int64_t AccumulateRaw(const std::uint16_t* pred_raw, const std::uint8_t* target, std::size_t n,
+                           const EvalLut& lut, ConfusionMatrix& conf);
 
 /// The same for predictions already in train ids (0..19), as a network's argmax: for the trainer.
 /// Returns the number of values > 19.

@@ -41,8 +41,8 @@ struct EvalOptions {
 struct EvalReport {
     ConfusionMatrix confusion;
     SscScores scores;
-    int frames_total = 0;   ///< ground-truth frames
-    int frames_scored = 0;  ///< frames in the confusion matrix
+    int frames_total = 0;                     ///< ground-truth frames
+    int frames_scored = 0;                    ///< frames in the confusion matrix
     std::vector<SubmissionProblem> problems;  ///< frames not scored (only with allow_partial)
     std::vector<std::string> notes;           ///< things worth knowing that are not errors
     double seconds = 0.0;

@@ -20,9 +20,7 @@ struct FrameKey {
     bool operator<(const FrameKey& o) const {
         return sequence != o.sequence ? sequence < o.sequence : frame < o.frame;
     }
-    bool operator==(const FrameKey& o) const {
-        return sequence == o.sequence && frame == o.frame;
-    }
+    bool operator==(const FrameKey& o) const { return sequence == o.sequence && frame == o.frame; }
 };
 
 /// Scratch memory of one thread while loading frames (reused from frame to frame).
