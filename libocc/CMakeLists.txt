@@ -18,6 +18,7 @@ endfunction()
 
 occ_add_module(core
     SOURCES src/core/GridSpec.cpp src/core/BitPack.cpp src/core/ClassTable.cpp src/core/DataPath.cpp
+            src/core/Sha256.cpp
             ${OCCNL_VERSION_CPP}
     PUBLIC_DEPS Eigen3::Eigen)
 add_dependencies(occ_core occnl_version_info)
@@ -44,7 +45,8 @@ occ_add_module(fusion
     PRIVATE_DEPS yaml-cpp TBB::tbb nlohmann_json::nlohmann_json)
 
 occ_add_module(labels
-    SOURCES src/labels/Refiner.cpp src/labels/RefineDirectory.cpp
+    SOURCES src/labels/Refiner.cpp src/labels/RefineDirectory.cpp src/labels/Noise.cpp
+            src/labels/NoiseDirectory.cpp
     PUBLIC_DEPS occ::core occ::io occ::fusion
     PRIVATE_DEPS nlohmann_json::nlohmann_json)
 
@@ -53,6 +55,12 @@ occ_add_module(eval
             src/eval/Reference.cpp
     PUBLIC_DEPS occ::core occ::io
     PRIVATE_DEPS TBB::tbb nlohmann_json::nlohmann_json)
+
+occ_add_module(pack
+    SOURCES src/pack/FrameFile.cpp src/pack/Recipe.cpp src/pack/Pack.cpp src/pack/Builder.cpp
+            src/pack/Tools.cpp
+    PUBLIC_DEPS occ::core occ::io occ::eval occ::labels occ::fusion
+    PRIVATE_DEPS zstd::libzstd_shared yaml-cpp TBB::tbb nlohmann_json::nlohmann_json)
 
 # PCD export: the only target that includes PCL headers.
 occ_add_module(viz_pcd

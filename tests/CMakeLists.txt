@@ -11,13 +11,14 @@ function(occnl_add_test module)
         OCCNL_SHARED_SPEC_DIR="${PROJECT_SOURCE_DIR}/../shared/spec"
         OCCNL_TOOL_PATH="$<TARGET_FILE:occnl>"
         OCCNL_BUILD_DATA_DIR_FOR_TESTS="${PROJECT_SOURCE_DIR}/libocc/data"
-        OCCNL_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+        OCCNL_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+        OCCNL_SOURCE_DIR_FOR_TESTS="${PROJECT_SOURCE_DIR}")
     occnl_target_options(${target})
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
 endfunction()
 
 occnl_add_test(core
-    SOURCES core/GridSpecTest.cpp core/BitPackTest.cpp core/ClassTableTest.cpp
+    SOURCES core/GridSpecTest.cpp core/BitPackTest.cpp core/ClassTableTest.cpp core/Sha256Test.cpp
     DEPS occ::core)
 occnl_add_test(io
     SOURCES io/FilesTest.cpp io/TextParseTest.cpp io/PointCloudIoTest.cpp io/PoseIoTest.cpp
@@ -32,10 +33,14 @@ occnl_add_test(fusion
     SOURCES fusion/RayCasterTest.cpp fusion/FuserTest.cpp fusion/VoxelizerTest.cpp
     DEPS occ::fusion occ::synth)
 occnl_add_test(labels
-    SOURCES labels/RefinerTest.cpp
+    SOURCES labels/RefinerTest.cpp labels/NoiseTest.cpp
     DEPS occ::labels occ::synth)
 add_dependencies(occnl_fusion_tests occnl)
 occnl_add_test(eval
     SOURCES eval/ConfusionTest.cpp eval/ScoresTest.cpp eval/EvaluatorTest.cpp eval/EvalToolTest.cpp
     DEPS occ::eval)
 add_dependencies(occnl_eval_tests occnl)
+occnl_add_test(pack
+    SOURCES pack/PackTest.cpp pack/PackToolTest.cpp
+    DEPS occ::pack occ::synth)
+add_dependencies(occnl_pack_tests occnl)

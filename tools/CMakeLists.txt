@@ -6,7 +6,13 @@ add_executable(occnl
     CmdSynth.cpp
     CmdVoxelize.cpp
     CmdRefine.cpp
-    CmdEval.cpp)
-target_link_libraries(occnl PRIVATE occ::io occ::synth occ::fusion occ::labels occ::eval occ::viz_pcd CLI11::CLI11)
+    CmdEval.cpp
+    CmdNoise.cpp
+    CmdPack.cpp)
+target_link_libraries(occnl PRIVATE occ::io occ::synth occ::fusion occ::labels occ::eval occ::pack occ::viz_pcd CLI11::CLI11)
 occnl_target_options(occnl)
 install(TARGETS occnl)
+target_compile_definitions(occnl PRIVATE
+    OCCNL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    OCCNL_INSTALL_SHARE_DIR="${CMAKE_INSTALL_FULL_DATADIR}/occnl")
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/benchmark/packs DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl)

@@ -11,5 +11,7 @@ void RegisterSynth(CLI::App& app);
 void RegisterVoxelize(CLI::App& app);
 void RegisterRefine(CLI::App& app);
 void RegisterEval(CLI::App& app);
+void RegisterNoise(CLI::App& app);
+void RegisterPack(CLI::App& app);
 
 }  // namespace occ::cli

@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
     occ::cli::RegisterSynth(app);
     occ::cli::RegisterVoxelize(app);
     occ::cli::RegisterRefine(app);
+    occ::cli::RegisterNoise(app);
+    occ::cli::RegisterPack(app);
     occ::cli::RegisterEval(app);
     try {
         app.parse(argc, argv);

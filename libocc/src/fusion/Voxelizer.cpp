@@ -26,6 +26,24 @@ double Since(Clock::time_point t0) {
 
 }  // namespace
 
+std::int64_t DilateFrame(VoxelFrame& voxels, const GridSpec& grid, const ClassTable& classes,
+                         int steps) {
+    if (steps <= 0) return 0;
+    std::vector<std::uint8_t> dynamic(65536, 0);
+    for (const RawClass& c : classes.RawClasses()) dynamic[c.raw] = c.moving ? 1 : 0;
+    std::int64_t dilated = 0;
+    for (int d = 0; d < steps; ++d) {
+        // A dilated voxel now holds a (dynamic) label: it counts as occupied, so it is occluded
+        // and never invalid, like every occupied voxel of the official masks.
+        for (const std::int64_t n : DilateDynamic(voxels.labels, grid, dynamic)) {
+            voxels.occluded[static_cast<std::size_t>(n)] = 1;
+            voxels.invalid[static_cast<std::size_t>(n)] = 0;
+            ++dilated;
+        }
+    }
+    return dilated;
+}
+
 std::optional<FrameResult> VoxelizeFrame(const io::KittiSequence& seq, ScanStore& store, int frame,
                                          const FusionConfig& config, const ClassTable& classes,
                                          bool want_cloud) {
@@ -69,19 +87,7 @@ std::optional<FrameResult> VoxelizeFrame(const io::KittiSequence& seq, ScanStore
     r.voxels.labels = target.labels;
     r.voxels.occluded = std::move(masks.occluded);
     r.voxels.invalid = std::move(masks.invalid);
-    if (config.dilate > 0) {
-        std::vector<std::uint8_t> dynamic(65536, 0);
-        for (const RawClass& c : classes.RawClasses()) dynamic[c.raw] = c.moving ? 1 : 0;
-        for (int d = 0; d < config.dilate; ++d) {
-            // A dilated voxel now holds a (dynamic) label: it counts as occupied, so it is occluded
-            // and never invalid, like every occupied voxel of the official masks.
-            for (const std::int64_t n : DilateDynamic(r.voxels.labels, config.grid, dynamic)) {
-                r.voxels.occluded[static_cast<std::size_t>(n)] = 1;
-                r.voxels.invalid[static_cast<std::size_t>(n)] = 0;
-                ++r.dilated;
-            }
-        }
-    }
+    r.dilated = DilateFrame(r.voxels, config.grid, classes, config.dilate);
     r.cast_seconds = Since(t1);
     return r;
 }

@@ -83,7 +83,7 @@ void WriteVoxelFrame(const fs::path& dir, const std::string& name, const VoxelFr
 }
 
 GridSpec GridOfVoxelDir(const fs::path& dir) {
-    for (const char* name : {"voxelize.json", "refine.json"}) {
+    for (const char* name : {"voxelize.json", "refine.json", "export.json"}) {
         const fs::path manifest = dir / name;
         std::error_code ec;
         if (!fs::exists(manifest, ec)) continue;

@@ -39,6 +39,12 @@ std::optional<FrameResult> VoxelizeFrame(const io::KittiSequence& sequence, Scan
                                          int frame, const FusionConfig& config,
                                          const ClassTable& classes, bool want_cloud = false);
 
+/// `steps` steps of 6-connected dilation of the dynamic (moving) voxels into empty neighbours,
+/// as the `severe` preset does after the masks: dilated voxels become occluded and valid. Returns
+/// the voxels labelled.
+std::int64_t DilateFrame(VoxelFrame& voxels, const GridSpec& grid, const ClassTable& classes,
+                         int steps);
+
 /// Options of a sequence run.
 struct VoxelizeOptions {
     int first_frame = 0;  ///< first anchor scan (inclusive)

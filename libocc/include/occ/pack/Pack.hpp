@@ -1,0 +1,84 @@
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "occ/core/ClassTable.hpp"
+#include "occ/eval/GroundTruth.hpp"
+#include "occ/labels/Noise.hpp"
+#include "occ/pack/FrameFile.hpp"
+#include "occ/pack/Recipe.hpp"
+
+namespace occ::pack {
+
+namespace fs = std::filesystem;
+
+/// One frame file of a variant, as the manifest records it.
+struct FrameEntry {
+    int frame = 0;
+    std::string file;            ///< relative to the pack: "asym-50/00/000000.occ"
+    std::uint64_t bytes = 0;     ///< file size
+    std::string sha256;          ///< of the file
+    std::string content_sha256;  ///< of the decompressed content (see ContentHash)
+    ClassCounts counts{};        ///< voxels per train id (index 20: 255)
+    labels::NoiseStats noise;    ///< asymmetric variants: flips against the refined frame
+};
+
+struct VariantEntry {
+    VariantSpec spec;
+    std::map<std::string, std::vector<FrameEntry>> frames;  ///< sequence -> frames, sorted
+    ClassCounts counts{};
+    labels::NoiseStats noise;
+    std::uint64_t bytes = 0;
+    std::size_t NumFrames() const;
+};
+
+/// A pack's manifest.json (docs/pack-format.md).
+struct Manifest {
+    int format_version = kFormatVersion;
+    std::string pack_id;
+    Recipe recipe;
+    std::string tool;
+    std::string source_fingerprint;  ///< SHA-256 over the inputs read (see SourceFingerprint)
+    std::uint64_t source_files = 0;
+    std::uint64_t source_bytes = 0;
+    std::string class_table;  ///< SHA-256 of the class table file
+    std::vector<VariantEntry> variants;
+
+    const VariantEntry& Variant(const std::string& name) const;
+};
+
+/// The manifest as JSON text, and back. FromJson throws occ::Error naming `what`.
+std::string ManifestJson(const Manifest& m);
+Manifest ParseManifest(const std::string& text, const std::string& what);
+
+/// An opened pack: its manifest and its frames.
+class Pack {
+  public:
+    /// Reads DIR/manifest.json; throws occ::Error when it is missing or malformed.
+    static Pack Open(const fs::path& dir);
+    const fs::path& Dir() const { return dir_; }
+    const Manifest& GetManifest() const { return manifest_; }
+    const GridSpec& Grid() const { return manifest_.recipe.grid; }
+    /// Reads and decodes a frame, checking its content hash against the manifest.
+    PackFrame ReadFrame(const std::string& variant, const std::string& sequence, int frame) const;
+    const FrameEntry& Entry(const std::string& variant, const std::string& sequence, int frame) const;
+
+  private:
+    fs::path dir_;
+    Manifest manifest_;
+};
+
+/// A pack variant as evaluation ground truth (default: the refined labels): the frames of
+/// `sequences`, target = the pack's train ids (255 not evaluated).
+std::unique_ptr<eval::GroundTruth> OpenPackGroundTruth(const fs::path& dir,
+                                                       const std::vector<std::string>& sequences,
+                                                       const std::string& variant = "refined");
+
+/// True if DIR holds a pack (a manifest.json that says so).
+bool IsPack(const fs::path& dir);
+
+}  // namespace occ::pack

@@ -1,0 +1,70 @@
+#include <nlohmann/json.hpp>
+
+#include "common/GridJson.hpp"
+#include "occ/core/Error.hpp"
+#include "occ/core/Version.hpp"
+#include "occ/io/Files.hpp"
+#include "occ/io/VoxelIo.hpp"
+#include "occ/labels/Noise.hpp"
+
+namespace occ::labels {
+
+namespace fs = std::filesystem;
+
+NoiseRun NoiseVoxelDirectory(const fs::path& voxel_dir, const fs::path& out_dir, double eta,
+                             std::uint64_t seed, int sequence, const ClassTable& classes) {
+    std::error_code ec;
+    if (!fs::is_directory(voxel_dir, ec)) Fail(voxel_dir.string(), ": not a directory");
+    const GridSpec grid = io::GridOfVoxelDir(voxel_dir);
+    const std::vector<int> frames = io::ListFrames(voxel_dir, ".label");
+    if (frames.empty()) Fail(voxel_dir.string(), ": no NNNNNN.label voxel files");
+    fs::create_directories(out_dir, ec);
+    if (ec) Fail(out_dir.string(), ": cannot create (", ec.message(), ")");
+    NoiseRun run;
+    nlohmann::json per_frame = nlohmann::json::array();
+    for (const int f : frames) {
+        const std::string name = io::FrameName(f);
+        const fs::path label_path = voxel_dir / (name + ".label");
+        std::vector<std::uint16_t> raw = io::ReadVoxelLabels(label_path, grid, &classes);
+        const std::vector<std::uint8_t> invalid = io::ReadVoxelBits(voxel_dir / (name + ".invalid"), grid);
+        std::vector<std::uint8_t> train(raw.size());
+        for (std::size_t v = 0; v < raw.size(); ++v)
+            train[v] = invalid[v] != 0 ? ClassTable::kIgnore : classes.EvalId(raw[v]);
+        const std::vector<std::uint8_t> clean = train;
+        const NoiseStats s = ApplyAsymmetricNoise(train.data(), train.size(), eta, seed, sequence, f);
+        for (std::size_t v = 0; v < raw.size(); ++v) {
+            if (train[v] != clean[v]) raw[v] = classes.RawOfTrain(train[v]);
+        }
+        io::WriteVoxelLabels(out_dir / (name + ".label"), raw, grid);
+        for (const char* ext : {".invalid", ".bin", ".occluded"}) {
+            const fs::path src = voxel_dir / (name + ext);
+            if (fs::exists(src, ec)) io::WriteAtomic(out_dir / (name + ext), io::ReadBytes(src));
+        }
+        run.frames.emplace_back(f, s);
+        run.total.Merge(s);
+        per_frame.push_back({{"frame", f},
+                             {"occupied", s.occupied},
+                             {"occupied_flipped", s.occupied_flipped},
+                             {"empty", s.empty},
+                             {"empty_flipped", s.empty_flipped}});
+    }
+    const nlohmann::json report = {
+        {"tool", std::string("occnl ") + Version() + " (commit " + GitCommit() + ")"},
+        {"voxels", voxel_dir.string()},
+        {"rate", eta},
+        {"seed", seed},
+        {"sequence", sequence},
+        {"rng", kNoiseRngName},
+        {"grid", detail::GridToJson(grid)},
+        {"realised_occupied_rate", run.total.OccupiedRate()},
+        {"realised_empty_rate", run.total.EmptyRate()},
+        {"occupied", run.total.occupied},
+        {"occupied_flipped", run.total.occupied_flipped},
+        {"empty", run.total.empty},
+        {"empty_flipped", run.total.empty_flipped},
+        {"frames", per_frame}};
+    io::WriteAtomic(out_dir / "noise.json", report.dump(2) + "\n");
+    return run;
+}
+
+}  // namespace occ::labels

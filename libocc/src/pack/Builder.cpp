@@ -1,0 +1,503 @@
+#include "occ/pack/Builder.hpp"
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+
+#include "occ/core/Error.hpp"
+#include "occ/core/Sha256.hpp"
+#include "occ/core/Version.hpp"
+#include "occ/fusion/Voxelizer.hpp"
+#include "occ/io/Files.hpp"
+#include "occ/io/VoxelIo.hpp"
+#include "occ/labels/Noise.hpp"
+#include "occ/labels/Refiner.hpp"
+#include "occ/pack/Pack.hpp"
+
+namespace occ::pack {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::pair<int, int> ParseShard(const std::string& text) {
+    const auto slash = text.find('/');
+    int i = -1, n = 0;
+    try {
+        if (slash == std::string::npos) throw std::invalid_argument("no slash");
+        std::size_t used = 0;
+        i = std::stoi(text.substr(0, slash), &used);
+        if (used != slash) throw std::invalid_argument("junk");
+        n = std::stoi(text.substr(slash + 1), &used);
+        if (used != text.size() - slash - 1) throw std::invalid_argument("junk");
+    } catch (const std::exception&) {
+        Fail("--shard '", text, "': expected I/N, e.g. 0/4");
+    }
+    if (n < 1 || i < 0 || i >= n) Fail("--shard ", text, ": need 0 <= I < N");
+    return {i, n};
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::string HashFile(const fs::path& path) {
+    const std::vector<std::uint8_t> bytes = io::ReadBytes(path);
+    return Sha256::Hex(bytes.data(), bytes.size());
+}
+
+std::int64_t MtimeNs(const fs::path& p) {
+    return static_cast<std::int64_t>(fs::last_write_time(p).time_since_epoch().count());
+}
+
+}  // namespace
+
+SourceFingerprint FingerprintSources(const fs::path& root, const std::vector<std::string>& sequences,
+                                     const fs::path& cache_file, int threads) {
+    std::vector<std::string> files;  // relative to root
+    for (const std::string& seq : sequences) {
+        const fs::path dir = root / "sequences" / seq;
+        for (const char* name : {"calib.txt", "poses.txt", "times.txt"}) {
+            std::error_code ec;
+            if (fs::exists(dir / name, ec)) files.push_back("sequences/" + seq + "/" + name);
+        }
+        for (const char* sub : {"velodyne", "labels", "voxels"}) {
+            std::error_code ec;
+            if (!fs::is_directory(dir / sub, ec)) continue;
+            for (const fs::directory_entry& e : fs::directory_iterator(dir / sub)) {
+                const std::string ext = e.path().extension().string();
+                const bool wanted = std::string(sub) == "voxels" ? (ext == ".label" || ext == ".invalid")
+                                                                 : (ext == ".bin" || ext == ".label");
+                if (wanted && e.is_regular_file())
+                    files.push_back("sequences/" + seq + "/" + sub + "/" + e.path().filename().string());
+            }
+        }
+    }
+    std::sort(files.begin(), files.end());
+    json cache = json::object();
+    std::error_code ec;
+    if (fs::exists(cache_file, ec)) {
+        try {
+            cache = json::parse(io::ReadText(cache_file));
+        } catch (const json::exception&) {
+            cache = json::object();  // a damaged cache is only a cache
+        }
+    }
+    struct Entry {
+        std::uint64_t size = 0;
+        std::int64_t mtime = 0;
+        std::string sha256;
+    };
+    std::vector<Entry> entries(files.size());
+    tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+    arena.execute([&] {
+        tbb::parallel_for(std::size_t{0}, files.size(), [&](std::size_t i) {
+            const fs::path p = root / files[i];
+            Entry& e = entries[i];
+            e.size = fs::file_size(p);
+            e.mtime = MtimeNs(p);
+            const auto it = cache.find(files[i]);
+            if (it != cache.end() && it->value("size", std::uint64_t{0}) == e.size &&
+                it->value("mtime_ns", std::int64_t{0}) == e.mtime) {
+                e.sha256 = it->value("sha256", std::string());
+            }
+            if (e.sha256.size() != 64) e.sha256 = HashFile(p);
+        });
+    });
+    Sha256 all;
+    SourceFingerprint fp;
+    json out = json::object();
+    for (std::size_t i = 0; i < files.size(); ++i) {
+        const std::string line = files[i] + " " + std::to_string(entries[i].size) + " " + entries[i].sha256 + "\n";
+        all.Update(line.data(), line.size());
+        fp.bytes += entries[i].size;
+        out[files[i]] = {{"size", entries[i].size}, {"mtime_ns", entries[i].mtime}, {"sha256", entries[i].sha256}};
+    }
+    fp.files = files.size();
+    fp.sha256 = all.HexDigest();
+    io::WriteAtomic(cache_file, out.dump() + "\n");
+    return fp;
+}
+
+namespace {
+
+// Train ids of a voxel frame: evaluation LUT, invalid -> 255 (shared/spec/protocol.md).
+PackFrame ToTrain(const VoxelFrame& v, const ClassTable& classes) {
+    PackFrame f;
+    f.labels.resize(v.labels.size());
+    f.invalid = v.invalid;
+    for (std::size_t i = 0; i < v.labels.size(); ++i)
+        f.labels[i] = v.invalid[i] != 0 ? ClassTable::kIgnore : classes.EvalId(v.labels[i]);
+    return f;
+}
+
+struct Unit {
+    std::string sequence;
+    int frame = 0;
+};
+
+// Everything a build needs about one sequence.
+struct SequenceData {
+    io::KittiSequence seq;
+    fs::path voxels;
+    std::vector<int> frames;
+};
+
+std::string RelFile(const VariantSpec& v, const std::string& seq, int frame) {
+    return v.name + "/" + seq + "/" + io::FrameName(frame) + ".occ";
+}
+
+// What this run knows about a frame file it wrote.
+struct Written {
+    FrameEntry entry;
+};
+
+FrameEntry EntryOf(const std::vector<std::uint8_t>& bytes, const PackFrame& f, int frame,
+                   const std::string& rel) {
+    FrameEntry e;
+    e.frame = frame;
+    e.file = rel;
+    e.bytes = bytes.size();
+    e.sha256 = Sha256::Hex(bytes.data(), bytes.size());
+    e.content_sha256 = ContentHash(f);
+    e.counts = CountClasses(f.labels);
+    return e;
+}
+
+labels::NoiseStats Flips(const PackFrame& clean, const PackFrame& noisy) {
+    labels::NoiseStats s;
+    for (std::size_t v = 0; v < clean.labels.size(); ++v) {
+        const std::uint8_t c = clean.labels[v];
+        if (c == 255) continue;
+        const bool changed = noisy.labels[v] != c;
+        if (c == 0) {
+            ++s.empty;
+            s.empty_flipped += changed ? 1 : 0;
+        } else {
+            ++s.occupied;
+            s.occupied_flipped += changed ? 1 : 0;
+            s.to_empty += changed && noisy.labels[v] == 0 ? 1 : 0;
+        }
+    }
+    return s;
+}
+
+}  // namespace
+
+BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Recipe& full_recipe,
+                       const ClassTable& classes, const BuildOptions& opt) {
+    const auto t0 = Clock::now();
+    BuildSummary sum;
+    // The recipe restricted to what is asked for: it is what the manifest records.
+    Recipe recipe = full_recipe;
+    if (!opt.variants.empty()) {
+        std::set<std::string> want(opt.variants.begin(), opt.variants.end());
+        for (const std::string& v : opt.variants) full_recipe.Variant(v);  // throws for unknown names
+        bool asym = false;
+        for (const std::string& v : opt.variants) asym = asym || full_recipe.Variant(v).kind == VariantKind::kAsymmetric;
+        // Noise is applied to the refined labels, and its realised rates are measured against them.
+        for (const VariantSpec& v : full_recipe.variants) {
+            if (asym && v.kind == VariantKind::kRefined) want.insert(v.name);
+        }
+        recipe.variants.clear();
+        for (const VariantSpec& v : full_recipe.variants) {
+            if (want.count(v.name) != 0) recipe.variants.push_back(v);
+        }
+    }
+    if (!opt.sequences.empty()) {
+        std::set<std::string> want;
+        for (const std::string& s : opt.sequences) want.insert(eval::NormalizeSequence(s));
+        const auto keep = [&](std::vector<std::string>& list) {
+            list.erase(std::remove_if(list.begin(), list.end(), [&](const std::string& s) { return want.count(s) == 0; }),
+                       list.end());
+        };
+        keep(recipe.train);
+        keep(recipe.valid);
+    }
+    bool has_refined = false;
+    for (const VariantSpec& v : recipe.variants) has_refined = has_refined || v.kind == VariantKind::kRefined;
+    for (const VariantSpec& v : recipe.variants) {
+        if (v.kind == VariantKind::kAsymmetric && !has_refined)
+            Fail(recipe.source, ": asymmetric variant ", v.name, " needs a refined variant in the recipe");
+    }
+    std::set<std::string> seq_names;
+    for (const VariantSpec& v : recipe.variants) {
+        for (const std::string& s : recipe.SequencesOf(v)) seq_names.insert(s);
+    }
+    if (seq_names.empty()) Fail("pack build: no sequence to build (check --sequences and --variants)");
+
+    // Open and check every sequence before any work.
+    std::map<std::string, SequenceData> data;
+    for (const std::string& s : seq_names) {
+        const fs::path dir = root / "sequences" / s;
+        std::error_code missing;
+        if (!fs::is_directory(dir, missing)) {
+            Fail(dir.string(), ": missing; the recipe ", recipe.Label(), " builds sequence ", s,
+                 " (--sequences limits the build to the sequences you have)");
+        }
+        SequenceData d{io::KittiSequence::Open(dir), dir / "voxels", {}};
+        std::error_code ec;
+        if (!fs::is_directory(d.voxels, ec)) {
+            Fail(d.voxels.string(), ": missing; packs are built from the dataset's voxel labels "
+                                    "(make them with `occnl voxelize ", dir.string(), " ", d.voxels.string(), "`)");
+        }
+        if (!d.seq.HasLabels()) Fail(io::ShortPath(dir / "labels", 2), ": missing; refinement and trailing need point labels");
+        const GridSpec g = io::GridOfVoxelDir(d.voxels);
+        if (g != recipe.grid) Fail(d.voxels.string(), ": grid ", g.Describe(), " is not the recipe's ", recipe.grid.Describe());
+        d.frames = io::ListFrames(d.voxels, ".label");
+        if (d.frames.empty()) Fail(d.voxels.string(), ": no voxel frames");
+        for (const int f : d.frames) {
+            if (f >= d.seq.NumScans()) Fail(io::ShortPath(d.voxels / (io::FrameName(f) + ".label")), ": frame ", f, " but the sequence has ", d.seq.NumScans(), " scans");
+        }
+        data.emplace(s, std::move(d));
+    }
+
+    std::error_code ec;
+    fs::create_directories(out_dir, ec);
+    if (ec) Fail(out_dir.string(), ": cannot create (", ec.message(), ")");
+    const auto tf = Clock::now();
+    const SourceFingerprint fp = FingerprintSources(
+        root, std::vector<std::string>(seq_names.begin(), seq_names.end()), out_dir / "source-fingerprint.json", opt.threads);
+    sum.fingerprint_seconds = Since(tf);
+
+    Manifest manifest;
+    manifest.recipe = recipe;
+    manifest.tool = std::string("occnl ") + Version() + " (commit " + GitCommit() + ")";
+    manifest.source_fingerprint = fp.sha256;
+    manifest.source_files = fp.files;
+    manifest.source_bytes = fp.bytes;
+    manifest.class_table = classes.Source() == "built-in" ? "built-in" : HashFile(classes.Source());
+    {
+        // The pack id: the recipe as recorded, the source and the class table.
+        Manifest probe = manifest;
+        const std::string text = ManifestJson(probe);
+        const json j = json::parse(text);
+        const std::string key = j.at("recipe").dump() + "\n" + fp.sha256 + "\n" + manifest.class_table;
+        manifest.pack_id = recipe.Label() + "-" + Sha256::Hex(key.data(), key.size()).substr(0, 12);
+    }
+    // A resumed build must be the same build.
+    const fs::path guard = out_dir / "build.json";
+    const std::string guard_text = json{{"pack_id", manifest.pack_id}, {"source", fp.sha256}}.dump() + "\n";
+    if (fs::exists(guard, ec)) {
+        if (io::ReadText(guard) != guard_text) {
+            Fail(out_dir.string(), ": holds a build of another recipe, source or class table (",
+                 io::ReadText(guard).substr(0, 60), "...); use a fresh directory");
+        }
+    } else {
+        io::WriteAtomic(guard, guard_text);
+    }
+
+    // Work units: every frame of every sequence, this shard's share.
+    std::vector<Unit> all_units;
+    for (const auto& [s, d] : data) {
+        for (const int f : d.frames) all_units.push_back({s, f});
+    }
+    std::vector<Unit> units;
+    for (std::size_t u = 0; u < all_units.size(); ++u) {
+        if (static_cast<int>(u % static_cast<std::size_t>(opt.shard_count)) == opt.shard_index) units.push_back(all_units[u]);
+    }
+    sum.units = static_cast<int>(units.size());
+    for (const VariantSpec& v : recipe.variants) {
+        for (const std::string& s : recipe.SequencesOf(v)) fs::create_directories(out_dir / v.name / s);
+    }
+    // A killed build may leave the temporary files of its atomic writes: never finished, so gone.
+    // (Several shards may share OUT_DIR: only files of processes that no longer run are removed.)
+    for (const fs::directory_entry& e : fs::recursive_directory_iterator(out_dir)) {
+        const std::string name = e.path().filename().string();
+        const auto tmp = name.rfind(".tmp.");
+        if (!e.is_regular_file() || tmp == std::string::npos) continue;
+        const std::string pid = name.substr(tmp + 5);
+        if (pid.empty() || !std::all_of(pid.begin(), pid.end(), [](char c) { return c >= '0' && c <= '9'; })) continue;
+        if (fs::exists(fs::path("/proc") / pid, ec)) continue;
+        fs::remove(e.path(), ec);
+    }
+
+    // Fusion settings of the trailing presets other than mild (mild is the dataset's voxels/).
+    std::map<std::string, fusion::FusionConfig> presets;
+    int max_past = 0;
+    for (const VariantSpec& v : recipe.variants) {
+        if (v.kind != VariantKind::kTrailing || v.preset == "mild") continue;
+        fusion::FusionConfig base;
+        base.grid = recipe.grid;
+        presets[v.preset] = fusion::TrailingPreset(v.preset, base);
+        max_past = std::max(max_past, presets[v.preset].past);
+    }
+
+    std::map<std::string, FrameEntry> written;  // relative file -> entry, for files made now
+    std::mutex mutex;
+    int done = 0;
+    tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
+    const int threads = arena.max_concurrency();
+    for (const auto& [seq_name, d] : data) {
+        std::vector<Unit> mine;
+        for (const Unit& u : units) {
+            if (u.sequence == seq_name) mine.push_back(u);
+        }
+        if (mine.empty()) continue;
+        fusion::FusionConfig filters;
+        filters.grid = recipe.grid;
+        fusion::ScanStore store(d.seq, presets.empty() ? filters : presets.begin()->second);
+        std::vector<const VariantSpec*> variants;
+        for (const VariantSpec& v : recipe.variants) {
+            const std::vector<std::string> seqs = recipe.SequencesOf(v);
+            if (std::find(seqs.begin(), seqs.end(), seq_name) != seqs.end()) variants.push_back(&v);
+        }
+        const int seq_number = std::stoi(seq_name);
+        const std::size_t batch = static_cast<std::size_t>(std::max(2, 2 * threads));
+        for (std::size_t b0 = 0; b0 < mine.size(); b0 += batch) {
+            const std::size_t b1 = std::min(mine.size(), b0 + batch);
+            arena.execute([&] {
+                tbb::parallel_for(b0, b1, [&](std::size_t m) {
+                    const int frame = mine[m].frame;
+                    std::vector<const VariantSpec*> todo;
+                    for (const VariantSpec* v : variants) {
+                        if (!fs::exists(out_dir / RelFile(*v, seq_name, frame))) todo.push_back(v);
+                    }
+                    std::map<std::string, FrameEntry> made;
+                    if (!todo.empty()) {
+                        const std::string name = io::FrameName(frame);
+                        VoxelFrame mild = io::ReadVoxelFrame(d.voxels, name, recipe.grid, {"bin", "occluded"});
+                        io::CheckVoxelLabels(mild.labels, classes, d.voxels / (name + ".label"), recipe.grid);
+                        std::optional<PackFrame> refined;
+                        std::map<std::pair<int, int>, VoxelFrame> fused;  // (past, future) -> frame
+                        const auto emit = [&](const VariantSpec& v, const PackFrame& f) {
+                            const std::string rel = RelFile(v, seq_name, frame);
+                            const std::vector<std::uint8_t> bytes = EncodeFrame(f, recipe.grid, recipe.zstd_level);
+                            io::WriteAtomic(out_dir / rel, bytes);
+                            made[rel] = EntryOf(bytes, f, frame, rel);
+                            if (v.kind == VariantKind::kAsymmetric) made[rel].noise = Flips(*refined, f);
+                        };
+                        const auto need_refined = [&] {
+                            if (refined) return;
+                            VoxelFrame r = mild;
+                            std::vector<std::shared_ptr<const fusion::FilteredScan>> held;
+                            std::vector<const fusion::FilteredScan*> scans;
+                            std::vector<Eigen::Matrix4f> transforms;
+                            for (int t = frame; t <= std::min(d.seq.NumScans() - 1, frame + recipe.refine.mask_scans); ++t) {
+                                held.push_back(store.Get(t));
+                                scans.push_back(held.back().get());
+                                transforms.push_back(fusion::AnchorTransform(d.seq.Pose(frame), d.seq.Pose(t)));
+                            }
+                            labels::Refine(r, scans, transforms, recipe.grid, classes, recipe.refine);
+                            refined = ToTrain(r, classes);
+                        };
+                        for (const VariantSpec* v : todo) {
+                            if (v->kind == VariantKind::kRefined) {
+                                need_refined();
+                                emit(*v, *refined);
+                            } else if (v->kind == VariantKind::kAsymmetric) {
+                                need_refined();
+                                PackFrame noisy = *refined;
+                                labels::ApplyAsymmetricNoise(noisy.labels.data(), noisy.labels.size(), v->rate,
+                                                             recipe.seed, seq_number, frame);
+                                emit(*v, noisy);
+                            } else if (v->preset == "mild") {
+                                emit(*v, ToTrain(mild, classes));
+                            } else {
+                                const fusion::FusionConfig& c = presets.at(v->preset);
+                                const std::pair<int, int> key{c.past, c.future};
+                                if (fused.count(key) == 0) {
+                                    fusion::FusionConfig undilated = c;
+                                    undilated.dilate = 0;
+                                    std::optional<fusion::FrameResult> r =
+                                        fusion::VoxelizeFrame(d.seq, store, frame, undilated, classes);
+                                    if (!r) {
+                                        Fail(io::ShortPath(d.voxels / (name + ".label")), ": the ", v->preset,
+                                             " window has no labelled future point, so the official rule skips "
+                                             "this frame; the dataset's voxels/ should not have it");
+                                    }
+                                    fused[key] = std::move(r->voxels);
+                                }
+                                VoxelFrame vf = fused.at(key);
+                                fusion::DilateFrame(vf, recipe.grid, classes, c.dilate);
+                                emit(*v, ToTrain(vf, classes));
+                            }
+                        }
+                    }
+                    std::lock_guard<std::mutex> lock(mutex);
+                    for (auto& [rel, e] : made) written[rel] = std::move(e);
+                    sum.built += static_cast<int>(todo.size());
+                    sum.reused += static_cast<int>(variants.size() - todo.size());
+                    ++done;
+                    if (opt.on_progress) opt.on_progress(done, sum.units, seq_name + "/" + io::FrameName(frame));
+                });
+            });
+            if (b1 < mine.size()) store.DropBefore(mine[b1].frame - max_past);
+        }
+    }
+
+    // The manifest, once every frame file of every variant exists.
+    for (const VariantSpec& v : recipe.variants) {
+        for (const std::string& s : recipe.SequencesOf(v)) {
+            for (const int f : data.at(s).frames) {
+                if (!fs::exists(out_dir / RelFile(v, s, f))) {
+                    sum.seconds = Since(t0);
+                    return sum;  // another shard has work left
+                }
+            }
+        }
+    }
+    struct Slot {
+        const VariantSpec* variant;
+        std::string sequence;
+        int frame;
+        FrameEntry entry;
+    };
+    std::vector<Slot> slots;
+    for (const VariantSpec& v : recipe.variants) {
+        for (const std::string& s : recipe.SequencesOf(v)) {
+            for (const int f : data.at(s).frames) slots.push_back({&v, s, f, {}});
+        }
+    }
+    const VariantSpec* refined_spec = nullptr;
+    for (const VariantSpec& v : recipe.variants) {
+        if (v.kind == VariantKind::kRefined) refined_spec = &v;
+    }
+    // Files from earlier runs or other shards are verified now: decoded, hashed, counted.
+    arena.execute([&] {
+        tbb::parallel_for(std::size_t{0}, slots.size(), [&](std::size_t i) {
+            Slot& s = slots[i];
+            const std::string rel = RelFile(*s.variant, s.sequence, s.frame);
+            const auto it = written.find(rel);
+            if (it != written.end()) {
+                s.entry = it->second;
+                return;
+            }
+            const std::vector<std::uint8_t> bytes = io::ReadBytes(out_dir / rel);
+            const PackFrame f = DecodeFrame(bytes, recipe.grid, rel);
+            s.entry = EntryOf(bytes, f, s.frame, rel);
+            if (s.variant->kind == VariantKind::kAsymmetric) {
+                const std::string clean = RelFile(*refined_spec, s.sequence, s.frame);
+                s.entry.noise = Flips(DecodeFrame(io::ReadBytes(out_dir / clean), recipe.grid, clean), f);
+            }
+        });
+    });
+    for (const VariantSpec& v : recipe.variants) {
+        VariantEntry e;
+        e.spec = v;
+        for (const Slot& s : slots) {
+            if (s.variant != &v) continue;
+            e.frames[s.sequence].push_back(s.entry);
+            for (int c = 0; c < kCountSlots; ++c) e.counts[static_cast<std::size_t>(c)] += s.entry.counts[static_cast<std::size_t>(c)];
+            e.noise.Merge(s.entry.noise);
+            e.bytes += s.entry.bytes;
+        }
+        manifest.variants.push_back(std::move(e));
+    }
+    io::WriteAtomic(out_dir / "manifest.json", ManifestJson(manifest));
+    sum.pack_id = manifest.pack_id;
+    sum.complete = true;
+    sum.seconds = Since(t0);
+    return sum;
+}
+
+}  // namespace occ::pack

@@ -1,0 +1,119 @@
+#include "occ/pack/FrameFile.hpp"
+
+#include <zstd.h>
+
+#include <cstring>
+
+#include "occ/core/BitPack.hpp"
+#include "occ/core/Error.hpp"
+#include "occ/core/Sha256.hpp"
+
+namespace occ::pack {
+
+namespace {
+
+constexpr char kMagic[8] = {'O', 'C', 'C', 'N', 'L', 'P', 'K', '1'};
+constexpr std::size_t kHeader = 32;
+
+void Put32(std::uint8_t* p, std::uint32_t v) {
+    for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+void Put64(std::uint8_t* p, std::uint64_t v) {
+    for (int i = 0; i < 8; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+std::uint32_t Get32(const std::uint8_t* p) {
+    std::uint32_t v = 0;
+    for (int i = 3; i >= 0; --i) v = (v << 8) | p[i];
+    return v;
+}
+std::uint64_t Get64(const std::uint8_t* p) {
+    std::uint64_t v = 0;
+    for (int i = 7; i >= 0; --i) v = (v << 8) | p[i];
+    return v;
+}
+
+std::vector<std::uint8_t> Content(const PackFrame& frame) {
+    std::vector<std::uint8_t> content = frame.labels;
+    const std::vector<std::uint8_t> packed = PackBits(frame.invalid);
+    content.insert(content.end(), packed.begin(), packed.end());
+    return content;
+}
+
+void CheckFrame(const PackFrame& f, std::size_t n, const std::string& what) {
+    if (f.labels.size() != n || f.invalid.size() != n)
+        Fail(what, ": ", f.labels.size(), " labels and ", f.invalid.size(), " mask values for ", n,
+             " voxels");
+    for (std::size_t v = 0; v < n; ++v) {
+        const std::uint8_t l = f.labels[v];
+        if (l >= 20 && l != 255) Fail(what, ": voxel ", v, " has label ", unsigned{l}, " (not 0..19 or 255)");
+        if (f.invalid[v] > 1) Fail(what, ": voxel ", v, " has invalid value ", unsigned{f.invalid[v]});
+        if (f.invalid[v] == 1 && l != 255)
+            Fail(what, ": voxel ", v, " is invalid but labelled ", unsigned{l}, " (must be 255)");
+    }
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> EncodeFrame(const PackFrame& frame, const GridSpec& grid,
+                                      int zstd_level) {
+    const auto n = static_cast<std::size_t>(grid.NumVoxels());
+    CheckFrame(frame, n, "pack frame");
+    const std::vector<std::uint8_t> content = Content(frame);
+    std::vector<std::uint8_t> out(kHeader + ZSTD_compressBound(content.size()));
+    std::memcpy(out.data(), kMagic, 8);
+    Put32(out.data() + 8, kFormatVersion);
+    for (int a = 0; a < 3; ++a)
+        Put32(out.data() + 12 + 4 * a, static_cast<std::uint32_t>(grid.dims[static_cast<std::size_t>(a)]));
+    Put64(out.data() + 24, content.size());
+    ZSTD_CCtx* cctx = ZSTD_createCCtx();
+    ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, zstd_level);
+    ZSTD_CCtx_setParameter(cctx, ZSTD_c_checksumFlag, 1);
+    ZSTD_CCtx_setParameter(cctx, ZSTD_c_contentSizeFlag, 1);
+    const std::size_t size = ZSTD_compress2(cctx, out.data() + kHeader, out.size() - kHeader,
+                                            content.data(), content.size());
+    ZSTD_freeCCtx(cctx);
+    if (ZSTD_isError(size)) Fail("pack frame: zstd compression failed (", ZSTD_getErrorName(size), ")");
+    out.resize(kHeader + size);
+    return out;
+}
+
+PackFrame DecodeFrame(const std::vector<std::uint8_t>& bytes, const GridSpec& grid,
+                      const std::string& what) {
+    if (bytes.size() < kHeader) Fail(what, ": ", bytes.size(), " bytes, shorter than the 32-byte header (truncated)");
+    if (std::memcmp(bytes.data(), kMagic, 8) != 0) Fail(what, ": not an OccNL pack frame (bad magic)");
+    const std::uint32_t version = Get32(bytes.data() + 8);
+    if (version != static_cast<std::uint32_t>(kFormatVersion))
+        Fail(what, ": pack format version ", version, ", this tool reads version ", kFormatVersion);
+    for (int a = 0; a < 3; ++a) {
+        const std::uint32_t d = Get32(bytes.data() + 12 + 4 * a);
+        if (d != static_cast<std::uint32_t>(grid.dims[static_cast<std::size_t>(a)]))
+            Fail(what, ": grid dims in the file differ from the pack's ", grid.Describe());
+    }
+    const auto n = static_cast<std::size_t>(grid.NumVoxels());
+    const std::uint64_t content_size = Get64(bytes.data() + 24);
+    if (content_size != n + grid.PackedBytes())
+        Fail(what, ": content of ", content_size, " bytes, expected ", n + grid.PackedBytes());
+    std::vector<std::uint8_t> content(content_size);
+    const std::size_t got = ZSTD_decompress(content.data(), content.size(), bytes.data() + kHeader,
+                                            bytes.size() - kHeader);
+    if (ZSTD_isError(got)) Fail(what, ": corrupted or truncated payload (zstd: ", ZSTD_getErrorName(got), ")");
+    if (got != content_size) Fail(what, ": payload holds ", got, " bytes, expected ", content_size);
+    PackFrame f;
+    f.labels.assign(content.begin(), content.begin() + static_cast<std::ptrdiff_t>(n));
+    f.invalid = UnpackBits(std::vector<std::uint8_t>(content.begin() + static_cast<std::ptrdiff_t>(n), content.end()), n);
+    CheckFrame(f, n, what);
+    return f;
+}
+
+std::string ContentHash(const PackFrame& frame) {
+    const std::vector<std::uint8_t> content = Content(frame);
+    return Sha256::Hex(content.data(), content.size());
+}
+
+ClassCounts CountClasses(const std::vector<std::uint8_t>& labels) {
+    ClassCounts c{};
+    for (const std::uint8_t l : labels) ++c[l < 20 ? l : 20];
+    return c;
+}
+
+}  // namespace occ::pack

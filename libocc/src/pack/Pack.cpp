@@ -1,0 +1,290 @@
+#include "occ/pack/Pack.hpp"
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
+#include "common/GridJson.hpp"
+#include "occ/core/Error.hpp"
+#include "occ/core/Sha256.hpp"
+#include "occ/eval/Confusion.hpp"
+#include "occ/io/Files.hpp"
+
+namespace occ::pack {
+
+using nlohmann::json;
+
+std::size_t VariantEntry::NumFrames() const {
+    std::size_t n = 0;
+    for (const auto& [seq, f] : frames) n += f.size();
+    return n;
+}
+
+const VariantEntry& Manifest::Variant(const std::string& name) const {
+    for (const VariantEntry& v : variants) {
+        if (v.spec.name == name) return v;
+    }
+    std::string names;
+    for (const VariantEntry& v : variants) names += (names.empty() ? "" : ", ") + v.spec.name;
+    Fail("pack ", pack_id, " has no variant '", name, "' (it has ", names, ")");
+}
+
+namespace {
+
+json NoiseJson(const labels::NoiseStats& s) {
+    return {{"occupied", s.occupied},
+            {"occupied_flipped", s.occupied_flipped},
+            {"empty", s.empty},
+            {"empty_flipped", s.empty_flipped},
+            {"to_empty", s.to_empty}};
+}
+
+labels::NoiseStats NoiseFromJson(const json& j) {
+    labels::NoiseStats s;
+    s.occupied = j.at("occupied").get<std::int64_t>();
+    s.occupied_flipped = j.at("occupied_flipped").get<std::int64_t>();
+    s.empty = j.at("empty").get<std::int64_t>();
+    s.empty_flipped = j.at("empty_flipped").get<std::int64_t>();
+    s.to_empty = j.at("to_empty").get<std::int64_t>();
+    return s;
+}
+
+json RecipeJson(const Recipe& r) {
+    json variants = json::array();
+    for (const VariantSpec& v : r.variants) {
+        json j = {{"name", v.name}, {"kind", ToString(v.kind)}, {"splits", v.splits}};
+        if (v.kind == VariantKind::kAsymmetric) j["rate"] = v.rate;
+        if (v.kind == VariantKind::kTrailing) j["preset"] = v.preset;
+        variants.push_back(j);
+    }
+    return {{"name", r.name},
+            {"version", r.version},
+            {"seed", r.seed},
+            {"grid", detail::GridToJson(r.grid)},
+            {"splits", {{"train", r.train}, {"valid", r.valid}}},
+            {"refine",
+             {{"mode", labels::ToString(r.refine.mode)},
+              {"fill", r.refine.fill_ignore ? 255 : 0},
+              {"margin", r.refine.margin},
+              {"mask_scans", r.refine.mask_scans}}},
+            {"compression", {{"zstd_level", r.zstd_level}}},
+            {"rng", labels::kNoiseRngName},
+            {"variants", variants}};
+}
+
+Recipe RecipeFromJson(const json& j, const std::string& what) {
+    Recipe r;
+    r.source = what;
+    r.name = j.at("name").get<std::string>();
+    r.version = j.at("version").get<int>();
+    r.seed = j.at("seed").get<std::uint64_t>();
+    r.grid = detail::GridFromJson(j.at("grid"), what);
+    r.train = j.at("splits").at("train").get<std::vector<std::string>>();
+    r.valid = j.at("splits").at("valid").get<std::vector<std::string>>();
+    const json& rf = j.at("refine");
+    r.refine = labels::RefineConfig::Defaults(labels::ParseRefineMode(rf.at("mode").get<std::string>()));
+    r.refine.fill_ignore = rf.at("fill").get<int>() == 255;
+    r.refine.margin = rf.at("margin").get<int>();
+    r.refine.mask_scans = rf.at("mask_scans").get<int>();
+    r.zstd_level = j.at("compression").at("zstd_level").get<int>();
+    if (j.at("rng").get<std::string>() != labels::kNoiseRngName)
+        Fail(what, ": noise RNG '", j.at("rng").get<std::string>(), "' is not ", labels::kNoiseRngName);
+    for (const json& v : j.at("variants")) {
+        VariantSpec s;
+        s.name = v.at("name").get<std::string>();
+        const std::string kind = v.at("kind").get<std::string>();
+        s.kind = kind == "refined"      ? VariantKind::kRefined
+                 : kind == "asymmetric" ? VariantKind::kAsymmetric
+                 : kind == "trailing"   ? VariantKind::kTrailing
+                                        : throw Error(Str(what, ": unknown variant kind '", kind, "'"));
+        if (s.kind == VariantKind::kAsymmetric) s.rate = v.at("rate").get<double>();
+        if (s.kind == VariantKind::kTrailing) s.preset = v.at("preset").get<std::string>();
+        s.splits = v.at("splits").get<std::vector<std::string>>();
+        r.variants.push_back(s);
+    }
+    return r;
+}
+
+}  // namespace
+
+std::string ManifestJson(const Manifest& m) {
+    json variants = json::array();
+    for (const VariantEntry& v : m.variants) {
+        json frames = json::object();
+        for (const auto& [seq, list] : v.frames) {
+            json a = json::array();
+            for (const FrameEntry& f : list) {
+                json e = {{"frame", f.frame},
+                          {"file", f.file},
+                          {"bytes", f.bytes},
+                          {"sha256", f.sha256},
+                          {"content_sha256", f.content_sha256},
+                          {"counts", f.counts}};
+                if (v.spec.kind == VariantKind::kAsymmetric) e["noise"] = NoiseJson(f.noise);
+                a.push_back(e);
+            }
+            frames[seq] = a;
+        }
+        json j = {{"name", v.spec.name},
+                  {"frames_total", v.NumFrames()},
+                  {"bytes", v.bytes},
+                  {"counts", v.counts},
+                  {"frames", frames}};
+        if (v.spec.kind == VariantKind::kAsymmetric) {
+            j["noise"] = NoiseJson(v.noise);
+            j["noise"]["rate"] = v.spec.rate;
+            j["noise"]["realised_occupied_rate"] = v.noise.OccupiedRate();
+            j["noise"]["realised_empty_rate"] = v.noise.EmptyRate();
+        }
+        variants.push_back(j);
+    }
+    const json j = {{"format", "occnl-pack"},
+                    {"format_version", m.format_version},
+                    {"pack_id", m.pack_id},
+                    {"tool", m.tool},
+                    {"recipe", RecipeJson(m.recipe)},
+                    {"recipe_file", m.recipe.source},
+                    {"source",
+                     {{"fingerprint", m.source_fingerprint},
+                      {"files", m.source_files},
+                      {"bytes", m.source_bytes}}},
+                    {"class_table_sha256", m.class_table},
+                    {"counts_layout", "train ids 0..19, then 255 (ignored / invalid)"},
+                    {"variants", variants}};
+    return j.dump(1) + "\n";
+}
+
+Manifest ParseManifest(const std::string& text, const std::string& what) {
+    Manifest m;
+    try {
+        const json j = json::parse(text);
+        if (j.at("format").get<std::string>() != "occnl-pack") Fail(what, ": not an OccNL pack manifest");
+        m.format_version = j.at("format_version").get<int>();
+        if (m.format_version != kFormatVersion)
+            Fail(what, ": pack format version ", m.format_version, ", this tool reads ", kFormatVersion);
+        m.pack_id = j.at("pack_id").get<std::string>();
+        m.tool = j.at("tool").get<std::string>();
+        m.recipe = RecipeFromJson(j.at("recipe"), what);
+        m.recipe.source = j.value("recipe_file", what);
+        m.source_fingerprint = j.at("source").at("fingerprint").get<std::string>();
+        m.source_files = j.at("source").at("files").get<std::uint64_t>();
+        m.source_bytes = j.at("source").at("bytes").get<std::uint64_t>();
+        m.class_table = j.at("class_table_sha256").get<std::string>();
+        for (const json& v : j.at("variants")) {
+            VariantEntry e;
+            e.spec = m.recipe.Variant(v.at("name").get<std::string>());
+            e.bytes = v.at("bytes").get<std::uint64_t>();
+            e.counts = v.at("counts").get<ClassCounts>();
+            if (v.contains("noise")) e.noise = NoiseFromJson(v.at("noise"));
+            for (const auto& [seq, list] : v.at("frames").items()) {
+                for (const json& f : list) {
+                    FrameEntry fe;
+                    fe.frame = f.at("frame").get<int>();
+                    fe.file = f.at("file").get<std::string>();
+                    fe.bytes = f.at("bytes").get<std::uint64_t>();
+                    fe.sha256 = f.at("sha256").get<std::string>();
+                    fe.content_sha256 = f.at("content_sha256").get<std::string>();
+                    fe.counts = f.at("counts").get<ClassCounts>();
+                    if (f.contains("noise")) fe.noise = NoiseFromJson(f.at("noise"));
+                    e.frames[seq].push_back(fe);
+                }
+            }
+            m.variants.push_back(e);
+        }
+    } catch (const json::exception& e) {
+        Fail(what, ": malformed manifest (", e.what(), ")");
+    }
+    return m;
+}
+
+Pack Pack::Open(const fs::path& dir) {
+    Pack p;
+    p.dir_ = dir;
+    const fs::path manifest = dir / "manifest.json";
+    std::error_code ec;
+    if (!fs::exists(manifest, ec)) {
+        Fail(dir.string(), ": no manifest.json (not a pack, or its build has not finished: run "
+                           "`occnl pack build` again to complete it)");
+    }
+    p.manifest_ = ParseManifest(io::ReadText(manifest), io::ShortPath(manifest, 2));
+    return p;
+}
+
+const FrameEntry& Pack::Entry(const std::string& variant, const std::string& sequence,
+                              int frame) const {
+    const VariantEntry& v = manifest_.Variant(variant);
+    const auto it = v.frames.find(sequence);
+    if (it != v.frames.end()) {
+        for (const FrameEntry& f : it->second) {
+            if (f.frame == frame) return f;
+        }
+    }
+    Fail("pack ", manifest_.pack_id, ": variant ", variant, " has no frame ", frame,
+         " of sequence ", sequence);
+}
+
+PackFrame Pack::ReadFrame(const std::string& variant, const std::string& sequence,
+                          int frame) const {
+    const FrameEntry& e = Entry(variant, sequence, frame);
+    const std::vector<std::uint8_t> bytes = io::ReadBytes(dir_ / e.file);
+    PackFrame f = DecodeFrame(bytes, Grid(), e.file);
+    if (ContentHash(f) != e.content_sha256) Fail(e.file, ": content hash differs from the manifest");
+    return f;
+}
+
+bool IsPack(const fs::path& dir) {
+    std::error_code ec;
+    return fs::exists(dir / "manifest.json", ec);
+}
+
+namespace {
+
+class PackGroundTruth final : public eval::GroundTruth {
+  public:
+    PackGroundTruth(Pack pack, const std::vector<std::string>& sequences, std::string variant)
+        : pack_(std::move(pack)), variant_(std::move(variant)) {
+        const VariantEntry& v = pack_.GetManifest().Variant(variant_);
+        for (const std::string& s : sequences) {
+            const std::string seq = eval::NormalizeSequence(s);
+            const auto it = v.frames.find(seq);
+            if (it == v.frames.end() || it->second.empty()) {
+                Fail(pack_.Dir().string(), ": variant ", variant_, " has no frames of sequence ", seq);
+            }
+            for (const FrameEntry& f : it->second) frames_.push_back({seq, f.frame});
+        }
+        std::sort(frames_.begin(), frames_.end());
+    }
+    const GridSpec& Grid() const override { return pack_.Grid(); }
+    const std::vector<eval::FrameKey>& Frames() const override { return frames_; }
+    void LoadTarget(const eval::FrameKey& key, eval::FrameBuffers& b) const override {
+        const PackFrame f = pack_.ReadFrame(variant_, key.sequence, key.frame);
+        b.target = f.labels;  // 255 = ignored or invalid: not evaluated
+    }
+    std::string Describe() const override {
+        return "pack " + pack_.GetManifest().pack_id + " (" + variant_ + ") in " +
+               pack_.Dir().string();
+    }
+    std::vector<int> FramesOfSequence(const std::string& sequence) const override {
+        std::vector<int> out;
+        const VariantEntry& v = pack_.GetManifest().Variant(variant_);
+        const auto it = v.frames.find(sequence);
+        if (it != v.frames.end()) {
+            for (const FrameEntry& f : it->second) out.push_back(f.frame);
+        }
+        return out;
+    }
+
+  private:
+    Pack pack_;
+    std::string variant_;
+    std::vector<eval::FrameKey> frames_;
+};
+
+}  // namespace
+
+std::unique_ptr<eval::GroundTruth> OpenPackGroundTruth(const fs::path& dir,
+                                                       const std::vector<std::string>& sequences,
+                                                       const std::string& variant) {
+    return std::make_unique<PackGroundTruth>(Pack::Open(dir), sequences, variant);
+}
+
+}  // namespace occ::pack

@@ -1,0 +1,194 @@
+#include "occ/pack/Tools.hpp"
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "common/GridJson.hpp"
+#include "occ/core/Error.hpp"
+#include "occ/core/Sha256.hpp"
+#include "occ/io/Files.hpp"
+#include "occ/io/VoxelIo.hpp"
+
+namespace occ::pack {
+
+namespace fs = std::filesystem;
+
+VerifyReport VerifyPack(const fs::path& dir, int threads) {
+    VerifyReport report;
+    Manifest m;
+    try {
+        m = Pack::Open(dir).GetManifest();
+    } catch (const Error& e) {
+        report.problems.push_back({"manifest.json", e.what()});
+        return report;
+    }
+    struct Item {
+        const FrameEntry* entry;
+        std::string problem;
+    };
+    std::vector<Item> items;
+    std::set<std::string> listed = {"manifest.json", "build.json", "source-fingerprint.json"};
+    for (const VariantEntry& v : m.variants) {
+        ClassCounts total{};
+        std::uint64_t bytes = 0;
+        for (const auto& [seq, frames] : v.frames) {
+            for (const FrameEntry& f : frames) {
+                items.push_back({&f, {}});
+                listed.insert(f.file);
+                for (std::size_t c = 0; c < total.size(); ++c) total[c] += f.counts[c];
+                bytes += f.bytes;
+            }
+        }
+        if (total != v.counts || bytes != v.bytes) {
+            report.problems.push_back({"manifest.json", "variant " + v.spec.name +
+                                                            ": totals disagree with its frames"});
+        }
+    }
+    const GridSpec& grid = m.recipe.grid;
+    tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+    arena.execute([&] {
+        tbb::parallel_for(std::size_t{0}, items.size(), [&](std::size_t i) {
+            Item& it = items[i];
+            const FrameEntry& e = *it.entry;
+            const fs::path path = dir / e.file;
+            std::error_code ec;
+            if (!fs::exists(path, ec)) {
+                it.problem = "missing";
+                return;
+            }
+            const std::vector<std::uint8_t> bytes = io::ReadBytes(path);
+            if (bytes.size() != e.bytes) {
+                it.problem = Str(bytes.size(), " bytes, the manifest says ", e.bytes,
+                                 bytes.size() < e.bytes ? " (truncated)" : "");
+                return;
+            }
+            if (Sha256::Hex(bytes.data(), bytes.size()) != e.sha256) {
+                it.problem = "SHA-256 differs from the manifest (corrupted)";
+                return;
+            }
+            try {
+                const PackFrame f = DecodeFrame(bytes, grid, e.file);
+                if (ContentHash(f) != e.content_sha256) it.problem = "content hash differs from the manifest";
+                else if (CountClasses(f.labels) != e.counts) it.problem = "class counts differ from the manifest";
+            } catch (const Error& ex) {
+                it.problem = ex.what();
+            }
+        });
+    });
+    for (const Item& it : items) {
+        if (!it.problem.empty()) report.problems.push_back({it.entry->file, it.problem});
+        report.bytes += it.entry->bytes;
+    }
+    report.frames_checked = static_cast<int>(items.size());
+    for (const fs::directory_entry& e : fs::recursive_directory_iterator(dir)) {
+        if (e.is_directory()) continue;
+        const std::string rel = fs::relative(e.path(), dir).generic_string();
+        if (listed.count(rel) == 0) report.problems.push_back({rel, "extra file: not in the manifest"});
+    }
+    std::sort(report.problems.begin(), report.problems.end(),
+              [](const VerifyProblem& a, const VerifyProblem& b) { return a.file < b.file; });
+    return report;
+}
+
+int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::path& out,
+                        const ClassTable& classes, const fs::path& dataset_root,
+                        const std::vector<std::string>& sequences) {
+    const VariantEntry& v = pack.GetManifest().Variant(variant);
+    const GridSpec& grid = pack.Grid();
+    std::set<std::string> want;
+    for (const std::string& s : sequences) want.insert(eval::NormalizeSequence(s));
+    int frames = 0;
+    for (const auto& [seq, list] : v.frames) {
+        if (!want.empty() && want.count(seq) == 0) continue;
+        const fs::path dir = out / "sequences" / seq / "voxels";
+        fs::create_directories(dir);
+        for (const FrameEntry& e : list) {
+            const PackFrame f = pack.ReadFrame(variant, seq, e.frame);
+            std::vector<std::uint16_t> raw(f.labels.size());
+            std::vector<std::uint8_t> invalid(f.labels.size());
+            for (std::size_t i = 0; i < raw.size(); ++i) {
+                const bool ignored = f.labels[i] == ClassTable::kIgnore;
+                raw[i] = ignored ? std::uint16_t{0} : classes.RawOfTrain(f.labels[i]);
+                invalid[i] = ignored || f.invalid[i] != 0 ? 1 : 0;
+            }
+            const std::string name = io::FrameName(e.frame);
+            io::WriteVoxelLabels(dir / (name + ".label"), raw, grid);
+            io::WriteVoxelBits(dir / (name + ".invalid"), invalid, grid);
+            if (!dataset_root.empty()) {
+                for (const char* ext : {".bin", ".occluded"}) {
+                    const fs::path src = dataset_root / "sequences" / seq / "voxels" / (name + ext);
+                    std::error_code ec;
+                    if (fs::exists(src, ec)) {
+                        const std::vector<std::uint8_t> bytes = io::ReadBytes(src);
+                        io::WriteAtomic(dir / (name + ext), bytes);
+                    }
+                }
+            }
+            ++frames;
+        }
+        const nlohmann::json info = {{"exported_from", pack.GetManifest().pack_id},
+                                     {"variant", variant},
+                                     {"grid", detail::GridToJson(grid)}};
+        io::WriteAtomic(dir / "export.json", info.dump(2) + "\n");
+    }
+    if (frames == 0) Fail("pack export: no frames of variant ", variant, " in the sequences asked for");
+    return frames;
+}
+
+Transition DiffVariants(const Pack& a, const std::string& va, const Pack& b, const std::string& vb,
+                        int threads) {
+    if (a.Grid() != b.Grid()) Fail("pack diff: the packs have different grids");
+    const VariantEntry& ea = a.GetManifest().Variant(va);
+    const VariantEntry& eb = b.GetManifest().Variant(vb);
+    std::vector<std::pair<std::string, int>> common;
+    Transition t;
+    std::set<std::pair<std::string, int>> in_b;
+    for (const auto& [seq, list] : eb.frames) {
+        for (const FrameEntry& f : list) in_b.insert({seq, f.frame});
+    }
+    for (const auto& [seq, list] : ea.frames) {
+        for (const FrameEntry& f : list) {
+            if (in_b.erase({seq, f.frame}) != 0) common.emplace_back(seq, f.frame);
+            else ++t.only_a;
+        }
+    }
+    t.only_b = static_cast<int>(in_b.size());
+    if (common.empty()) Fail("pack diff: ", va, " and ", vb, " have no frame in common");
+    std::mutex mutex;
+    tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+    arena.execute([&] {
+        tbb::parallel_for(std::size_t{0}, common.size(), [&](std::size_t i) {
+            const PackFrame fa = a.ReadFrame(va, common[i].first, common[i].second);
+            const PackFrame fb = b.ReadFrame(vb, common[i].first, common[i].second);
+            Transition local;
+            for (std::size_t v = 0; v < fa.labels.size(); ++v) {
+                const std::size_t x = fa.labels[v] < 20 ? fa.labels[v] : 20;
+                const std::size_t y = fb.labels[v] < 20 ? fb.labels[v] : 20;
+                ++local.counts[x][y];
+            }
+            std::lock_guard<std::mutex> lock(mutex);
+            for (std::size_t x = 0; x < kCountSlots; ++x) {
+                for (std::size_t y = 0; y < kCountSlots; ++y) t.counts[x][y] += local.counts[x][y];
+            }
+        });
+    });
+    t.frames = static_cast<int>(common.size());
+    return t;
+}
+
+std::pair<fs::path, std::string> ParseVariantRef(const std::string& text) {
+    const auto colon = text.rfind(':');
+    if (colon != std::string::npos && colon > 0) return {text.substr(0, colon), text.substr(colon + 1)};
+    fs::path p = fs::path(text).lexically_normal();
+    if (p.has_filename() == false) p = p.parent_path();
+    if (IsPack(p.parent_path())) return {p.parent_path(), p.filename().string()};
+    Fail("'", text, "': expected PACK_DIR:VARIANT or PACK_DIR/VARIANT (a variant directory of a pack)");
+}
+
+}  // namespace occ::pack

@@ -1,0 +1,289 @@
+// Pack building against independent computations of each variant, determinism across threads,
+// shards and resumption, verification of every corruption, export, evaluation against a pack.
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "PackFixture.hpp"
+#include "occ/core/BitPack.hpp"
+#include "occ/eval/Evaluator.hpp"
+#include "occ/io/Files.hpp"
+#include "occ/io/VoxelIo.hpp"
+#include "occ/labels/Noise.hpp"
+#include "occ/labels/Refiner.hpp"
+#include "occ/pack/Builder.hpp"
+#include "occ/pack/Tools.hpp"
+
+namespace occ::pack {
+namespace {
+
+namespace fs = std::filesystem;
+
+const ClassTable& Classes() { return io::DefaultClassTable(); }
+
+// The reference build every test compares with: all variants, 2 threads.
+const fs::path& ReferencePack() {
+    static test::TempDir dir;
+    static const bool built = [] {
+        BuildOptions o;
+        o.threads = 2;
+        const BuildSummary s = BuildPack(test::PackData::Get().Root(), dir / "pack",
+                                         test::PackData::Get().MakeRecipe(), Classes(), o);
+        return s.complete;
+    }();
+    static const fs::path path = dir / "pack";
+    EXPECT_TRUE(built);
+    return path;
+}
+
+// Train ids of a voxel frame, written here independently of the builder.
+std::vector<std::uint8_t> Train(const VoxelFrame& v) {
+    std::vector<std::uint8_t> t(v.labels.size());
+    for (std::size_t i = 0; i < t.size(); ++i) t[i] = v.invalid[i] ? 255 : Classes().EvalId(v.labels[i]);
+    return t;
+}
+
+TEST(PackBuild, EveryVariantEqualsItsIndependentComputation) {
+    const Pack p = Pack::Open(ReferencePack());
+    const Manifest& m = p.GetManifest();
+    ASSERT_EQ(m.variants.size(), 9u);
+    EXPECT_EQ(m.Variant("refined").NumFrames(), 10u);  // 5 frames each of 00 and 08
+    EXPECT_EQ(m.Variant("asym-50").NumFrames(), 5u);   // train only
+    EXPECT_EQ(m.Variant("asym-50").frames.count("08"), 0u);
+    const GridSpec grid = test::PackTestGrid();
+    const fs::path root = test::PackData::Get().Root();
+    const io::KittiSequence seq = io::KittiSequence::Open(root / "sequences/00");
+    fusion::FusionConfig fc;
+    fc.grid = grid;
+    fusion::FusionConfig moderate = fusion::TrailingPreset("moderate", fc);
+    fusion::ScanStore store(seq, moderate);
+    for (const int f : {0, 10, 20}) {
+        const std::string name = io::FrameName(f);
+        const VoxelFrame mild = io::ReadVoxelFrame(root / "sequences/00/voxels", name, grid);
+        // trail-mild: the dataset's voxels/ as released.
+        EXPECT_EQ(p.ReadFrame("trail-mild", "00", f).labels, Train(mild)) << f;
+        // refined: occ::labels::Refine on the current scan.
+        VoxelFrame r = mild;
+        const auto scan = store.Get(f);
+        labels::Refine(r, {scan.get()}, {Eigen::Matrix4f::Identity()}, grid, Classes(), labels::RefineConfig{});
+        const PackFrame refined = p.ReadFrame("refined", "00", f);
+        EXPECT_EQ(refined.labels, Train(r)) << f;
+        EXPECT_EQ(refined.invalid, r.invalid);
+        // asym-*: the noise function on the refined labels, keyed by (seed, 0, frame).
+        for (const auto& [name_v, eta] : {std::pair<std::string, double>{"asym-0", 0.0}, {"asym-70", 0.7}}) {
+            std::vector<std::uint8_t> noisy = refined.labels;
+            labels::ApplyAsymmetricNoise(noisy.data(), noisy.size(), eta, m.recipe.seed, 0, f);
+            EXPECT_EQ(p.ReadFrame(name_v, "00", f).labels, noisy) << name_v << " " << f;
+        }
+        // trail-moderate / severe: the voxelizer with the preset.
+        auto mod = fusion::VoxelizeFrame(seq, store, f, moderate, Classes());
+        ASSERT_TRUE(mod);
+        EXPECT_EQ(p.ReadFrame("trail-moderate", "00", f).labels, Train(mod->voxels)) << f;
+        auto sev = fusion::VoxelizeFrame(seq, store, f, fusion::TrailingPreset("severe", fc), Classes());
+        EXPECT_EQ(p.ReadFrame("trail-severe", "00", f).labels, Train(sev->voxels)) << f;
+    }
+    // Realised rates are recorded and near eta.
+    const VariantEntry& a = m.Variant("asym-90");
+    EXPECT_GT(a.noise.occupied, 1000);
+    EXPECT_NEAR(a.noise.OccupiedRate(), 0.9, 0.03);
+    EXPECT_EQ(m.Variant("asym-0").noise.occupied_flipped, 0);
+}
+
+TEST(PackBuild, ByteIdenticalAcrossThreadsShardsAndResumption) {
+    const auto want = test::Tree(ReferencePack());
+    const fs::path root = test::PackData::Get().Root();
+    const Recipe recipe = test::PackData::Get().MakeRecipe();
+    test::TempDir dir;
+    {  // one thread
+        BuildOptions o;
+        o.threads = 1;
+        BuildPack(root, dir / "one", recipe, Classes(), o);
+        EXPECT_EQ(test::Tree(dir / "one"), want);
+    }
+    {  // three shards into one directory; the last one writes the manifest
+        for (int i = 0; i < 3; ++i) {
+            BuildOptions o;
+            o.shard_index = i;
+            o.shard_count = 3;
+            const BuildSummary s = BuildPack(root, dir / "shards", recipe, Classes(), o);
+            EXPECT_EQ(s.complete, i == 2);
+            EXPECT_EQ(fs::exists(dir / "shards/manifest.json"), i == 2);
+        }
+        EXPECT_EQ(test::Tree(dir / "shards"), want);
+    }
+    {  // a killed build: half the frames, a leftover temporary file, then the full build
+        BuildOptions half;
+        half.shard_count = 2;
+        BuildPack(root, dir / "resumed", recipe, Classes(), half);
+        test::WriteRaw(dir / "resumed/refined/00/000005.occ.tmp.999999999", {1, 2, 3});
+        const BuildSummary s = BuildPack(root, dir / "resumed", recipe, Classes());
+        EXPECT_TRUE(s.complete);
+        EXPECT_GT(s.reused, 0);
+        EXPECT_GT(s.built, 0);
+        EXPECT_EQ(test::Tree(dir / "resumed"), want);
+    }
+}
+
+TEST(PackBuild, AnotherRecipeInTheSameDirectoryIsRefused) {
+    test::TempDir dir;
+    const fs::path root = test::PackData::Get().Root();
+    Recipe recipe = test::PackData::Get().MakeRecipe();
+    BuildOptions o;
+    o.variants = {"trail-mild"};
+    BuildPack(root, dir / "p", recipe, Classes(), o);
+    recipe.seed += 1;
+    o.variants = {"trail-mild"};
+    EXPECT_NE(test::ErrorOf([&] { BuildPack(root, dir / "p", recipe, Classes(), o); }).find("holds a build of another recipe"),
+              std::string::npos);
+    EXPECT_NE(test::ErrorOf([&] {
+                  Recipe r = test::PackData::Get().MakeRecipe();
+                  r.train = {"03"};
+                  BuildPack(root, dir / "q", r, Classes());
+              }).find("sequences/03: missing"),
+              std::string::npos);
+}
+
+TEST(PackVerify, DetectsEveryKindOfDamage) {
+    test::TempDir dir;
+    fs::copy(ReferencePack(), dir / "p", fs::copy_options::recursive);
+    const fs::path p = dir / "p";
+    EXPECT_TRUE(VerifyPack(p).problems.empty());
+    const auto only = [&](const std::string& file, const std::string& what) {
+        const VerifyReport r = VerifyPack(p);
+        ASSERT_EQ(r.problems.size(), 1u) << (r.problems.empty() ? "" : r.problems[0].file + ": " + r.problems[0].what);
+        EXPECT_EQ(r.problems[0].file, file);
+        EXPECT_NE(r.problems[0].what.find(what), std::string::npos) << r.problems[0].what;
+    };
+    const std::string f = "asym-50/00/000010.occ";
+    const std::vector<std::uint8_t> good = test::ReadRaw(p / f);
+    fs::remove(p / f);  // missing
+    only(f, "missing");
+    std::vector<std::uint8_t> bad(good.begin(), good.end() - 7);  // truncated
+    test::WriteRaw(p / f, bad);
+    only(f, "truncated");
+    bad = good;
+    bad[bad.size() / 2] ^= 0x40;  // one flipped bit
+    test::WriteRaw(p / f, bad);
+    only(f, "corrupted");
+    test::WriteRaw(p / f, good);
+    test::WriteRaw(p / "asym-50/00/000011.occ", good);  // extra
+    only("asym-50/00/000011.occ", "extra file");
+    fs::remove(p / "asym-50/00/000011.occ");
+    EXPECT_TRUE(VerifyPack(p).problems.empty());
+    const std::string manifest = io::ReadText(p / "manifest.json");
+    test::WriteText(p / "manifest.json", manifest.substr(0, manifest.size() / 2));  // truncated manifest
+    only("manifest.json", "malformed manifest");
+    test::WriteText(p / "manifest.json", "");
+    only("manifest.json", "malformed manifest");
+    fs::remove(p / "manifest.json");
+    only("manifest.json", "no manifest.json");
+}
+
+TEST(PackFrameFile, DecodeRejectsBadHeadersAndValues) {
+    const GridSpec g = test::PackTestGrid();
+    PackFrame f;
+    f.labels.assign(static_cast<std::size_t>(g.NumVoxels()), 0);
+    f.invalid.assign(f.labels.size(), 0);
+    f.labels[5] = 7;
+    f.labels[6] = 255;
+    f.invalid[6] = 1;
+    const std::vector<std::uint8_t> bytes = EncodeFrame(f, g, 3);
+    const PackFrame back = DecodeFrame(bytes, g, "x.occ");
+    EXPECT_EQ(back.labels, f.labels);
+    EXPECT_EQ(back.invalid, f.invalid);
+    std::vector<std::uint8_t> b = bytes;
+    b[0] = 'X';
+    EXPECT_NE(test::ErrorOf([&] { DecodeFrame(b, g, "x.occ"); }).find("x.occ: not an OccNL pack frame"), std::string::npos);
+    b = bytes;
+    b[8] = 2;
+    EXPECT_NE(test::ErrorOf([&] { DecodeFrame(b, g, "x.occ"); }).find("format version 2"), std::string::npos);
+    GridSpec other = g;
+    other.dims[2] = 8;
+    EXPECT_NE(test::ErrorOf([&] { DecodeFrame(bytes, other, "x.occ"); }).find("grid dims"), std::string::npos);
+    PackFrame wrong = f;
+    wrong.labels[9] = 40;
+    EXPECT_NE(test::ErrorOf([&] { EncodeFrame(wrong, g, 3); }).find("label 40"), std::string::npos);
+    wrong = f;
+    wrong.invalid[5] = 1;  // invalid but labelled 7
+    EXPECT_NE(test::ErrorOf([&] { EncodeFrame(wrong, g, 3); }).find("must be 255"), std::string::npos);
+}
+
+TEST(PackExport, RoundTripsThroughTheSemanticKittiLayout) {
+    const Pack p = Pack::Open(ReferencePack());
+    test::TempDir out;
+    const int n = ExportSemanticKitti(p, "asym-90", out.path(), Classes(), test::PackData::Get().Root());
+    EXPECT_EQ(n, 5);
+    const fs::path dir = out / "sequences/00/voxels";
+    EXPECT_EQ(io::GridOfVoxelDir(dir), test::PackTestGrid());
+    for (const int f : {0, 15}) {
+        const VoxelFrame v = io::ReadVoxelFrame(dir, io::FrameName(f), test::PackTestGrid());
+        EXPECT_EQ(Train(v), p.ReadFrame("asym-90", "00", f).labels);
+        // The input occupancy came from the dataset.
+        EXPECT_EQ(test::ReadRaw(dir / (io::FrameName(f) + ".bin")),
+                  test::ReadRaw(test::PackData::Get().Root() / "sequences/00/voxels" / (io::FrameName(f) + ".bin")));
+    }
+}
+
+TEST(PackEval, ScoresAgainstThePacksRefinedLabels) {
+    const Pack p = Pack::Open(ReferencePack());
+    test::TempDir out;
+    // The refined valid labels, exported as a submission, score 1 on every class they contain.
+    ExportSemanticKitti(p, "refined", out / "export", Classes(), {}, {"08"});
+    fs::create_directories(out / "pred/sequences/08");
+    fs::rename(out / "export/sequences/08/voxels", out / "pred/sequences/08/predictions");
+    const auto gt = OpenPackGroundTruth(ReferencePack(), {"08"});
+    EXPECT_EQ(gt->Frames().size(), 5u);
+    const eval::EvalReport r = eval::Evaluate(*gt, out / "pred", Classes());
+    EXPECT_EQ(r.scores.iou_completion, 1.0);
+    for (int c = 1; c < 20; ++c) {
+        const eval::ClassScore& s = r.scores.classes[static_cast<std::size_t>(c)];
+        EXPECT_EQ(s.fp + s.fn, 0u) << c;
+    }
+    EXPECT_NE(test::ErrorOf([&] { OpenPackGroundTruth(ReferencePack(), {"08"}, "asym-50"); }).find("no frames of sequence 08"),
+              std::string::npos);
+}
+
+TEST(PackDiff, TransitionsMatchTheRecordedFlips) {
+    const Pack p = Pack::Open(ReferencePack());
+    const Transition t = DiffVariants(p, "refined", p, "asym-50");
+    EXPECT_EQ(t.frames, 5);
+    EXPECT_EQ(t.only_a, 5);  // the valid frames have no noisy variant
+    const labels::NoiseStats& n = p.GetManifest().Variant("asym-50").noise;
+    std::uint64_t occ_changed = 0, empty_changed = 0;
+    for (std::size_t x = 0; x < 21; ++x) {
+        for (std::size_t y = 0; y < 21; ++y) {
+            if (x == y) continue;
+            if (x == 0) empty_changed += t.counts[x][y];
+            else if (x < 20) occ_changed += t.counts[x][y];
+            if (x == 20 || y == 20) EXPECT_EQ(t.counts[x][y], 0u) << "ignored voxels never change";
+        }
+    }
+    EXPECT_EQ(occ_changed, static_cast<std::uint64_t>(n.occupied_flipped));
+    EXPECT_EQ(empty_changed, static_cast<std::uint64_t>(n.empty_flipped));
+    EXPECT_EQ(ParseVariantRef(ReferencePack().string() + "/asym-50").second, "asym-50");
+    EXPECT_EQ(ParseVariantRef("/x/p:refined").second, "refined");
+}
+
+TEST(Recipe, BadRecipesNameTheProblem) {
+    test::TempDir d;
+    const std::string base = io::ReadText(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/benchmark/packs/occnl-v1.yaml");
+    const auto error_of = [&](const std::string& from, const std::string& to) {
+        std::string text = base;
+        const auto at = text.find(from);
+        EXPECT_NE(at, std::string::npos) << from;
+        text.replace(at, from.size(), to);
+        test::WriteText(d / "r.yaml", text);
+        return test::ErrorOf([&] { LoadRecipe(d / "r.yaml"); });
+    };
+    EXPECT_NE(error_of("rate: 0.5,", "rate: 1.5,").find("rate must be in [0, 1]"), std::string::npos);
+    EXPECT_NE(error_of("preset: moderate", "preset: extreme").find("unknown trailing preset"), std::string::npos);
+    EXPECT_NE(error_of("seed:", "sed:").find("unknown key 'sed'"), std::string::npos);
+    EXPECT_NE(error_of("name: asym-20", "name: asym-0").find("listed twice"), std::string::npos);
+    EXPECT_NE(error_of("kind: refined", "kind: clean").find("is not refined | asymmetric | trailing"), std::string::npos);
+    EXPECT_EQ(ParseShard("1/4"), (std::pair<int, int>{1, 4}));
+    EXPECT_NE(test::ErrorOf([] { ParseShard("4/4"); }), "");
+    EXPECT_NE(test::ErrorOf([] { ParseShard("x"); }), "");
+}
+
+}  // namespace
+}  // namespace occ::pack

@@ -1,0 +1,214 @@
+// occnl pack build | verify | info | diff | export: versioned, verifiable OccNL label packs.
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "ClassesOption.hpp"
+#include "Commands.hpp"
+#include "Progress.hpp"
+#include "occ/core/Error.hpp"
+#include "occ/pack/Builder.hpp"
+#include "occ/pack/Tools.hpp"
+
+namespace occ::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string DefaultRecipe() {
+    // benchmark/packs/occnl-v1.yaml beside the source tree, or installed beside the data.
+    for (const fs::path& p : {fs::path(OCCNL_SOURCE_DIR) / "benchmark/packs/occnl-v1.yaml",
+                              fs::path(OCCNL_INSTALL_SHARE_DIR) / "packs/occnl-v1.yaml"}) {
+        std::error_code ec;
+        if (fs::exists(p, ec)) return p.string();
+    }
+    return "benchmark/packs/occnl-v1.yaml";
+}
+
+struct BuildCli {
+    std::string root, out, recipe = DefaultRecipe(), shard;
+    std::vector<std::string> variants, sequences;
+    int threads = 0;
+    ClassesOption classes;
+};
+
+void RunBuild(BuildCli& o) {
+    const pack::Recipe recipe = pack::LoadRecipe(o.recipe);
+    pack::BuildOptions opt;
+    opt.variants = o.variants;
+    opt.sequences = o.sequences;
+    opt.threads = o.threads;
+    if (!o.shard.empty()) std::tie(opt.shard_index, opt.shard_count) = pack::ParseShard(o.shard);
+    std::unique_ptr<Progress> bar;
+    opt.on_progress = [&](int done, int total, const std::string& what) {
+        if (!bar) bar = std::make_unique<Progress>("pack " + recipe.Label(), total);
+        bar->Update(done, what);
+    };
+    const pack::BuildSummary s = pack::BuildPack(o.root, o.out, recipe, o.classes.Get(), opt);
+    if (bar) bar->Finish();
+    std::printf("pack %s: %d frames (%d files built, %d reused after verification) in %.1f s (source fingerprint %.1f s)\n",
+                recipe.Label().c_str(), s.units, s.built, s.reused, s.seconds, s.fingerprint_seconds);
+    if (s.complete) {
+        std::printf("complete: pack id %s, manifest %s/manifest.json\n", s.pack_id.c_str(), o.out.c_str());
+    } else {
+        std::printf("shard %s done; the pack is complete once every shard has run (or run again without --shard)\n",
+                    o.shard.c_str());
+    }
+}
+
+void RunVerify(const std::string& dir, int threads) {
+    const pack::VerifyReport r = pack::VerifyPack(dir, threads);
+    for (const pack::VerifyProblem& p : r.problems)
+        std::fprintf(stderr, "occnl: problem: %s: %s\n", p.file.c_str(), p.what.c_str());
+    if (!r.problems.empty()) {
+        Fail(dir, ": ", r.problems.size(), " problem", r.problems.size() == 1 ? "" : "s", " (first: ",
+             r.problems[0].file, ": ", r.problems[0].what, ")");
+    }
+    std::printf("%s: OK, %d frame files, %.1f MB, every hash and count agrees with the manifest\n", dir.c_str(),
+                r.frames_checked, static_cast<double>(r.bytes) * 1e-6);
+}
+
+std::string Percent(std::int64_t part, std::int64_t whole) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3f %%", whole == 0 ? 0.0 : 100.0 * static_cast<double>(part) / static_cast<double>(whole));
+    return buf;
+}
+
+void RunInfo(const std::string& dir, const ClassTable& classes) {
+    const pack::Pack p = pack::Pack::Open(dir);
+    const pack::Manifest& m = p.GetManifest();
+    std::printf("pack        %s\nrecipe      %s (%s), seed %llu, rng %s\ngrid        %s\n", m.pack_id.c_str(),
+                m.recipe.Label().c_str(), m.recipe.source.c_str(), static_cast<unsigned long long>(m.recipe.seed),
+                labels::kNoiseRngName, m.recipe.grid.Describe().c_str());
+    std::printf("source      %llu files, %.1f MB, sha256 %s\ntool        %s\n\n",
+                static_cast<unsigned long long>(m.source_files), static_cast<double>(m.source_bytes) * 1e-6,
+                m.source_fingerprint.c_str(), m.tool.c_str());
+    std::printf("%-16s %-11s %7s %10s %10s  %s\n", "variant", "kind", "frames", "MB", "KB/frame", "details");
+    for (const pack::VariantEntry& v : m.variants) {
+        const double frames = static_cast<double>(std::max<std::size_t>(1, v.NumFrames()));
+        std::string details;
+        std::string seqs;
+        for (const auto& [s, f] : v.frames) seqs += (seqs.empty() ? "" : ",") + s;
+        if (v.spec.kind == pack::VariantKind::kAsymmetric) {
+            details = Str("eta ", v.spec.rate, ": realised ", Percent(v.noise.occupied_flipped, v.noise.occupied),
+                          " of occupied, ", Percent(v.noise.empty_flipped, v.noise.empty), " of empty; ");
+        } else if (v.spec.kind == pack::VariantKind::kTrailing) {
+            details = "preset " + v.spec.preset + "; ";
+        }
+        std::printf("%-16s %-11s %7zu %10.1f %10.1f  %ssequences %s\n", v.spec.name.c_str(), pack::ToString(v.spec.kind),
+                    v.NumFrames(), static_cast<double>(v.bytes) * 1e-6, static_cast<double>(v.bytes) / frames / 1024.0,
+                    details.c_str(), seqs.c_str());
+    }
+    std::printf("\nvoxels per class (all frames):\n%-16s", "variant");
+    for (int c = 0; c <= 20; ++c) std::printf(" %9s", c == 20 ? "ignored" : classes.TrainName(c).substr(0, 9).c_str());
+    std::printf("\n");
+    for (const pack::VariantEntry& v : m.variants) {
+        std::printf("%-16s", v.spec.name.c_str());
+        for (const std::int64_t n : v.counts) std::printf(" %9lld", static_cast<long long>(n));
+        std::printf("\n");
+    }
+}
+
+void RunDiff(const std::string& a, const std::string& b, int threads, const ClassTable& classes) {
+    const auto [pa, va] = pack::ParseVariantRef(a);
+    const auto [pb, vb] = pack::ParseVariantRef(b);
+    const pack::Pack A = pack::Pack::Open(pa);
+    const pack::Pack B = pack::Pack::Open(pb);
+    const pack::Transition t = pack::DiffVariants(A, va, B, vb, threads);
+    std::printf("%s (rows) -> %s (columns): %d common frames", va.c_str(), vb.c_str(), t.frames);
+    if (t.only_a + t.only_b > 0) std::printf(" (%d only in %s, %d only in %s)", t.only_a, va.c_str(), t.only_b, vb.c_str());
+    std::printf("\nrow-normalised transition rates in %% (raw counts below)\n%-14s", "");
+    const auto name = [&](std::size_t c) { return c == 20 ? std::string("ignored") : classes.TrainName(static_cast<int>(c)); };
+    for (std::size_t c = 0; c < pack::kCountSlots; ++c) std::printf(" %6.6s", name(c).c_str());
+    std::printf("\n");
+    std::uint64_t changed = 0, total = 0;
+    for (std::size_t x = 0; x < pack::kCountSlots; ++x) {
+        std::uint64_t row = 0;
+        for (const std::uint64_t n : t.counts[x]) row += n;
+        total += row;
+        std::printf("%-14.14s", name(x).c_str());
+        for (std::size_t y = 0; y < pack::kCountSlots; ++y) {
+            if (y != x) changed += t.counts[x][y];
+            if (row == 0) std::printf(" %6s", "-");
+            else std::printf(" %6.2f", 100.0 * static_cast<double>(t.counts[x][y]) / static_cast<double>(row));
+        }
+        std::printf("\n");
+    }
+    std::printf("changed voxels: %llu of %llu (%.4f %%)\ncounts:\n", static_cast<unsigned long long>(changed),
+                static_cast<unsigned long long>(total), total == 0 ? 0.0 : 100.0 * static_cast<double>(changed) / static_cast<double>(total));
+    for (std::size_t x = 0; x < pack::kCountSlots; ++x) {
+        for (std::size_t y = 0; y < pack::kCountSlots; ++y) std::printf("%s%llu", y ? " " : "", static_cast<unsigned long long>(t.counts[x][y]));
+        std::printf("\n");
+    }
+}
+
+}  // namespace
+
+void RegisterPack(CLI::App& app) {
+    CLI::App* pack = app.add_subcommand("pack", "Build, verify, inspect, compare and export OccNL label packs");
+    pack->require_subcommand(1);
+
+    auto b = std::make_shared<BuildCli>();
+    CLI::App* build = pack->add_subcommand("build", "Build the variants of a pack recipe from a SemanticKITTI tree");
+    build->add_option("KITTI_ROOT", b->root, "Dataset root (holding sequences/XX with velodyne, labels, voxels)")->required();
+    build->add_option("OUT_DIR", b->out, "The pack directory (a killed build resumes here)")->required();
+    build->add_option("--recipe", b->recipe, "Pack recipe YAML")->capture_default_str();
+    build->add_option("--variants", b->variants, "Only these variants (asymmetric ones bring refined along)")->delimiter(',');
+    build->add_option("--sequences", b->sequences, "Only these sequences")->delimiter(',');
+    build->add_option("--shard", b->shard, "I/N: build every N-th frame starting at I (shards may share OUT_DIR)");
+    build->add_option("--threads", b->threads, "Threads (0 = all cores); the bytes do not depend on it")->capture_default_str();
+    b->classes.AddTo(build);
+    build->footer("Example:\n  occnl pack build /data/kitti /data/occnl-v1 --recipe benchmark/packs/occnl-v1.yaml");
+    build->callback([b] { RunBuild(*b); });
+
+    auto verify_dir = std::make_shared<std::string>();
+    auto verify_threads = std::make_shared<int>(0);
+    CLI::App* verify = pack->add_subcommand("verify", "Check every file of a pack against its manifest");
+    verify->add_option("DIR", *verify_dir, "Pack directory")->required();
+    verify->add_option("--threads", *verify_threads, "Threads (0 = all cores)");
+    verify->callback([verify_dir, verify_threads] { RunVerify(*verify_dir, *verify_threads); });
+
+    auto info_dir = std::make_shared<std::string>();
+    auto info_classes = std::make_shared<ClassesOption>();
+    CLI::App* info = pack->add_subcommand("info", "What a pack holds: id, recipe, source, variants, noise rates, classes");
+    info->add_option("DIR", *info_dir, "Pack directory")->required();
+    info_classes->AddTo(info);
+    info->callback([info_dir, info_classes] { RunInfo(*info_dir, info_classes->Get()); });
+
+    auto diff_a = std::make_shared<std::string>();
+    auto diff_b = std::make_shared<std::string>();
+    auto diff_threads = std::make_shared<int>(0);
+    auto diff_classes = std::make_shared<ClassesOption>();
+    CLI::App* diff = pack->add_subcommand("diff", "Transition matrix between two variants (e.g. clean vs noisy)");
+    diff->add_option("A", *diff_a, "PACK:VARIANT or PACK/VARIANT")->required();
+    diff->add_option("B", *diff_b, "PACK:VARIANT or PACK/VARIANT")->required();
+    diff->add_option("--threads", *diff_threads, "Threads (0 = all cores)");
+    diff_classes->AddTo(diff);
+    diff->footer("Example:\n  occnl pack diff /data/occnl-v1/refined /data/occnl-v1/asym-50");
+    diff->callback([=] { RunDiff(*diff_a, *diff_b, *diff_threads, diff_classes->Get()); });
+
+    struct ExportCli {
+        std::string dir, out, layout = "semantickitti", variant = "refined", dataset;
+        std::vector<std::string> sequences;
+        ClassesOption classes;
+    };
+    auto e = std::make_shared<ExportCli>();
+    CLI::App* exp = pack->add_subcommand("export", "Write a variant in SemanticKITTI's voxel layout for existing loaders");
+    exp->add_option("DIR", e->dir, "Pack directory")->required();
+    exp->add_option("OUT", e->out, "Output root (OUT/sequences/XX/voxels/)")->required();
+    exp->add_option("--layout", e->layout, "semantickitti")->capture_default_str();
+    exp->add_option("--variant", e->variant, "Variant to export")->capture_default_str();
+    exp->add_option("--dataset", e->dataset, "Also copy each frame's .bin input and .occluded from this dataset");
+    exp->add_option("--sequences", e->sequences, "Only these sequences")->delimiter(',');
+    e->classes.AddTo(exp);
+    exp->callback([e] {
+        if (e->layout != "semantickitti") Fail("--layout ", e->layout, ": only semantickitti is supported");
+        const pack::Pack p = pack::Pack::Open(e->dir);
+        const int n = pack::ExportSemanticKitti(p, e->variant, e->out, e->classes.Get(), e->dataset, e->sequences);
+        std::printf("exported %d frames of %s (%s) to %s/sequences/XX/voxels\n", n, e->variant.c_str(),
+                    p.GetManifest().pack_id.c_str(), e->out.c_str());
+    });
+}
+
+}  // namespace occ::cli
