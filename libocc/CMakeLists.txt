@@ -70,6 +70,19 @@ occ_add_module(viz_pcd
 target_include_directories(occ_viz_pcd SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(occ_viz_pcd PRIVATE ${PCL_DEFINITIONS})
 
+# Rendering (class-distribution figure, bird's-eye views): the only target that includes OpenCV.
+occ_add_module(viz_render
+    SOURCES src/viz/Render.cpp
+    PUBLIC_DEPS occ::core occ::pack
+    PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs)
+target_include_directories(occ_viz_render SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+# Mesh export of occupied voxels (PLY, glTF): the only target that includes assimp.
+occ_add_module(viz_mesh
+    SOURCES src/viz/Mesh.cpp
+    PUBLIC_DEPS occ::core
+    PRIVATE_DEPS assimp::assimp)
+
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl)
 install(EXPORT OccNLTargets NAMESPACE occ:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/OccNL)

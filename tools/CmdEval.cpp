@@ -8,6 +8,7 @@
 #include "occ/core/Error.hpp"
 #include "occ/eval/Evaluator.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/pack/Pack.hpp"
 
 namespace occ::cli {
 
@@ -20,6 +21,7 @@ struct EvalCliOptions {
     std::string predictions;
     std::vector<std::string> sequences = {"08"};
     std::string labels = "voxels";
+    std::string pack_variant = "refined";
     std::string output;
     int threads = 0;
     bool allow_partial = false;
@@ -38,10 +40,14 @@ void PrintProblems(const std::vector<eval::SubmissionProblem>& problems, const c
 
 void RunEval(EvalCliOptions& opt) {
     const ClassTable& classes = opt.classes.Get();
-    std::unique_ptr<eval::GroundTruth> gt =
-        opt.labels == "voxels"
-            ? eval::OpenDatasetVoxels(opt.dataset, opt.sequences, classes)
-            : eval::OpenLabelsDir(opt.labels, opt.sequences, opt.dataset, classes);
+    std::unique_ptr<eval::GroundTruth> gt;
+    if (opt.labels == "voxels") {
+        gt = eval::OpenDatasetVoxels(opt.dataset, opt.sequences, classes);
+    } else if (pack::IsPack(opt.labels)) {
+        gt = pack::OpenPackGroundTruth(opt.labels, opt.sequences, opt.pack_variant);
+    } else {
+        gt = eval::OpenLabelsDir(opt.labels, opt.sequences, opt.dataset, classes);
+    }
     std::unique_ptr<Progress> bar;
     eval::EvalOptions options;
     options.threads = opt.threads;
@@ -94,8 +100,11 @@ void RegisterEval(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option(
            "--labels", opt->labels,
-           "voxels (the dataset's voxels/) or a labels directory: DIR/sequences/XX/voxels, "
-           "DIR/XX or DIR")
+           "voxels (the dataset's voxels/), an OccNL pack, or a labels directory: "
+           "DIR/sequences/XX/voxels, DIR/XX or DIR")
+        ->capture_default_str();
+    cmd->add_option("--pack-variant", opt->pack_variant,
+                    "With a pack as --labels: the variant to score against")
         ->capture_default_str();
     cmd->add_option("--output", opt->output,
                     "scores.json path (or a directory); scores.txt, the official file, goes beside "
@@ -106,7 +115,7 @@ void RegisterEval(CLI::App& app) {
     opt->classes.AddTo(cmd);
     cmd->footer(
         "A voxel is evaluated iff its ground truth is not ignored and not invalid; predictions\n"
-        "go through the same LUT and must be classes (not 1, 52, 99 or unknown ids).\n"
+        "go through the same LUT: raw ids only, and 1, 52, 99 only where nothing is evaluated.\n"
         "Example:\n  occnl eval --dataset /data/kitti --predictions /runs/lmscnet/pred "
         "--sequences 08 --output /runs/lmscnet/scores.json");
     cmd->callback([opt] { RunEval(*opt); });

@@ -9,6 +9,7 @@
 #include "occ/core/Error.hpp"
 #include "occ/pack/Builder.hpp"
 #include "occ/pack/Tools.hpp"
+#include "occ/viz/Render.hpp"
 
 namespace occ::cli {
 
@@ -143,6 +144,39 @@ void RunDiff(const std::string& a, const std::string& b, int threads, const Clas
     }
 }
 
+void RunStats(const std::string& dir, std::vector<std::string> variants, const std::string& plot,
+              const ClassTable& classes) {
+    const pack::Pack p = pack::Pack::Open(dir);
+    const pack::Manifest& m = p.GetManifest();
+    if (variants.empty()) {
+        // The paper's figure: one series per noise rate.
+        for (const pack::VariantEntry& v : m.variants) {
+            if (v.spec.kind == pack::VariantKind::kAsymmetric) variants.push_back(v.spec.name);
+        }
+        if (variants.empty()) {
+            for (const pack::VariantEntry& v : m.variants) variants.push_back(v.spec.name);
+        }
+    }
+    std::vector<std::pair<std::string, pack::ClassCounts>> series;
+    for (const std::string& name : variants) series.emplace_back(name, m.Variant(name).counts);
+    std::printf("fraction of evaluated voxels per class (%%), pack %s\n%-20s", m.pack_id.c_str(), "class");
+    for (const auto& [name, c] : series) std::printf(" %14s", name.c_str());
+    std::printf("\n");
+    for (int c = 0; c < ClassTable::kNumTrain; ++c) {
+        std::printf("%2d %-17s", c, classes.TrainName(c).c_str());
+        for (const auto& [name, counts] : series) {
+            std::int64_t total = 0;
+            for (int k = 0; k < ClassTable::kNumTrain; ++k) total += counts[static_cast<std::size_t>(k)];
+            std::printf(" %14.6f", total == 0 ? 0.0 : 100.0 * static_cast<double>(counts[static_cast<std::size_t>(c)]) / static_cast<double>(total));
+        }
+        std::printf("\n");
+    }
+    if (!plot.empty()) {
+        viz::PlotClassDistribution(series, classes, plot, "OccNL " + m.recipe.Label() + ": class distribution per variant");
+        std::printf("figure: %s\n", plot.c_str());
+    }
+}
+
 }  // namespace
 
 void RegisterPack(CLI::App& app) {
@@ -187,6 +221,19 @@ void RegisterPack(CLI::App& app) {
     diff_classes->AddTo(diff);
     diff->footer("Example:\n  occnl pack diff /data/occnl-v1/refined /data/occnl-v1/asym-50");
     diff->callback([=] { RunDiff(*diff_a, *diff_b, *diff_threads, diff_classes->Get()); });
+
+    struct StatsCli {
+        std::string dir, plot;
+        std::vector<std::string> variants;
+        ClassesOption classes;
+    };
+    auto st = std::make_shared<StatsCli>();
+    CLI::App* stats = pack->add_subcommand("stats", "Class distribution per variant, and the paper's figure of it");
+    stats->add_option("DIR", st->dir, "Pack directory")->required();
+    stats->add_option("--plot", st->plot, "Write the figure (log-scale voxel frequency per class) as PNG");
+    stats->add_option("--variants", st->variants, "Series to show (default: the asymmetric-noise variants)")->delimiter(',');
+    st->classes.AddTo(stats);
+    stats->callback([st] { RunStats(st->dir, st->variants, st->plot, st->classes.Get()); });
 
     struct ExportCli {
         std::string dir, out, layout = "semantickitti", variant = "refined", dataset;

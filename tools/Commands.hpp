@@ -13,5 +13,6 @@ void RegisterRefine(CLI::App& app);
 void RegisterEval(CLI::App& app);
 void RegisterNoise(CLI::App& app);
 void RegisterPack(CLI::App& app);
+void RegisterRender(CLI::App& app);
 
 }  // namespace occ::cli

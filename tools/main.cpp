@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
     occ::cli::RegisterRefine(app);
     occ::cli::RegisterNoise(app);
     occ::cli::RegisterPack(app);
+    occ::cli::RegisterRender(app);
     occ::cli::RegisterEval(app);
     try {
         app.parse(argc, argv);

@@ -1,0 +1,75 @@
+// occnl render: a bird's-eye PNG of a voxel frame and a mesh of its occupied voxels.
+#include <cstdio>
+#include <memory>
+
+#include "ClassesOption.hpp"
+#include "Commands.hpp"
+#include "occ/core/Error.hpp"
+#include "occ/eval/GroundTruth.hpp"
+#include "occ/io/Files.hpp"
+#include "occ/io/VoxelIo.hpp"
+#include "occ/pack/Pack.hpp"
+#include "occ/viz/Mesh.hpp"
+#include "occ/viz/Render.hpp"
+
+namespace occ::cli {
+
+namespace {
+
+struct RenderCli {
+    std::string source, variant = "refined", sequence = "08", bev, mesh;
+    int frame = 0;
+    int scale = 3;
+    ClassesOption classes;
+};
+
+void RunRender(RenderCli& o) {
+    const ClassTable& classes = o.classes.Get();
+    std::vector<std::uint8_t> labels;
+    GridSpec grid;
+    std::string what;
+    if (pack::IsPack(o.source)) {
+        const pack::Pack p = pack::Pack::Open(o.source);
+        const std::string seq = eval::NormalizeSequence(o.sequence);
+        labels = p.ReadFrame(o.variant, seq, o.frame).labels;
+        grid = p.Grid();
+        what = p.GetManifest().pack_id + " " + o.variant + " " + seq + "/" + io::FrameName(o.frame);
+    } else {
+        // A SemanticKITTI voxel directory: raw labels through the evaluation LUT, invalid -> 255.
+        grid = io::GridOfVoxelDir(o.source);
+        const std::string name = io::FrameName(o.frame);
+        const VoxelFrame v = io::ReadVoxelFrame(o.source, name, grid, {"bin", "occluded"});
+        labels.resize(v.labels.size());
+        for (std::size_t i = 0; i < labels.size(); ++i)
+            labels[i] = v.invalid[i] != 0 ? ClassTable::kIgnore : classes.EvalId(v.labels[i]);
+        what = io::ShortPath(std::filesystem::path(o.source) / (name + ".label"));
+    }
+    if (o.bev.empty() && o.mesh.empty()) Fail("render: nothing to do (give --bev PNG and/or --mesh FILE)");
+    if (!o.bev.empty()) {
+        viz::RenderBirdsEye(labels, grid, classes, o.bev, o.scale);
+        std::printf("%s: bird's-eye view -> %s\n", what.c_str(), o.bev.c_str());
+    }
+    if (!o.mesh.empty()) {
+        const std::size_t faces = viz::WriteVoxelMesh(labels, grid, classes, o.mesh);
+        std::printf("%s: %zu triangles -> %s\n", what.c_str(), faces, o.mesh.c_str());
+    }
+}
+
+}  // namespace
+
+void RegisterRender(CLI::App& app) {
+    auto o = std::make_shared<RenderCli>();
+    CLI::App* cmd = app.add_subcommand("render", "Bird's-eye PNG and mesh (PLY / glTF) of a voxel frame");
+    cmd->add_option("SOURCE", o->source, "An OccNL pack, or a directory of SemanticKITTI voxel frames")->required();
+    cmd->add_option("--frame", o->frame, "Frame number")->capture_default_str();
+    cmd->add_option("--sequence", o->sequence, "Sequence (packs)")->capture_default_str();
+    cmd->add_option("--variant", o->variant, "Variant (packs)")->capture_default_str();
+    cmd->add_option("--bev", o->bev, "Write a bird's-eye PNG (class colours of the top voxel of each column)");
+    cmd->add_option("--mesh", o->mesh, "Write the occupied voxels as a mesh: .ply, .glb or .gltf (MeshLab, Blender)");
+    cmd->add_option("--scale", o->scale, "Pixels per voxel in the PNG")->capture_default_str();
+    o->classes.AddTo(cmd);
+    cmd->footer("Example:\n  occnl render /data/occnl-v1 --variant asym-50 --sequence 00 --frame 0 --bev f0.png --mesh f0.glb");
+    cmd->callback([o] { RunRender(*o); });
+}
+
+}  // namespace occ::cli
