@@ -10,45 +10,67 @@ build_dir=${OCCNL_BUILD_DIR:-$root/build}
 demo_dir=${OCCNL_DEMO_DIR:-$root/out/demo}
 scans=${OCCNL_DEMO_SCANS:-100}
 preset=${OCCNL_DEMO_PRESET:-standard}
+frames=${OCCNL_DEMO_FRAMES:-0:45}
 "$root/scripts/setup.sh"
 occnl="$build_dir/tools/occnl"
 echo "demo: $("$occnl" --version)"
 
 kitti="$demo_dir/kitti"
+pack="$demo_dir/pack-occnl-v1"
 echo
-echo "demo: [1/5] synthetic SemanticKITTI: sequences 00 (train) and 08 (valid), $scans scans each ($preset preset)"
+echo "demo: [1/6] synthetic SemanticKITTI: sequences 00 (train) and 08 (valid), $scans scans each ($preset preset)"
 mkdir -p "$demo_dir"
-"$occnl" synth "$kitti" --sequence 00 --scans "$scans" --seed 1 --preset "$preset" --force
+"$occnl" synth "$kitti" --sequence 00 --scans "$scans" --seed 1 --preset "$preset" --force > "$demo_dir/synth-00.log"
 "$occnl" synth "$kitti" --sequence 08 --scans "$scans" --seed 8 --preset "$preset" --force > "$demo_dir/synth-08.log"
-head -n 2 "$demo_dir/synth-08.log"
+head -n 2 "$demo_dir/synth-08.log" | sed 's/^/demo:   /'
 
 echo
-echo "demo: [2/5] validating sequence 08 with the SemanticKITTI readers"
+echo "demo: [2/6] validating sequence 08 with the SemanticKITTI readers"
 "$occnl" info "$kitti/sequences/08" --check > "$demo_dir/info-08.log"
-head -n 8 "$demo_dir/info-08.log"
-
-frames=${OCCNL_DEMO_FRAMES:-0:45}
-echo
-echo "demo: [3/5] voxelizing sequence 08, frames $frames, with the official rules (mild = SemanticKITTI's voxels/)"
-"$occnl" voxelize "$kitti/sequences/08" "$kitti/sequences/08/voxels" --preset mild --frames "$frames"
-"$occnl" voxelize "$kitti/sequences/08" "$demo_dir/voxels-08-moderate" --preset moderate --frames "$frames"
+head -n 8 "$demo_dir/info-08.log" | sed 's/^/demo:   /'
 
 echo
-echo "demo: [4/5] refining the mild labels (removing the trails of moving objects)"
-"$occnl" refine "$kitti/sequences/08/voxels" "$kitti/sequences/08" "$demo_dir/voxels-08-refined"
+echo "demo: [3/6] voxelizing frames $frames of both sequences with the official rules into their voxels/"
+echo "demo:       (what SemanticKITTI released: the mild trailing of 70 future scans)"
+for seq in 00 08; do
+    "$occnl" voxelize "$kitti/sequences/$seq" "$kitti/sequences/$seq/voxels" --preset mild --frames "$frames" \
+        > "$demo_dir/voxelize-$seq.log"
+    head -n 1 "$demo_dir/voxelize-$seq.log" | sed 's/^/demo:   /'
+done
 
 echo
-echo "demo: [5/5] scoring the released-style (mild) labels as if they were predictions against the"
-echo "demo:       refined labels, with the official SSC metric: what the trails cost"
-pred="$demo_dir/pred-mild/sequences/08/predictions"
-rm -rf "$demo_dir/pred-mild" && mkdir -p "$pred"
-cp "$kitti/sequences/08/voxels"/*.label "$pred"/
-"$occnl" eval --dataset "$kitti" --predictions "$demo_dir/pred-mild" --sequences 08 \
-    --labels "$demo_dir/voxels-08-refined" --output "$demo_dir/scores-mild/" > "$demo_dir/eval-mild.log"
-grep -E '^(completion IoU|mIoU)' "$demo_dir/eval-mild.log" | sed 's/^/demo:   /'
+echo "demo: [4/6] building the OccNL v1 packs (refined, asym-0..90, trail-mild/moderate/severe)"
+rm -rf "$pack"
+"$occnl" pack build "$kitti" "$pack" --recipe "$root/benchmark/packs/occnl-v1.yaml" --sequences 00,08 \
+    | sed 's/^/demo:   /'
+"$occnl" pack verify "$pack" | sed 's/^/demo:   /'
+"$occnl" pack info "$pack" > "$demo_dir/pack-info.log"
+sed -n '/^variant /,/^$/p' "$demo_dir/pack-info.log" | sed 's/^/demo:   /'
 
 echo
-echo "demo: done. The dataset is in $kitti (SemanticKITTI layout, truth/ holds the true object boxes);"
-echo "demo: voxel frames in $kitti/sequences/08/voxels (mild) and $demo_dir/voxels-08-{moderate,refined};"
-echo "demo: scores in $demo_dir/scores-mild/ (scores.json, official scores.txt)."
-echo "demo: not built yet: noisy packs, training."
+echo "demo: [5/6] figures: class distribution per noise rate, bird's-eye views and a mesh"
+"$occnl" pack stats "$pack" --plot "$demo_dir/class-distribution.png" > "$demo_dir/pack-stats.log"
+first=${frames%%:*}
+for variant in refined asym-50 trail-severe; do
+    "$occnl" render "$pack" --variant "$variant" --sequence 00 --frame "${first:-0}" \
+        --bev "$demo_dir/bev-00-$variant.png" > /dev/null
+done
+"$occnl" render "$pack" --variant refined --sequence 00 --frame "${first:-0}" --mesh "$demo_dir/frame-00.glb" \
+    | sed 's/^/demo:   /'
+echo "demo:   $demo_dir/class-distribution.png, $demo_dir/bev-00-{refined,asym-50,trail-severe}.png"
+
+echo
+echo "demo: [6/6] scoring the 50 % noisy training labels against the clean (refined) ones with the"
+echo "demo:       official SSC metric: what the noise costs"
+rm -rf "$demo_dir/pred-asym-50" "$demo_dir/export-asym-50"
+"$occnl" pack export "$pack" "$demo_dir/export-asym-50" --variant asym-50 --sequences 00 > /dev/null
+mkdir -p "$demo_dir/pred-asym-50/sequences/00"
+mv "$demo_dir/export-asym-50/sequences/00/voxels" "$demo_dir/pred-asym-50/sequences/00/predictions"
+"$occnl" eval --dataset "$kitti" --predictions "$demo_dir/pred-asym-50" --sequences 00 --labels "$pack" \
+    --output "$demo_dir/scores-asym-50/" > "$demo_dir/eval-asym-50.log"
+grep -E '^(completion IoU|mIoU)' "$demo_dir/eval-asym-50.log" | sed 's/^/demo:   /'
+
+echo
+echo "demo: done. The dataset is in $kitti (SemanticKITTI layout; truth/ holds the true object boxes),"
+echo "demo: the packs in $pack, figures and scores in $demo_dir."
+echo "demo: not built yet: training."

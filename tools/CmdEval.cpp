@@ -98,10 +98,9 @@ void RegisterEval(CLI::App& app) {
     cmd->add_option("--sequences", opt->sequences, "Sequences to score")
         ->delimiter(',')
         ->capture_default_str();
-    cmd->add_option(
-           "--labels", opt->labels,
-           "voxels (the dataset's voxels/), an OccNL pack, or a labels directory: "
-           "DIR/sequences/XX/voxels, DIR/XX or DIR")
+    cmd->add_option("--labels", opt->labels,
+                    "voxels (the dataset's voxels/), an OccNL pack, or a labels directory: "
+                    "DIR/sequences/XX/voxels, DIR/XX or DIR")
         ->capture_default_str();
     cmd->add_option("--pack-variant", opt->pack_variant,
                     "With a pack as --labels: the variant to score against")

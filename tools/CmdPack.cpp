@@ -48,13 +48,18 @@ void RunBuild(BuildCli& o) {
     };
     const pack::BuildSummary s = pack::BuildPack(o.root, o.out, recipe, o.classes.Get(), opt);
     if (bar) bar->Finish();
-    std::printf("pack %s: %d frames (%d files built, %d reused after verification) in %.1f s (source fingerprint %.1f s)\n",
-                recipe.Label().c_str(), s.units, s.built, s.reused, s.seconds, s.fingerprint_seconds);
+    std::printf(
+        "pack %s: %d frames (%d files built, %d reused after verification) in %.1f s (source "
+        "fingerprint %.1f s)\n",
+        recipe.Label().c_str(), s.units, s.built, s.reused, s.seconds, s.fingerprint_seconds);
     if (s.complete) {
-        std::printf("complete: pack id %s, manifest %s/manifest.json\n", s.pack_id.c_str(), o.out.c_str());
+        std::printf("complete: pack id %s, manifest %s/manifest.json\n", s.pack_id.c_str(),
+                    o.out.c_str());
     } else {
-        std::printf("shard %s done; the pack is complete once every shard has run (or run again without --shard)\n",
-                    o.shard.c_str());
+        std::printf(
+            "shard %s done; the pack is complete once every shard has run (or run again without "
+            "--shard)\n",
+            o.shard.c_str());
     }
 }
 
@@ -63,46 +68,53 @@ void RunVerify(const std::string& dir, int threads) {
     for (const pack::VerifyProblem& p : r.problems)
         std::fprintf(stderr, "occnl: problem: %s: %s\n", p.file.c_str(), p.what.c_str());
     if (!r.problems.empty()) {
-        Fail(dir, ": ", r.problems.size(), " problem", r.problems.size() == 1 ? "" : "s", " (first: ",
-             r.problems[0].file, ": ", r.problems[0].what, ")");
+        Fail(dir, ": ", r.problems.size(), " problem", r.problems.size() == 1 ? "" : "s",
+             " (first: ", r.problems[0].file, ": ", r.problems[0].what, ")");
     }
-    std::printf("%s: OK, %d frame files, %.1f MB, every hash and count agrees with the manifest\n", dir.c_str(),
-                r.frames_checked, static_cast<double>(r.bytes) * 1e-6);
+    std::printf("%s: OK, %d frame files, %.1f MB, every hash and count agrees with the manifest\n",
+                dir.c_str(), r.frames_checked, static_cast<double>(r.bytes) * 1e-6);
 }
 
 std::string Percent(std::int64_t part, std::int64_t whole) {
     char buf[32];
-    std::snprintf(buf, sizeof buf, "%.3f %%", whole == 0 ? 0.0 : 100.0 * static_cast<double>(part) / static_cast<double>(whole));
+    std::snprintf(
+        buf, sizeof buf, "%.3f %%",
+        whole == 0 ? 0.0 : 100.0 * static_cast<double>(part) / static_cast<double>(whole));
     return buf;
 }
 
 void RunInfo(const std::string& dir, const ClassTable& classes) {
     const pack::Pack p = pack::Pack::Open(dir);
     const pack::Manifest& m = p.GetManifest();
-    std::printf("pack        %s\nrecipe      %s (%s), seed %llu, rng %s\ngrid        %s\n", m.pack_id.c_str(),
-                m.recipe.Label().c_str(), m.recipe.source.c_str(), static_cast<unsigned long long>(m.recipe.seed),
-                labels::kNoiseRngName, m.recipe.grid.Describe().c_str());
+    std::printf("pack        %s\nrecipe      %s (%s), seed %llu, rng %s\ngrid        %s\n",
+                m.pack_id.c_str(), m.recipe.Label().c_str(), m.recipe.source.c_str(),
+                static_cast<unsigned long long>(m.recipe.seed), labels::kNoiseRngName,
+                m.recipe.grid.Describe().c_str());
     std::printf("source      %llu files, %.1f MB, sha256 %s\ntool        %s\n\n",
-                static_cast<unsigned long long>(m.source_files), static_cast<double>(m.source_bytes) * 1e-6,
-                m.source_fingerprint.c_str(), m.tool.c_str());
-    std::printf("%-16s %-11s %7s %10s %10s  %s\n", "variant", "kind", "frames", "MB", "KB/frame", "details");
+                static_cast<unsigned long long>(m.source_files),
+                static_cast<double>(m.source_bytes) * 1e-6, m.source_fingerprint.c_str(),
+                m.tool.c_str());
+    std::printf("%-16s %-11s %7s %10s %10s  %s\n", "variant", "kind", "frames", "MB", "KB/frame",
+                "details");
     for (const pack::VariantEntry& v : m.variants) {
         const double frames = static_cast<double>(std::max<std::size_t>(1, v.NumFrames()));
         std::string details;
         std::string seqs;
         for (const auto& [s, f] : v.frames) seqs += (seqs.empty() ? "" : ",") + s;
         if (v.spec.kind == pack::VariantKind::kAsymmetric) {
-            details = Str("eta ", v.spec.rate, ": realised ", Percent(v.noise.occupied_flipped, v.noise.occupied),
-                          " of occupied, ", Percent(v.noise.empty_flipped, v.noise.empty), " of empty; ");
+            details = Str("eta ", v.spec.rate, ": realised ",
+                          Percent(v.noise.occupied_flipped, v.noise.occupied), " of occupied, ",
+                          Percent(v.noise.empty_flipped, v.noise.empty), " of empty; ");
         } else if (v.spec.kind == pack::VariantKind::kTrailing) {
             details = "preset " + v.spec.preset + "; ";
         }
-        std::printf("%-16s %-11s %7zu %10.1f %10.1f  %ssequences %s\n", v.spec.name.c_str(), pack::ToString(v.spec.kind),
-                    v.NumFrames(), static_cast<double>(v.bytes) * 1e-6, static_cast<double>(v.bytes) / frames / 1024.0,
-                    details.c_str(), seqs.c_str());
+        std::printf("%-16s %-11s %7zu %10.1f %10.1f  %ssequences %s\n", v.spec.name.c_str(),
+                    pack::ToString(v.spec.kind), v.NumFrames(), static_cast<double>(v.bytes) * 1e-6,
+                    static_cast<double>(v.bytes) / frames / 1024.0, details.c_str(), seqs.c_str());
     }
     std::printf("\nvoxels per class (all frames):\n%-16s", "variant");
-    for (int c = 0; c <= 20; ++c) std::printf(" %9s", c == 20 ? "ignored" : classes.TrainName(c).substr(0, 9).c_str());
+    for (int c = 0; c <= 20; ++c)
+        std::printf(" %9s", c == 20 ? "ignored" : classes.TrainName(c).substr(0, 9).c_str());
     std::printf("\n");
     for (const pack::VariantEntry& v : m.variants) {
         std::printf("%-16s", v.spec.name.c_str());
@@ -118,9 +130,12 @@ void RunDiff(const std::string& a, const std::string& b, int threads, const Clas
     const pack::Pack B = pack::Pack::Open(pb);
     const pack::Transition t = pack::DiffVariants(A, va, B, vb, threads);
     std::printf("%s (rows) -> %s (columns): %d common frames", va.c_str(), vb.c_str(), t.frames);
-    if (t.only_a + t.only_b > 0) std::printf(" (%d only in %s, %d only in %s)", t.only_a, va.c_str(), t.only_b, vb.c_str());
+    if (t.only_a + t.only_b > 0)
+        std::printf(" (%d only in %s, %d only in %s)", t.only_a, va.c_str(), t.only_b, vb.c_str());
     std::printf("\nrow-normalised transition rates in %% (raw counts below)\n%-14s", "");
-    const auto name = [&](std::size_t c) { return c == 20 ? std::string("ignored") : classes.TrainName(static_cast<int>(c)); };
+    const auto name = [&](std::size_t c) {
+        return c == 20 ? std::string("ignored") : classes.TrainName(static_cast<int>(c));
+    };
     for (std::size_t c = 0; c < pack::kCountSlots; ++c) std::printf(" %6.6s", name(c).c_str());
     std::printf("\n");
     std::uint64_t changed = 0, total = 0;
@@ -131,15 +146,21 @@ void RunDiff(const std::string& a, const std::string& b, int threads, const Clas
         std::printf("%-14.14s", name(x).c_str());
         for (std::size_t y = 0; y < pack::kCountSlots; ++y) {
             if (y != x) changed += t.counts[x][y];
-            if (row == 0) std::printf(" %6s", "-");
-            else std::printf(" %6.2f", 100.0 * static_cast<double>(t.counts[x][y]) / static_cast<double>(row));
+            if (row == 0)
+                std::printf(" %6s", "-");
+            else
+                std::printf(" %6.2f",
+                            100.0 * static_cast<double>(t.counts[x][y]) / static_cast<double>(row));
         }
         std::printf("\n");
     }
-    std::printf("changed voxels: %llu of %llu (%.4f %%)\ncounts:\n", static_cast<unsigned long long>(changed),
-                static_cast<unsigned long long>(total), total == 0 ? 0.0 : 100.0 * static_cast<double>(changed) / static_cast<double>(total));
+    std::printf(
+        "changed voxels: %llu of %llu (%.4f %%)\ncounts:\n",
+        static_cast<unsigned long long>(changed), static_cast<unsigned long long>(total),
+        total == 0 ? 0.0 : 100.0 * static_cast<double>(changed) / static_cast<double>(total));
     for (std::size_t x = 0; x < pack::kCountSlots; ++x) {
-        for (std::size_t y = 0; y < pack::kCountSlots; ++y) std::printf("%s%llu", y ? " " : "", static_cast<unsigned long long>(t.counts[x][y]));
+        for (std::size_t y = 0; y < pack::kCountSlots; ++y)
+            std::printf("%s%llu", y ? " " : "", static_cast<unsigned long long>(t.counts[x][y]));
         std::printf("\n");
     }
 }
@@ -159,20 +180,28 @@ void RunStats(const std::string& dir, std::vector<std::string> variants, const s
     }
     std::vector<std::pair<std::string, pack::ClassCounts>> series;
     for (const std::string& name : variants) series.emplace_back(name, m.Variant(name).counts);
-    std::printf("fraction of evaluated voxels per class (%%), pack %s\n%-20s", m.pack_id.c_str(), "class");
+    std::printf("fraction of evaluated voxels per class (%%), pack %s\n%-20s", m.pack_id.c_str(),
+                "class");
     for (const auto& [name, c] : series) std::printf(" %14s", name.c_str());
     std::printf("\n");
     for (int c = 0; c < ClassTable::kNumTrain; ++c) {
         std::printf("%2d %-17s", c, classes.TrainName(c).c_str());
         for (const auto& [name, counts] : series) {
             std::int64_t total = 0;
-            for (int k = 0; k < ClassTable::kNumTrain; ++k) total += counts[static_cast<std::size_t>(k)];
-            std::printf(" %14.6f", total == 0 ? 0.0 : 100.0 * static_cast<double>(counts[static_cast<std::size_t>(c)]) / static_cast<double>(total));
+            for (int k = 0; k < ClassTable::kNumTrain; ++k)
+                total += counts[static_cast<std::size_t>(k)];
+            std::printf(" %14.6f",
+                        total == 0
+                            ? 0.0
+                            : 100.0 * static_cast<double>(counts[static_cast<std::size_t>(c)]) /
+                                  static_cast<double>(total));
         }
         std::printf("\n");
     }
     if (!plot.empty()) {
-        viz::PlotClassDistribution(series, classes, plot, "OccNL " + m.recipe.Label() + ": class distribution per variant");
+        viz::PlotClassDistribution(
+            series, classes, plot,
+            "OccNL " + m.recipe.Label() + ": class distribution per variant");
         std::printf("figure: %s\n", plot.c_str());
     }
 }
@@ -180,32 +209,49 @@ void RunStats(const std::string& dir, std::vector<std::string> variants, const s
 }  // namespace
 
 void RegisterPack(CLI::App& app) {
-    CLI::App* pack = app.add_subcommand("pack", "Build, verify, inspect, compare and export OccNL label packs");
+    CLI::App* pack =
+        app.add_subcommand("pack", "Build, verify, inspect, compare and export OccNL label packs");
     pack->require_subcommand(1);
 
     auto b = std::make_shared<BuildCli>();
-    CLI::App* build = pack->add_subcommand("build", "Build the variants of a pack recipe from a SemanticKITTI tree");
-    build->add_option("KITTI_ROOT", b->root, "Dataset root (holding sequences/XX with velodyne, labels, voxels)")->required();
-    build->add_option("OUT_DIR", b->out, "The pack directory (a killed build resumes here)")->required();
+    CLI::App* build = pack->add_subcommand(
+        "build", "Build the variants of a pack recipe from a SemanticKITTI tree");
+    build
+        ->add_option("KITTI_ROOT", b->root,
+                     "Dataset root (holding sequences/XX with velodyne, labels, voxels)")
+        ->required();
+    build->add_option("OUT_DIR", b->out, "The pack directory (a killed build resumes here)")
+        ->required();
     build->add_option("--recipe", b->recipe, "Pack recipe YAML")->capture_default_str();
-    build->add_option("--variants", b->variants, "Only these variants (asymmetric ones bring refined along)")->delimiter(',');
+    build
+        ->add_option("--variants", b->variants,
+                     "Only these variants (asymmetric ones bring refined along)")
+        ->delimiter(',');
     build->add_option("--sequences", b->sequences, "Only these sequences")->delimiter(',');
-    build->add_option("--shard", b->shard, "I/N: build every N-th frame starting at I (shards may share OUT_DIR)");
-    build->add_option("--threads", b->threads, "Threads (0 = all cores); the bytes do not depend on it")->capture_default_str();
+    build->add_option("--shard", b->shard,
+                      "I/N: build every N-th frame starting at I (shards may share OUT_DIR)");
+    build
+        ->add_option("--threads", b->threads,
+                     "Threads (0 = all cores); the bytes do not depend on it")
+        ->capture_default_str();
     b->classes.AddTo(build);
-    build->footer("Example:\n  occnl pack build /data/kitti /data/occnl-v1 --recipe benchmark/packs/occnl-v1.yaml");
+    build->footer(
+        "Example:\n  occnl pack build /data/kitti /data/occnl-v1 --recipe "
+        "benchmark/packs/occnl-v1.yaml");
     build->callback([b] { RunBuild(*b); });
 
     auto verify_dir = std::make_shared<std::string>();
     auto verify_threads = std::make_shared<int>(0);
-    CLI::App* verify = pack->add_subcommand("verify", "Check every file of a pack against its manifest");
+    CLI::App* verify =
+        pack->add_subcommand("verify", "Check every file of a pack against its manifest");
     verify->add_option("DIR", *verify_dir, "Pack directory")->required();
     verify->add_option("--threads", *verify_threads, "Threads (0 = all cores)");
     verify->callback([verify_dir, verify_threads] { RunVerify(*verify_dir, *verify_threads); });
 
     auto info_dir = std::make_shared<std::string>();
     auto info_classes = std::make_shared<ClassesOption>();
-    CLI::App* info = pack->add_subcommand("info", "What a pack holds: id, recipe, source, variants, noise rates, classes");
+    CLI::App* info = pack->add_subcommand(
+        "info", "What a pack holds: id, recipe, source, variants, noise rates, classes");
     info->add_option("DIR", *info_dir, "Pack directory")->required();
     info_classes->AddTo(info);
     info->callback([info_dir, info_classes] { RunInfo(*info_dir, info_classes->Get()); });
@@ -214,7 +260,8 @@ void RegisterPack(CLI::App& app) {
     auto diff_b = std::make_shared<std::string>();
     auto diff_threads = std::make_shared<int>(0);
     auto diff_classes = std::make_shared<ClassesOption>();
-    CLI::App* diff = pack->add_subcommand("diff", "Transition matrix between two variants (e.g. clean vs noisy)");
+    CLI::App* diff = pack->add_subcommand(
+        "diff", "Transition matrix between two variants (e.g. clean vs noisy)");
     diff->add_option("A", *diff_a, "PACK:VARIANT or PACK/VARIANT")->required();
     diff->add_option("B", *diff_b, "PACK:VARIANT or PACK/VARIANT")->required();
     diff->add_option("--threads", *diff_threads, "Threads (0 = all cores)");
@@ -228,10 +275,15 @@ void RegisterPack(CLI::App& app) {
         ClassesOption classes;
     };
     auto st = std::make_shared<StatsCli>();
-    CLI::App* stats = pack->add_subcommand("stats", "Class distribution per variant, and the paper's figure of it");
+    CLI::App* stats = pack->add_subcommand(
+        "stats", "Class distribution per variant, and the paper's figure of it");
     stats->add_option("DIR", st->dir, "Pack directory")->required();
-    stats->add_option("--plot", st->plot, "Write the figure (log-scale voxel frequency per class) as PNG");
-    stats->add_option("--variants", st->variants, "Series to show (default: the asymmetric-noise variants)")->delimiter(',');
+    stats->add_option("--plot", st->plot,
+                      "Write the figure (log-scale voxel frequency per class) as PNG");
+    stats
+        ->add_option("--variants", st->variants,
+                     "Series to show (default: the asymmetric-noise variants)")
+        ->delimiter(',');
     st->classes.AddTo(stats);
     stats->callback([st] { RunStats(st->dir, st->variants, st->plot, st->classes.Get()); });
 
@@ -241,20 +293,24 @@ void RegisterPack(CLI::App& app) {
         ClassesOption classes;
     };
     auto e = std::make_shared<ExportCli>();
-    CLI::App* exp = pack->add_subcommand("export", "Write a variant in SemanticKITTI's voxel layout for existing loaders");
+    CLI::App* exp = pack->add_subcommand(
+        "export", "Write a variant in SemanticKITTI's voxel layout for existing loaders");
     exp->add_option("DIR", e->dir, "Pack directory")->required();
     exp->add_option("OUT", e->out, "Output root (OUT/sequences/XX/voxels/)")->required();
     exp->add_option("--layout", e->layout, "semantickitti")->capture_default_str();
     exp->add_option("--variant", e->variant, "Variant to export")->capture_default_str();
-    exp->add_option("--dataset", e->dataset, "Also copy each frame's .bin input and .occluded from this dataset");
+    exp->add_option("--dataset", e->dataset,
+                    "Also copy each frame's .bin input and .occluded from this dataset");
     exp->add_option("--sequences", e->sequences, "Only these sequences")->delimiter(',');
     e->classes.AddTo(exp);
     exp->callback([e] {
-        if (e->layout != "semantickitti") Fail("--layout ", e->layout, ": only semantickitti is supported");
+        if (e->layout != "semantickitti")
+            Fail("--layout ", e->layout, ": only semantickitti is supported");
         const pack::Pack p = pack::Pack::Open(e->dir);
-        const int n = pack::ExportSemanticKitti(p, e->variant, e->out, e->classes.Get(), e->dataset, e->sequences);
-        std::printf("exported %d frames of %s (%s) to %s/sequences/XX/voxels\n", n, e->variant.c_str(),
-                    p.GetManifest().pack_id.c_str(), e->out.c_str());
+        const int n = pack::ExportSemanticKitti(p, e->variant, e->out, e->classes.Get(), e->dataset,
+                                                e->sequences);
+        std::printf("exported %d frames of %s (%s) to %s/sequences/XX/voxels\n", n,
+                    e->variant.c_str(), p.GetManifest().pack_id.c_str(), e->out.c_str());
     });
 }
 

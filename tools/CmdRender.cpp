@@ -44,7 +44,8 @@ void RunRender(RenderCli& o) {
             labels[i] = v.invalid[i] != 0 ? ClassTable::kIgnore : classes.EvalId(v.labels[i]);
         what = io::ShortPath(std::filesystem::path(o.source) / (name + ".label"));
     }
-    if (o.bev.empty() && o.mesh.empty()) Fail("render: nothing to do (give --bev PNG and/or --mesh FILE)");
+    if (o.bev.empty() && o.mesh.empty())
+        Fail("render: nothing to do (give --bev PNG and/or --mesh FILE)");
     if (!o.bev.empty()) {
         viz::RenderBirdsEye(labels, grid, classes, o.bev, o.scale);
         std::printf("%s: bird's-eye view -> %s\n", what.c_str(), o.bev.c_str());
@@ -59,16 +60,23 @@ void RunRender(RenderCli& o) {
 
 void RegisterRender(CLI::App& app) {
     auto o = std::make_shared<RenderCli>();
-    CLI::App* cmd = app.add_subcommand("render", "Bird's-eye PNG and mesh (PLY / glTF) of a voxel frame");
-    cmd->add_option("SOURCE", o->source, "An OccNL pack, or a directory of SemanticKITTI voxel frames")->required();
+    CLI::App* cmd =
+        app.add_subcommand("render", "Bird's-eye PNG and mesh (PLY / glTF) of a voxel frame");
+    cmd->add_option("SOURCE", o->source,
+                    "An OccNL pack, or a directory of SemanticKITTI voxel frames")
+        ->required();
     cmd->add_option("--frame", o->frame, "Frame number")->capture_default_str();
     cmd->add_option("--sequence", o->sequence, "Sequence (packs)")->capture_default_str();
     cmd->add_option("--variant", o->variant, "Variant (packs)")->capture_default_str();
-    cmd->add_option("--bev", o->bev, "Write a bird's-eye PNG (class colours of the top voxel of each column)");
-    cmd->add_option("--mesh", o->mesh, "Write the occupied voxels as a mesh: .ply, .glb or .gltf (MeshLab, Blender)");
+    cmd->add_option("--bev", o->bev,
+                    "Write a bird's-eye PNG (class colours of the top voxel of each column)");
+    cmd->add_option("--mesh", o->mesh,
+                    "Write the occupied voxels as a mesh: .ply, .glb or .gltf (MeshLab, Blender)");
     cmd->add_option("--scale", o->scale, "Pixels per voxel in the PNG")->capture_default_str();
     o->classes.AddTo(cmd);
-    cmd->footer("Example:\n  occnl render /data/occnl-v1 --variant asym-50 --sequence 00 --frame 0 --bev f0.png --mesh f0.glb");
+    cmd->footer(
+        "Example:\n  occnl render /data/occnl-v1 --variant asym-50 --sequence 00 --frame 0 --bev "
+        "f0.png --mesh f0.glb");
     cmd->callback([o] { RunRender(*o); });
 }
 

@@ -18,8 +18,10 @@ std::vector<std::uint8_t> Frame(std::size_t n, std::uint64_t seed) {
     Rng rng(seed);
     for (auto& v : t) {
         const double u = rng.Uniform(0.0, 1.0);
-        if (u < 0.08) v = static_cast<std::uint8_t>(1 + rng.UniformInt(0, 18));
-        else if (u < 0.28) v = 255;
+        if (u < 0.08)
+            v = static_cast<std::uint8_t>(1 + rng.UniformInt(0, 18));
+        else if (u < 0.28)
+            v = 255;
     }
     return t;
 }

@@ -29,7 +29,8 @@ class PackData {
     }
     fs::path Root() const { return dir_.path() / "kitti"; }
     pack::Recipe MakeRecipe() const {
-        pack::Recipe r = pack::LoadRecipe(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/benchmark/packs/occnl-v1.yaml");
+        pack::Recipe r = pack::LoadRecipe(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) +
+                                          "/benchmark/packs/occnl-v1.yaml");
         r.grid = PackTestGrid();
         r.train = {"00"};
         r.valid = {"08"};
@@ -38,7 +39,8 @@ class PackData {
 
   private:
     PackData() {
-        for (const auto& [seq, seed] : {std::pair<std::string, std::uint64_t>{"00", 1}, {"08", 8}}) {
+        for (const auto& [seq, seed] :
+             {std::pair<std::string, std::uint64_t>{"00", 1}, {"08", 8}}) {
             const synth::Scenario sc(synth::LoadSynthPreset("tiny"), seed, 21);
             synth::SynthWriteOptions o;
             o.sequence = seq;
@@ -46,7 +48,8 @@ class PackData {
             const io::KittiSequence s = io::KittiSequence::Open(Root() / "sequences" / seq);
             fusion::FusionConfig fc;
             fc.grid = PackTestGrid();
-            fusion::VoxelizeSequence(s, Root() / "sequences" / seq / "voxels", fc, io::DefaultClassTable());
+            fusion::VoxelizeSequence(s, Root() / "sequences" / seq / "voxels", fc,
+                                     io::DefaultClassTable());
         }
     }
     TempDir dir_;
@@ -56,7 +59,8 @@ class PackData {
 inline std::map<std::string, std::vector<std::uint8_t>> Tree(const fs::path& dir) {
     std::map<std::string, std::vector<std::uint8_t>> out;
     for (const fs::directory_entry& e : fs::recursive_directory_iterator(dir)) {
-        if (e.is_regular_file()) out[fs::relative(e.path(), dir).generic_string()] = ReadRaw(e.path());
+        if (e.is_regular_file())
+            out[fs::relative(e.path(), dir).generic_string()] = ReadRaw(e.path());
     }
     return out;
 }

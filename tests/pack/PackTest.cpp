@@ -39,7 +39,8 @@ const fs::path& ReferencePack() {
 // Train ids of a voxel frame, written here independently of the builder.
 std::vector<std::uint8_t> Train(const VoxelFrame& v) {
     std::vector<std::uint8_t> t(v.labels.size());
-    for (std::size_t i = 0; i < t.size(); ++i) t[i] = v.invalid[i] ? 255 : Classes().EvalId(v.labels[i]);
+    for (std::size_t i = 0; i < t.size(); ++i)
+        t[i] = v.invalid[i] ? 255 : Classes().EvalId(v.labels[i]);
     return t;
 }
 
@@ -65,12 +66,14 @@ TEST(PackBuild, EveryVariantEqualsItsIndependentComputation) {
         // refined: occ::labels::Refine on the current scan.
         VoxelFrame r = mild;
         const auto scan = store.Get(f);
-        labels::Refine(r, {scan.get()}, {Eigen::Matrix4f::Identity()}, grid, Classes(), labels::RefineConfig{});
+        labels::Refine(r, {scan.get()}, {Eigen::Matrix4f::Identity()}, grid, Classes(),
+                       labels::RefineConfig{});
         const PackFrame refined = p.ReadFrame("refined", "00", f);
         EXPECT_EQ(refined.labels, Train(r)) << f;
         EXPECT_EQ(refined.invalid, r.invalid);
         // asym-*: the noise function on the refined labels, keyed by (seed, 0, frame).
-        for (const auto& [name_v, eta] : {std::pair<std::string, double>{"asym-0", 0.0}, {"asym-70", 0.7}}) {
+        for (const auto& [name_v, eta] :
+             {std::pair<std::string, double>{"asym-0", 0.0}, {"asym-70", 0.7}}) {
             std::vector<std::uint8_t> noisy = refined.labels;
             labels::ApplyAsymmetricNoise(noisy.data(), noisy.size(), eta, m.recipe.seed, 0, f);
             EXPECT_EQ(p.ReadFrame(name_v, "00", f).labels, noisy) << name_v << " " << f;
@@ -79,7 +82,8 @@ TEST(PackBuild, EveryVariantEqualsItsIndependentComputation) {
         auto mod = fusion::VoxelizeFrame(seq, store, f, moderate, Classes());
         ASSERT_TRUE(mod);
         EXPECT_EQ(p.ReadFrame("trail-moderate", "00", f).labels, Train(mod->voxels)) << f;
-        auto sev = fusion::VoxelizeFrame(seq, store, f, fusion::TrailingPreset("severe", fc), Classes());
+        auto sev =
+            fusion::VoxelizeFrame(seq, store, f, fusion::TrailingPreset("severe", fc), Classes());
         EXPECT_EQ(p.ReadFrame("trail-severe", "00", f).labels, Train(sev->voxels)) << f;
     }
     // Realised rates are recorded and near eta.
@@ -133,7 +137,9 @@ TEST(PackBuild, AnotherRecipeInTheSameDirectoryIsRefused) {
     BuildPack(root, dir / "p", recipe, Classes(), o);
     recipe.seed += 1;
     o.variants = {"trail-mild"};
-    EXPECT_NE(test::ErrorOf([&] { BuildPack(root, dir / "p", recipe, Classes(), o); }).find("holds a build of another recipe"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  BuildPack(root, dir / "p", recipe, Classes(), o);
+              }).find("holds a build of another recipe"),
               std::string::npos);
     EXPECT_NE(test::ErrorOf([&] {
                   Recipe r = test::PackData::Get().MakeRecipe();
@@ -150,7 +156,8 @@ TEST(PackVerify, DetectsEveryKindOfDamage) {
     EXPECT_TRUE(VerifyPack(p).problems.empty());
     const auto only = [&](const std::string& file, const std::string& what) {
         const VerifyReport r = VerifyPack(p);
-        ASSERT_EQ(r.problems.size(), 1u) << (r.problems.empty() ? "" : r.problems[0].file + ": " + r.problems[0].what);
+        ASSERT_EQ(r.problems.size(), 1u)
+            << (r.problems.empty() ? "" : r.problems[0].file + ": " + r.problems[0].what);
         EXPECT_EQ(r.problems[0].file, file);
         EXPECT_NE(r.problems[0].what.find(what), std::string::npos) << r.problems[0].what;
     };
@@ -171,7 +178,8 @@ TEST(PackVerify, DetectsEveryKindOfDamage) {
     fs::remove(p / "asym-50/00/000011.occ");
     EXPECT_TRUE(VerifyPack(p).problems.empty());
     const std::string manifest = io::ReadText(p / "manifest.json");
-    test::WriteText(p / "manifest.json", manifest.substr(0, manifest.size() / 2));  // truncated manifest
+    test::WriteText(p / "manifest.json",
+                    manifest.substr(0, manifest.size() / 2));  // truncated manifest
     only("manifest.json", "malformed manifest");
     test::WriteText(p / "manifest.json", "");
     only("manifest.json", "malformed manifest");
@@ -193,25 +201,31 @@ TEST(PackFrameFile, DecodeRejectsBadHeadersAndValues) {
     EXPECT_EQ(back.invalid, f.invalid);
     std::vector<std::uint8_t> b = bytes;
     b[0] = 'X';
-    EXPECT_NE(test::ErrorOf([&] { DecodeFrame(b, g, "x.occ"); }).find("x.occ: not an OccNL pack frame"), std::string::npos);
+    EXPECT_NE(
+        test::ErrorOf([&] { DecodeFrame(b, g, "x.occ"); }).find("x.occ: not an OccNL pack frame"),
+        std::string::npos);
     b = bytes;
     b[8] = 2;
-    EXPECT_NE(test::ErrorOf([&] { DecodeFrame(b, g, "x.occ"); }).find("format version 2"), std::string::npos);
+    EXPECT_NE(test::ErrorOf([&] { DecodeFrame(b, g, "x.occ"); }).find("format version 2"),
+              std::string::npos);
     GridSpec other = g;
     other.dims[2] = 8;
-    EXPECT_NE(test::ErrorOf([&] { DecodeFrame(bytes, other, "x.occ"); }).find("grid dims"), std::string::npos);
+    EXPECT_NE(test::ErrorOf([&] { DecodeFrame(bytes, other, "x.occ"); }).find("grid dims"),
+              std::string::npos);
     PackFrame wrong = f;
     wrong.labels[9] = 40;
     EXPECT_NE(test::ErrorOf([&] { EncodeFrame(wrong, g, 3); }).find("label 40"), std::string::npos);
     wrong = f;
     wrong.invalid[5] = 1;  // invalid but labelled 7
-    EXPECT_NE(test::ErrorOf([&] { EncodeFrame(wrong, g, 3); }).find("must be 255"), std::string::npos);
+    EXPECT_NE(test::ErrorOf([&] { EncodeFrame(wrong, g, 3); }).find("must be 255"),
+              std::string::npos);
 }
 
 TEST(PackExport, RoundTripsThroughTheSemanticKittiLayout) {
     const Pack p = Pack::Open(ReferencePack());
     test::TempDir out;
-    const int n = ExportSemanticKitti(p, "asym-90", out.path(), Classes(), test::PackData::Get().Root());
+    const int n =
+        ExportSemanticKitti(p, "asym-90", out.path(), Classes(), test::PackData::Get().Root());
     EXPECT_EQ(n, 5);
     const fs::path dir = out / "sequences/00/voxels";
     EXPECT_EQ(io::GridOfVoxelDir(dir), test::PackTestGrid());
@@ -220,7 +234,8 @@ TEST(PackExport, RoundTripsThroughTheSemanticKittiLayout) {
         EXPECT_EQ(Train(v), p.ReadFrame("asym-90", "00", f).labels);
         // The input occupancy came from the dataset.
         EXPECT_EQ(test::ReadRaw(dir / (io::FrameName(f) + ".bin")),
-                  test::ReadRaw(test::PackData::Get().Root() / "sequences/00/voxels" / (io::FrameName(f) + ".bin")));
+                  test::ReadRaw(test::PackData::Get().Root() / "sequences/00/voxels" /
+                                (io::FrameName(f) + ".bin")));
     }
 }
 
@@ -239,7 +254,9 @@ TEST(PackEval, ScoresAgainstThePacksRefinedLabels) {
         const eval::ClassScore& s = r.scores.classes[static_cast<std::size_t>(c)];
         EXPECT_EQ(s.fp + s.fn, 0u) << c;
     }
-    EXPECT_NE(test::ErrorOf([&] { OpenPackGroundTruth(ReferencePack(), {"08"}, "asym-50"); }).find("no frames of sequence 08"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  OpenPackGroundTruth(ReferencePack(), {"08"}, "asym-50");
+              }).find("no frames of sequence 08"),
               std::string::npos);
 }
 
@@ -253,9 +270,13 @@ TEST(PackDiff, TransitionsMatchTheRecordedFlips) {
     for (std::size_t x = 0; x < 21; ++x) {
         for (std::size_t y = 0; y < 21; ++y) {
             if (x == y) continue;
-            if (x == 0) empty_changed += t.counts[x][y];
-            else if (x < 20) occ_changed += t.counts[x][y];
-            if (x == 20 || y == 20) EXPECT_EQ(t.counts[x][y], 0u) << "ignored voxels never change";
+            if (x == 0)
+                empty_changed += t.counts[x][y];
+            else if (x < 20)
+                occ_changed += t.counts[x][y];
+            if (x == 20 || y == 20) {
+                EXPECT_EQ(t.counts[x][y], 0u) << "ignored voxels never change";
+            }
         }
     }
     EXPECT_EQ(occ_changed, static_cast<std::uint64_t>(n.occupied_flipped));
@@ -266,7 +287,8 @@ TEST(PackDiff, TransitionsMatchTheRecordedFlips) {
 
 TEST(Recipe, BadRecipesNameTheProblem) {
     test::TempDir d;
-    const std::string base = io::ReadText(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/benchmark/packs/occnl-v1.yaml");
+    const std::string base =
+        io::ReadText(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/benchmark/packs/occnl-v1.yaml");
     const auto error_of = [&](const std::string& from, const std::string& to) {
         std::string text = base;
         const auto at = text.find(from);
@@ -275,11 +297,15 @@ TEST(Recipe, BadRecipesNameTheProblem) {
         test::WriteText(d / "r.yaml", text);
         return test::ErrorOf([&] { LoadRecipe(d / "r.yaml"); });
     };
-    EXPECT_NE(error_of("rate: 0.5,", "rate: 1.5,").find("rate must be in [0, 1]"), std::string::npos);
-    EXPECT_NE(error_of("preset: moderate", "preset: extreme").find("unknown trailing preset"), std::string::npos);
+    EXPECT_NE(error_of("rate: 0.5,", "rate: 1.5,").find("rate must be in [0, 1]"),
+              std::string::npos);
+    EXPECT_NE(error_of("preset: moderate", "preset: extreme").find("unknown trailing preset"),
+              std::string::npos);
     EXPECT_NE(error_of("seed:", "sed:").find("unknown key 'sed'"), std::string::npos);
     EXPECT_NE(error_of("name: asym-20", "name: asym-0").find("listed twice"), std::string::npos);
-    EXPECT_NE(error_of("kind: refined", "kind: clean").find("is not refined | asymmetric | trailing"), std::string::npos);
+    EXPECT_NE(
+        error_of("kind: refined", "kind: clean").find("is not refined | asymmetric | trailing"),
+        std::string::npos);
     EXPECT_EQ(ParseShard("1/4"), (std::pair<int, int>{1, 4}));
     EXPECT_NE(test::ErrorOf([] { ParseShard("4/4"); }), "");
     EXPECT_NE(test::ErrorOf([] { ParseShard("x"); }), "");

@@ -24,7 +24,8 @@ namespace fs = std::filesystem;
 
 // The occnl-v1 recipe on the test grid and sequences, as a file for the command line.
 std::string RecipeFile(const test::TempDir& dir) {
-    std::string text = io::ReadText(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/benchmark/packs/occnl-v1.yaml");
+    std::string text =
+        io::ReadText(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/benchmark/packs/occnl-v1.yaml");
     const auto replace = [&](const std::string& from, const std::string& to) {
         const auto at = text.find(from);
         EXPECT_NE(at, std::string::npos) << from;
@@ -51,27 +52,32 @@ TEST(PackTool, KilledBuildResumesToTheSameBytes) {
     test::TempDir d;
     const std::string root = test::PackData::Get().Root().string();
     const std::string recipe = RecipeFile(d);
-    const test::RunResult straight = test::RunTool("pack build " + root + " " + (d / "a").string() + " --recipe " + recipe);
+    const test::RunResult straight =
+        test::RunTool("pack build " + root + " " + (d / "a").string() + " --recipe " + recipe);
     ASSERT_EQ(straight.code, 0) << straight.output;
-    EXPECT_NE(straight.output.find("complete: pack id occnl-v1-"), std::string::npos) << straight.output;
+    EXPECT_NE(straight.output.find("complete: pack id occnl-v1-"), std::string::npos)
+        << straight.output;
 
     // Start a one-thread build, SIGKILL it once it has written some frames, then run it again.
     const std::string out = (d / "b").string();
-    std::vector<std::string> args = {OCCNL_TOOL_PATH, "pack", "build", root, out, "--recipe", recipe, "--threads", "1"};
+    std::vector<std::string> args = {OCCNL_TOOL_PATH, "pack", "build",     root, out,
+                                     "--recipe",      recipe, "--threads", "1"};
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
     pid_t pid = 0;
     ASSERT_EQ(::posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ), 0);
     const auto start = std::chrono::steady_clock::now();
-    while (CountFrames(d / "b") < 3 && std::chrono::steady_clock::now() - start < std::chrono::seconds(60))
+    while (CountFrames(d / "b") < 3 &&
+           std::chrono::steady_clock::now() - start < std::chrono::seconds(60))
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
     ::kill(pid, SIGKILL);
     int status = 0;
     ::waitpid(pid, &status, 0);
     const bool killed = WIFSIGNALED(status);
     EXPECT_FALSE(fs::exists(d / "b/manifest.json") && killed);
-    const test::RunResult resumed = test::RunTool("pack build " + root + " " + out + " --recipe " + recipe);
+    const test::RunResult resumed =
+        test::RunTool("pack build " + root + " " + out + " --recipe " + recipe);
     ASSERT_EQ(resumed.code, 0) << resumed.output;
     if (killed) {
         EXPECT_NE(resumed.output.find("reused after verification"), std::string::npos);
@@ -86,7 +92,9 @@ TEST(PackTool, KilledBuildResumesToTheSameBytes) {
     test::WriteRaw(d / "b/trail-severe/00/000015.occ", bytes);
     const test::RunResult bad = test::RunTool("pack verify " + out);
     EXPECT_EQ(bad.code, 1) << bad.output;
-    EXPECT_NE(bad.output.find("occnl: problem: trail-severe/00/000015.occ: SHA-256 differs"), std::string::npos) << bad.output;
+    EXPECT_NE(bad.output.find("occnl: problem: trail-severe/00/000015.occ: SHA-256 differs"),
+              std::string::npos)
+        << bad.output;
     EXPECT_NE(bad.output.find("occnl: error: "), std::string::npos) << bad.output;
 }
 
@@ -94,7 +102,9 @@ TEST(PackTool, InfoDiffExportStatsRenderAndEval) {
     test::TempDir d;
     const fs::path root = test::PackData::Get().Root();
     const std::string p = (d / "p").string();
-    ASSERT_EQ(test::RunTool("pack build " + root.string() + " " + p + " --recipe " + RecipeFile(d)).code, 0);
+    ASSERT_EQ(
+        test::RunTool("pack build " + root.string() + " " + p + " --recipe " + RecipeFile(d)).code,
+        0);
     const test::RunResult info = test::RunTool("pack info " + p);
     EXPECT_EQ(info.code, 0) << info.output;
     EXPECT_NE(info.output.find("asym-70"), std::string::npos) << info.output;
@@ -102,26 +112,33 @@ TEST(PackTool, InfoDiffExportStatsRenderAndEval) {
     const test::RunResult diff = test::RunTool("pack diff " + p + "/refined " + p + ":asym-20");
     EXPECT_EQ(diff.code, 0) << diff.output;
     EXPECT_NE(diff.output.find("changed voxels"), std::string::npos) << diff.output;
-    const test::RunResult exp = test::RunTool("pack export " + p + " " + (d / "x").string() + " --variant trail-moderate");
+    const test::RunResult exp =
+        test::RunTool("pack export " + p + " " + (d / "x").string() + " --variant trail-moderate");
     EXPECT_EQ(exp.code, 0) << exp.output;
     EXPECT_TRUE(fs::exists(d / "x/sequences/00/voxels/000020.invalid"));
-    const test::RunResult stats = test::RunTool("pack stats " + p + " --plot " + (d / "fig.png").string());
+    const test::RunResult stats =
+        test::RunTool("pack stats " + p + " --plot " + (d / "fig.png").string());
     EXPECT_EQ(stats.code, 0) << stats.output;
     const std::vector<std::uint8_t> png = test::ReadRaw(d / "fig.png");
     ASSERT_GT(png.size(), 1000u);
     EXPECT_EQ(std::string(png.begin() + 1, png.begin() + 4), "PNG");
-    const test::RunResult render = test::RunTool("render " + p + " --sequence 0 --frame 10 --variant asym-50 --bev " +
-                                                 (d / "bev.png").string() + " --mesh " + (d / "m.glb").string());
+    const test::RunResult render =
+        test::RunTool("render " + p + " --sequence 0 --frame 10 --variant asym-50 --bev " +
+                      (d / "bev.png").string() + " --mesh " + (d / "m.glb").string());
     EXPECT_EQ(render.code, 0) << render.output;
     const std::vector<std::uint8_t> glb = test::ReadRaw(d / "m.glb");
     ASSERT_GT(glb.size(), 12u);
     EXPECT_EQ(std::string(glb.begin(), glb.begin() + 4), "glTF");
-    ASSERT_EQ(test::RunTool("render " + (root / "sequences/08/voxels").string() + " --frame 5 --mesh " + (d / "m.ply").string()).code, 0);
+    ASSERT_EQ(test::RunTool("render " + (root / "sequences/08/voxels").string() +
+                            " --frame 5 --mesh " + (d / "m.ply").string())
+                  .code,
+              0);
     EXPECT_EQ(io::ReadText(d / "m.ply").substr(0, 3), "ply");
-    EXPECT_EQ(test::RunTool("render " + p + " --frame 10 --mesh " + (d / "m.obj").string()).code, 1);
+    EXPECT_EQ(test::RunTool("render " + p + " --frame 10 --mesh " + (d / "m.obj").string()).code,
+              1);
     // Evaluation against the pack's refined valid labels.
-    const test::RunResult ev = test::RunTool("eval --dataset " + root.string() + " --predictions " + (d / "nowhere").string() +
-                                             " --labels " + p);
+    const test::RunResult ev = test::RunTool("eval --dataset " + root.string() + " --predictions " +
+                                             (d / "nowhere").string() + " --labels " + p);
     EXPECT_EQ(ev.code, 1);
     EXPECT_NE(ev.output.find("no sequences/ directory"), std::string::npos) << ev.output;
 }
@@ -131,14 +148,16 @@ TEST(PackTool, PythonReaderAgreesWithTheCppReader) {
         GTEST_SKIP() << "needs /usr/bin/python3 with numpy and zstandard";
     test::TempDir d;
     const std::string p = (d / "p").string();
-    ASSERT_EQ(test::RunTool("pack build " + test::PackData::Get().Root().string() + " " + p + " --recipe " + RecipeFile(d) +
-                            " --variants asym-50")
+    ASSERT_EQ(test::RunTool("pack build " + test::PackData::Get().Root().string() + " " + p +
+                            " --recipe " + RecipeFile(d) + " --variants asym-50")
                   .code,
               0);
     const Pack pack = Pack::Open(p);
-    for (const auto& [variant, seq, frame] : {std::tuple<std::string, std::string, int>{"asym-50", "00", 10}, {"refined", "08", 0}}) {
-        const std::string cmd = "/usr/bin/python3 " + std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/scripts/occnl_pack.py " + p +
-                                " --variant " + variant + " --sequence " + seq + " --frame " + std::to_string(frame) +
+    for (const auto& [variant, seq, frame] :
+         {std::tuple<std::string, std::string, int>{"asym-50", "00", 10}, {"refined", "08", 0}}) {
+        const std::string cmd = "/usr/bin/python3 " + std::string(OCCNL_SOURCE_DIR_FOR_TESTS) +
+                                "/scripts/occnl_pack.py " + p + " --variant " + variant +
+                                " --sequence " + seq + " --frame " + std::to_string(frame) +
                                 " --verify --raw " + (d / "frame.raw").string() + " > /dev/null";
         ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
         const PackFrame f = pack.ReadFrame(variant, seq, frame);
@@ -151,7 +170,8 @@ TEST(PackTool, PythonReaderAgreesWithTheCppReader) {
     std::vector<std::uint8_t> bytes = test::ReadRaw(d / "p" / e.file);
     bytes.back() ^= 0x80;
     test::WriteRaw(d / "p" / e.file, bytes);
-    const std::string cmd = "/usr/bin/python3 " + std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/scripts/occnl_pack.py " + p +
+    const std::string cmd = "/usr/bin/python3 " + std::string(OCCNL_SOURCE_DIR_FOR_TESTS) +
+                            "/scripts/occnl_pack.py " + p +
                             " --variant asym-50 --sequence 00 --frame 5 --verify > /dev/null 2>&1";
     EXPECT_NE(std::system(cmd.c_str()), 0);
 }
@@ -159,7 +179,8 @@ TEST(PackTool, PythonReaderAgreesWithTheCppReader) {
 TEST(NoiseTool, NoisesAVoxelDirectoryAsTheLibraryDoes) {
     test::TempDir d;
     const fs::path voxels = test::PackData::Get().Root() / "sequences/00/voxels";
-    const test::RunResult r = test::RunTool("noise " + voxels.string() + " " + (d / "n").string() + " --rate 0.7 --seed 5");
+    const test::RunResult r = test::RunTool("noise " + voxels.string() + " " + (d / "n").string() +
+                                            " --rate 0.7 --seed 5");
     ASSERT_EQ(r.code, 0) << r.output;
     EXPECT_NE(r.output.find("sequence 00"), std::string::npos) << r.output;
     EXPECT_TRUE(fs::exists(d / "n/noise.json"));
@@ -179,7 +200,8 @@ TEST(NoiseTool, NoisesAVoxelDirectoryAsTheLibraryDoes) {
     }
     labels::ApplyAsymmetricNoise(want.data(), want.size(), 0.7, 5, 0, 10);
     EXPECT_EQ(got, want);
-    EXPECT_EQ(test::RunTool("noise " + voxels.string() + " " + (d / "m").string() + " --rate 2").code, 1);
+    EXPECT_EQ(
+        test::RunTool("noise " + voxels.string() + " " + (d / "m").string() + " --rate 2").code, 1);
 }
 
 }  // namespace

@@ -26,12 +26,14 @@ NoiseRun NoiseVoxelDirectory(const fs::path& voxel_dir, const fs::path& out_dir,
         const std::string name = io::FrameName(f);
         const fs::path label_path = voxel_dir / (name + ".label");
         std::vector<std::uint16_t> raw = io::ReadVoxelLabels(label_path, grid, &classes);
-        const std::vector<std::uint8_t> invalid = io::ReadVoxelBits(voxel_dir / (name + ".invalid"), grid);
+        const std::vector<std::uint8_t> invalid =
+            io::ReadVoxelBits(voxel_dir / (name + ".invalid"), grid);
         std::vector<std::uint8_t> train(raw.size());
         for (std::size_t v = 0; v < raw.size(); ++v)
             train[v] = invalid[v] != 0 ? ClassTable::kIgnore : classes.EvalId(raw[v]);
         const std::vector<std::uint8_t> clean = train;
-        const NoiseStats s = ApplyAsymmetricNoise(train.data(), train.size(), eta, seed, sequence, f);
+        const NoiseStats s =
+            ApplyAsymmetricNoise(train.data(), train.size(), eta, seed, sequence, f);
         for (std::size_t v = 0; v < raw.size(); ++v) {
             if (train[v] != clean[v]) raw[v] = classes.RawOfTrain(train[v]);
         }

@@ -61,7 +61,8 @@ std::int64_t MtimeNs(const fs::path& p) {
 
 }  // namespace
 
-SourceFingerprint FingerprintSources(const fs::path& root, const std::vector<std::string>& sequences,
+SourceFingerprint FingerprintSources(const fs::path& root,
+                                     const std::vector<std::string>& sequences,
                                      const fs::path& cache_file, int threads) {
     std::vector<std::string> files;  // relative to root
     for (const std::string& seq : sequences) {
@@ -75,10 +76,12 @@ SourceFingerprint FingerprintSources(const fs::path& root, const std::vector<std
             if (!fs::is_directory(dir / sub, ec)) continue;
             for (const fs::directory_entry& e : fs::directory_iterator(dir / sub)) {
                 const std::string ext = e.path().extension().string();
-                const bool wanted = std::string(sub) == "voxels" ? (ext == ".label" || ext == ".invalid")
-                                                                 : (ext == ".bin" || ext == ".label");
+                const bool wanted = std::string(sub) == "voxels"
+                                        ? (ext == ".label" || ext == ".invalid")
+                                        : (ext == ".bin" || ext == ".label");
                 if (wanted && e.is_regular_file())
-                    files.push_back("sequences/" + seq + "/" + sub + "/" + e.path().filename().string());
+                    files.push_back("sequences/" + seq + "/" + sub + "/" +
+                                    e.path().filename().string());
             }
         }
     }
@@ -117,10 +120,13 @@ SourceFingerprint FingerprintSources(const fs::path& root, const std::vector<std
     SourceFingerprint fp;
     json out = json::object();
     for (std::size_t i = 0; i < files.size(); ++i) {
-        const std::string line = files[i] + " " + std::to_string(entries[i].size) + " " + entries[i].sha256 + "\n";
+        const std::string line =
+            files[i] + " " + std::to_string(entries[i].size) + " " + entries[i].sha256 + "\n";
         all.Update(line.data(), line.size());
         fp.bytes += entries[i].size;
-        out[files[i]] = {{"size", entries[i].size}, {"mtime_ns", entries[i].mtime}, {"sha256", entries[i].sha256}};
+        out[files[i]] = {{"size", entries[i].size},
+                         {"mtime_ns", entries[i].mtime},
+                         {"sha256", entries[i].sha256}};
     }
     fp.files = files.size();
     fp.sha256 = all.HexDigest();
@@ -201,9 +207,11 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
     Recipe recipe = full_recipe;
     if (!opt.variants.empty()) {
         std::set<std::string> want(opt.variants.begin(), opt.variants.end());
-        for (const std::string& v : opt.variants) full_recipe.Variant(v);  // throws for unknown names
+        for (const std::string& v : opt.variants)
+            full_recipe.Variant(v);  // throws for unknown names
         bool asym = false;
-        for (const std::string& v : opt.variants) asym = asym || full_recipe.Variant(v).kind == VariantKind::kAsymmetric;
+        for (const std::string& v : opt.variants)
+            asym = asym || full_recipe.Variant(v).kind == VariantKind::kAsymmetric;
         // Noise is applied to the refined labels, and its realised rates are measured against them.
         for (const VariantSpec& v : full_recipe.variants) {
             if (asym && v.kind == VariantKind::kRefined) want.insert(v.name);
@@ -217,23 +225,27 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
         std::set<std::string> want;
         for (const std::string& s : opt.sequences) want.insert(eval::NormalizeSequence(s));
         const auto keep = [&](std::vector<std::string>& list) {
-            list.erase(std::remove_if(list.begin(), list.end(), [&](const std::string& s) { return want.count(s) == 0; }),
+            list.erase(std::remove_if(list.begin(), list.end(),
+                                      [&](const std::string& s) { return want.count(s) == 0; }),
                        list.end());
         };
         keep(recipe.train);
         keep(recipe.valid);
     }
     bool has_refined = false;
-    for (const VariantSpec& v : recipe.variants) has_refined = has_refined || v.kind == VariantKind::kRefined;
+    for (const VariantSpec& v : recipe.variants)
+        has_refined = has_refined || v.kind == VariantKind::kRefined;
     for (const VariantSpec& v : recipe.variants) {
         if (v.kind == VariantKind::kAsymmetric && !has_refined)
-            Fail(recipe.source, ": asymmetric variant ", v.name, " needs a refined variant in the recipe");
+            Fail(recipe.source, ": asymmetric variant ", v.name,
+                 " needs a refined variant in the recipe");
     }
     std::set<std::string> seq_names;
     for (const VariantSpec& v : recipe.variants) {
         for (const std::string& s : recipe.SequencesOf(v)) seq_names.insert(s);
     }
-    if (seq_names.empty()) Fail("pack build: no sequence to build (check --sequences and --variants)");
+    if (seq_names.empty())
+        Fail("pack build: no sequence to build (check --sequences and --variants)");
 
     // Open and check every sequence before any work.
     std::map<std::string, SequenceData> data;
@@ -247,16 +259,24 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
         SequenceData d{io::KittiSequence::Open(dir), dir / "voxels", {}};
         std::error_code ec;
         if (!fs::is_directory(d.voxels, ec)) {
-            Fail(d.voxels.string(), ": missing; packs are built from the dataset's voxel labels "
-                                    "(make them with `occnl voxelize ", dir.string(), " ", d.voxels.string(), "`)");
+            Fail(d.voxels.string(),
+                 ": missing; packs are built from the dataset's voxel labels "
+                 "(make them with `occnl voxelize ",
+                 dir.string(), " ", d.voxels.string(), "`)");
         }
-        if (!d.seq.HasLabels()) Fail(io::ShortPath(dir / "labels", 2), ": missing; refinement and trailing need point labels");
+        if (!d.seq.HasLabels())
+            Fail(io::ShortPath(dir / "labels", 2),
+                 ": missing; refinement and trailing need point labels");
         const GridSpec g = io::GridOfVoxelDir(d.voxels);
-        if (g != recipe.grid) Fail(d.voxels.string(), ": grid ", g.Describe(), " is not the recipe's ", recipe.grid.Describe());
+        if (g != recipe.grid)
+            Fail(d.voxels.string(), ": grid ", g.Describe(), " is not the recipe's ",
+                 recipe.grid.Describe());
         d.frames = io::ListFrames(d.voxels, ".label");
         if (d.frames.empty()) Fail(d.voxels.string(), ": no voxel frames");
         for (const int f : d.frames) {
-            if (f >= d.seq.NumScans()) Fail(io::ShortPath(d.voxels / (io::FrameName(f) + ".label")), ": frame ", f, " but the sequence has ", d.seq.NumScans(), " scans");
+            if (f >= d.seq.NumScans())
+                Fail(io::ShortPath(d.voxels / (io::FrameName(f) + ".label")), ": frame ", f,
+                     " but the sequence has ", d.seq.NumScans(), " scans");
         }
         data.emplace(s, std::move(d));
     }
@@ -265,8 +285,9 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
     fs::create_directories(out_dir, ec);
     if (ec) Fail(out_dir.string(), ": cannot create (", ec.message(), ")");
     const auto tf = Clock::now();
-    const SourceFingerprint fp = FingerprintSources(
-        root, std::vector<std::string>(seq_names.begin(), seq_names.end()), out_dir / "source-fingerprint.json", opt.threads);
+    const SourceFingerprint fp =
+        FingerprintSources(root, std::vector<std::string>(seq_names.begin(), seq_names.end()),
+                           out_dir / "source-fingerprint.json", opt.threads);
     sum.fingerprint_seconds = Since(tf);
 
     Manifest manifest;
@@ -281,12 +302,14 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
         Manifest probe = manifest;
         const std::string text = ManifestJson(probe);
         const json j = json::parse(text);
-        const std::string key = j.at("recipe").dump() + "\n" + fp.sha256 + "\n" + manifest.class_table;
+        const std::string key =
+            j.at("recipe").dump() + "\n" + fp.sha256 + "\n" + manifest.class_table;
         manifest.pack_id = recipe.Label() + "-" + Sha256::Hex(key.data(), key.size()).substr(0, 12);
     }
     // A resumed build must be the same build.
     const fs::path guard = out_dir / "build.json";
-    const std::string guard_text = json{{"pack_id", manifest.pack_id}, {"source", fp.sha256}}.dump() + "\n";
+    const std::string guard_text =
+        json{{"pack_id", manifest.pack_id}, {"source", fp.sha256}}.dump() + "\n";
     if (fs::exists(guard, ec)) {
         if (io::ReadText(guard) != guard_text) {
             Fail(out_dir.string(), ": holds a build of another recipe, source or class table (",
@@ -303,11 +326,13 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
     }
     std::vector<Unit> units;
     for (std::size_t u = 0; u < all_units.size(); ++u) {
-        if (static_cast<int>(u % static_cast<std::size_t>(opt.shard_count)) == opt.shard_index) units.push_back(all_units[u]);
+        if (static_cast<int>(u % static_cast<std::size_t>(opt.shard_count)) == opt.shard_index)
+            units.push_back(all_units[u]);
     }
     sum.units = static_cast<int>(units.size());
     for (const VariantSpec& v : recipe.variants) {
-        for (const std::string& s : recipe.SequencesOf(v)) fs::create_directories(out_dir / v.name / s);
+        for (const std::string& s : recipe.SequencesOf(v))
+            fs::create_directories(out_dir / v.name / s);
     }
     // A killed build may leave the temporary files of its atomic writes: never finished, so gone.
     // (Several shards may share OUT_DIR: only files of processes that no longer run are removed.)
@@ -316,7 +341,9 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
         const auto tmp = name.rfind(".tmp.");
         if (!e.is_regular_file() || tmp == std::string::npos) continue;
         const std::string pid = name.substr(tmp + 5);
-        if (pid.empty() || !std::all_of(pid.begin(), pid.end(), [](char c) { return c >= '0' && c <= '9'; })) continue;
+        if (pid.empty() ||
+            !std::all_of(pid.begin(), pid.end(), [](char c) { return c >= '0' && c <= '9'; }))
+            continue;
         if (fs::exists(fs::path("/proc") / pid, ec)) continue;
         fs::remove(e.path(), ec);
     }
@@ -365,16 +392,20 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
                     std::map<std::string, FrameEntry> made;
                     if (!todo.empty()) {
                         const std::string name = io::FrameName(frame);
-                        VoxelFrame mild = io::ReadVoxelFrame(d.voxels, name, recipe.grid, {"bin", "occluded"});
-                        io::CheckVoxelLabels(mild.labels, classes, d.voxels / (name + ".label"), recipe.grid);
+                        VoxelFrame mild =
+                            io::ReadVoxelFrame(d.voxels, name, recipe.grid, {"bin", "occluded"});
+                        io::CheckVoxelLabels(mild.labels, classes, d.voxels / (name + ".label"),
+                                             recipe.grid);
                         std::optional<PackFrame> refined;
                         std::map<std::pair<int, int>, VoxelFrame> fused;  // (past, future) -> frame
                         const auto emit = [&](const VariantSpec& v, const PackFrame& f) {
                             const std::string rel = RelFile(v, seq_name, frame);
-                            const std::vector<std::uint8_t> bytes = EncodeFrame(f, recipe.grid, recipe.zstd_level);
+                            const std::vector<std::uint8_t> bytes =
+                                EncodeFrame(f, recipe.grid, recipe.zstd_level);
                             io::WriteAtomic(out_dir / rel, bytes);
                             made[rel] = EntryOf(bytes, f, frame, rel);
-                            if (v.kind == VariantKind::kAsymmetric) made[rel].noise = Flips(*refined, f);
+                            if (v.kind == VariantKind::kAsymmetric)
+                                made[rel].noise = Flips(*refined, f);
                         };
                         const auto need_refined = [&] {
                             if (refined) return;
@@ -382,12 +413,16 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
                             std::vector<std::shared_ptr<const fusion::FilteredScan>> held;
                             std::vector<const fusion::FilteredScan*> scans;
                             std::vector<Eigen::Matrix4f> transforms;
-                            for (int t = frame; t <= std::min(d.seq.NumScans() - 1, frame + recipe.refine.mask_scans); ++t) {
+                            for (int t = frame; t <= std::min(d.seq.NumScans() - 1,
+                                                              frame + recipe.refine.mask_scans);
+                                 ++t) {
                                 held.push_back(store.Get(t));
                                 scans.push_back(held.back().get());
-                                transforms.push_back(fusion::AnchorTransform(d.seq.Pose(frame), d.seq.Pose(t)));
+                                transforms.push_back(
+                                    fusion::AnchorTransform(d.seq.Pose(frame), d.seq.Pose(t)));
                             }
-                            labels::Refine(r, scans, transforms, recipe.grid, classes, recipe.refine);
+                            labels::Refine(r, scans, transforms, recipe.grid, classes,
+                                           recipe.refine);
                             refined = ToTrain(r, classes);
                         };
                         for (const VariantSpec* v : todo) {
@@ -397,7 +432,8 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
                             } else if (v->kind == VariantKind::kAsymmetric) {
                                 need_refined();
                                 PackFrame noisy = *refined;
-                                labels::ApplyAsymmetricNoise(noisy.labels.data(), noisy.labels.size(), v->rate,
+                                labels::ApplyAsymmetricNoise(noisy.labels.data(),
+                                                             noisy.labels.size(), v->rate,
                                                              recipe.seed, seq_number, frame);
                                 emit(*v, noisy);
                             } else if (v->preset == "mild") {
@@ -408,12 +444,15 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
                                 if (fused.count(key) == 0) {
                                     fusion::FusionConfig undilated = c;
                                     undilated.dilate = 0;
-                                    std::optional<fusion::FrameResult> r =
-                                        fusion::VoxelizeFrame(d.seq, store, frame, undilated, classes);
+                                    std::optional<fusion::FrameResult> r = fusion::VoxelizeFrame(
+                                        d.seq, store, frame, undilated, classes);
                                     if (!r) {
-                                        Fail(io::ShortPath(d.voxels / (name + ".label")), ": the ", v->preset,
-                                             " window has no labelled future point, so the official rule skips "
-                                             "this frame; the dataset's voxels/ should not have it");
+                                        Fail(
+                                            io::ShortPath(d.voxels / (name + ".label")), ": the ",
+                                            v->preset,
+                                            " window has no labelled future point, so the official "
+                                            "rule skips "
+                                            "this frame; the dataset's voxels/ should not have it");
                                     }
                                     fused[key] = std::move(r->voxels);
                                 }
@@ -428,7 +467,8 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
                     sum.built += static_cast<int>(todo.size());
                     sum.reused += static_cast<int>(variants.size() - todo.size());
                     ++done;
-                    if (opt.on_progress) opt.on_progress(done, sum.units, seq_name + "/" + io::FrameName(frame));
+                    if (opt.on_progress)
+                        opt.on_progress(done, sum.units, seq_name + "/" + io::FrameName(frame));
                 });
             });
             if (b1 < mine.size()) store.DropBefore(mine[b1].frame - max_past);
@@ -477,7 +517,8 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
             s.entry = EntryOf(bytes, f, s.frame, rel);
             if (s.variant->kind == VariantKind::kAsymmetric) {
                 const std::string clean = RelFile(*refined_spec, s.sequence, s.frame);
-                s.entry.noise = Flips(DecodeFrame(io::ReadBytes(out_dir / clean), recipe.grid, clean), f);
+                s.entry.noise =
+                    Flips(DecodeFrame(io::ReadBytes(out_dir / clean), recipe.grid, clean), f);
             }
         });
     });
@@ -487,7 +528,9 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
         for (const Slot& s : slots) {
             if (s.variant != &v) continue;
             e.frames[s.sequence].push_back(s.entry);
-            for (int c = 0; c < kCountSlots; ++c) e.counts[static_cast<std::size_t>(c)] += s.entry.counts[static_cast<std::size_t>(c)];
+            for (int c = 0; c < kCountSlots; ++c)
+                e.counts[static_cast<std::size_t>(c)] +=
+                    s.entry.counts[static_cast<std::size_t>(c)];
             e.noise.Merge(s.entry.noise);
             e.bytes += s.entry.bytes;
         }

@@ -81,21 +81,24 @@ Recipe RecipeFromJson(const json& j, const std::string& what) {
     r.train = j.at("splits").at("train").get<std::vector<std::string>>();
     r.valid = j.at("splits").at("valid").get<std::vector<std::string>>();
     const json& rf = j.at("refine");
-    r.refine = labels::RefineConfig::Defaults(labels::ParseRefineMode(rf.at("mode").get<std::string>()));
+    r.refine =
+        labels::RefineConfig::Defaults(labels::ParseRefineMode(rf.at("mode").get<std::string>()));
     r.refine.fill_ignore = rf.at("fill").get<int>() == 255;
     r.refine.margin = rf.at("margin").get<int>();
     r.refine.mask_scans = rf.at("mask_scans").get<int>();
     r.zstd_level = j.at("compression").at("zstd_level").get<int>();
     if (j.at("rng").get<std::string>() != labels::kNoiseRngName)
-        Fail(what, ": noise RNG '", j.at("rng").get<std::string>(), "' is not ", labels::kNoiseRngName);
+        Fail(what, ": noise RNG '", j.at("rng").get<std::string>(), "' is not ",
+             labels::kNoiseRngName);
     for (const json& v : j.at("variants")) {
         VariantSpec s;
         s.name = v.at("name").get<std::string>();
         const std::string kind = v.at("kind").get<std::string>();
         s.kind = kind == "refined"      ? VariantKind::kRefined
                  : kind == "asymmetric" ? VariantKind::kAsymmetric
-                 : kind == "trailing"   ? VariantKind::kTrailing
-                                        : throw Error(Str(what, ": unknown variant kind '", kind, "'"));
+                 : kind == "trailing"
+                     ? VariantKind::kTrailing
+                     : throw Error(Str(what, ": unknown variant kind '", kind, "'"));
         if (s.kind == VariantKind::kAsymmetric) s.rate = v.at("rate").get<double>();
         if (s.kind == VariantKind::kTrailing) s.preset = v.at("preset").get<std::string>();
         s.splits = v.at("splits").get<std::vector<std::string>>();
@@ -157,10 +160,12 @@ Manifest ParseManifest(const std::string& text, const std::string& what) {
     Manifest m;
     try {
         const json j = json::parse(text);
-        if (j.at("format").get<std::string>() != "occnl-pack") Fail(what, ": not an OccNL pack manifest");
+        if (j.at("format").get<std::string>() != "occnl-pack")
+            Fail(what, ": not an OccNL pack manifest");
         m.format_version = j.at("format_version").get<int>();
         if (m.format_version != kFormatVersion)
-            Fail(what, ": pack format version ", m.format_version, ", this tool reads ", kFormatVersion);
+            Fail(what, ": pack format version ", m.format_version, ", this tool reads ",
+                 kFormatVersion);
         m.pack_id = j.at("pack_id").get<std::string>();
         m.tool = j.at("tool").get<std::string>();
         m.recipe = RecipeFromJson(j.at("recipe"), what);
@@ -202,8 +207,9 @@ Pack Pack::Open(const fs::path& dir) {
     const fs::path manifest = dir / "manifest.json";
     std::error_code ec;
     if (!fs::exists(manifest, ec)) {
-        Fail(dir.string(), ": no manifest.json (not a pack, or its build has not finished: run "
-                           "`occnl pack build` again to complete it)");
+        Fail(dir.string(),
+             ": no manifest.json (not a pack, or its build has not finished: run "
+             "`occnl pack build` again to complete it)");
     }
     p.manifest_ = ParseManifest(io::ReadText(manifest), io::ShortPath(manifest, 2));
     return p;
@@ -227,7 +233,8 @@ PackFrame Pack::ReadFrame(const std::string& variant, const std::string& sequenc
     const FrameEntry& e = Entry(variant, sequence, frame);
     const std::vector<std::uint8_t> bytes = io::ReadBytes(dir_ / e.file);
     PackFrame f = DecodeFrame(bytes, Grid(), e.file);
-    if (ContentHash(f) != e.content_sha256) Fail(e.file, ": content hash differs from the manifest");
+    if (ContentHash(f) != e.content_sha256)
+        Fail(e.file, ": content hash differs from the manifest");
     return f;
 }
 
@@ -247,7 +254,8 @@ class PackGroundTruth final : public eval::GroundTruth {
             const std::string seq = eval::NormalizeSequence(s);
             const auto it = v.frames.find(seq);
             if (it == v.frames.end() || it->second.empty()) {
-                Fail(pack_.Dir().string(), ": variant ", variant_, " has no frames of sequence ", seq);
+                Fail(pack_.Dir().string(), ": variant ", variant_, " has no frames of sequence ",
+                     seq);
             }
             for (const FrameEntry& f : it->second) frames_.push_back({seq, f.frame});
         }

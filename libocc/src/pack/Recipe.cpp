@@ -77,7 +77,8 @@ std::vector<std::string> Sequences(const YAML::Node& node, const std::string& fi
 Recipe LoadRecipe(const std::filesystem::path& path) {
     const std::string file = path.string();
     const YAML::Node root = detail::LoadYamlFile(file);
-    OnlyKeys(root, {"name", "version", "seed", "grid", "splits", "refine", "compression", "variants"},
+    OnlyKeys(root,
+             {"name", "version", "seed", "grid", "splits", "refine", "compression", "variants"},
              file, "");
     Recipe r;
     r.source = file;
@@ -112,7 +113,8 @@ Recipe LoadRecipe(const std::filesystem::path& path) {
     if (const YAML::Node c = root["compression"]) {
         OnlyKeys(c, {"zstd_level"}, file, "compression: ");
         r.zstd_level = As<int>(c["zstd_level"], file, "compression.zstd_level");
-        if (r.zstd_level < 1 || r.zstd_level > 19) Fail(file, ": compression.zstd_level must be 1..19");
+        if (r.zstd_level < 1 || r.zstd_level > 19)
+            Fail(file, ": compression.zstd_level must be 1..19");
     }
     std::set<std::string> names;
     for (const YAML::Node& v : As<YAML::Node>(root["variants"], file, "variants")) {
@@ -127,7 +129,8 @@ Recipe LoadRecipe(const std::filesystem::path& path) {
         } else if (kind == "asymmetric") {
             s.kind = VariantKind::kAsymmetric;
             s.rate = As<double>(v["rate"], file, where + ".rate");
-            if (!(s.rate >= 0.0 && s.rate <= 1.0)) Fail(file, ": ", where, ".rate must be in [0, 1]");
+            if (!(s.rate >= 0.0 && s.rate <= 1.0))
+                Fail(file, ": ", where, ".rate must be in [0, 1]");
         } else if (kind == "trailing") {
             s.kind = VariantKind::kTrailing;
             s.preset = As<std::string>(v["preset"], file, where + ".preset");
@@ -137,7 +140,8 @@ Recipe LoadRecipe(const std::filesystem::path& path) {
         }
         s.splits = As<std::vector<std::string>>(v["splits"], file, where + ".splits");
         for (const std::string& sp : s.splits) {
-            if (sp != "train" && sp != "valid") Fail(file, ": ", where, ".splits: '", sp, "' is not train | valid");
+            if (sp != "train" && sp != "valid")
+                Fail(file, ": ", where, ".splits: '", sp, "' is not train | valid");
         }
         r.variants.push_back(s);
     }

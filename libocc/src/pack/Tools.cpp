@@ -46,8 +46,8 @@ VerifyReport VerifyPack(const fs::path& dir, int threads) {
             }
         }
         if (total != v.counts || bytes != v.bytes) {
-            report.problems.push_back({"manifest.json", "variant " + v.spec.name +
-                                                            ": totals disagree with its frames"});
+            report.problems.push_back(
+                {"manifest.json", "variant " + v.spec.name + ": totals disagree with its frames"});
         }
     }
     const GridSpec& grid = m.recipe.grid;
@@ -74,8 +74,10 @@ VerifyReport VerifyPack(const fs::path& dir, int threads) {
             }
             try {
                 const PackFrame f = DecodeFrame(bytes, grid, e.file);
-                if (ContentHash(f) != e.content_sha256) it.problem = "content hash differs from the manifest";
-                else if (CountClasses(f.labels) != e.counts) it.problem = "class counts differ from the manifest";
+                if (ContentHash(f) != e.content_sha256)
+                    it.problem = "content hash differs from the manifest";
+                else if (CountClasses(f.labels) != e.counts)
+                    it.problem = "class counts differ from the manifest";
             } catch (const Error& ex) {
                 it.problem = ex.what();
             }
@@ -89,7 +91,8 @@ VerifyReport VerifyPack(const fs::path& dir, int threads) {
     for (const fs::directory_entry& e : fs::recursive_directory_iterator(dir)) {
         if (e.is_directory()) continue;
         const std::string rel = fs::relative(e.path(), dir).generic_string();
-        if (listed.count(rel) == 0) report.problems.push_back({rel, "extra file: not in the manifest"});
+        if (listed.count(rel) == 0)
+            report.problems.push_back({rel, "extra file: not in the manifest"});
     }
     std::sort(report.problems.begin(), report.problems.end(),
               [](const VerifyProblem& a, const VerifyProblem& b) { return a.file < b.file; });
@@ -137,7 +140,8 @@ int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::
                                      {"grid", detail::GridToJson(grid)}};
         io::WriteAtomic(dir / "export.json", info.dump(2) + "\n");
     }
-    if (frames == 0) Fail("pack export: no frames of variant ", variant, " in the sequences asked for");
+    if (frames == 0)
+        Fail("pack export: no frames of variant ", variant, " in the sequences asked for");
     return frames;
 }
 
@@ -154,8 +158,10 @@ Transition DiffVariants(const Pack& a, const std::string& va, const Pack& b, con
     }
     for (const auto& [seq, list] : ea.frames) {
         for (const FrameEntry& f : list) {
-            if (in_b.erase({seq, f.frame}) != 0) common.emplace_back(seq, f.frame);
-            else ++t.only_a;
+            if (in_b.erase({seq, f.frame}) != 0)
+                common.emplace_back(seq, f.frame);
+            else
+                ++t.only_a;
         }
     }
     t.only_b = static_cast<int>(in_b.size());
@@ -184,11 +190,13 @@ Transition DiffVariants(const Pack& a, const std::string& va, const Pack& b, con
 
 std::pair<fs::path, std::string> ParseVariantRef(const std::string& text) {
     const auto colon = text.rfind(':');
-    if (colon != std::string::npos && colon > 0) return {text.substr(0, colon), text.substr(colon + 1)};
+    if (colon != std::string::npos && colon > 0)
+        return {text.substr(0, colon), text.substr(colon + 1)};
     fs::path p = fs::path(text).lexically_normal();
     if (p.has_filename() == false) p = p.parent_path();
     if (IsPack(p.parent_path())) return {p.parent_path(), p.filename().string()};
-    Fail("'", text, "': expected PACK_DIR:VARIANT or PACK_DIR/VARIANT (a variant directory of a pack)");
+    Fail("'", text,
+         "': expected PACK_DIR:VARIANT or PACK_DIR/VARIANT (a variant directory of a pack)");
 }
 
 }  // namespace occ::pack

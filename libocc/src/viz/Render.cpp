@@ -24,7 +24,8 @@ void WritePng(const std::filesystem::path& png, const cv::Mat& image) {
 
 // A distinct colour per series (not class colours, which label the axis).
 cv::Scalar SeriesColour(std::size_t s, std::size_t n) {
-    cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(static_cast<double>(170 * s / std::max<std::size_t>(1, n)), 200, 220));
+    cv::Mat hsv(1, 1, CV_8UC3,
+                cv::Scalar(static_cast<double>(170 * s / std::max<std::size_t>(1, n)), 200, 220));
     cv::Mat bgr;
     cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
     const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
@@ -48,11 +49,14 @@ void PlotClassDistribution(const std::vector<std::pair<std::string, pack::ClassC
     std::vector<std::vector<double>> freq;
     for (const auto& [name, counts] : series) {
         double total = 0;
-        for (int c = 0; c < classes_n; ++c) total += static_cast<double>(counts[static_cast<std::size_t>(c)]);
+        for (int c = 0; c < classes_n; ++c)
+            total += static_cast<double>(counts[static_cast<std::size_t>(c)]);
         std::vector<double> f(classes_n, 0.0);
         for (int c = 0; c < classes_n; ++c) {
-            f[static_cast<std::size_t>(c)] = total > 0 ? static_cast<double>(counts[static_cast<std::size_t>(c)]) / total : 0.0;
-            if (f[static_cast<std::size_t>(c)] > 0) lo = std::min(lo, f[static_cast<std::size_t>(c)]);
+            f[static_cast<std::size_t>(c)] =
+                total > 0 ? static_cast<double>(counts[static_cast<std::size_t>(c)]) / total : 0.0;
+            if (f[static_cast<std::size_t>(c)] > 0)
+                lo = std::min(lo, f[static_cast<std::size_t>(c)]);
         }
         freq.push_back(f);
     }
@@ -67,7 +71,8 @@ void PlotClassDistribution(const std::vector<std::pair<std::string, pack::ClassC
     for (int d = 0; d <= decades; ++d) {
         const int y = y_of(std::pow(10.0, -d));
         cv::line(img, {left, y}, {width - right, y}, grey, 1);
-        cv::putText(img, "1e-" + std::to_string(d), {8, y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1, cv::LINE_AA);
+        cv::putText(img, "1e-" + std::to_string(d), {8, y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                    black, 1, cv::LINE_AA);
     }
     cv::line(img, {left, top}, {left, top + plot_h}, black, 1);
     cv::line(img, {left, top + plot_h}, {width - right, top + plot_h}, black, 1);
@@ -77,34 +82,41 @@ void PlotClassDistribution(const std::vector<std::pair<std::string, pack::ClassC
         for (std::size_t s = 0; s < series.size(); ++s) {
             const int x = x0 + static_cast<int>(s) * bar;
             const int y = y_of(freq[s][static_cast<std::size_t>(c)]);
-            if (y < top + plot_h) cv::rectangle(img, {x, y}, {x + bar - 1, top + plot_h - 1}, SeriesColour(s, series.size()), cv::FILLED);
+            if (y < top + plot_h)
+                cv::rectangle(img, {x, y}, {x + bar - 1, top + plot_h - 1},
+                              SeriesColour(s, series.size()), cv::FILLED);
         }
         // Class name, rotated, under a swatch of the class colour.
         const int cx = left + c * group + group / 2;
-        cv::rectangle(img, {cx - 6, top + plot_h + 6}, {cx + 6, top + plot_h + 16}, Bgr(classes.TrainRgb(c)), cv::FILLED);
+        cv::rectangle(img, {cx - 6, top + plot_h + 6}, {cx + 6, top + plot_h + 16},
+                      Bgr(classes.TrainRgb(c)), cv::FILLED);
         cv::Mat text(20, bottom - 24, CV_8UC3, cv::Scalar(255, 255, 255));
-        cv::putText(text, classes.TrainName(c), {2, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.42, black, 1, cv::LINE_AA);
+        cv::putText(text, classes.TrainName(c), {2, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.42, black, 1,
+                    cv::LINE_AA);
         cv::Mat rotated;
         cv::rotate(text, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
         const int rx = std::clamp(cx - 10, 0, width - rotated.cols);
-        rotated.copyTo(img(cv::Rect(rx, top + plot_h + 20, rotated.cols, std::min(rotated.rows, height - top - plot_h - 20))));
+        rotated.copyTo(img(cv::Rect(rx, top + plot_h + 20, rotated.cols,
+                                    std::min(rotated.rows, height - top - plot_h - 20))));
     }
     cv::putText(img, title, {left, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.6, black, 1, cv::LINE_AA);
-    cv::putText(img, "voxel frequency (log scale, fraction of evaluated voxels)", {left, 46}, cv::FONT_HERSHEY_SIMPLEX, 0.42,
-                black, 1, cv::LINE_AA);
+    cv::putText(img, "voxel frequency (log scale, fraction of evaluated voxels)", {left, 46},
+                cv::FONT_HERSHEY_SIMPLEX, 0.42, black, 1, cv::LINE_AA);
     int lx = width - right - 10;
     for (std::size_t s = series.size(); s-- > 0;) {
         const int w = static_cast<int>(series[s].first.size()) * 8 + 26;
         lx -= w;
         cv::rectangle(img, {lx, 36}, {lx + 12, 48}, SeriesColour(s, series.size()), cv::FILLED);
-        cv::putText(img, series[s].first, {lx + 16, 47}, cv::FONT_HERSHEY_SIMPLEX, 0.42, black, 1, cv::LINE_AA);
+        cv::putText(img, series[s].first, {lx + 16, 47}, cv::FONT_HERSHEY_SIMPLEX, 0.42, black, 1,
+                    cv::LINE_AA);
     }
     WritePng(png, img);
 }
 
-void RenderBirdsEye(const std::vector<std::uint8_t>& labels, const GridSpec& grid, const ClassTable& classes,
-                    const std::filesystem::path& png, int scale) {
-    if (labels.size() != static_cast<std::size_t>(grid.NumVoxels())) Fail("render: labels do not fit the grid ", grid.Describe());
+void RenderBirdsEye(const std::vector<std::uint8_t>& labels, const GridSpec& grid,
+                    const ClassTable& classes, const std::filesystem::path& png, int scale) {
+    if (labels.size() != static_cast<std::size_t>(grid.NumVoxels()))
+        Fail("render: labels do not fit the grid ", grid.Describe());
     const int nx = grid.dims[0], ny = grid.dims[1], nz = grid.dims[2];
     cv::Mat img(nx, ny, CV_8UC3, cv::Scalar(0, 0, 0));
     for (int i = 0; i < nx; ++i) {

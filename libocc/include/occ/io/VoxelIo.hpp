@@ -44,7 +44,8 @@ void WriteVoxelLabels(const fs::path& path, const std::vector<std::uint16_t>& la
                       const GridSpec& grid);
 
 /// The grid of a directory of voxel frames: the one recorded in its `voxelize.json` (written by
-/// `occnl voxelize`) or `refine.json` (`occnl refine`), else SemanticKITTI's 256 x 256 x 32. Throws
+/// `occnl voxelize`), `refine.json` (`occnl refine`) or `export.json` (`occnl pack export`), else
+/// SemanticKITTI's 256 x 256 x 32. Throws
 /// occ::Error naming the manifest when it is malformed.
 GridSpec GridOfVoxelDir(const fs::path& dir);
 

@@ -13,7 +13,7 @@ namespace occ::pack {
 struct BuildOptions {
     std::vector<std::string> variants;   ///< empty = every variant of the recipe
     std::vector<std::string> sequences;  ///< empty = every sequence of the recipe
-    int shard_index = 0;                 ///< this build makes the frames with index % count == index
+    int shard_index = 0;  ///< this build makes the frames with index % count == index
     int shard_count = 1;
     int threads = 0;  ///< 0 = all cores; the bytes do not depend on it
     /// Called (one thread at a time) after each frame: done, total, and what is being built.
@@ -21,10 +21,10 @@ struct BuildOptions {
 };
 
 struct BuildSummary {
-    std::string pack_id;  ///< empty until the manifest is written
-    int units = 0;        ///< frames (sequence, frame) this build was responsible for
-    int built = 0;        ///< frame files written
-    int reused = 0;       ///< frame files found complete from an earlier (killed) run, verified
+    std::string pack_id;    ///< empty until the manifest is written
+    int units = 0;          ///< frames (sequence, frame) this build was responsible for
+    int built = 0;          ///< frame files written
+    int reused = 0;         ///< frame files found complete from an earlier (killed) run, verified
     bool complete = false;  ///< every frame of every variant exists and the manifest is written
     double fingerprint_seconds = 0.0;
     double seconds = 0.0;

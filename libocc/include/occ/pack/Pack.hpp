@@ -65,7 +65,8 @@ class Pack {
     const GridSpec& Grid() const { return manifest_.recipe.grid; }
     /// Reads and decodes a frame, checking its content hash against the manifest.
     PackFrame ReadFrame(const std::string& variant, const std::string& sequence, int frame) const;
-    const FrameEntry& Entry(const std::string& variant, const std::string& sequence, int frame) const;
+    const FrameEntry& Entry(const std::string& variant, const std::string& sequence,
+                            int frame) const;
 
   private:
     fs::path dir_;

@@ -20,8 +20,8 @@ enum class VariantKind {
 struct VariantSpec {
     std::string name;  ///< directory name, e.g. "asym-50"
     VariantKind kind = VariantKind::kRefined;
-    double rate = 0.0;        ///< kAsymmetric: eta
-    std::string preset;       ///< kTrailing: mild | moderate | severe
+    double rate = 0.0;                ///< kAsymmetric: eta
+    std::string preset;               ///< kTrailing: mild | moderate | severe
     std::vector<std::string> splits;  ///< "train", "valid": which sequences get this variant
 };
 
