@@ -23,4 +23,8 @@ occnl_require(PCL libpcl-dev COMPONENTS common io)
 if(OCCNL_BUILD_TESTS)
     occnl_require(GTest libgtest-dev)
 endif()
+# LibTorch for the trainer, found here so that its imported targets are visible to the tests too.
+if(OCCNL_BUILD_TRAINER)
+    occnl_require(Torch libtorch-dev)
+endif()
 find_package(Threads REQUIRED)

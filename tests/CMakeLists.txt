@@ -44,3 +44,10 @@ occnl_add_test(pack
     SOURCES pack/PackTest.cpp pack/PackToolTest.cpp
     DEPS occ::pack occ::synth)
 add_dependencies(occnl_pack_tests occnl)
+
+if(TARGET occnl_trainer)
+    occnl_add_test(trainer
+        SOURCES trainer/ModelTest.cpp trainer/LossesTest.cpp trainer/TrainerTest.cpp
+        DEPS occnl_trainer occ::synth)
+    target_compile_options(occnl_trainer_tests PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
+endif()

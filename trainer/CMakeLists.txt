@@ -1,7 +1,20 @@
-# occnl-train: the only target that links LibTorch (Debian's libtorch-dev for CPU, or the CUDA
+# occnl-train: the only targets that include LibTorch (Debian's libtorch-dev for CPU, or the CUDA
 # LibTorch inside PyTorch through CMAKE_PREFIX_PATH=$(python3 -c 'import torch;print(torch.utils.cmake_prefix_path)')).
-occnl_require(Torch libtorch-dev)
+# torch/torch.h is included by Model.cpp, Losses.cpp, Data.cpp and Trainer.cpp only; main.cpp
+# sees the LibTorch-free Trainer.hpp.
+
+add_library(occnl_trainer STATIC
+    src/Config.cpp src/Downsample.cpp src/Model.cpp src/Losses.cpp src/Data.cpp src/Trainer.cpp)
+target_include_directories(occnl_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(occnl_trainer
+    PUBLIC occ::pack occ::eval occ::fusion ${TORCH_LIBRARIES}
+    PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
+occnl_target_options(occnl_trainer)
+# LibTorch's headers do not build warning-free under our warning set.
+target_compile_options(occnl_trainer PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
+
 add_executable(occnl-train main.cpp)
-target_link_libraries(occnl-train PRIVATE occ::core CLI11::CLI11 ${TORCH_LIBRARIES})
+target_link_libraries(occnl-train PRIVATE occnl_trainer CLI11::CLI11)
 occnl_target_options(occnl-train)
 install(TARGETS occnl-train)
+install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl/trainer-configs)

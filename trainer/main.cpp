@@ -1,29 +1,67 @@
-// occnl-train: the LibTorch trainer. Until the training loop lands (its own issue), this program
-// proves the LibTorch build and reports what it would run on.
-#include <torch/torch.h>
-
+// occnl-train: train SSC models on OccNL packs (LibTorch). Exit codes: 0 success, 1 bad input or
+// failure, 2 usage error.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <exception>
 
+#include "Trainer.hpp"
 #include "occ/core/Version.hpp"
 
 int main(int argc, char** argv) {
     CLI::App app{"occnl-train: train SSC models on OccNL packs (LibTorch)", "occnl-train"};
-    app.set_version_flag("--version", std::string("occnl-train ") + occ::Version() + " (commit " +
-                                          occ::GitCommit() + ")");
+    app.set_version_flag("--version", std::string("occnl-train ") + occ::Version() + " (commit " + occ::GitCommit() + ")");
+    std::string config, device = "cpu";
+    occ::train::RunPaths paths;
+    occ::train::RunOptions options;
     bool devices = false;
+    std::string pack, input, out;
+    int epochs = 0;
     app.add_flag("--devices", devices, "List the compute devices LibTorch sees and exit");
+    app.add_option("--config", config, "Training configuration (trainer/configs/*.yaml)");
+    app.add_option("--pack", pack, "OccNL pack with the training and validation targets");
+    app.add_option("--input", input, "SemanticKITTI root (input occupancy voxels/*.bin, or the scans)");
+    app.add_option("--out", out, "Run directory: config.yaml, log.json, checkpoints/, predictions/");
+    app.add_option("--device", options.device, "cpu | cuda | cuda:N")->capture_default_str();
+    app.add_flag("--resume", options.resume, "Continue from OUT/checkpoints/last.pt");
+    app.add_flag("--predict", options.predict,
+                 "After training, write the EMA model's predictions of the valid sequences to OUT/predictions "
+                 "(submission layout, raw ids)");
+    app.add_option("--epochs", epochs, "Override the configuration's number of epochs");
+    app.footer(
+        "Example:\n  occnl-train --config trainer/configs/tiny-cpu.yaml --pack out/demo/pack-occnl-v1 "
+        "--input out/demo/kitti --out out/demo/run-tiny --predict");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         const int code = app.exit(e);
         return code == 0 ? 0 : 2;
     }
-    std::printf("LibTorch %s, CUDA %s (%d device(s))\n", TORCH_VERSION,
-                torch::cuda::is_available() ? "available" : "not available",
-                static_cast<int>(torch::cuda::device_count()));
+    std::printf("%s\n", occ::train::DeviceReport().c_str());
     if (devices) return 0;
-    std::fprintf(stderr,
-                 "occnl-train: error: training is not implemented yet (see the trainer issue)\n");
-    return 1;
+    if (config.empty() || pack.empty() || input.empty() || out.empty()) {
+        std::fprintf(stderr, "occnl-train: error: --config, --pack, --input and --out are required\n");
+        return 2;
+    }
+    try {
+        occ::train::TrainConfig c = occ::train::LoadTrainConfig(config);
+        if (epochs > 0) c.epochs = epochs;
+        paths.pack = pack;
+        paths.input = input;
+        paths.out = out;
+        const occ::train::RunResult r = occ::train::RunTraining(c, paths, options);
+        std::printf("model %s, %lld parameters; %zu epochs in %s/log.json\n", c.model.c_str(),
+                    static_cast<long long>(r.parameters), r.epochs.size(), out.c_str());
+        for (const occ::train::EpochRecord& e : r.epochs) {
+            std::printf("epoch %3d  lr %.2e  loss %.4f  %.2f samples/s", e.epoch, e.lr, e.loss, e.samples_per_second);
+            if (e.validated)
+                std::printf("  valid IoU %.2f mIoU %.2f  (EMA %.2f / %.2f)", 100 * e.iou, 100 * e.miou, 100 * e.ema_iou,
+                            100 * e.ema_miou);
+            std::printf("\n");
+        }
+        if (!r.predictions.empty()) std::printf("predictions: %s/sequences/XX/predictions\n", r.predictions.c_str());
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "occnl-train: error: %s\n", e.what());
+        return 1;
+    }
+    return 0;
 }

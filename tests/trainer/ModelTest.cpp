@@ -1,0 +1,70 @@
+// LMSCNet: shapes, gradients to every parameter, and the published size (0.35 M parameters).
+#include <gtest/gtest.h>
+
+#include "Model.hpp"
+
+namespace occ::train {
+namespace {
+
+// Parameters of LMSCNet with grid height f, counted from the architecture (conv: in*out*k*k + out).
+std::int64_t ExpectedParameters(std::int64_t f, bool multi) {
+    const std::int64_t h2 = f / 2, h4 = f / 4, h8 = f / 8, f15 = f * 3 / 2, f2 = 2 * f, f25 = f * 5 / 2;
+    const auto c = [](std::int64_t i, std::int64_t o, std::int64_t k) { return i * o * k * k + o; };
+    const auto c3 = [](std::int64_t i, std::int64_t o) { return i * o * 27 + o; };
+    const std::int64_t enc = c(f, f, 3) + c(f, f, 3) + c(f, f15, 3) + c(f15, f15, 3) + c(f15, f2, 3) + c(f2, f2, 3) +
+                             c(f2, f25, 3) + c(f25, f25, 3);
+    const std::int64_t dec = c(f25, h8, 3) + c(h8, h8, 4) + c(h8, h8, 8) + c(h8, h8, 6) + c(f2 + h8, f2, 3) +
+                             c(f2, h4, 3) + c(h4, h4, 4) + c(h4, h4, 6) + c(f15 + h4 + h8, f15, 3) + c(f15, h2, 3) +
+                             c(h2, h2, 6) + c(f + h2 + h4 + h8, f, 3);
+    const std::int64_t head = c3(1, 8) + 3 * (2 * c3(8, 8) + 2 * 2 * 8) + c3(8, 20);
+    return enc + dec + (multi ? 4 : 1) * head;
+}
+
+TEST(Lmscnet, PublishedSizeAtFullResolution) {
+    const auto m = MakeLmscnet(32, 20, false);
+    EXPECT_EQ(CountParameters(*m), ExpectedParameters(32, false));
+    // LMSCNet-SS is published at 0.35 M parameters.
+    EXPECT_NEAR(static_cast<double>(CountParameters(*m)), 0.35e6, 0.01e6);
+    EXPECT_EQ(CountParameters(*MakeLmscnet(32, 20, true)), ExpectedParameters(32, true));
+}
+
+TEST(Lmscnet, OutputShapesAndGradientsReachEveryParameter) {
+    torch::manual_seed(0);
+    for (const bool multi : {false, true}) {
+        const auto m = MakeLmscnet(8, 20, multi);
+        const torch::Tensor input = (torch::rand({2, 8, 32, 24}) > 0.8).to(torch::kFloat);  // [B, Z, X, Y]
+        const SscOutput out = m->Forward(input);
+        EXPECT_EQ(out.logits.sizes(), (std::vector<std::int64_t>{2, 20, 32, 24, 8}));
+        EXPECT_EQ(out.features.sizes(), (std::vector<std::int64_t>{2, 8, 32, 24, 8}));
+        ASSERT_EQ(out.aux_logits.size(), multi ? 3u : 0u);
+        if (multi) {
+            EXPECT_EQ(out.aux_logits[0].sizes(), (std::vector<std::int64_t>{2, 20, 16, 12, 4}));
+            EXPECT_EQ(out.aux_logits[1].sizes(), (std::vector<std::int64_t>{2, 20, 8, 6, 2}));
+            EXPECT_EQ(out.aux_logits[2].sizes(), (std::vector<std::int64_t>{2, 20, 4, 3, 1}));
+        }
+        torch::Tensor loss = out.logits.square().mean();
+        for (const torch::Tensor& a : out.aux_logits) loss = loss + a.square().mean();
+        loss.backward();
+        for (const auto& p : m->named_parameters(true)) {
+            ASSERT_TRUE(p.value().grad().defined()) << p.key();
+            EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0) << p.key();
+        }
+    }
+}
+
+TEST(Lmscnet, CopyHasTheSameParametersAndIsIndependent) {
+    const auto m = MakeLmscnet(8, 20, false);
+    const auto c = m->Copy(torch::kCPU);
+    const torch::Tensor input = torch::ones({1, 8, 16, 16});
+    m->eval();
+    c->eval();
+    EXPECT_TRUE(torch::equal(m->Forward(input).logits, c->Forward(input).logits));
+    {
+        torch::NoGradGuard g;
+        for (auto& p : c->parameters()) p.add_(1.0);
+    }
+    EXPECT_FALSE(torch::equal(m->Forward(input).logits, c->Forward(input).logits));
+}
+
+}  // namespace
+}  // namespace occ::train

@@ -1,0 +1,140 @@
+// The training loop on a small synthetic pack: exact resume, and a tiny overfit run whose loss
+// falls and whose mIoU rises past a stated threshold.
+#include <gtest/gtest.h>
+
+#include "Config.hpp"
+#include "Downsample.hpp"
+#include "Trainer.hpp"
+#include "pack/PackFixture.hpp"
+#include "occ/pack/Builder.hpp"
+#include "occ/io/Files.hpp"
+
+namespace occ::train {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path& TestPack() {
+    static test::TempDir dir;
+    static const fs::path path = [] {
+        pack::BuildOptions o;
+        o.variants = {"asym-50"};
+        pack::BuildPack(test::PackData::Get().Root(), dir / "pack", test::PackData::Get().MakeRecipe(),
+                        io::DefaultClassTable(), o);
+        return dir / "pack";
+    }();
+    return path;
+}
+
+TrainConfig SmallConfig() {
+    TrainConfig c = ParseTrainConfig(
+        "name: test\n"
+        "data: {train_variant: asym-50, train_sequences: [0], valid_variant: refined, valid_sequences: [8],\n"
+        "       downsample: 2, workers: 0, max_valid_frames: 2}\n"
+        "train: {epochs: 2, batch_size: 2, lr: 0.003, grad_clip: 5.0, ema_momentum: 0.9, seed: 3, threads: 1}\n",
+        "test config");
+    return c;
+}
+
+RunPaths Paths(const fs::path& out) { return {TestPack(), test::PackData::Get().Root(), out}; }
+
+TEST(Trainer, ResumeGivesTheSameNextStepLoss) {
+    test::TempDir d;
+    RunOptions quiet;
+    quiet.quiet = true;
+    const RunResult straight = RunTraining(SmallConfig(), Paths(d / "a"), quiet);
+    ASSERT_EQ(straight.epochs.size(), 2u);
+    RunOptions first = quiet;
+    first.stop_after = 1;
+    const RunResult one = RunTraining(SmallConfig(), Paths(d / "b"), first);
+    ASSERT_EQ(one.epochs.size(), 1u);
+    EXPECT_EQ(one.epochs[0].first_loss, straight.epochs[0].first_loss);
+    RunOptions resume = quiet;
+    resume.resume = true;
+    const RunResult resumed = RunTraining(SmallConfig(), Paths(d / "b"), resume);
+    ASSERT_EQ(resumed.epochs.size(), 2u);
+    EXPECT_EQ(resumed.epochs[1].first_loss, straight.epochs[1].first_loss);
+    EXPECT_EQ(resumed.epochs[1].loss, straight.epochs[1].loss);
+    EXPECT_TRUE(fs::exists(d / "b/checkpoints/epoch-2.pt"));
+    EXPECT_NE(io::ReadText(d / "b/log.json").find("\"valid_ema\""), std::string::npos);
+    // A run directory is not silently reused, and a resume needs the same configuration.
+    EXPECT_NE(test::ErrorOf([&] { RunTraining(SmallConfig(), Paths(d / "a"), quiet); }).find("holds a run already"),
+              std::string::npos);
+    TrainConfig other = SmallConfig();
+    other.lr = 0.1;
+    EXPECT_NE(test::ErrorOf([&] { RunTraining(other, Paths(d / "a"), resume); }).find("another configuration"),
+              std::string::npos);
+}
+
+TEST(Trainer, OverfitsOneFrame) {
+    test::TempDir d;
+    TrainConfig c = ParseTrainConfig(
+        "name: overfit\n"
+        "data: {train_variant: refined, train_sequences: [0], valid_variant: refined, valid_sequences: [0],\n"
+        "       downsample: 2, workers: 0, flip: false, max_train_frames: 1, max_valid_frames: 1}\n"
+        "train: {epochs: 40, batch_size: 1, lr: 0.01, lr_steps: [], grad_clip: 5.0, ema_momentum: 0.9, seed: 1,\n"
+        "        validate_every: 1, threads: 2}\n"
+        "loss: {class_weights: none}\n",
+        "overfit config");
+    RunOptions o;
+    o.quiet = true;
+    o.predict = true;
+    const RunResult r = RunTraining(c, Paths(d / "run"), o);
+    ASSERT_EQ(r.epochs.size(), 40u);
+    EXPECT_LT(r.epochs.back().loss, 0.25 * r.epochs.front().loss);
+    // Stated thresholds, for one synthetic frame on a 64 x 64 x 8 grid whose few present classes
+    // bound the 19-class mIoU: completion IoU past 55 %, mIoU past 3 % and 10x its first-epoch
+    // value.
+    EXPECT_GT(r.epochs.back().iou, 0.55);
+    EXPECT_GT(r.epochs.back().miou, 0.03);
+    EXPECT_GT(r.epochs.back().miou, 10 * r.epochs.front().miou);
+    // Predictions at the pack's grid, in raw ids.
+    EXPECT_TRUE(fs::exists(d / "run/predictions/sequences/00/predictions/000000.label"));
+    EXPECT_EQ(fs::file_size(d / "run/predictions/sequences/00/predictions/000000.label"),
+              2u * static_cast<std::uint64_t>(test::PackTestGrid().NumVoxels()));
+}
+
+TEST(Downsample, LmscnetLabelRule) {
+    GridSpec g;
+    g.dims = {2, 2, 2};
+    std::vector<std::uint8_t> l(8, 0);
+    EXPECT_EQ(DownsampleLabels(l, g, 2), std::vector<std::uint8_t>{0});
+    l[3] = 9;  // one class voxel of 8: 7/8 < 95 % empty -> the class wins
+    EXPECT_EQ(DownsampleLabels(l, g, 2), std::vector<std::uint8_t>{9});
+    l = {255, 255, 255, 255, 255, 0, 0, 0};  // all empty-or-ignored: the more frequent
+    EXPECT_EQ(DownsampleLabels(l, g, 2), std::vector<std::uint8_t>{255});
+    l = {1, 1, 4, 4, 4, 0, 0, 255};  // most frequent class
+    EXPECT_EQ(DownsampleLabels(l, g, 2), std::vector<std::uint8_t>{4});
+    l = {1, 1, 4, 4, 0, 0, 0, 255};  // tie -> lowest id
+    EXPECT_EQ(DownsampleLabels(l, g, 2), std::vector<std::uint8_t>{1});
+    EXPECT_EQ(DownsampleOccupancy({0, 0, 0, 0, 0, 0, 1, 0}, g, 2), std::vector<std::uint8_t>{1});
+    EXPECT_EQ(Upsample({7}, g, 2), std::vector<std::uint8_t>(8, 7));
+    GridSpec bad;
+    bad.dims = {3, 2, 2};
+    EXPECT_NE(test::ErrorOf([&] { Coarsen(bad, 2); }).find("does not divide"), std::string::npos);
+}
+
+TEST(TrainConfig, ScheduleAndErrors) {
+    const TrainConfig paper = LoadTrainConfig(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/trainer/configs/paper-reference.yaml");
+    EXPECT_EQ(paper.epochs, 20);
+    EXPECT_EQ(paper.batch_size, 16);
+    EXPECT_DOUBLE_EQ(paper.LearningRate(1), 4e-4);
+    EXPECT_DOUBLE_EQ(paper.LearningRate(17), 4e-4);
+    EXPECT_NEAR(paper.LearningRate(18), 4e-5, 1e-18);
+    EXPECT_DOUBLE_EQ(paper.ema_momentum, 0.999);
+    // The recorded form parses back to the same configuration.
+    EXPECT_EQ(ParseTrainConfig(paper.ToYaml(), "x").ToYaml(), paper.ToYaml());
+    LoadTrainConfig(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/trainer/configs/tiny-cpu.yaml");
+    EXPECT_NE(test::ErrorOf([] { ParseTrainConfig("train: {epoch: 3}\ndata: {train_sequences: [0]}\n", "c.yaml"); })
+                  .find("c.yaml: train: unknown key 'epoch'"),
+              std::string::npos);
+    EXPECT_NE(test::ErrorOf([] { ParseTrainConfig("data: {train_sequences: [0]}\nmodel: {name: unet}\n", "c.yaml"); })
+                  .find("not a known backbone"),
+              std::string::npos);
+    EXPECT_NE(test::ErrorOf([] { ParseTrainConfig("data: {train_sequences: [0]}\ntrain: {lr: -1}\n", "c.yaml"); })
+                  .find("lr must be positive"),
+              std::string::npos);
+}
+
+}  // namespace
+}  // namespace occ::train

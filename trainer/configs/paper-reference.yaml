@@ -1,0 +1,30 @@
+# The paper's reference training configuration (paper IV-B; shared/spec/protocol.md) with LMSCNet
+# as the backbone at full resolution: 20 epochs, batch 16, AdamW lr 4e-4 decayed x0.1 at epoch 18,
+# EMA momentum 0.999 every iteration. Needs a GPU (a full-resolution CPU step takes about a minute).
+name: paper-reference
+model:
+  name: lmscnet
+  heads: single
+data:
+  train_variant: asym-50
+  train_sequences: [0, 1, 2, 3, 4, 5, 6, 7, 9, 10]
+  valid_variant: refined
+  valid_sequences: [8]
+  downsample: 1
+  flip: true
+  workers: 4
+train:
+  epochs: 20
+  batch_size: 16
+  lr: 0.0004
+  weight_decay: 0.0
+  lr_steps: [18]
+  lr_gamma: 0.1
+  grad_clip: 5.0
+  ema_momentum: 0.999
+  seed: 1
+  validate_every: 1
+loss:
+  class_weights: pack
+  sem_scal: false
+  geo_scal: false

@@ -1,0 +1,29 @@
+# A tiny CPU configuration for tests and the demo: LMSCNet single-scale on the pack grid coarsened
+# 4x (256 x 256 x 32 -> 64 x 64 x 8), a few epochs. Not a reproduction of the paper.
+name: tiny-cpu
+model:
+  name: lmscnet
+  heads: single
+data:
+  train_variant: asym-50     # pack variant of the training targets
+  train_sequences: [0]
+  valid_variant: refined     # evaluation is always on the refined labels
+  valid_sequences: [8]
+  downsample: 4
+  flip: true
+  workers: 1
+train:
+  epochs: 3
+  batch_size: 2
+  lr: 0.004
+  weight_decay: 0.0
+  lr_steps: [3]
+  lr_gamma: 0.1
+  grad_clip: 5.0
+  ema_momentum: 0.99
+  seed: 1
+  validate_every: 1
+loss:
+  class_weights: pack        # 1 / ln(count + 0.001) from the training variant's own counts
+  sem_scal: false
+  geo_scal: false

@@ -1,0 +1,54 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace occ::train {
+
+/// A training configuration (trainer/configs/*.yaml). Every field is recorded in the run.
+struct TrainConfig {
+    std::string name;
+    // model
+    std::string model = "lmscnet";
+    bool multi_scale = false;  ///< LMSCNet's heads at 1/2, 1/4, 1/8 too (their CE terms are added)
+    // data
+    std::string train_variant = "refined";  ///< pack variant of the training targets
+    std::vector<std::string> train_sequences;
+    std::string valid_variant = "refined";
+    std::vector<std::string> valid_sequences;
+    int downsample = 1;  ///< train on the pack grid coarsened by this factor (1 = full resolution)
+    bool flip = true;    ///< random x / y flips
+    int workers = 1;     ///< data loader threads
+    int max_train_frames = 0;  ///< 0 = all
+    int max_valid_frames = 0;
+    // optimisation
+    int epochs = 20;
+    int batch_size = 16;
+    double lr = 4e-4;
+    double weight_decay = 0.0;
+    std::vector<int> lr_steps = {18};  ///< epochs (1-based) from which lr is multiplied by lr_gamma
+    double lr_gamma = 0.1;
+    double grad_clip = 0.0;       ///< global gradient-norm clip (0 = off)
+    double ema_momentum = 0.999;  ///< d: ema = d * ema + (1 - d) * model, every iteration
+    std::uint64_t seed = 1;
+    int validate_every = 1;  ///< epochs; 0 = never
+    int threads = 0;         ///< intra-op threads (0 = LibTorch's default)
+    // loss
+    std::string class_weights = "pack";  ///< pack: 1/ln(count + 0.001) of the training variant; none
+    bool sem_scal = false;
+    bool geo_scal = false;
+    std::string source;  ///< the file it came from
+
+    /// Learning rate of epoch e (1-based).
+    double LearningRate(int epoch) const;
+    /// The configuration as YAML text (what the run records).
+    std::string ToYaml() const;
+};
+
+/// Parses a config; throws occ::Error naming the file and key on unknown keys or bad values.
+TrainConfig LoadTrainConfig(const std::string& path);
+/// Parses config text (for tests and resumed runs).
+TrainConfig ParseTrainConfig(const std::string& text, const std::string& what);
+
+}  // namespace occ::train

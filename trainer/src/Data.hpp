@@ -1,0 +1,63 @@
+#pragma once
+
+// Training data: a torch::data dataset over the frames of a pack variant, with the input
+// occupancy of each frame from the dataset (voxels/*.bin, or fused from the current scan when
+// absent), coarsened to the training grid, and seeded x / y flips.
+#include <torch/torch.h>
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "occ/io/KittiSequence.hpp"
+#include "occ/pack/Pack.hpp"
+
+namespace occ::train {
+
+struct FrameRef {
+    std::string sequence;
+    int frame = 0;
+};
+
+/// Loads (input, target) pairs of frames; thread-safe.
+class FrameSource {
+  public:
+    FrameSource(std::shared_ptr<const pack::Pack> pack, std::string variant, const std::vector<std::string>& sequences,
+                const std::filesystem::path& kitti_root, int downsample, int max_frames);
+    std::size_t Size() const { return frames_.size(); }
+    const FrameRef& Frame(std::size_t i) const { return frames_.at(i); }
+    const GridSpec& TrainGrid() const { return grid_; }
+    int Downsample() const { return downsample_; }
+    /// Input [Z, X, Y] float (height as channels) and target [X, Y, Z] int64, flipped along x
+    /// and/or y.
+    std::pair<torch::Tensor, torch::Tensor> Load(std::size_t i, bool flip_x = false, bool flip_y = false) const;
+    /// The frame's input occupancy at the pack's grid (one byte per voxel).
+    std::vector<std::uint8_t> InputOccupancy(const FrameRef& f) const;
+
+  private:
+    std::shared_ptr<const pack::Pack> pack_;
+    std::string variant_;
+    std::filesystem::path root_;
+    int downsample_;
+    GridSpec grid_;
+    std::vector<FrameRef> frames_;
+    std::map<std::string, io::KittiSequence> sequences_;
+};
+
+/// The dataset of one epoch: frames in a seeded order, flips seeded per (epoch, position).
+class EpochDataset : public torch::data::datasets::Dataset<EpochDataset> {
+  public:
+    EpochDataset(std::shared_ptr<const FrameSource> source, std::uint64_t seed, int epoch, bool shuffle, bool flip);
+    torch::data::Example<> get(std::size_t index) override;
+    torch::optional<std::size_t> size() const override { return order_.size(); }
+
+  private:
+    std::shared_ptr<const FrameSource> source_;
+    std::vector<std::size_t> order_;
+    std::uint64_t seed_;
+    int epoch_;
+    bool flip_;
+};
+
+}  // namespace occ::train

@@ -1,0 +1,148 @@
+#include "Model.hpp"
+
+#include "occ/core/Error.hpp"
+
+namespace occ::train {
+
+namespace nn = torch::nn;
+
+std::int64_t CountParameters(const torch::nn::Module& m) {
+    std::int64_t n = 0;
+    for (const torch::Tensor& p : m.parameters()) n += p.numel();
+    return n;
+}
+
+namespace {
+
+nn::Conv2d Conv(int in, int out) { return nn::Conv2d(nn::Conv2dOptions(in, out, 3).padding(1)); }
+nn::ConvTranspose2d Up(int in, int out, int kernel, int stride, int padding) {
+    return nn::ConvTranspose2d(nn::ConvTranspose2dOptions(in, out, kernel).stride(stride).padding(padding));
+}
+
+// LMSCNet's SegmentationHead: 2D features [B, C, X, Y] seen as a 3D volume [B, 1, C, X, Y].
+class SegHeadImpl : public nn::Module {
+  public:
+    SegHeadImpl(int planes, int num_classes, std::vector<int> dilations) : dilations_(std::move(dilations)) {
+        conv0_ = register_module("conv0", nn::Conv3d(nn::Conv3dOptions(1, planes, 3).padding(1)));
+        for (std::size_t i = 0; i < dilations_.size(); ++i) {
+            const int d = dilations_[i];
+            const std::string n = std::to_string(i);
+            conv1_.push_back(register_module("conv1_" + n, nn::Conv3d(nn::Conv3dOptions(planes, planes, 3).padding(d).dilation(d))));
+            bn1_.push_back(register_module("bn1_" + n, nn::BatchNorm3d(planes)));
+            conv2_.push_back(register_module("conv2_" + n, nn::Conv3d(nn::Conv3dOptions(planes, planes, 3).padding(d).dilation(d))));
+            bn2_.push_back(register_module("bn2_" + n, nn::BatchNorm3d(planes)));
+        }
+        classes_ = register_module("conv_classes", nn::Conv3d(nn::Conv3dOptions(planes, num_classes, 3).padding(1)));
+    }
+    // Returns (logits, features), both [B, *, Z, X, Y].
+    std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& x2d) {
+        torch::Tensor x = torch::relu(conv0_(x2d.unsqueeze(1)));
+        torch::Tensor y = bn2_[0](conv2_[0](torch::relu(bn1_[0](conv1_[0](x)))));
+        for (std::size_t i = 1; i < dilations_.size(); ++i) y = y + bn2_[i](conv2_[i](torch::relu(bn1_[i](conv1_[i](x)))));
+        const torch::Tensor features = torch::relu(y + x);
+        return {classes_(features), features};
+    }
+
+  private:
+    std::vector<int> dilations_;
+    nn::Conv3d conv0_{nullptr}, classes_{nullptr};
+    std::vector<nn::Conv3d> conv1_, conv2_;
+    std::vector<nn::BatchNorm3d> bn1_, bn2_;
+};
+TORCH_MODULE(SegHead);
+
+class Lmscnet : public SscBackbone {
+  public:
+    Lmscnet(int height, int num_classes, bool multi_scale)
+        : height_(height), classes_(num_classes), multi_(multi_scale) {
+        const int f = height;
+        const int f15 = f * 3 / 2, f2 = 2 * f, f25 = f * 5 / 2;
+        if (f < 8 || f % 8 != 0) Fail("LMSCNet needs a grid height that is a multiple of 8, got ", f);
+        enc1_a_ = register_module("enc1_a", Conv(f, f));
+        enc1_b_ = register_module("enc1_b", Conv(f, f));
+        enc2_a_ = register_module("enc2_a", Conv(f, f15));
+        enc2_b_ = register_module("enc2_b", Conv(f15, f15));
+        enc3_a_ = register_module("enc3_a", Conv(f15, f2));
+        enc3_b_ = register_module("enc3_b", Conv(f2, f2));
+        enc4_a_ = register_module("enc4_a", Conv(f2, f25));
+        enc4_b_ = register_module("enc4_b", Conv(f25, f25));
+        // The scale-s outputs have the grid height at that scale as channels: f/2, f/4, f/8.
+        const int h2 = f / 2, h4 = f / 4, h8 = f / 8;
+        out_1_8_ = register_module("conv_out_scale_1_8", Conv(f25, h8));
+        up_1_8_1_2_ = register_module("deconv_1_8__1_2", Up(h8, h8, 4, 4, 0));
+        up_1_8_1_1_ = register_module("deconv_1_8__1_1", Up(h8, h8, 8, 8, 0));
+        up_1_8_ = register_module("deconv1_8", Up(h8, h8, 6, 2, 2));
+        conv_1_4_ = register_module("conv1_4", Conv(f2 + h8, f2));
+        out_1_4_ = register_module("conv_out_scale_1_4", Conv(f2, h4));
+        up_1_4_1_1_ = register_module("deconv_1_4__1_1", Up(h4, h4, 4, 4, 0));
+        up_1_4_ = register_module("deconv1_4", Up(h4, h4, 6, 2, 2));
+        conv_1_2_ = register_module("conv1_2", Conv(f15 + h4 + h8, f15));
+        out_1_2_ = register_module("conv_out_scale_1_2", Conv(f15, h2));
+        up_1_2_ = register_module("deconv1_2", Up(h2, h2, 6, 2, 2));
+        conv_1_1_ = register_module("conv1_1", Conv(f + h2 + h4 + h8, f));
+        head_1_1_ = register_module("seg_head_1_1", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
+        if (multi_) {
+            head_1_2_ = register_module("seg_head_1_2", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
+            head_1_4_ = register_module("seg_head_1_4", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
+            head_1_8_ = register_module("seg_head_1_8", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
+        }
+    }
+
+    SscOutput Forward(const torch::Tensor& input) override {
+        namespace F = torch::nn::functional;
+        const auto pool = [](const torch::Tensor& t) { return F::max_pool2d(t, F::MaxPool2dFuncOptions(2)); };
+        const torch::Tensor s11 = torch::relu(enc1_b_(torch::relu(enc1_a_(input))));
+        const torch::Tensor s12 = torch::relu(enc2_b_(torch::relu(enc2_a_(pool(s11)))));
+        const torch::Tensor s14 = torch::relu(enc3_b_(torch::relu(enc3_a_(pool(s12)))));
+        const torch::Tensor s18 = torch::relu(enc4_b_(torch::relu(enc4_a_(pool(s14)))));
+        const torch::Tensor o18 = out_1_8_(s18);
+        torch::Tensor out = torch::relu(conv_1_4_(torch::cat({up_1_8_(o18), s14}, 1)));
+        const torch::Tensor o14 = out_1_4_(out);
+        out = torch::relu(conv_1_2_(torch::cat({up_1_4_(o14), s12, up_1_8_1_2_(o18)}, 1)));
+        const torch::Tensor o12 = out_1_2_(out);
+        const torch::Tensor o11 =
+            torch::relu(conv_1_1_(torch::cat({up_1_2_(o12), s11, up_1_4_1_1_(o14), up_1_8_1_1_(o18)}, 1)));
+        SscOutput r;
+        // Heads work on [B, 1, C, X, Y]; outputs go to [B, K, X, Y, Z] (the channel axis is height).
+        auto [logits, features] = head_1_1_(o11);
+        r.logits = logits.permute({0, 1, 3, 4, 2});
+        r.features = features.permute({0, 1, 3, 4, 2});
+        if (multi_) {
+            for (SegHead* head : {&head_1_2_, &head_1_4_, &head_1_8_}) {
+                const torch::Tensor& in = head == &head_1_2_ ? o12 : head == &head_1_4_ ? o14 : o18;
+                r.aux_logits.push_back((*head)(in).first.permute({0, 1, 3, 4, 2}));
+            }
+        }
+        return r;
+    }
+
+    std::shared_ptr<SscBackbone> Copy(const torch::Device& device) const override {
+        auto copy = std::make_shared<Lmscnet>(height_, classes_, multi_);
+        torch::NoGradGuard no_grad;
+        const auto src = named_parameters(true);
+        for (auto& p : copy->named_parameters(true)) p.value().copy_(src[p.key()]);
+        const auto src_b = named_buffers(true);
+        for (auto& b : copy->named_buffers(true)) b.value().copy_(src_b[b.key()]);
+        copy->to(device);
+        return copy;
+    }
+    std::string Name() const override { return multi_ ? "lmscnet" : "lmscnet-ss"; }
+
+  private:
+    int height_, classes_;
+    bool multi_;
+    nn::Conv2d enc1_a_{nullptr}, enc1_b_{nullptr}, enc2_a_{nullptr}, enc2_b_{nullptr}, enc3_a_{nullptr},
+        enc3_b_{nullptr}, enc4_a_{nullptr}, enc4_b_{nullptr}, out_1_8_{nullptr}, conv_1_4_{nullptr},
+        out_1_4_{nullptr}, conv_1_2_{nullptr}, out_1_2_{nullptr}, conv_1_1_{nullptr};
+    nn::ConvTranspose2d up_1_8_1_2_{nullptr}, up_1_8_1_1_{nullptr}, up_1_8_{nullptr}, up_1_4_1_1_{nullptr},
+        up_1_4_{nullptr}, up_1_2_{nullptr};
+    SegHead head_1_1_{nullptr}, head_1_2_{nullptr}, head_1_4_{nullptr}, head_1_8_{nullptr};
+};
+
+}  // namespace
+
+std::shared_ptr<SscBackbone> MakeLmscnet(int height, int num_classes, bool multi_scale) {
+    return std::make_shared<Lmscnet>(height, num_classes, multi_scale);
+}
+
+}  // namespace occ::train

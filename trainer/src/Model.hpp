@@ -1,0 +1,41 @@
+#pragma once
+
+// SSC backbones. A backbone maps a batch of input occupancy grids to per-voxel logits and
+// features; the training loop and the methods only see this interface, so another backbone is
+// one more class here.
+#include <torch/torch.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace occ::train {
+
+/// What a backbone returns for a batch.
+struct SscOutput {
+    torch::Tensor logits;    ///< [B, 20, X, Y, Z] at full (training) resolution
+    torch::Tensor features;  ///< [B, F, X, Y, Z] per-voxel features (for the prototype methods)
+    std::vector<torch::Tensor> aux_logits;  ///< multi-scale heads: [B, 20, X/s, Y/s, Z/s], s = 2, 4, 8
+};
+
+/// The interface of every SSC backbone.
+class SscBackbone : public torch::nn::Module {
+  public:
+    /// `input`: [B, Z, X, Y] float occupancy (height as channels, as LMSCNet takes it).
+    virtual SscOutput Forward(const torch::Tensor& input) = 0;
+    /// A fresh copy with the same parameters and buffers (the EMA teacher), on `device`.
+    virtual std::shared_ptr<SscBackbone> Copy(const torch::Device& device) const = 0;
+    virtual std::string Name() const = 0;
+};
+
+/// LMSCNet (Roldao et al., 3DV 2020): a 2D U-Net over the bird's-eye view with height as channels
+/// (encoder Z, 1.5Z, 2Z, 2.5Z channels; for Z = 32: 32-48-64-80) and 3D ASPP-like segmentation
+/// heads (Conv3d 1->8, dilated residual branches d = 1, 2, 3 with BatchNorm, Conv3d 8->20). With
+/// `multi_scale`, heads at 1/2, 1/4 and 1/8 too. Features: the 8 channels before the classifier.
+/// Grid dims must be multiples of 8 in x and y.
+std::shared_ptr<SscBackbone> MakeLmscnet(int height, int num_classes, bool multi_scale);
+
+/// Parameters of a module (for the published-size test and reports).
+std::int64_t CountParameters(const torch::nn::Module& m);
+
+}  // namespace occ::train

@@ -1,0 +1,53 @@
+#pragma once
+
+// The training run, behind a LibTorch-free interface (main.cpp and the tools see only this).
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "Config.hpp"
+
+namespace occ::train {
+
+struct RunPaths {
+    std::filesystem::path pack;   ///< an OccNL pack (targets)
+    std::filesystem::path input;  ///< the SemanticKITTI root (input occupancy, scans)
+    std::filesystem::path out;    ///< the run directory
+};
+
+struct RunOptions {
+    std::string device = "cpu";  ///< cpu | cuda | cuda:N
+    bool resume = false;         ///< continue from RUN/checkpoints/last.pt
+    bool predict = false;        ///< write predictions of the valid sequences (submission layout)
+    int stop_after = 0;          ///< stop after this many epochs of this invocation (0 = all); for tests
+    bool quiet = false;          ///< no progress line
+};
+
+/// What one epoch did (also in RUN/log.json).
+struct EpochRecord {
+    int epoch = 0;
+    double lr = 0.0;
+    double loss = 0.0;        ///< mean training loss
+    double first_loss = 0.0;  ///< loss of the epoch's first step
+    double seconds = 0.0;
+    double samples_per_second = 0.0;
+    bool validated = false;
+    double iou = 0.0, miou = 0.0;          ///< student on the valid frames
+    double ema_iou = 0.0, ema_miou = 0.0;  ///< EMA teacher
+};
+
+struct RunResult {
+    std::vector<EpochRecord> epochs;  ///< every epoch of the run so far (resumed ones included)
+    std::int64_t parameters = 0;
+    std::filesystem::path predictions;  ///< set when predictions were written
+};
+
+/// Trains (or resumes) the configured model on the pack, validating through occ::eval, with a
+/// checkpoint and a log entry after every epoch. Throws occ::Error on bad input.
+RunResult RunTraining(const TrainConfig& config, const RunPaths& paths, const RunOptions& options);
+
+/// "LibTorch 1.13.1, CUDA available (1 device)".
+std::string DeviceReport();
+
+}  // namespace occ::train
