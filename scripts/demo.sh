@@ -18,19 +18,19 @@ echo "demo: $("$occnl" --version)"
 kitti="$demo_dir/kitti"
 pack="$demo_dir/pack-occnl-v1"
 echo
-echo "demo: [1/6] synthetic SemanticKITTI: sequences 00 (train) and 08 (valid), $scans scans each ($preset preset)"
+echo "demo: [1/7] synthetic SemanticKITTI: sequences 00 (train) and 08 (valid), $scans scans each ($preset preset)"
 mkdir -p "$demo_dir"
 "$occnl" synth "$kitti" --sequence 00 --scans "$scans" --seed 1 --preset "$preset" --force > "$demo_dir/synth-00.log"
 "$occnl" synth "$kitti" --sequence 08 --scans "$scans" --seed 8 --preset "$preset" --force > "$demo_dir/synth-08.log"
 head -n 2 "$demo_dir/synth-08.log" | sed 's/^/demo:   /'
 
 echo
-echo "demo: [2/6] validating sequence 08 with the SemanticKITTI readers"
+echo "demo: [2/7] validating sequence 08 with the SemanticKITTI readers"
 "$occnl" info "$kitti/sequences/08" --check > "$demo_dir/info-08.log"
 head -n 8 "$demo_dir/info-08.log" | sed 's/^/demo:   /'
 
 echo
-echo "demo: [3/6] voxelizing frames $frames of both sequences with the official rules into their voxels/"
+echo "demo: [3/7] voxelizing frames $frames of both sequences with the official rules into their voxels/"
 echo "demo:       (what SemanticKITTI released: the mild trailing of 70 future scans)"
 for seq in 00 08; do
     "$occnl" voxelize "$kitti/sequences/$seq" "$kitti/sequences/$seq/voxels" --preset mild --frames "$frames" \
@@ -39,7 +39,7 @@ for seq in 00 08; do
 done
 
 echo
-echo "demo: [4/6] building the OccNL v1 packs (refined, asym-0..90, trail-mild/moderate/severe)"
+echo "demo: [4/7] building the OccNL v1 packs (refined, asym-0..90, trail-mild/moderate/severe)"
 rm -rf "$pack"
 "$occnl" pack build "$kitti" "$pack" --recipe "$root/benchmark/packs/occnl-v1.yaml" --sequences 00,08 \
     | sed 's/^/demo:   /'
@@ -48,7 +48,7 @@ rm -rf "$pack"
 sed -n '/^variant /,/^$/p' "$demo_dir/pack-info.log" | sed 's/^/demo:   /'
 
 echo
-echo "demo: [5/6] figures: class distribution per noise rate, bird's-eye views and a mesh"
+echo "demo: [5/7] figures: class distribution per noise rate, bird's-eye views and a mesh"
 "$occnl" pack stats "$pack" --plot "$demo_dir/class-distribution.png" > "$demo_dir/pack-stats.log"
 first=${frames%%:*}
 for variant in refined asym-50 trail-severe; do
@@ -60,7 +60,7 @@ done
 echo "demo:   $demo_dir/class-distribution.png, $demo_dir/bev-00-{refined,asym-50,trail-severe}.png"
 
 echo
-echo "demo: [6/6] scoring the 50 % noisy training labels against the clean (refined) ones with the"
+echo "demo: [6/7] scoring the 50 % noisy training labels against the clean (refined) ones with the"
 echo "demo:       official SSC metric: what the noise costs"
 rm -rf "$demo_dir/pred-asym-50" "$demo_dir/export-asym-50"
 "$occnl" pack export "$pack" "$demo_dir/export-asym-50" --variant asym-50 --sequences 00 > /dev/null
@@ -71,6 +71,18 @@ mv "$demo_dir/export-asym-50/sequences/00/voxels" "$demo_dir/pred-asym-50/sequen
 grep -E '^(completion IoU|mIoU)' "$demo_dir/eval-asym-50.log" | sed 's/^/demo:   /'
 
 echo
+echo "demo: [7/7] training LMSCNet (tiny CPU configuration: 64 x 64 x 8, a few epochs) on the 50 % noisy"
+echo "demo:       labels of 00, validating on the refined labels of 08, and scoring its predictions"
+run="$demo_dir/run-tiny"
+rm -rf "$run"
+"$build_dir/trainer/occnl-train" --config "$root/trainer/configs/tiny-cpu.yaml" --pack "$pack" --input "$kitti" \
+    --out "$run" --predict | sed 's/^/demo:   /'
+"$occnl" eval --dataset "$kitti" --predictions "$run/predictions" --sequences 08 --labels "$pack" \
+    --output "$run/scores/" > "$run/eval.log"
+grep -E '^(completion IoU|mIoU)' "$run/eval.log" | sed 's/^/demo:   /'
+
+echo
 echo "demo: done. The dataset is in $kitti (SemanticKITTI layout; truth/ holds the true object boxes),"
-echo "demo: the packs in $pack, figures and scores in $demo_dir."
-echo "demo: not built yet: training."
+echo "demo: the packs in $pack, figures and scores in $demo_dir, the training run in $run"
+echo "demo: (config.yaml, log.json, checkpoints/, predictions/, scores/)."
+echo "demo: not built yet: the robust methods (DPR-Occ and the baselines) and the benchmark runner."

@@ -24,8 +24,9 @@ int main(int argc, char** argv) {
     app.add_option("--device", options.device, "cpu | cuda | cuda:N")->capture_default_str();
     app.add_flag("--resume", options.resume, "Continue from OUT/checkpoints/last.pt");
     app.add_flag("--predict", options.predict,
-                 "After training, write the EMA model's predictions of the valid sequences to OUT/predictions "
+                 "After training, write the model's predictions of the valid sequences to OUT/predictions "
                  "(submission layout, raw ids)");
+    app.add_flag("--predict-ema", options.predict_ema, "Predict with the EMA teacher instead of the trained model");
     app.add_option("--epochs", epochs, "Override the configuration's number of epochs");
     app.footer(
         "Example:\n  occnl-train --config trainer/configs/tiny-cpu.yaml --pack out/demo/pack-occnl-v1 "

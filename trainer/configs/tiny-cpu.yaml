@@ -13,17 +13,17 @@ data:
   flip: true
   workers: 1
 train:
-  epochs: 3
+  epochs: 8
   batch_size: 2
   lr: 0.004
   weight_decay: 0.0
-  lr_steps: [3]
+  lr_steps: [7]
   lr_gamma: 0.1
   grad_clip: 5.0
-  ema_momentum: 0.99
+  ema_momentum: 0.9
   seed: 1
   validate_every: 1
 loss:
   class_weights: pack        # 1 / ln(count + 0.001) from the training variant's own counts
-  sem_scal: false
-  geo_scal: false
+  sem_scal: true
+  geo_scal: true

@@ -45,13 +45,18 @@ torch::Device ParseDevice(const std::string& text) {
     Fail("--device ", text, ": expected cpu, cuda or cuda:N");
 }
 
-// EMA update: ema = d * ema + (1 - d) * model for parameters; buffers (BatchNorm statistics) copied.
+// EMA update, as timm's ModelEmaV2: ema = d * ema + (1 - d) * model for the parameters and the
+// floating-point buffers (BatchNorm statistics, so that they match the averaged weights); integer
+// buffers (BatchNorm's step counters) are copied.
 void UpdateEma(SscBackbone& ema, const SscBackbone& model, double d) {
     torch::NoGradGuard no_grad;
     const auto params = model.named_parameters(true);
     for (auto& p : ema.named_parameters(true)) p.value().mul_(d).add_(params[p.key()], 1.0 - d);
     const auto buffers = model.named_buffers(true);
-    for (auto& b : ema.named_buffers(true)) b.value().copy_(buffers[b.key()]);
+    for (auto& b : ema.named_buffers(true)) {
+        if (b.value().is_floating_point()) b.value().mul_(d).add_(buffers[b.key()], 1.0 - d);
+        else b.value().copy_(buffers[b.key()]);
+    }
 }
 
 // Multi-scale targets with LMSCNet's label downscaling, from the full-scale batch target.
@@ -303,13 +308,15 @@ RunResult RunTraining(const TrainConfig& config, const RunPaths& paths, const Ru
 
     if (options.predict) {
         if (!valid) Fail("--predict: the configuration has no valid_sequences");
-        // Predictions of the EMA teacher, at the pack's grid, in raw ids (the submission format).
+        // Predictions of the trained model (or of its EMA teacher), at the pack's grid, in raw ids
+        // (the submission format).
         torch::NoGradGuard no_grad;
-        ema->eval();
+        SscBackbone& predictor = options.predict_ema ? *ema : *model;
+        predictor.eval();
         const fs::path root = paths.out / "predictions";
         for (std::size_t i = 0; i < valid->Size(); ++i) {
             auto [input, target] = valid->Load(i);
-            const torch::Tensor pred = ema->Forward(input.unsqueeze(0).to(device)).logits.argmax(1)[0].to(torch::kCPU).to(torch::kUInt8).contiguous();
+            const torch::Tensor pred = predictor.Forward(input.unsqueeze(0).to(device)).logits.argmax(1)[0].to(torch::kCPU).to(torch::kUInt8).contiguous();
             std::vector<std::uint8_t> train_ids(pred.data_ptr<std::uint8_t>(), pred.data_ptr<std::uint8_t>() + pred.numel());
             if (config.downsample > 1) train_ids = Upsample(train_ids, pack->Grid(), config.downsample);
             std::vector<std::uint16_t> raw(train_ids.size());
