@@ -77,8 +77,7 @@ void RunEval(EvalCliOptions& opt) {
     std::error_code ec;
     if (fs::is_directory(json, ec) || opt.output.back() == '/') json /= "scores.json";
     const fs::path dir = json.parent_path().empty() ? fs::path(".") : json.parent_path();
-    fs::create_directories(dir, ec);
-    if (ec) Fail(dir.string(), ": cannot create (", ec.message(), ")");
+    io::MakeDirectories(dir);
     io::WriteAtomic(json, eval::ReportJson(report, *gt, opt.predictions, classes));
     io::WriteAtomic(dir / "scores.txt", eval::OfficialScoresTxt(report.scores, classes));
     std::printf("wrote %s and %s\n", json.string().c_str(), (dir / "scores.txt").string().c_str());

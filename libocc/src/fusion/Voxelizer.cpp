@@ -106,9 +106,7 @@ VoxelizeSummary VoxelizeSequence(const io::KittiSequence& seq, const fs::path& o
     for (const int f : seq.VoxelFrames(config.stride)) {
         if (f >= opt.first_frame && f <= last) frames.push_back(f);
     }
-    std::error_code ec;
-    fs::create_directories(out_dir, ec);
-    if (ec) Fail(out_dir.string(), ": cannot create (", ec.message(), ")");
+    io::MakeDirectories(out_dir);
 
     std::unique_ptr<tbb::global_control> limit;
     if (opt.threads > 0) {

@@ -110,6 +110,12 @@ template std::vector<std::uint16_t> ReadArray<std::uint16_t>(const fs::path&, st
 template std::vector<std::uint8_t> ReadArray<std::uint8_t>(const fs::path&, std::size_t,
                                                            const char*);
 
+void MakeDirectories(const fs::path& dir) {
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) Fail(dir.string(), ": cannot create (", ec.message(), ")");
+}
+
 std::string ShortPath(const fs::path& path, int parts) {
     std::vector<fs::path> pieces(path.begin(), path.end());
     fs::path out;

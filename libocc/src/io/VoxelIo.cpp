@@ -99,4 +99,12 @@ GridSpec GridOfVoxelDir(const fs::path& dir) {
     return GridSpec::SemanticKitti();
 }
 
+VoxelDir ListVoxelDir(const fs::path& dir) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) Fail(dir.string(), ": not a directory");
+    VoxelDir d{GridOfVoxelDir(dir), ListFrames(dir, ".label")};
+    if (d.frames.empty()) Fail(dir.string(), ": no NNNNNN.label voxel files");
+    return d;
+}
+
 }  // namespace occ::io

@@ -13,13 +13,8 @@ namespace fs = std::filesystem;
 
 NoiseRun NoiseVoxelDirectory(const fs::path& voxel_dir, const fs::path& out_dir, double eta,
                              std::uint64_t seed, int sequence, const ClassTable& classes) {
-    std::error_code ec;
-    if (!fs::is_directory(voxel_dir, ec)) Fail(voxel_dir.string(), ": not a directory");
-    const GridSpec grid = io::GridOfVoxelDir(voxel_dir);
-    const std::vector<int> frames = io::ListFrames(voxel_dir, ".label");
-    if (frames.empty()) Fail(voxel_dir.string(), ": no NNNNNN.label voxel files");
-    fs::create_directories(out_dir, ec);
-    if (ec) Fail(out_dir.string(), ": cannot create (", ec.message(), ")");
+    const auto [grid, frames] = io::ListVoxelDir(voxel_dir);
+    io::MakeDirectories(out_dir);
     NoiseRun run;
     nlohmann::json per_frame = nlohmann::json::array();
     for (const int f : frames) {
@@ -40,6 +35,7 @@ NoiseRun NoiseVoxelDirectory(const fs::path& voxel_dir, const fs::path& out_dir,
         io::WriteVoxelLabels(out_dir / (name + ".label"), raw, grid);
         for (const char* ext : {".invalid", ".bin", ".occluded"}) {
             const fs::path src = voxel_dir / (name + ext);
+            std::error_code ec;
             if (fs::exists(src, ec)) io::WriteAtomic(out_dir / (name + ext), io::ReadBytes(src));
         }
         run.frames.emplace_back(f, s);

@@ -15,13 +15,8 @@ namespace fs = std::filesystem;
 RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& seq,
                           const fs::path& out_dir, const RefineConfig& config,
                           const ClassTable& classes, const fusion::FusionConfig& filters) {
-    std::error_code ec;
-    if (!fs::is_directory(voxel_dir, ec)) Fail(voxel_dir.string(), ": not a directory");
-    const GridSpec grid = io::GridOfVoxelDir(voxel_dir);
-    const std::vector<int> frames = io::ListFrames(voxel_dir, ".label");
-    if (frames.empty()) Fail(voxel_dir.string(), ": no NNNNNN.label voxel files");
-    fs::create_directories(out_dir, ec);
-    if (ec) Fail(out_dir.string(), ": cannot create (", ec.message(), ")");
+    const auto [grid, frames] = io::ListVoxelDir(voxel_dir);
+    io::MakeDirectories(out_dir);
     RefineRun run;
     nlohmann::json report_frames = nlohmann::json::array();
     for (const int f : frames) {

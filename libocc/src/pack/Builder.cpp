@@ -282,8 +282,7 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
     }
 
     std::error_code ec;
-    fs::create_directories(out_dir, ec);
-    if (ec) Fail(out_dir.string(), ": cannot create (", ec.message(), ")");
+    io::MakeDirectories(out_dir);
     const auto tf = Clock::now();
     const SourceFingerprint fp =
         FingerprintSources(root, std::vector<std::string>(seq_names.begin(), seq_names.end()),

@@ -35,6 +35,9 @@ inline void WriteAtomic(const fs::path& path, const std::string& text) {
 template <typename T>
 std::vector<T> ReadArray(const fs::path& path, std::size_t group, const char* what);
 
+/// Creates `dir` and its parents; throws occ::Error("DIR: cannot create (...)") on failure.
+void MakeDirectories(const fs::path& dir);
+
 /// "08/velodyne/000012.bin" style: the last `parts` components of `path`, for messages.
 std::string ShortPath(const fs::path& path, int parts = 3);
 

@@ -49,6 +49,14 @@ void WriteVoxelLabels(const fs::path& path, const std::vector<std::uint16_t>& la
 /// occ::Error naming the manifest when it is malformed.
 GridSpec GridOfVoxelDir(const fs::path& dir);
 
+/// A directory of voxel frames: its grid (GridOfVoxelDir) and frame numbers (the NNNNNN.label files).
+struct VoxelDir {
+    GridSpec grid;
+    std::vector<int> frames;
+};
+/// Throws occ::Error when `dir` is not a directory or holds no frame.
+VoxelDir ListVoxelDir(const fs::path& dir);
+
 /// Reads DIR/NAME.{bin,label,invalid,occluded}; files listed in `skip` (e.g. "occluded") stay
 /// empty.
 VoxelFrame ReadVoxelFrame(const fs::path& dir, const std::string& name, const GridSpec& grid,
