@@ -9,7 +9,8 @@
 
 int main(int argc, char** argv) {
     CLI::App app{"occnl-train: train SSC models on OccNL packs (LibTorch)", "occnl-train"};
-    app.set_version_flag("--version", std::string("occnl-train ") + occ::Version() + " (commit " + occ::GitCommit() + ")");
+    app.set_version_flag("--version", std::string("occnl-train ") + occ::Version() + " (commit " +
+                                          occ::GitCommit() + ")");
     std::string config, device = "cpu";
     occ::train::RunPaths paths;
     occ::train::RunOptions options;
@@ -19,17 +20,22 @@ int main(int argc, char** argv) {
     app.add_flag("--devices", devices, "List the compute devices LibTorch sees and exit");
     app.add_option("--config", config, "Training configuration (trainer/configs/*.yaml)");
     app.add_option("--pack", pack, "OccNL pack with the training and validation targets");
-    app.add_option("--input", input, "SemanticKITTI root (input occupancy voxels/*.bin, or the scans)");
-    app.add_option("--out", out, "Run directory: config.yaml, log.json, checkpoints/, predictions/");
+    app.add_option("--input", input,
+                   "SemanticKITTI root (input occupancy voxels/*.bin, or the scans)");
+    app.add_option("--out", out,
+                   "Run directory: config.yaml, log.json, checkpoints/, predictions/");
     app.add_option("--device", options.device, "cpu | cuda | cuda:N")->capture_default_str();
     app.add_flag("--resume", options.resume, "Continue from OUT/checkpoints/last.pt");
-    app.add_flag("--predict", options.predict,
-                 "After training, write the model's predictions of the valid sequences to OUT/predictions "
-                 "(submission layout, raw ids)");
-    app.add_flag("--predict-ema", options.predict_ema, "Predict with the EMA teacher instead of the trained model");
+    app.add_flag(
+        "--predict", options.predict,
+        "After training, write the model's predictions of the valid sequences to OUT/predictions "
+        "(submission layout, raw ids)");
+    app.add_flag("--predict-ema", options.predict_ema,
+                 "Predict with the EMA teacher instead of the trained model");
     app.add_option("--epochs", epochs, "Override the configuration's number of epochs");
     app.footer(
-        "Example:\n  occnl-train --config trainer/configs/tiny-cpu.yaml --pack out/demo/pack-occnl-v1 "
+        "Example:\n  occnl-train --config trainer/configs/tiny-cpu.yaml --pack "
+        "out/demo/pack-occnl-v1 "
         "--input out/demo/kitti --out out/demo/run-tiny --predict");
     try {
         app.parse(argc, argv);
@@ -40,7 +46,8 @@ int main(int argc, char** argv) {
     std::printf("%s\n", occ::train::DeviceReport().c_str());
     if (devices) return 0;
     if (config.empty() || pack.empty() || input.empty() || out.empty()) {
-        std::fprintf(stderr, "occnl-train: error: --config, --pack, --input and --out are required\n");
+        std::fprintf(stderr,
+                     "occnl-train: error: --config, --pack, --input and --out are required\n");
         return 2;
     }
     try {
@@ -53,13 +60,15 @@ int main(int argc, char** argv) {
         std::printf("model %s, %lld parameters; %zu epochs in %s/log.json\n", c.model.c_str(),
                     static_cast<long long>(r.parameters), r.epochs.size(), out.c_str());
         for (const occ::train::EpochRecord& e : r.epochs) {
-            std::printf("epoch %3d  lr %.2e  loss %.4f  %.2f samples/s", e.epoch, e.lr, e.loss, e.samples_per_second);
+            std::printf("epoch %3d  lr %.2e  loss %.4f  %.2f samples/s", e.epoch, e.lr, e.loss,
+                        e.samples_per_second);
             if (e.validated)
-                std::printf("  valid IoU %.2f mIoU %.2f  (EMA %.2f / %.2f)", 100 * e.iou, 100 * e.miou, 100 * e.ema_iou,
-                            100 * e.ema_miou);
+                std::printf("  valid IoU %.2f mIoU %.2f  (EMA %.2f / %.2f)", 100 * e.iou,
+                            100 * e.miou, 100 * e.ema_iou, 100 * e.ema_miou);
             std::printf("\n");
         }
-        if (!r.predictions.empty()) std::printf("predictions: %s/sequences/XX/predictions\n", r.predictions.c_str());
+        if (!r.predictions.empty())
+            std::printf("predictions: %s/sequences/XX/predictions\n", r.predictions.c_str());
     } catch (const std::exception& e) {
         std::fprintf(stderr, "occnl-train: error: %s\n", e.what());
         return 1;

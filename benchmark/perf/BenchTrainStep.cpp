@@ -36,7 +36,9 @@ double StepSeconds(const torch::Device& device, int x, int y, int z, int batch, 
         loss.backward();
         opt.step();
         if (device.is_cuda()) torch::cuda::synchronize();
-        if (s > 0) times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        if (s > 0)
+            times.push_back(
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
     std::sort(times.begin(), times.end());
     return times[times.size() / 2];
@@ -56,10 +58,14 @@ int main(int argc, char** argv) {
         if (std::strcmp(argv[i], "--python") == 0) python = argv[i + 1];
     }
     torch::set_num_threads(threads);
-    std::printf("LibTorch %s, %d threads, batch %d, LMSCNet-SS + weighted CE + AdamW, median of %d steps\n", TORCH_VERSION,
-                threads, batch, steps);
-    const bool have_python = std::system("/usr/bin/python3 -c 'import torch' > /dev/null 2>&1") == 0;
-    if (!have_python) std::printf("(python3-torch is not installed: apt-get install python3-torch for the comparison)\n");
+    std::printf(
+        "LibTorch %s, %d threads, batch %d, LMSCNet-SS + weighted CE + AdamW, median of %d steps\n",
+        TORCH_VERSION, threads, batch, steps);
+    const bool have_python =
+        std::system("/usr/bin/python3 -c 'import torch' > /dev/null 2>&1") == 0;
+    if (!have_python)
+        std::printf(
+            "(python3-torch is not installed: apt-get install python3-torch for the comparison)\n");
     std::stringstream list(grids);
     std::string g;
     while (std::getline(list, g, ',')) {
@@ -69,22 +75,26 @@ int main(int argc, char** argv) {
             return 2;
         }
         const double ours = StepSeconds(torch::kCPU, x, y, z, batch, steps);
-        std::printf("%-12s CPU LibTorch (C++): %8.3f s/step  %6.2f samples/s", g.c_str(), ours, batch / ours);
+        std::printf("%-12s CPU LibTorch (C++): %8.3f s/step  %6.2f samples/s", g.c_str(), ours,
+                    batch / ours);
         if (have_python) {
-            const std::string cmd = "/usr/bin/python3 " + python + " " + std::to_string(x) + " " + std::to_string(y) + " " +
-                                    std::to_string(z) + " " + std::to_string(batch) + " " + std::to_string(steps) + " " +
+            const std::string cmd = "/usr/bin/python3 " + python + " " + std::to_string(x) + " " +
+                                    std::to_string(y) + " " + std::to_string(z) + " " +
+                                    std::to_string(batch) + " " + std::to_string(steps) + " " +
                                     std::to_string(threads);
             FILE* p = ::popen(cmd.c_str(), "r");
             double theirs = 0;
             if (p != nullptr && std::fscanf(p, "%lf", &theirs) == 1) {
-                std::printf("   PyTorch (python3-torch): %8.3f s/step   ratio %.2fx", theirs, theirs / ours);
+                std::printf("   PyTorch (python3-torch): %8.3f s/step   ratio %.2fx", theirs,
+                            theirs / ours);
             }
             if (p != nullptr) ::pclose(p);
         }
         std::printf("\n");
         if (torch::cuda::is_available()) {
             const double gpu = StepSeconds(torch::kCUDA, x, y, z, batch, steps);
-            std::printf("%-12s CUDA LibTorch:      %8.4f s/step  %6.2f samples/s\n", g.c_str(), gpu, batch / gpu);
+            std::printf("%-12s CUDA LibTorch:      %8.4f s/step  %6.2f samples/s\n", g.c_str(), gpu,
+                        batch / gpu);
         }
     }
     return 0;

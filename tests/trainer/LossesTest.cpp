@@ -10,10 +10,12 @@ namespace {
 
 // The spec's toy case: 5 voxels, K = 3, as logits [1, 3, 5] and targets [1, 5].
 std::pair<torch::Tensor, torch::Tensor> Toy() {
-    const torch::Tensor z = torch::tensor({2.0, .1, -1.0, .2, 1.5, .3, -.5, 0.0, 2.2, 1.0, 1.0, 1.0, .3, -.2, .1}, torch::kFloat)
-                                .reshape({5, 3})
-                                .t()
-                                .unsqueeze(0);
+    const torch::Tensor z =
+        torch::tensor({2.0, .1, -1.0, .2, 1.5, .3, -.5, 0.0, 2.2, 1.0, 1.0, 1.0, .3, -.2, .1},
+                      torch::kFloat)
+            .reshape({5, 3})
+            .t()
+            .unsqueeze(0);
     const torch::Tensor y = torch::tensor({0, 1, 2, 255, 0}, torch::kLong).unsqueeze(0);
     return {z.contiguous(), y};
 }
@@ -26,7 +28,8 @@ TEST(Losses, ReferenceValues) {
     EXPECT_NEAR(ce(z, y).item<double>(), 0.3522988943, 1e-6);
     // Unweighted CE on the single-voxel case of the spec: z = [2, -1, 0.5, 0], y = 2.
     const torch::Tensor z1 = torch::tensor({2.0f, -1.0f, 0.5f, 0.0f}).reshape({1, 4});
-    EXPECT_NEAR(WeightedCrossEntropy()(z1, torch::tensor({2}, torch::kLong)).item<double>(), 1.8423495824, 1e-6);
+    EXPECT_NEAR(WeightedCrossEntropy()(z1, torch::tensor({2}, torch::kLong)).item<double>(),
+                1.8423495824, 1e-6);
 }
 
 TEST(Losses, ClassWeightsAndGuards) {
@@ -50,7 +53,8 @@ TEST(Losses, BaseLossAddsItsTerms) {
     const double want = WeightedCrossEntropy()(z, y).item<double>() + 0.9432598821 + 0.9502787007;
     EXPECT_NEAR(base(z, y).item<double>(), want, 1e-5);
     BaseLoss ms{std::make_shared<WeightedCrossEntropy>(), false, false};
-    EXPECT_NEAR(ms(z, y, {z}, {y}).item<double>(), 2 * WeightedCrossEntropy()(z, y).item<double>(), 1e-6);
+    EXPECT_NEAR(ms(z, y, {z}, {y}).item<double>(), 2 * WeightedCrossEntropy()(z, y).item<double>(),
+                1e-6);
 }
 
 }  // namespace

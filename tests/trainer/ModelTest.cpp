@@ -8,14 +8,16 @@ namespace {
 
 // Parameters of LMSCNet with grid height f, counted from the architecture (conv: in*out*k*k + out).
 std::int64_t ExpectedParameters(std::int64_t f, bool multi) {
-    const std::int64_t h2 = f / 2, h4 = f / 4, h8 = f / 8, f15 = f * 3 / 2, f2 = 2 * f, f25 = f * 5 / 2;
+    const std::int64_t h2 = f / 2, h4 = f / 4, h8 = f / 8, f15 = f * 3 / 2, f2 = 2 * f,
+                       f25 = f * 5 / 2;
     const auto c = [](std::int64_t i, std::int64_t o, std::int64_t k) { return i * o * k * k + o; };
     const auto c3 = [](std::int64_t i, std::int64_t o) { return i * o * 27 + o; };
-    const std::int64_t enc = c(f, f, 3) + c(f, f, 3) + c(f, f15, 3) + c(f15, f15, 3) + c(f15, f2, 3) + c(f2, f2, 3) +
-                             c(f2, f25, 3) + c(f25, f25, 3);
-    const std::int64_t dec = c(f25, h8, 3) + c(h8, h8, 4) + c(h8, h8, 8) + c(h8, h8, 6) + c(f2 + h8, f2, 3) +
-                             c(f2, h4, 3) + c(h4, h4, 4) + c(h4, h4, 6) + c(f15 + h4 + h8, f15, 3) + c(f15, h2, 3) +
-                             c(h2, h2, 6) + c(f + h2 + h4 + h8, f, 3);
+    const std::int64_t enc = c(f, f, 3) + c(f, f, 3) + c(f, f15, 3) + c(f15, f15, 3) +
+                             c(f15, f2, 3) + c(f2, f2, 3) + c(f2, f25, 3) + c(f25, f25, 3);
+    const std::int64_t dec = c(f25, h8, 3) + c(h8, h8, 4) + c(h8, h8, 8) + c(h8, h8, 6) +
+                             c(f2 + h8, f2, 3) + c(f2, h4, 3) + c(h4, h4, 4) + c(h4, h4, 6) +
+                             c(f15 + h4 + h8, f15, 3) + c(f15, h2, 3) + c(h2, h2, 6) +
+                             c(f + h2 + h4 + h8, f, 3);
     const std::int64_t head = c3(1, 8) + 3 * (2 * c3(8, 8) + 2 * 2 * 8) + c3(8, 20);
     return enc + dec + (multi ? 4 : 1) * head;
 }
@@ -32,7 +34,8 @@ TEST(Lmscnet, OutputShapesAndGradientsReachEveryParameter) {
     torch::manual_seed(0);
     for (const bool multi : {false, true}) {
         const auto m = MakeLmscnet(8, 20, multi);
-        const torch::Tensor input = (torch::rand({2, 8, 32, 24}) > 0.8).to(torch::kFloat);  // [B, Z, X, Y]
+        const torch::Tensor input =
+            (torch::rand({2, 8, 32, 24}) > 0.8).to(torch::kFloat);  // [B, Z, X, Y]
         const SscOutput out = m->Forward(input);
         EXPECT_EQ(out.logits.sizes(), (std::vector<std::int64_t>{2, 20, 32, 24, 8}));
         EXPECT_EQ(out.features.sizes(), (std::vector<std::int64_t>{2, 8, 32, 24, 8}));

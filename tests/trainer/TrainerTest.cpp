@@ -5,9 +5,9 @@
 #include "Config.hpp"
 #include "Downsample.hpp"
 #include "Trainer.hpp"
-#include "pack/PackFixture.hpp"
-#include "occ/pack/Builder.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/pack/Builder.hpp"
+#include "pack/PackFixture.hpp"
 
 namespace occ::train {
 namespace {
@@ -19,8 +19,8 @@ const fs::path& TestPack() {
     static const fs::path path = [] {
         pack::BuildOptions o;
         o.variants = {"asym-50"};
-        pack::BuildPack(test::PackData::Get().Root(), dir / "pack", test::PackData::Get().MakeRecipe(),
-                        io::DefaultClassTable(), o);
+        pack::BuildPack(test::PackData::Get().Root(), dir / "pack",
+                        test::PackData::Get().MakeRecipe(), io::DefaultClassTable(), o);
         return dir / "pack";
     }();
     return path;
@@ -29,9 +29,11 @@ const fs::path& TestPack() {
 TrainConfig SmallConfig() {
     TrainConfig c = ParseTrainConfig(
         "name: test\n"
-        "data: {train_variant: asym-50, train_sequences: [0], valid_variant: refined, valid_sequences: [8],\n"
+        "data: {train_variant: asym-50, train_sequences: [0], valid_variant: refined, "
+        "valid_sequences: [8],\n"
         "       downsample: 2, workers: 0, max_valid_frames: 2}\n"
-        "train: {epochs: 2, batch_size: 2, lr: 0.003, grad_clip: 5.0, ema_momentum: 0.9, seed: 3, threads: 1}\n",
+        "train: {epochs: 2, batch_size: 2, lr: 0.003, grad_clip: 5.0, ema_momentum: 0.9, seed: 3, "
+        "threads: 1}\n",
         "test config");
     return c;
 }
@@ -58,11 +60,15 @@ TEST(Trainer, ResumeGivesTheSameNextStepLoss) {
     EXPECT_TRUE(fs::exists(d / "b/checkpoints/epoch-2.pt"));
     EXPECT_NE(io::ReadText(d / "b/log.json").find("\"valid_ema\""), std::string::npos);
     // A run directory is not silently reused, and a resume needs the same configuration.
-    EXPECT_NE(test::ErrorOf([&] { RunTraining(SmallConfig(), Paths(d / "a"), quiet); }).find("holds a run already"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  RunTraining(SmallConfig(), Paths(d / "a"), quiet);
+              }).find("holds a run already"),
               std::string::npos);
     TrainConfig other = SmallConfig();
     other.lr = 0.1;
-    EXPECT_NE(test::ErrorOf([&] { RunTraining(other, Paths(d / "a"), resume); }).find("another configuration"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  RunTraining(other, Paths(d / "a"), resume);
+              }).find("another configuration"),
               std::string::npos);
 }
 
@@ -70,9 +76,11 @@ TEST(Trainer, OverfitsOneFrame) {
     test::TempDir d;
     TrainConfig c = ParseTrainConfig(
         "name: overfit\n"
-        "data: {train_variant: refined, train_sequences: [0], valid_variant: refined, valid_sequences: [0],\n"
+        "data: {train_variant: refined, train_sequences: [0], valid_variant: refined, "
+        "valid_sequences: [0],\n"
         "       downsample: 2, workers: 0, flip: false, max_train_frames: 1, max_valid_frames: 1}\n"
-        "train: {epochs: 40, batch_size: 1, lr: 0.01, lr_steps: [], grad_clip: 5.0, ema_momentum: 0.9, seed: 1,\n"
+        "train: {epochs: 40, batch_size: 1, lr: 0.01, lr_steps: [], grad_clip: 5.0, ema_momentum: "
+        "0.9, seed: 1,\n"
         "        validate_every: 1, threads: 2}\n"
         "loss: {class_weights: none}\n",
         "overfit config");
@@ -115,7 +123,8 @@ TEST(Downsample, LmscnetLabelRule) {
 }
 
 TEST(TrainConfig, ScheduleAndErrors) {
-    const TrainConfig paper = LoadTrainConfig(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/trainer/configs/paper-reference.yaml");
+    const TrainConfig paper = LoadTrainConfig(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) +
+                                              "/trainer/configs/paper-reference.yaml");
     EXPECT_EQ(paper.epochs, 20);
     EXPECT_EQ(paper.batch_size, 16);
     EXPECT_DOUBLE_EQ(paper.LearningRate(1), 4e-4);
@@ -125,14 +134,17 @@ TEST(TrainConfig, ScheduleAndErrors) {
     // The recorded form parses back to the same configuration.
     EXPECT_EQ(ParseTrainConfig(paper.ToYaml(), "x").ToYaml(), paper.ToYaml());
     LoadTrainConfig(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/trainer/configs/tiny-cpu.yaml");
-    EXPECT_NE(test::ErrorOf([] { ParseTrainConfig("train: {epoch: 3}\ndata: {train_sequences: [0]}\n", "c.yaml"); })
-                  .find("c.yaml: train: unknown key 'epoch'"),
+    EXPECT_NE(test::ErrorOf([] {
+                  ParseTrainConfig("train: {epoch: 3}\ndata: {train_sequences: [0]}\n", "c.yaml");
+              }).find("c.yaml: train: unknown key 'epoch'"),
               std::string::npos);
-    EXPECT_NE(test::ErrorOf([] { ParseTrainConfig("data: {train_sequences: [0]}\nmodel: {name: unet}\n", "c.yaml"); })
-                  .find("not a known backbone"),
+    EXPECT_NE(test::ErrorOf([] {
+                  ParseTrainConfig("data: {train_sequences: [0]}\nmodel: {name: unet}\n", "c.yaml");
+              }).find("not a known backbone"),
               std::string::npos);
-    EXPECT_NE(test::ErrorOf([] { ParseTrainConfig("data: {train_sequences: [0]}\ntrain: {lr: -1}\n", "c.yaml"); })
-                  .find("lr must be positive"),
+    EXPECT_NE(test::ErrorOf([] {
+                  ParseTrainConfig("data: {train_sequences: [0]}\ntrain: {lr: -1}\n", "c.yaml");
+              }).find("lr must be positive"),
               std::string::npos);
 }
 

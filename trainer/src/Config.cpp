@@ -40,7 +40,8 @@ void OnlyKeys(const YAML::Node& node, const std::set<std::string>& keys, const s
     if (!node.IsMap()) Fail(what, ": ", section, " must be a mapping");
     for (const auto& e : node) {
         const std::string k = e.first.as<std::string>();
-        if (keys.count(k) == 0) Fail(what, ": ", section.empty() ? "" : section + ": ", "unknown key '", k, "'");
+        if (keys.count(k) == 0)
+            Fail(what, ": ", section.empty() ? "" : section + ": ", "unknown key '", k, "'");
     }
 }
 
@@ -69,13 +70,16 @@ TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
         Read(model, "name", c.model, what, "model");
         std::string heads = "single";
         Read(model, "heads", heads, what, "model");
-        if (heads != "single" && heads != "multi") Fail(what, ": model.heads must be single or multi");
+        if (heads != "single" && heads != "multi")
+            Fail(what, ": model.heads must be single or multi");
         c.multi_scale = heads == "multi";
     }
-    if (c.model != "lmscnet") Fail(what, ": model.name '", c.model, "' is not a known backbone (lmscnet)");
+    if (c.model != "lmscnet")
+        Fail(what, ": model.name '", c.model, "' is not a known backbone (lmscnet)");
     const YAML::Node data = root["data"];
-    OnlyKeys(data, {"train_variant", "train_sequences", "valid_variant", "valid_sequences", "downsample", "flip",
-                    "workers", "max_train_frames", "max_valid_frames"},
+    OnlyKeys(data,
+             {"train_variant", "train_sequences", "valid_variant", "valid_sequences", "downsample",
+              "flip", "workers", "max_train_frames", "max_valid_frames"},
              what, "data");
     if (data) {
         Read(data, "train_variant", c.train_variant, what, "data");
@@ -93,8 +97,9 @@ TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
         Read(data, "max_valid_frames", c.max_valid_frames, what, "data");
     }
     const YAML::Node train = root["train"];
-    OnlyKeys(train, {"epochs", "batch_size", "lr", "weight_decay", "lr_steps", "lr_gamma", "grad_clip", "ema_momentum",
-                     "seed", "validate_every", "threads"},
+    OnlyKeys(train,
+             {"epochs", "batch_size", "lr", "weight_decay", "lr_steps", "lr_gamma", "grad_clip",
+              "ema_momentum", "seed", "validate_every", "threads"},
              what, "train");
     if (train) {
         Read(train, "epochs", c.epochs, what, "train");
@@ -121,7 +126,8 @@ TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
     if (c.batch_size < 1) Fail(what, ": train.batch_size must be >= 1");
     if (!(c.lr > 0) || !std::isfinite(c.lr)) Fail(what, ": train.lr must be positive");
     if (c.downsample < 1) Fail(what, ": data.downsample must be >= 1");
-    if (c.ema_momentum < 0 || c.ema_momentum >= 1) Fail(what, ": train.ema_momentum must be in [0, 1)");
+    if (c.ema_momentum < 0 || c.ema_momentum >= 1)
+        Fail(what, ": train.ema_momentum must be in [0, 1)");
     if (c.class_weights != "pack" && c.class_weights != "none")
         Fail(what, ": loss.class_weights must be pack or none");
     return c;
@@ -144,8 +150,9 @@ std::string TrainConfig::ToYaml() const {
     };
     out << YAML::BeginMap;
     out << YAML::Key << "name" << YAML::Value << name;
-    out << YAML::Key << "model" << YAML::Value << YAML::BeginMap << YAML::Key << "name" << YAML::Value << model
-        << YAML::Key << "heads" << YAML::Value << (multi_scale ? "multi" : "single") << YAML::EndMap;
+    out << YAML::Key << "model" << YAML::Value << YAML::BeginMap << YAML::Key << "name"
+        << YAML::Value << model << YAML::Key << "heads" << YAML::Value
+        << (multi_scale ? "multi" : "single") << YAML::EndMap;
     out << YAML::Key << "data" << YAML::Value << YAML::BeginMap;
     out << YAML::Key << "train_variant" << YAML::Value << train_variant;
     out << YAML::Key << "train_sequences" << YAML::Value << YAML::Flow << numbers(train_sequences);

@@ -35,7 +35,8 @@ struct TrainConfig {
     int validate_every = 1;  ///< epochs; 0 = never
     int threads = 0;         ///< intra-op threads (0 = LibTorch's default)
     // loss
-    std::string class_weights = "pack";  ///< pack: 1/ln(count + 0.001) of the training variant; none
+    std::string class_weights =
+        "pack";  ///< pack: 1/ln(count + 0.001) of the training variant; none
     bool sem_scal = false;
     bool geo_scal = false;
     std::string source;  ///< the file it came from

@@ -15,19 +15,24 @@ namespace occ::train {
 namespace fs = std::filesystem;
 
 FrameSource::FrameSource(std::shared_ptr<const pack::Pack> pack, std::string variant,
-                         const std::vector<std::string>& sequences, const fs::path& kitti_root, int downsample,
-                         int max_frames)
-    : pack_(std::move(pack)), variant_(std::move(variant)), root_(kitti_root), downsample_(downsample) {
+                         const std::vector<std::string>& sequences, const fs::path& kitti_root,
+                         int downsample, int max_frames)
+    : pack_(std::move(pack)),
+      variant_(std::move(variant)),
+      root_(kitti_root),
+      downsample_(downsample) {
     grid_ = Coarsen(pack_->Grid(), downsample);
     const pack::VariantEntry& v = pack_->GetManifest().Variant(variant_);
     for (const std::string& s : sequences) {
         const auto it = v.frames.find(s);
         if (it == v.frames.end() || it->second.empty())
-            Fail("pack ", pack_->GetManifest().pack_id, ": variant ", variant_, " has no frames of sequence ", s);
+            Fail("pack ", pack_->GetManifest().pack_id, ": variant ", variant_,
+                 " has no frames of sequence ", s);
         for (const pack::FrameEntry& e : it->second) frames_.push_back({s, e.frame});
         sequences_.emplace(s, io::KittiSequence::Open(root_ / "sequences" / s));
     }
-    if (max_frames > 0 && frames_.size() > static_cast<std::size_t>(max_frames)) frames_.resize(static_cast<std::size_t>(max_frames));
+    if (max_frames > 0 && frames_.size() > static_cast<std::size_t>(max_frames))
+        frames_.resize(static_cast<std::size_t>(max_frames));
 }
 
 std::vector<std::uint8_t> FrameSource::InputOccupancy(const FrameRef& f) const {
@@ -45,17 +50,22 @@ std::vector<std::uint8_t> FrameSource::InputOccupancy(const FrameRef& f) const {
     return occ;
 }
 
-std::pair<torch::Tensor, torch::Tensor> FrameSource::Load(std::size_t i, bool flip_x, bool flip_y) const {
+std::pair<torch::Tensor, torch::Tensor> FrameSource::Load(std::size_t i, bool flip_x,
+                                                          bool flip_y) const {
     const FrameRef& f = frames_.at(i);
-    const std::vector<std::uint8_t> labels =
-        DownsampleLabels(pack_->ReadFrame(variant_, f.sequence, f.frame).labels, pack_->Grid(), downsample_);
-    const std::vector<std::uint8_t> occ = DownsampleOccupancy(InputOccupancy(f), pack_->Grid(), downsample_);
+    const std::vector<std::uint8_t> labels = DownsampleLabels(
+        pack_->ReadFrame(variant_, f.sequence, f.frame).labels, pack_->Grid(), downsample_);
+    const std::vector<std::uint8_t> occ =
+        DownsampleOccupancy(InputOccupancy(f), pack_->Grid(), downsample_);
     const auto nx = grid_.dims[0], ny = grid_.dims[1], nz = grid_.dims[2];
-    torch::Tensor target = torch::from_blob(const_cast<std::uint8_t*>(labels.data()), {nx, ny, nz}, torch::kUInt8).to(torch::kLong);
-    torch::Tensor input = torch::from_blob(const_cast<std::uint8_t*>(occ.data()), {nx, ny, nz}, torch::kUInt8)
-                              .to(torch::kFloat)
-                              .permute({2, 0, 1})
-                              .contiguous();  // [Z, X, Y]
+    torch::Tensor target =
+        torch::from_blob(const_cast<std::uint8_t*>(labels.data()), {nx, ny, nz}, torch::kUInt8)
+            .to(torch::kLong);
+    torch::Tensor input =
+        torch::from_blob(const_cast<std::uint8_t*>(occ.data()), {nx, ny, nz}, torch::kUInt8)
+            .to(torch::kFloat)
+            .permute({2, 0, 1})
+            .contiguous();  // [Z, X, Y]
     if (flip_x) {
         target = target.flip({0});
         input = input.flip({1});
@@ -67,8 +77,8 @@ std::pair<torch::Tensor, torch::Tensor> FrameSource::Load(std::size_t i, bool fl
     return {input.contiguous(), target.contiguous()};
 }
 
-EpochDataset::EpochDataset(std::shared_ptr<const FrameSource> source, std::uint64_t seed, int epoch, bool shuffle,
-                           bool flip)
+EpochDataset::EpochDataset(std::shared_ptr<const FrameSource> source, std::uint64_t seed, int epoch,
+                           bool shuffle, bool flip)
     : source_(std::move(source)), seed_(seed), epoch_(epoch), flip_(flip) {
     order_.resize(source_->Size());
     for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = i;
@@ -82,8 +92,10 @@ EpochDataset::EpochDataset(std::shared_ptr<const FrameSource> source, std::uint6
 }
 
 torch::data::Example<> EpochDataset::get(std::size_t index) {
-    const std::uint64_t h = CounterHash(seed_, static_cast<std::uint64_t>(epoch_), index, 0x666c6970);  // "flip"
-    auto [input, target] = source_->Load(order_.at(index), flip_ && (h & 1u) != 0, flip_ && (h & 2u) != 0);
+    const std::uint64_t h =
+        CounterHash(seed_, static_cast<std::uint64_t>(epoch_), index, 0x666c6970);  // "flip"
+    auto [input, target] =
+        source_->Load(order_.at(index), flip_ && (h & 1u) != 0, flip_ && (h & 2u) != 0);
     return {input, target};
 }
 

@@ -23,15 +23,17 @@ struct FrameRef {
 /// Loads (input, target) pairs of frames; thread-safe.
 class FrameSource {
   public:
-    FrameSource(std::shared_ptr<const pack::Pack> pack, std::string variant, const std::vector<std::string>& sequences,
-                const std::filesystem::path& kitti_root, int downsample, int max_frames);
+    FrameSource(std::shared_ptr<const pack::Pack> pack, std::string variant,
+                const std::vector<std::string>& sequences, const std::filesystem::path& kitti_root,
+                int downsample, int max_frames);
     std::size_t Size() const { return frames_.size(); }
     const FrameRef& Frame(std::size_t i) const { return frames_.at(i); }
     const GridSpec& TrainGrid() const { return grid_; }
     int Downsample() const { return downsample_; }
     /// Input [Z, X, Y] float (height as channels) and target [X, Y, Z] int64, flipped along x
     /// and/or y.
-    std::pair<torch::Tensor, torch::Tensor> Load(std::size_t i, bool flip_x = false, bool flip_y = false) const;
+    std::pair<torch::Tensor, torch::Tensor> Load(std::size_t i, bool flip_x = false,
+                                                 bool flip_y = false) const;
     /// The frame's input occupancy at the pack's grid (one byte per voxel).
     std::vector<std::uint8_t> InputOccupancy(const FrameRef& f) const;
 
@@ -48,7 +50,8 @@ class FrameSource {
 /// The dataset of one epoch: frames in a seeded order, flips seeded per (epoch, position).
 class EpochDataset : public torch::data::datasets::Dataset<EpochDataset> {
   public:
-    EpochDataset(std::shared_ptr<const FrameSource> source, std::uint64_t seed, int epoch, bool shuffle, bool flip);
+    EpochDataset(std::shared_ptr<const FrameSource> source, std::uint64_t seed, int epoch,
+                 bool shuffle, bool flip);
     torch::data::Example<> get(std::size_t index) override;
     torch::optional<std::size_t> size() const override { return order_.size(); }
 

@@ -27,7 +27,8 @@ void ForBlocks(const GridSpec& fine, int factor, F&& f) {
     for (int i = 0; i < coarse.dims[0]; ++i) {
         for (int j = 0; j < coarse.dims[1]; ++j) {
             for (int k = 0; k < coarse.dims[2]; ++k) {
-                f(static_cast<std::size_t>(coarse.Linear(i, j, k)), i * factor, j * factor, k * factor);
+                f(static_cast<std::size_t>(coarse.Linear(i, j, k)), i * factor, j * factor,
+                  k * factor);
             }
         }
     }
@@ -37,7 +38,8 @@ void ForBlocks(const GridSpec& fine, int factor, F&& f) {
 
 std::vector<std::uint8_t> DownsampleLabels(const std::vector<std::uint8_t>& labels,
                                            const GridSpec& grid, int factor) {
-    if (labels.size() != static_cast<std::size_t>(grid.NumVoxels())) Fail("downsample: labels do not fit the grid");
+    if (labels.size() != static_cast<std::size_t>(grid.NumVoxels()))
+        Fail("downsample: labels do not fit the grid");
     if (factor == 1) return labels;
     const GridSpec coarse = Coarsen(grid, factor);
     std::vector<std::uint8_t> out(static_cast<std::size_t>(coarse.NumVoxels()));
@@ -59,7 +61,8 @@ std::vector<std::uint8_t> DownsampleLabels(const std::vector<std::uint8_t>& labe
         }
         int best = 1;
         for (int l = 2; l < 20; ++l) {
-            if (count[static_cast<std::size_t>(l)] > count[static_cast<std::size_t>(best)]) best = l;
+            if (count[static_cast<std::size_t>(l)] > count[static_cast<std::size_t>(best)])
+                best = l;
         }
         out[c] = static_cast<std::uint8_t>(best);
     });
@@ -68,7 +71,8 @@ std::vector<std::uint8_t> DownsampleLabels(const std::vector<std::uint8_t>& labe
 
 std::vector<std::uint8_t> DownsampleOccupancy(const std::vector<std::uint8_t>& occupied,
                                               const GridSpec& grid, int factor) {
-    if (occupied.size() != static_cast<std::size_t>(grid.NumVoxels())) Fail("downsample: occupancy does not fit the grid");
+    if (occupied.size() != static_cast<std::size_t>(grid.NumVoxels()))
+        Fail("downsample: occupancy does not fit the grid");
     if (factor == 1) return occupied;
     const GridSpec coarse = Coarsen(grid, factor);
     std::vector<std::uint8_t> out(static_cast<std::size_t>(coarse.NumVoxels()), 0);
@@ -87,16 +91,18 @@ std::vector<std::uint8_t> DownsampleOccupancy(const std::vector<std::uint8_t>& o
     return out;
 }
 
-std::vector<std::uint8_t> Upsample(const std::vector<std::uint8_t>& coarse_values, const GridSpec& fine,
-                                   int factor) {
+std::vector<std::uint8_t> Upsample(const std::vector<std::uint8_t>& coarse_values,
+                                   const GridSpec& fine, int factor) {
     const GridSpec coarse = Coarsen(fine, factor);
-    if (coarse_values.size() != static_cast<std::size_t>(coarse.NumVoxels())) Fail("upsample: values do not fit the grid");
+    if (coarse_values.size() != static_cast<std::size_t>(coarse.NumVoxels()))
+        Fail("upsample: values do not fit the grid");
     std::vector<std::uint8_t> out(static_cast<std::size_t>(fine.NumVoxels()));
     for (int i = 0; i < fine.dims[0]; ++i) {
         for (int j = 0; j < fine.dims[1]; ++j) {
             for (int k = 0; k < fine.dims[2]; ++k) {
                 out[static_cast<std::size_t>(fine.Linear(i, j, k))] =
-                    coarse_values[static_cast<std::size_t>(coarse.Linear(i / factor, j / factor, k / factor))];
+                    coarse_values[static_cast<std::size_t>(
+                        coarse.Linear(i / factor, j / factor, k / factor))];
             }
         }
     }

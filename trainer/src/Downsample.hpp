@@ -22,7 +22,7 @@ std::vector<std::uint8_t> DownsampleOccupancy(const std::vector<std::uint8_t>& o
                                               const GridSpec& grid, int factor);
 
 /// The inverse for predictions: each coarse voxel fills its factor^3 fine voxels.
-std::vector<std::uint8_t> Upsample(const std::vector<std::uint8_t>& coarse,
-                                   const GridSpec& fine, int factor);
+std::vector<std::uint8_t> Upsample(const std::vector<std::uint8_t>& coarse, const GridSpec& fine,
+                                   int factor);
 
 }  // namespace occ::train

@@ -18,7 +18,8 @@ inline constexpr std::int64_t kIgnoreIndex = 255;
 class SemanticLoss {
   public:
     virtual ~SemanticLoss() = default;
-    virtual torch::Tensor operator()(const torch::Tensor& logits, const torch::Tensor& target) const = 0;
+    virtual torch::Tensor operator()(const torch::Tensor& logits,
+                                     const torch::Tensor& target) const = 0;
     virtual std::string Name() const = 0;
 };
 
@@ -27,7 +28,8 @@ class SemanticLoss {
 class WeightedCrossEntropy : public SemanticLoss {
   public:
     explicit WeightedCrossEntropy(torch::Tensor weights = {}) : weights_(std::move(weights)) {}
-    torch::Tensor operator()(const torch::Tensor& logits, const torch::Tensor& target) const override;
+    torch::Tensor operator()(const torch::Tensor& logits,
+                             const torch::Tensor& target) const override;
     std::string Name() const override { return "ce"; }
 
   private:

@@ -16,29 +16,37 @@ namespace {
 
 nn::Conv2d Conv(int in, int out) { return nn::Conv2d(nn::Conv2dOptions(in, out, 3).padding(1)); }
 nn::ConvTranspose2d Up(int in, int out, int kernel, int stride, int padding) {
-    return nn::ConvTranspose2d(nn::ConvTranspose2dOptions(in, out, kernel).stride(stride).padding(padding));
+    return nn::ConvTranspose2d(
+        nn::ConvTranspose2dOptions(in, out, kernel).stride(stride).padding(padding));
 }
 
 // LMSCNet's SegmentationHead: 2D features [B, C, X, Y] seen as a 3D volume [B, 1, C, X, Y].
 class SegHeadImpl : public nn::Module {
   public:
-    SegHeadImpl(int planes, int num_classes, std::vector<int> dilations) : dilations_(std::move(dilations)) {
+    SegHeadImpl(int planes, int num_classes, std::vector<int> dilations)
+        : dilations_(std::move(dilations)) {
         conv0_ = register_module("conv0", nn::Conv3d(nn::Conv3dOptions(1, planes, 3).padding(1)));
         for (std::size_t i = 0; i < dilations_.size(); ++i) {
             const int d = dilations_[i];
             const std::string n = std::to_string(i);
-            conv1_.push_back(register_module("conv1_" + n, nn::Conv3d(nn::Conv3dOptions(planes, planes, 3).padding(d).dilation(d))));
+            conv1_.push_back(register_module(
+                "conv1_" + n,
+                nn::Conv3d(nn::Conv3dOptions(planes, planes, 3).padding(d).dilation(d))));
             bn1_.push_back(register_module("bn1_" + n, nn::BatchNorm3d(planes)));
-            conv2_.push_back(register_module("conv2_" + n, nn::Conv3d(nn::Conv3dOptions(planes, planes, 3).padding(d).dilation(d))));
+            conv2_.push_back(register_module(
+                "conv2_" + n,
+                nn::Conv3d(nn::Conv3dOptions(planes, planes, 3).padding(d).dilation(d))));
             bn2_.push_back(register_module("bn2_" + n, nn::BatchNorm3d(planes)));
         }
-        classes_ = register_module("conv_classes", nn::Conv3d(nn::Conv3dOptions(planes, num_classes, 3).padding(1)));
+        classes_ = register_module(
+            "conv_classes", nn::Conv3d(nn::Conv3dOptions(planes, num_classes, 3).padding(1)));
     }
     // Returns (logits, features), both [B, *, Z, X, Y].
     std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& x2d) {
         torch::Tensor x = torch::relu(conv0_(x2d.unsqueeze(1)));
         torch::Tensor y = bn2_[0](conv2_[0](torch::relu(bn1_[0](conv1_[0](x)))));
-        for (std::size_t i = 1; i < dilations_.size(); ++i) y = y + bn2_[i](conv2_[i](torch::relu(bn1_[i](conv1_[i](x)))));
+        for (std::size_t i = 1; i < dilations_.size(); ++i)
+            y = y + bn2_[i](conv2_[i](torch::relu(bn1_[i](conv1_[i](x)))));
         const torch::Tensor features = torch::relu(y + x);
         return {classes_(features), features};
     }
@@ -57,7 +65,8 @@ class Lmscnet : public SscBackbone {
         : height_(height), classes_(num_classes), multi_(multi_scale) {
         const int f = height;
         const int f15 = f * 3 / 2, f2 = 2 * f, f25 = f * 5 / 2;
-        if (f < 8 || f % 8 != 0) Fail("LMSCNet needs a grid height that is a multiple of 8, got ", f);
+        if (f < 8 || f % 8 != 0)
+            Fail("LMSCNet needs a grid height that is a multiple of 8, got ", f);
         enc1_a_ = register_module("enc1_a", Conv(f, f));
         enc1_b_ = register_module("enc1_b", Conv(f, f));
         enc2_a_ = register_module("enc2_a", Conv(f, f15));
@@ -80,17 +89,23 @@ class Lmscnet : public SscBackbone {
         out_1_2_ = register_module("conv_out_scale_1_2", Conv(f15, h2));
         up_1_2_ = register_module("deconv1_2", Up(h2, h2, 6, 2, 2));
         conv_1_1_ = register_module("conv1_1", Conv(f + h2 + h4 + h8, f));
-        head_1_1_ = register_module("seg_head_1_1", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
+        head_1_1_ =
+            register_module("seg_head_1_1", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
         if (multi_) {
-            head_1_2_ = register_module("seg_head_1_2", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
-            head_1_4_ = register_module("seg_head_1_4", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
-            head_1_8_ = register_module("seg_head_1_8", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
+            head_1_2_ =
+                register_module("seg_head_1_2", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
+            head_1_4_ =
+                register_module("seg_head_1_4", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
+            head_1_8_ =
+                register_module("seg_head_1_8", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
         }
     }
 
     SscOutput Forward(const torch::Tensor& input) override {
         namespace F = torch::nn::functional;
-        const auto pool = [](const torch::Tensor& t) { return F::max_pool2d(t, F::MaxPool2dFuncOptions(2)); };
+        const auto pool = [](const torch::Tensor& t) {
+            return F::max_pool2d(t, F::MaxPool2dFuncOptions(2));
+        };
         const torch::Tensor s11 = torch::relu(enc1_b_(torch::relu(enc1_a_(input))));
         const torch::Tensor s12 = torch::relu(enc2_b_(torch::relu(enc2_a_(pool(s11)))));
         const torch::Tensor s14 = torch::relu(enc3_b_(torch::relu(enc3_a_(pool(s12)))));
@@ -100,10 +115,11 @@ class Lmscnet : public SscBackbone {
         const torch::Tensor o14 = out_1_4_(out);
         out = torch::relu(conv_1_2_(torch::cat({up_1_4_(o14), s12, up_1_8_1_2_(o18)}, 1)));
         const torch::Tensor o12 = out_1_2_(out);
-        const torch::Tensor o11 =
-            torch::relu(conv_1_1_(torch::cat({up_1_2_(o12), s11, up_1_4_1_1_(o14), up_1_8_1_1_(o18)}, 1)));
+        const torch::Tensor o11 = torch::relu(
+            conv_1_1_(torch::cat({up_1_2_(o12), s11, up_1_4_1_1_(o14), up_1_8_1_1_(o18)}, 1)));
         SscOutput r;
-        // Heads work on [B, 1, C, X, Y]; outputs go to [B, K, X, Y, Z] (the channel axis is height).
+        // Heads work on [B, 1, C, X, Y]; outputs go to [B, K, X, Y, Z] (the channel axis is
+        // height).
         auto [logits, features] = head_1_1_(o11);
         r.logits = logits.permute({0, 1, 3, 4, 2});
         r.features = features.permute({0, 1, 3, 4, 2});
@@ -131,11 +147,12 @@ class Lmscnet : public SscBackbone {
   private:
     int height_, classes_;
     bool multi_;
-    nn::Conv2d enc1_a_{nullptr}, enc1_b_{nullptr}, enc2_a_{nullptr}, enc2_b_{nullptr}, enc3_a_{nullptr},
-        enc3_b_{nullptr}, enc4_a_{nullptr}, enc4_b_{nullptr}, out_1_8_{nullptr}, conv_1_4_{nullptr},
-        out_1_4_{nullptr}, conv_1_2_{nullptr}, out_1_2_{nullptr}, conv_1_1_{nullptr};
-    nn::ConvTranspose2d up_1_8_1_2_{nullptr}, up_1_8_1_1_{nullptr}, up_1_8_{nullptr}, up_1_4_1_1_{nullptr},
-        up_1_4_{nullptr}, up_1_2_{nullptr};
+    nn::Conv2d enc1_a_{nullptr}, enc1_b_{nullptr}, enc2_a_{nullptr}, enc2_b_{nullptr},
+        enc3_a_{nullptr}, enc3_b_{nullptr}, enc4_a_{nullptr}, enc4_b_{nullptr}, out_1_8_{nullptr},
+        conv_1_4_{nullptr}, out_1_4_{nullptr}, conv_1_2_{nullptr}, out_1_2_{nullptr},
+        conv_1_1_{nullptr};
+    nn::ConvTranspose2d up_1_8_1_2_{nullptr}, up_1_8_1_1_{nullptr}, up_1_8_{nullptr},
+        up_1_4_1_1_{nullptr}, up_1_4_{nullptr}, up_1_2_{nullptr};
     SegHead head_1_1_{nullptr}, head_1_2_{nullptr}, head_1_4_{nullptr}, head_1_8_{nullptr};
 };
 

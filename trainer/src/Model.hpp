@@ -15,7 +15,8 @@ namespace occ::train {
 struct SscOutput {
     torch::Tensor logits;    ///< [B, 20, X, Y, Z] at full (training) resolution
     torch::Tensor features;  ///< [B, F, X, Y, Z] per-voxel features (for the prototype methods)
-    std::vector<torch::Tensor> aux_logits;  ///< multi-scale heads: [B, 20, X/s, Y/s, Z/s], s = 2, 4, 8
+    std::vector<torch::Tensor>
+        aux_logits;  ///< multi-scale heads: [B, 20, X/s, Y/s, Z/s], s = 2, 4, 8
 };
 
 /// The interface of every SSC backbone.

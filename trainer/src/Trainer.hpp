@@ -21,8 +21,8 @@ struct RunOptions {
     bool resume = false;         ///< continue from RUN/checkpoints/last.pt
     bool predict = false;        ///< write predictions of the valid sequences (submission layout)
     bool predict_ema = false;    ///< predict with the EMA teacher instead of the trained model
-    int stop_after = 0;          ///< stop after this many epochs of this invocation (0 = all); for tests
-    bool quiet = false;          ///< no progress line
+    int stop_after = 0;  ///< stop after this many epochs of this invocation (0 = all); for tests
+    bool quiet = false;  ///< no progress line
 };
 
 /// What one epoch did (also in RUN/log.json).
