@@ -47,7 +47,9 @@ add_dependencies(occnl_pack_tests occnl)
 
 if(TARGET occnl_trainer)
     occnl_add_test(trainer
-        SOURCES trainer/ModelTest.cpp trainer/LossesTest.cpp trainer/TrainerTest.cpp
+        SOURCES trainer/ModelTest.cpp trainer/LossesTest.cpp trainer/TrainerTest.cpp trainer/TrainToolTest.cpp
         DEPS occnl_trainer occ::synth)
+    target_compile_definitions(occnl_trainer_tests PRIVATE OCCNL_TRAIN_PATH="$<TARGET_FILE:occnl-train>")
+    add_dependencies(occnl_trainer_tests occnl-train occnl)
     target_compile_options(occnl_trainer_tests PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
 endif()
