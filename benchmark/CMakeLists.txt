@@ -14,4 +14,5 @@ occnl_add_benchmark(bench_pack SOURCES perf/BenchPack.cpp DEPS occ::pack occ::la
 if(TARGET occnl_trainer)
     occnl_add_benchmark(bench_train_step SOURCES perf/BenchTrainStep.cpp DEPS occnl_trainer)
     target_compile_options(bench_train_step PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
+    target_compile_definitions(bench_train_step PRIVATE OCCNL_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 endif()

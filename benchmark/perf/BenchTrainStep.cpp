@@ -48,7 +48,7 @@ double StepSeconds(const torch::Device& device, int x, int y, int z, int batch, 
 
 int main(int argc, char** argv) {
     std::string grids = "64x64x8,128x128x16,256x256x32";
-    std::string python = "benchmark/perf/lmscnet_step.py";
+    std::string python = OCCNL_BENCH_DIR "/perf/lmscnet_step.py";
     int steps = 3, threads = 2, batch = 1;
     for (int i = 1; i + 1 < argc; i += 2) {
         if (std::strcmp(argv[i], "--grids") == 0) grids = argv[i + 1];
