@@ -18,7 +18,8 @@ test::RunResult RunTrain(const std::string& args) {
     FILE* pipe = ::popen(cmd.c_str(), "r");
     if (pipe == nullptr) return r;
     std::array<char, 4096> buf{};
-    while (std::fgets(buf.data(), static_cast<int>(buf.size()), pipe) != nullptr) r.output += buf.data();
+    while (std::fgets(buf.data(), static_cast<int>(buf.size()), pipe) != nullptr)
+        r.output += buf.data();
     const int status = ::pclose(pipe);
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return r;
@@ -35,27 +36,32 @@ TEST(TrainTool, ExitCodesAndAShortRunThatEvalAccepts) {
     const fs::path root = test::PackData::Get().Root();
     pack::BuildOptions o;
     o.variants = {"refined"};
-    pack::BuildPack(root, d / "pack", test::PackData::Get().MakeRecipe(), io::DefaultClassTable(), o);
+    pack::BuildPack(root, d / "pack", test::PackData::Get().MakeRecipe(), io::DefaultClassTable(),
+                    o);
     test::WriteText(d / "c.yaml",
                     "name: cli\n"
-                    "data: {train_variant: refined, train_sequences: [0], valid_sequences: [8], downsample: 2,\n"
+                    "data: {train_variant: refined, train_sequences: [0], valid_sequences: [8], "
+                    "downsample: 2,\n"
                     "       workers: 1, max_train_frames: 2, max_valid_frames: 2}\n"
                     "train: {epochs: 1, batch_size: 2, lr: 0.003}\n");
-    const std::string common = " --pack " + (d / "pack").string() + " --input " + root.string() + " --out " +
-                               (d / "run").string();
+    const std::string common = " --pack " + (d / "pack").string() + " --input " + root.string() +
+                               " --out " + (d / "run").string();
     const test::RunResult bad = RunTrain("--config " + (d / "nope.yaml").string() + common);
     EXPECT_EQ(bad.code, 1) << bad.output;
     EXPECT_NE(bad.output.find("occnl-train: error: "), std::string::npos) << bad.output;
-    EXPECT_EQ(RunTrain("--config " + (d / "c.yaml").string() + common + " --device cuda:7").code, 1);
-    const test::RunResult run = RunTrain("--config " + (d / "c.yaml").string() + common + " --predict");
+    EXPECT_EQ(RunTrain("--config " + (d / "c.yaml").string() + common + " --device cuda:7").code,
+              1);
+    const test::RunResult run =
+        RunTrain("--config " + (d / "c.yaml").string() + common + " --predict");
     ASSERT_EQ(run.code, 0) << run.output;
     EXPECT_NE(run.output.find("epoch   1"), std::string::npos) << run.output;
     EXPECT_TRUE(fs::exists(d / "run/log.json"));
     EXPECT_TRUE(fs::exists(d / "run/checkpoints/last.pt"));
-    // Two frames predicted of the five of sequence 08: a partial submission, scored with --allow-partial.
-    const test::RunResult eval = test::RunTool("eval --dataset " + root.string() + " --predictions " +
-                                               (d / "run/predictions").string() + " --labels " +
-                                               (d / "pack").string() + " --allow-partial");
+    // Two frames predicted of the five of sequence 08: a partial submission, scored with
+    // --allow-partial.
+    const test::RunResult eval = test::RunTool(
+        "eval --dataset " + root.string() + " --predictions " + (d / "run/predictions").string() +
+        " --labels " + (d / "pack").string() + " --allow-partial");
     EXPECT_EQ(eval.code, 0) << eval.output;
     EXPECT_NE(eval.output.find("frames scored  2 of 5"), std::string::npos) << eval.output;
 }

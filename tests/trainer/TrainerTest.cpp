@@ -2,8 +2,11 @@
 // falls and whose mIoU rises past a stated threshold.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "Config.hpp"
 #include "Downsample.hpp"
+#include "Model.hpp"
 #include "Trainer.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/pack/Builder.hpp"
@@ -39,6 +42,12 @@ TrainConfig SmallConfig() {
 }
 
 RunPaths Paths(const fs::path& out) { return {TestPack(), test::PackData::Get().Root(), out}; }
+
+// LMSCNet's parameters for the test grid coarsened 2x (height 8).
+std::int64_t CountParametersOf(const TrainConfig& c) {
+    return CountParameters(
+        *MakeLmscnet(test::PackTestGrid().dims[2] / c.downsample, 20, c.multi_scale));
+}
 
 TEST(Trainer, ResumeGivesTheSameNextStepLoss) {
     test::TempDir d;
@@ -100,6 +109,24 @@ TEST(Trainer, OverfitsOneFrame) {
     EXPECT_TRUE(fs::exists(d / "run/predictions/sequences/00/predictions/000000.label"));
     EXPECT_EQ(fs::file_size(d / "run/predictions/sequences/00/predictions/000000.label"),
               2u * static_cast<std::uint64_t>(test::PackTestGrid().NumVoxels()));
+}
+
+TEST(Trainer, MultiScaleHeadsTrainOnDownscaledTargets) {
+    test::TempDir d;
+    TrainConfig c = SmallConfig();
+    c.multi_scale = true;
+    c.epochs = 1;
+    c.max_train_frames = 2;
+    c.sem_scal = true;
+    c.geo_scal = true;
+    RunOptions o;
+    o.quiet = true;
+    const RunResult r = RunTraining(c, Paths(d / "ms"), o);
+    ASSERT_EQ(r.epochs.size(), 1u);
+    EXPECT_TRUE(std::isfinite(r.epochs[0].loss));
+    // Four CE terms (1/1, 1/2, 1/4, 1/8) plus the two scal terms: well above a single CE's start.
+    EXPECT_GT(r.epochs[0].first_loss, 4.0);
+    EXPECT_EQ(r.parameters, CountParametersOf(c));
 }
 
 TEST(Downsample, LmscnetLabelRule) {
