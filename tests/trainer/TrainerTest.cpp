@@ -5,10 +5,12 @@
 #include <cmath>
 
 #include "Config.hpp"
+#include "Data.hpp"
 #include "Downsample.hpp"
 #include "Model.hpp"
 #include "Trainer.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/VoxelIo.hpp"
 #include "occ/pack/Builder.hpp"
 #include "pack/PackFixture.hpp"
 
@@ -127,6 +129,31 @@ TEST(Trainer, MultiScaleHeadsTrainOnDownscaledTargets) {
     // Four CE terms (1/1, 1/2, 1/4, 1/8) plus the two scal terms: well above a single CE's start.
     EXPECT_GT(r.epochs[0].first_loss, 4.0);
     EXPECT_EQ(r.parameters, CountParametersOf(c));
+}
+
+TEST(FrameSource, InputFromTheScanEqualsTheVoxelizersBin) {
+    // A copy of sequence 00 without voxels/: the input occupancy is fused from the current scan.
+    test::TempDir d;
+    const fs::path src = test::PackData::Get().Root() / "sequences/00";
+    const fs::path dst = d / "kitti/sequences/00";
+    fs::create_directories(dst);
+    for (const char* part : {"velodyne", "labels", "calib.txt", "poses.txt", "times.txt"})
+        fs::copy(src / part, dst / part, fs::copy_options::recursive);
+    const auto pack = std::make_shared<const pack::Pack>(pack::Pack::Open(TestPack()));
+    const FrameSource from_scan(pack, "refined", {"00"}, d / "kitti", 1, 0);
+    const FrameSource from_bin(pack, "refined", {"00"}, test::PackData::Get().Root(), 1, 0);
+    for (std::size_t i = 0; i < from_scan.Size(); ++i) {
+        const FrameRef& f = from_scan.Frame(i);
+        const std::vector<std::uint8_t> want = io::ReadVoxelBits(
+            src / "voxels" / (io::FrameName(f.frame) + ".bin"), test::PackTestGrid());
+        EXPECT_EQ(from_scan.InputOccupancy(f), want) << f.frame;
+        EXPECT_EQ(from_bin.InputOccupancy(f), want) << f.frame;
+    }
+    // Flips mirror the input and the target together.
+    auto [input, target] = from_bin.Load(0);
+    auto [fx, tx] = from_bin.Load(0, true, false);
+    EXPECT_TRUE(torch::equal(fx, input.flip({1})));
+    EXPECT_TRUE(torch::equal(tx, target.flip({0})));
 }
 
 TEST(Downsample, LmscnetLabelRule) {

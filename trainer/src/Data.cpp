@@ -44,7 +44,10 @@ std::vector<std::uint8_t> FrameSource::InputOccupancy(const FrameRef& f) const {
     fusion::FusionConfig c;
     c.grid = pack_->Grid();
     const fusion::FilteredScan scan = fusion::FilterScan(seq.Load(f.frame), c);
-    const fusion::FusedGrid g = fusion::Fuse({&scan}, {Eigen::Matrix4f::Identity()}, c.grid);
+    // The official tool moves even the anchor scan by inv(T_a) * T_a, which is not exactly the
+    // identity in float32: the same product keeps the bits of voxels/*.bin.
+    const Eigen::Matrix4f self = fusion::AnchorTransform(seq.Pose(f.frame), seq.Pose(f.frame));
+    const fusion::FusedGrid g = fusion::Fuse({&scan}, {self}, c.grid);
     std::vector<std::uint8_t> occ(g.labels.size());
     for (std::size_t i = 0; i < occ.size(); ++i) occ[i] = g.labels[i] > 0 ? 1 : 0;
     return occ;
