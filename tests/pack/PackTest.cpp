@@ -66,8 +66,8 @@ TEST(PackBuild, EveryVariantEqualsItsIndependentComputation) {
         // refined: occ::labels::Refine on the current scan.
         VoxelFrame r = mild;
         const auto scan = store.Get(f);
-        labels::Refine(r, {scan.get()}, {Eigen::Matrix4f::Identity()}, grid, Classes(),
-                       labels::RefineConfig{});
+        labels::Refine(r, {scan.get()}, {fusion::AnchorTransform(seq.Pose(f), seq.Pose(f))}, grid,
+                       Classes(), labels::RefineConfig{});
         const PackFrame refined = p.ReadFrame("refined", "00", f);
         EXPECT_EQ(refined.labels, Train(r)) << f;
         EXPECT_EQ(refined.invalid, r.invalid);
