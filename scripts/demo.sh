@@ -16,6 +16,12 @@ occnl="$build_dir/tools/occnl"
 echo "demo: $("$occnl" --version)"
 
 kitti="$demo_dir/kitti"
+# score PRED_ROOT SEQUENCE OUT_DIR: official SSC metrics against the pack's refined labels.
+score() {
+    "$occnl" eval --dataset "$kitti" --predictions "$1" --sequences "$2" --labels "$pack" --output "$3/" \
+        > "$3.log"
+    grep -E '^(completion IoU|mIoU)' "$3.log" | sed 's/^/demo:   /'
+}
 pack="$demo_dir/pack-occnl-v1"
 echo
 echo "demo: [1/7] synthetic SemanticKITTI: sequences 00 (train) and 08 (valid), $scans scans each ($preset preset)"
@@ -66,9 +72,7 @@ rm -rf "$demo_dir/pred-asym-50" "$demo_dir/export-asym-50"
 "$occnl" pack export "$pack" "$demo_dir/export-asym-50" --variant asym-50 --sequences 00 > /dev/null
 mkdir -p "$demo_dir/pred-asym-50/sequences/00"
 mv "$demo_dir/export-asym-50/sequences/00/voxels" "$demo_dir/pred-asym-50/sequences/00/predictions"
-"$occnl" eval --dataset "$kitti" --predictions "$demo_dir/pred-asym-50" --sequences 00 --labels "$pack" \
-    --output "$demo_dir/scores-asym-50/" > "$demo_dir/eval-asym-50.log"
-grep -E '^(completion IoU|mIoU)' "$demo_dir/eval-asym-50.log" | sed 's/^/demo:   /'
+score "$demo_dir/pred-asym-50" 00 "$demo_dir/scores-asym-50"
 
 echo
 echo "demo: [7/7] training LMSCNet (tiny CPU configuration: 64 x 64 x 8, a few epochs) on the 50 % noisy"
@@ -77,9 +81,7 @@ run="$demo_dir/run-tiny"
 rm -rf "$run"
 "$build_dir/trainer/occnl-train" --config "$root/trainer/configs/tiny-cpu.yaml" --pack "$pack" --input "$kitti" \
     --out "$run" --predict | sed 's/^/demo:   /'
-"$occnl" eval --dataset "$kitti" --predictions "$run/predictions" --sequences 08 --labels "$pack" \
-    --output "$run/scores/" > "$run/eval.log"
-grep -E '^(completion IoU|mIoU)' "$run/eval.log" | sed 's/^/demo:   /'
+score "$run/predictions" 08 "$run/scores"
 
 echo
 echo "demo: done. The dataset is in $kitti (SemanticKITTI layout; truth/ holds the true object boxes),"

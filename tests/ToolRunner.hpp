@@ -14,9 +14,10 @@ struct RunResult {
     std::string output;  // stdout and stderr together
 };
 
-inline RunResult RunTool(const std::string& args) {
+/// Runs `program args` through the shell, capturing stdout and stderr and the exit status.
+inline RunResult RunProgram(const std::string& program, const std::string& args) {
     RunResult r;
-    const std::string cmd = std::string(OCCNL_TOOL_PATH) + " " + args + " 2>&1";
+    const std::string cmd = program + " " + args + " 2>&1";
     FILE* pipe = ::popen(cmd.c_str(), "r");
     if (pipe == nullptr) return r;
     std::array<char, 4096> buf{};
@@ -26,5 +27,8 @@ inline RunResult RunTool(const std::string& args) {
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return r;
 }
+
+/// Runs the built `occnl` with `args`.
+inline RunResult RunTool(const std::string& args) { return RunProgram(OCCNL_TOOL_PATH, args); }
 
 }  // namespace occ::test

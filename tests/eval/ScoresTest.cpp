@@ -62,33 +62,30 @@ TEST(NumpyMean, MatchesNumpyBitForBit) {
     test::TempDir dir;
     std::mt19937_64 rng(3);
     std::uniform_real_distribution<double> u(0.0, 1.0);
-    std::ofstream in(dir / "values.txt");
     std::vector<std::vector<double>> sets;
+    std::vector<std::string> input;
     for (int t = 0; t < 200; ++t) {
         const std::size_t n = 1 + static_cast<std::size_t>(t % 40);
         std::vector<double> v(n);
         for (double& x : v) x = std::pow(u(rng), 3.0) * (t % 3 == 0 ? 1e6 : 1.0);
-        for (std::size_t i = 0; i < n; ++i) in << (i ? " " : "") << std::hexfloat << v[i];
-        in << "\n";
+        std::ostringstream line;
+        for (std::size_t i = 0; i < n; ++i) line << (i ? " " : "") << std::hexfloat << v[i];
+        input.push_back(line.str());
         sets.push_back(v);
     }
-    in.close();
-    const std::string script =
-        "import numpy as np,sys\n"
-        "out=open(sys.argv[2],'w')\n"
-        "for line in open(sys.argv[1]):\n"
-        "  a=np.array([float.fromhex(x) for x in line.split()])\n"
-        "  out.write(float(a.mean()).hex()+'\\n')\n";
-    test::WriteText(dir / "mean.py", script);
-    ASSERT_EQ(test::RunPython((dir / "mean.py").string() + " " + (dir / "values.txt").string() +
-                              " " + (dir / "means.txt").string()),
-              0);
-    std::ifstream means(dir / "means.txt");
-    std::string line;
+    const std::vector<std::string> means =
+        test::PythonLines(dir,
+                          "import numpy as np,sys\n"
+                          "out=open(sys.argv[2],'w')\n"
+                          "for line in open(sys.argv[1]):\n"
+                          "  a=np.array([float.fromhex(x) for x in line.split()])\n"
+                          "  out.write(float(a.mean()).hex()+'\\n')\n",
+                          input);
+    ASSERT_EQ(means.size(), sets.size());
     int naive_differs = 0;
-    for (const std::vector<double>& v : sets) {
-        ASSERT_TRUE(std::getline(means, line));
-        const double want = std::strtod(line.c_str(), nullptr);
+    for (std::size_t s = 0; s < sets.size(); ++s) {
+        const std::vector<double>& v = sets[s];
+        const double want = std::strtod(means[s].c_str(), nullptr);
         EXPECT_EQ(NumpyMean(v.data(), v.size()), want) << "n = " << v.size();
         double naive = 0.0;
         for (const double x : v) naive += x;
@@ -107,25 +104,23 @@ TEST(YamlFloat, MatchesPyYaml) {
     std::mt19937_64 rng(5);
     std::uniform_real_distribution<double> u(0.0, 1.0);
     for (int i = 0; i < 300; ++i) values.push_back(std::pow(u(rng), 1 + i % 9));
-    std::ofstream in(dir / "values.txt");
-    for (const double v : values) in << std::hexfloat << v << "\n";
-    in.close();
-    const std::string script =
-        "import yaml,sys\n"
-        "out=open(sys.argv[2],'w')\n"
-        "for line in open(sys.argv[1]):\n"
-        "  s=line.strip(); v=float('nan') if 'nan' in s else float.fromhex(s)\n"
-        "  out.write(yaml.dump({'k': v}, default_flow_style=False)[3:])\n";
-    test::WriteText(dir / "fmt.py", script);
-    ASSERT_EQ(test::RunPython((dir / "fmt.py").string() + " " + (dir / "values.txt").string() +
-                              " " + (dir / "out.txt").string()),
-              0);
-    std::ifstream out(dir / "out.txt");
-    std::string line;
+    std::vector<std::string> input;
     for (const double v : values) {
-        ASSERT_TRUE(std::getline(out, line));
-        EXPECT_EQ(YamlFloat(v), line) << std::hexfloat << v;
+        std::ostringstream line;
+        line << std::hexfloat << v;
+        input.push_back(line.str());
     }
+    const std::vector<std::string> out =
+        test::PythonLines(dir,
+                          "import yaml,sys\n"
+                          "out=open(sys.argv[2],'w')\n"
+                          "for line in open(sys.argv[1]):\n"
+                          "  s=line.strip(); v=float('nan') if 'nan' in s else float.fromhex(s)\n"
+                          "  out.write(yaml.dump({'k': v}, default_flow_style=False)[3:])\n",
+                          input);
+    ASSERT_EQ(out.size(), values.size());
+    for (std::size_t i = 0; i < values.size(); ++i)
+        EXPECT_EQ(YamlFloat(values[i]), out[i]) << std::hexfloat << values[i];
 }
 
 TEST(OfficialScoresTxt, SortedKeysWithOfficialNames) {

@@ -13,16 +13,7 @@ namespace {
 namespace fs = std::filesystem;
 
 test::RunResult RunTrain(const std::string& args) {
-    test::RunResult r;
-    const std::string cmd = std::string(OCCNL_TRAIN_PATH) + " " + args + " 2>&1";
-    FILE* pipe = ::popen(cmd.c_str(), "r");
-    if (pipe == nullptr) return r;
-    std::array<char, 4096> buf{};
-    while (std::fgets(buf.data(), static_cast<int>(buf.size()), pipe) != nullptr)
-        r.output += buf.data();
-    const int status = ::pclose(pipe);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
+    return test::RunProgram(OCCNL_TRAIN_PATH, args);
 }
 
 TEST(TrainTool, ExitCodesAndAShortRunThatEvalAccepts) {

@@ -163,10 +163,6 @@ std::string RelFile(const VariantSpec& v, const std::string& seq, int frame) {
 }
 
 // What this run knows about a frame file it wrote.
-struct Written {
-    FrameEntry entry;
-};
-
 FrameEntry EntryOf(const std::vector<std::uint8_t>& bytes, const PackFrame& f, int frame,
                    const std::string& rel) {
     FrameEntry e;
@@ -298,11 +294,8 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
     manifest.class_table = classes.Source() == "built-in" ? "built-in" : HashFile(classes.Source());
     {
         // The pack id: the recipe as recorded, the source and the class table.
-        Manifest probe = manifest;
-        const std::string text = ManifestJson(probe);
-        const json j = json::parse(text);
         const std::string key =
-            j.at("recipe").dump() + "\n" + fp.sha256 + "\n" + manifest.class_table;
+            RecipeJsonText(recipe) + "\n" + fp.sha256 + "\n" + manifest.class_table;
         manifest.pack_id = recipe.Label() + "-" + Sha256::Hex(key.data(), key.size()).substr(0, 12);
     }
     // A resumed build must be the same build.

@@ -109,6 +109,8 @@ Recipe RecipeFromJson(const json& j, const std::string& what) {
 
 }  // namespace
 
+std::string RecipeJsonText(const Recipe& recipe) { return RecipeJson(recipe).dump(); }
+
 std::string ManifestJson(const Manifest& m) {
     json variants = json::array();
     for (const VariantEntry& v : m.variants) {

@@ -51,6 +51,9 @@ struct Manifest {
     const VariantEntry& Variant(const std::string& name) const;
 };
 
+/// The recipe as the manifest records it, as compact JSON (keys sorted): what the pack id hashes.
+std::string RecipeJsonText(const Recipe& recipe);
+
 /// The manifest as JSON text, and back. FromJson throws occ::Error naming `what`.
 std::string ManifestJson(const Manifest& m);
 Manifest ParseManifest(const std::string& text, const std::string& what);
