@@ -152,6 +152,71 @@ TEST(RayCaster, FastOfficialEqualsReferenceOnRandomScenes) {
     }
 }
 
+// The fast path's stop marks, column tables and visit runs against the naive transcription on
+// scenes built to hit their edges: tall columns (runs of more than 16 visits), ground slabs and
+// walls (long runs that split), origins exactly on voxel centres (a zero direction component, so
+// an infinite step time on that axis, or on every axis), on lower faces, and outside the grid on
+// every side (rays leaving through every face), and many origins.
+TEST(RayCaster, FastOfficialEqualsReferenceOnEdgeScenes) {
+    Rng rng(99);
+    for (int scene = 0; scene < 48; ++scene) {
+        GridSpec g;
+        g.dims = {rng.UniformInt(2, 20), rng.UniformInt(2, 20), rng.UniformInt(1, 40)};
+        g.voxel_size = scene % 3 == 0 ? 0.2f : 0.25f;
+        g.origin = {static_cast<float>(rng.Uniform(-3, 0)), static_cast<float>(rng.Uniform(-3, 0)),
+                    static_cast<float>(rng.Uniform(-3, 0))};
+        std::vector<std::uint8_t> occ(static_cast<std::size_t>(g.NumVoxels()), 0);
+        const int ground = rng.UniformInt(0, g.dims[2] - 1);
+        const int wall = rng.UniformInt(0, g.dims[0] - 1);
+        const double density = rng.Uniform(0.0, 0.15);
+        for (int i = 0; i < g.dims[0]; ++i) {
+            for (int j = 0; j < g.dims[1]; ++j) {
+                for (int k = 0; k < g.dims[2]; ++k) {
+                    const bool slab = k == ground && rng.Bernoulli(0.9);
+                    const bool facade = i == wall && k > ground && rng.Bernoulli(0.7);
+                    occ[static_cast<std::size_t>(g.Linear(i, j, k))] =
+                        slab || facade || rng.Bernoulli(density) ? 1 : 0;
+                }
+            }
+        }
+        // The official voxel centre, exactly: a ray from there toward a point with the same
+        // coordinate has a zero direction on that axis.
+        const auto centre = [&](int a, int c) {
+            return static_cast<float>(g.origin[a] + static_cast<float>(c) * g.voxel_size +
+                                      0.5 * g.voxel_size);
+        };
+        const auto dim = [&](int a) { return g.dims[static_cast<std::size_t>(a)]; };
+        const auto extent = [&](int a) { return static_cast<double>(dim(a)) * g.voxel_size; };
+        std::vector<Eigen::Vector3f> origins;
+        const int n_origins = rng.UniformInt(1, 12);
+        for (int o = 0; o < n_origins; ++o) {
+            Eigen::Vector3f e;
+            for (int a = 0; a < 3; ++a) {
+                const int kind = rng.UniformInt(0, 4);
+                if (kind == 0) {
+                    e[a] = centre(a, rng.UniformInt(0, dim(a) - 1));  // on a centre
+                } else if (kind == 1) {
+                    e[a] = g.origin[a] + static_cast<float>(rng.UniformInt(0, dim(a))) *
+                                             g.voxel_size;  // on a face
+                } else if (kind == 2) {
+                    e[a] = static_cast<float>(g.origin[a] - rng.Uniform(0, 2));  // below
+                } else if (kind == 3) {
+                    e[a] = static_cast<float>(g.origin[a] + extent(a) + rng.Uniform(0, 2));  // above
+                } else {
+                    e[a] = static_cast<float>(g.origin[a] + rng.Uniform(0, extent(a)));  // inside
+                }
+            }
+            origins.push_back(e);
+        }
+        // Pass 0 casts toward (0, 0, 0): sometimes put a voxel centre exactly there.
+        if (scene % 4 == 1) g.origin = {-0.5f * g.voxel_size, -0.5f * g.voxel_size, -0.5f * g.voxel_size};
+        const Masks fast = ComputeMasks(occ, g, origins, MaskMode::kOfficial);
+        const Masks ref = reference::ComputeMasksOfficial(occ, g, origins);
+        ASSERT_EQ(fast.occluded, ref.occluded) << "scene " << scene << " " << g.Describe();
+        ASSERT_EQ(fast.invalid, ref.invalid) << "scene " << scene << " " << g.Describe();
+    }
+}
+
 // Geometric mode against brute-force sampling of each segment (an independent computation): they
 // may disagree only on rays that graze a voxel edge or corner.
 TEST(RayCaster, GeometricAgreesWithSegmentSampling) {

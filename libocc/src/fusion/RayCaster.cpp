@@ -2,6 +2,10 @@
 
 #include <tbb/parallel_for.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -14,9 +18,6 @@ namespace occ::fusion {
 
 namespace {
 
-// Official cmpToAxis: index (T0<T1)<<2 | (T0<T2)<<1 | (T1<T2); ties prefer z over y over x.
-constexpr int kCmpToAxis[8] = {2, 1, 2, 1, 2, 2, 0, 0};
-
 // Voxel centres exactly as VoxelGrid::voxel2position: offset + i * res in float, plus 0.5 * res in
 // double, rounded back to float.
 std::vector<float> Centres(float offset, float res, int n) {
@@ -28,232 +29,394 @@ std::vector<float> Centres(float offset, float res, int n) {
     return c;
 }
 
-// Occupancy as one bit per voxel (file order): 256 KiB for 256 x 256 x 32, so the rays' random
-// reads stay in the core's L2 cache.
-class BitGrid {
-  public:
-    explicit BitGrid(std::size_t n) : words_((n + 63) / 64, 0) {}
-    void Set(std::uint32_t i) { words_[i >> 6] |= std::uint64_t{1} << (i & 63); }
-    const std::uint64_t* Data() const { return words_.data(); }
+// The official ray casting, fast form. One byte per cell of a grid padded by one cell on every
+// side (z fastest) holds everything a ray or a visit reads or writes, so a step touches one cache
+// line:
+//   bits 0-1  the pass cache: unknown, seen (the ray reached the endpoint or left: -1) or hit (an
+//             index >= 0; only seen versus hit matters downstream);
+//   bit 2     occupied;
+//   bit 3     stop: the padding (leaving the grid) and, during a pass, the endpoint's cell;
+//   bits 5-7  index 0 on x, y, z: a -1 step arriving there ends the ray (official quirk: that
+//             cell is never tested), so it is a stop for every ray that does not start there;
+//   bit 4     the state: still blocked in every pass so far.
+// With the stops as marks, a step is: pick the axis, move, load the byte, test it.
+constexpr std::uint8_t kSeen = 1;
+constexpr std::uint8_t kHit = 2;
+constexpr std::uint8_t kCacheBits = 3;
+constexpr std::uint8_t kOccupied = 4;
+constexpr std::uint8_t kStop = 8;
+constexpr std::uint8_t kBlocked = 16;
+constexpr std::uint8_t kIndex0[3] = {32, 64, 128};
 
-  private:
-    std::vector<std::uint64_t> words_;
-};
-
-// The official DDA of one ray (VoxelGrid::occludedBy), fast form: indices in file order, the
-// traversed cells written to the pass cache with the ray's result. Only "seen" (-1) versus "hit
-// something" (an index >= 0) matters downstream (occluded: > -1; invalid: min over passes > -1 and
-// not the voxel itself, which only an occupied voxel can be), so a result is one of two codes.
 class OfficialPass {
   public:
     OfficialPass(const std::vector<std::uint8_t>& occupied, const GridSpec& grid)
-        : occ_(occupied.size()),
-          cache_(occupied.size(), kUnknown),
-          nx_(grid.dims[0]),
-          ny_(grid.dims[1]),
-          nz_(grid.dims[2]),
+        : n_{grid.dims[0], grid.dims[1], grid.dims[2]},
+          py_(grid.dims[1] + 2),
+          pz_(grid.dims[2] + 2),
           res_(grid.voxel_size),
           offset_(grid.origin),
-          cx_(Centres(grid.origin.x(), grid.voxel_size, grid.dims[0])),
-          cy_(Centres(grid.origin.y(), grid.voxel_size, grid.dims[1])),
-          cz_(Centres(grid.origin.z(), grid.voxel_size, grid.dims[2])),
-          traversed_(static_cast<std::size_t>(nx_ + ny_ + nz_ + 8)) {
-        for (std::size_t v = 0; v < occupied.size(); ++v) {
-            if (occupied[v] != 0) occ_.Set(static_cast<std::uint32_t>(v));
+          // 16 bytes of slack: a run of visits is read 16 cells at a time.
+          cell_(static_cast<std::size_t>(grid.dims[0] + 2) * static_cast<std::size_t>(py_) *
+                        static_cast<std::size_t>(pz_) +
+                    16,
+                kStop),
+          xt_(static_cast<std::size_t>(n_[0] + n_[1] + 4)),
+          xinc_(xt_.size()) {
+        for (int i = 0; i < n_[0]; ++i) {
+            for (int j = 0; j < n_[1]; ++j) {
+                for (int k = 0; k < n_[2]; ++k) {
+                    std::uint8_t b = occupied[static_cast<std::size_t>(grid.Linear(i, j, k))] != 0
+                                         ? kOccupied
+                                         : 0;
+                    if (i == 0) b |= kIndex0[0];
+                    if (j == 0) b |= kIndex0[1];
+                    if (k == 0) b |= kIndex0[2];
+                    cell_[Cell(i, j, k)] = b;
+                }
+            }
         }
-        stride_[0] = static_cast<std::int64_t>(ny_) * nz_;
-        stride_[1] = nz_;
+        centres_[0] = Centres(grid.origin.x(), grid.voxel_size, n_[0]);
+        centres_[1] = Centres(grid.origin.y(), grid.voxel_size, n_[1]);
+        centres_[2] = Centres(grid.origin.z(), grid.voxel_size, n_[2]);
+        stride_[0] = static_cast<std::int64_t>(py_) * pz_;
+        stride_[1] = pz_;
         stride_[2] = 1;
     }
 
-    /// Starts a pass toward `e`: a fresh cache.
+    std::uint32_t Cell(int i, int j, int k) const {
+        return static_cast<std::uint32_t>((static_cast<std::int64_t>(i + 1) * py_ + (j + 1)) * pz_ +
+                                          (k + 1));
+    }
+    void Coords(std::uint32_t c, int& i, int& j, int& k) const {
+        const auto plane = static_cast<std::uint32_t>(py_ * pz_);
+        i = static_cast<int>(c / plane) - 1;
+        const std::uint32_t r = c % plane;
+        j = static_cast<int>(r / static_cast<std::uint32_t>(pz_)) - 1;
+        k = static_cast<int>(r % static_cast<std::uint32_t>(pz_)) - 1;
+    }
+    std::uint8_t* Cells() { return cell_.data(); }
+
+    /// Starts a pass toward `e`: a fresh cache, the endpoint mark moved.
     void Begin(const Eigen::Vector3f& e) {
-        std::fill(cache_.begin(), cache_.end(), kUnknown);
-        end_ = e;
+        for (std::uint8_t& b : cell_) b = static_cast<std::uint8_t>(b & ~kCacheBits);
+        if (end_marked_) cell_[end_] = static_cast<std::uint8_t>(cell_[end_] & ~kStop);
         // Official position2voxel: (p - offset) / res converted to int, i.e. truncated toward zero.
-        end_cell_[0] = static_cast<int>((e[0] - offset_[0]) / res_);
-        end_cell_[1] = static_cast<int>((e[1] - offset_[1]) / res_);
-        end_cell_[2] = static_cast<int>((e[2] - offset_[2]) / res_);
+        int end_cell[3];
+        bool inside = true;
+        for (int a = 0; a < 3; ++a) {
+            end_cell[a] = static_cast<int>((e[a] - offset_[a]) / res_);
+            inside = inside && end_cell[a] >= 0 && end_cell[a] < n_[a];
+        }
+        // An endpoint outside the grid is never reached: the ray stops on the padding or on an
+        // index-0 plane first (both are "seen", as the endpoint would be).
+        end_marked_ = inside;
+        if (inside) {
+            end_ = Cell(end_cell[0], end_cell[1], end_cell[2]);
+            cell_[end_] |= kStop;
+        }
+        column_i_ = column_j_ = -1;
         // A ray's set-up depends per axis only on its start coordinate on that axis: tabulate it
         // once per pass (bit-identical to computing it per ray, without divisions per ray).
         const double half = 0.5 * res_;
-        const std::vector<float>* centres[3] = {&cx_, &cy_, &cz_};
-        const int size[3] = {nx_, ny_, nz_};
         for (int a = 0; a < 3; ++a) {
             AxisTable& t = axis_[a];
-            const std::size_t n = centres[a]->size();
+            const std::size_t n = centres_[a].size();
             t.next.resize(n);
             t.delta.resize(n);
-            t.step.resize(n);
-            t.out.resize(n);
+            t.inc.resize(n);
             for (std::size_t c = 0; c < n; ++c) {
                 // Types as in the official code: dir in float, the first crossing from a double
                 // half resolution, the increment in float.
-                const float dir = e[a] - (*centres[a])[c];
+                const float dir = e[a] - centres_[a][c];
                 if (dir < 0) {
                     t.next[c] = static_cast<float>(-half / dir);
                     t.delta[c] = -res_ / dir;
-                    t.step[c] = -1;
-                    t.out[c] = 0;
+                    t.inc[c] = -stride_[a];
                 } else {
                     t.next[c] = static_cast<float>(half / dir);
                     t.delta[c] = res_ / dir;
-                    t.step[c] = 1;
-                    t.out[c] = size[a];
+                    t.inc[c] = stride_[a];
                 }
             }
         }
     }
 
-    /// The voxel's result in this pass: from the cache, or by casting its ray (which caches it and
-    /// every cell the ray traversed). True = blocked.
-    bool Visit(std::uint32_t index, int i, int j, int k) {
-        if (cache_[index] != kUnknown) return cache_[index] == kHit;
-        const bool result = Cast(index, i, j, k);
-        cache_[index] = result ? kHit : kSeen;
-        return result;
+    /// Casts the ray of the voxel in cell c at (i, j, k), whose cache entry is unknown, and caches
+    /// the result at c and along the ray. True = blocked.
+    bool Cast(std::uint32_t c, int i, int j, int k) {
+        ++casts_;
+        // Nearly every ray is blocked (99 % on street scenes): write "hit" while walking, and walk
+        // the same cells again with "seen" when it was not.
+        const bool blocked = Walk<kHit>(c, i, j, k);
+        if (!blocked) Walk<kSeen>(c, i, j, k);
+        cell_[c] = static_cast<std::uint8_t>((cell_[c] & ~kCacheBits) | (blocked ? kHit : kSeen));
+        return blocked;
     }
 
     std::int64_t casts_ = 0;
     std::int64_t steps_ = 0;
 
   private:
-    bool Cast(std::uint32_t index, int i, int j, int k) {
-        const auto ui = static_cast<std::size_t>(i);
-        const auto uj = static_cast<std::size_t>(j);
-        const auto uk = static_cast<std::size_t>(k);
-        // The loop state lives in scalars (no arrays indexed by the step axis, whose store-to-load
-        // round trips would dominate); the axis update is branch-free selects.
-        float n0 = axis_[0].next[ui], n1 = axis_[1].next[uj], n2 = axis_[2].next[uk];
-        const float d0 = axis_[0].delta[ui], d1 = axis_[1].delta[uj], d2 = axis_[2].delta[uk];
-        int p0 = i, p1 = j, p2 = k;
-        const int s0 = axis_[0].step[ui], s1 = axis_[1].step[uj], s2 = axis_[2].step[uk];
-        const int o0 = axis_[0].out[ui], o1 = axis_[1].out[uj], o2 = axis_[2].out[uk];
-        const std::int64_t i0 = s0 * stride_[0], i1 = s1 * stride_[1], i2 = s2 * stride_[2];
-        const int e0 = end_cell_[0], e1 = end_cell_[1], e2 = end_cell_[2];
-        std::int64_t idx = index;
-        std::size_t count = 0;
-        bool result = false;
-        const std::uint64_t* occ = occ_.Data();
-        std::uint32_t* traversed = traversed_.data();
-        for (;;) {
-            const auto u = static_cast<std::uint32_t>(idx);
-            if (((occ[u >> 6] >> (u & 63)) & 1u) != 0) {
-                result = true;
-                break;
-            }
-            traversed[count++] = u;
-            const int bits = ((n0 < n1) << 2) + ((n0 < n2) << 1) + (n1 < n2);
-            const int a = kCmpToAxis[bits];
-            int moved;
-            int limit;
-            if (a == 0) {
-                p0 += s0;
-                n0 += d0;
-                idx += i0;
-                moved = p0;
-                limit = o0;
-            } else if (a == 1) {
-                p1 += s1;
+    // The x/y events of the rays of column (i, j) in this pass, merged in the official order (a
+    // tie goes to y): each event's time and its cell increment. Every ray of the column shares
+    // them, only its z events differ, so they are computed once per column, as far as the
+    // longest ray needs. The per-ray work is then a well-predicted "does z come first" test.
+    void Column(int i, int j) {
+        if (i == column_i_ && j == column_j_) return;
+        column_i_ = i;
+        column_j_ = j;
+        events_ = 0;
+        n0_ = axis_[0].next[static_cast<std::size_t>(i)];
+        n1_ = axis_[1].next[static_cast<std::size_t>(j)];
+        Extend(16);
+    }
+    void Extend(std::size_t want) {
+        const auto i = static_cast<std::size_t>(column_i_);
+        const auto j = static_cast<std::size_t>(column_j_);
+        const float d0 = axis_[0].delta[i];
+        const float d1 = axis_[1].delta[j];
+        const std::int64_t i0 = axis_[0].inc[i];
+        const std::int64_t i1 = axis_[1].inc[j];
+        float n0 = n0_;
+        float n1 = n1_;
+        float* xt = xt_.data();
+        std::int64_t* xinc = xinc_.data();
+        // A ray leaves the grid after at most nx + ny x/y steps, well inside the buffer.
+        const std::size_t end = std::min(want, xt_.size() - 1);
+        std::size_t s = events_;
+        for (; s < end; ++s) {
+            if (n1 <= n0) {
+                xt[s] = n1;
+                xinc[s] = i1;
                 n1 += d1;
-                idx += i1;
-                moved = p1;
-                limit = o1;
             } else {
-                p2 += s2;
-                n2 += d2;
-                idx += i2;
-                moved = p2;
-                limit = o2;
+                xt[s] = n0;
+                xinc[s] = i0;
+                n0 += d0;
             }
-            if (moved == limit) break;  // left the grid (or reached index 0 by a -1 step)
-            if (p0 == e0 && p1 == e1 && p2 == e2) break;  // the endpoint's cell
-            if (moved < 0) break;  // a -1 step from index 0 (the loop head's bounds test)
         }
-        steps_ += static_cast<std::int64_t>(count);
-        ++casts_;
-        // Plain byte stores (a bit cache would need read-modify-writes, serialised when
-        // neighbouring cells share a word).
-        const std::uint8_t code = result ? kHit : kSeen;
-        for (std::size_t n = 0; n < count; ++n) cache_[traversed_[n]] = code;
-        return result;
+        events_ = s;
+        n0_ = n0;
+        n1_ = n1;
     }
 
-    static constexpr std::uint8_t kUnknown = 0;
-    static constexpr std::uint8_t kSeen = 1;  // the ray reached the endpoint or left the grid: -1
-    static constexpr std::uint8_t kHit = 2;   // the ray hit an occupied voxel: an index >= 0
-    BitGrid occ_;
-    std::vector<std::uint8_t> cache_;
-    int nx_, ny_, nz_;
+    // The official DDA (VoxelGrid::occludedBy) of the voxel in cell c: the start cell is tested
+    // for occupancy only; after each step the stop marks end the ray as seen before the occupancy
+    // test (the official "left the grid" and "endpoint" checks come first), otherwise an occupied
+    // cell ends it as hit. The official axis choice (cmpToAxis, ties to z, then y) splits into
+    // "z if n2 <= min(n0, n1)" and the column's x/y merge. Writes kCode into every cell before
+    // the terminating one. True = blocked.
+    template <std::uint8_t kCode>
+    bool Walk(std::uint32_t c, int i, int j, int k) {
+        std::uint8_t* const cell = cell_.data();
+        if ((cell[c] & kOccupied) != 0) return true;
+        Column(i, j);
+        // A ray starting on an index-0 plane leaves it by its first step on that axis (to 1, or
+        // to the padding), so that plane's mark does not apply to it.
+        const auto stop = static_cast<std::uint8_t>(kStop | (i > 0 ? kIndex0[0] : 0) |
+                                                    (j > 0 ? kIndex0[1] : 0) |
+                                                    (k > 0 ? kIndex0[2] : 0));
+        const auto end = static_cast<std::uint8_t>(stop | kOccupied);
+        const auto uk = static_cast<std::size_t>(k);
+        float n2 = axis_[2].next[uk];
+        const float d2 = axis_[2].delta[uk];
+        const std::int64_t i2 = axis_[2].inc[uk];
+        const float* xt = xt_.data();
+        const std::int64_t* xinc = xinc_.data();
+        std::size_t events = events_;
+        std::size_t s = 0;
+        std::int64_t count = 0;
+        std::int64_t idx = c;
+        std::uint8_t b = cell[c];
+        for (;;) {
+            cell[idx] = static_cast<std::uint8_t>((b & ~kCacheBits) | kCode);
+            ++count;
+            if (n2 <= xt[s]) {
+                idx += i2;
+                n2 += d2;
+            } else {
+                idx += xinc[s];
+                if (++s == events) {
+                    Extend(events + 16);
+                    events = events_;
+                }
+            }
+            b = cell[idx];
+            if ((b & end) != 0) break;
+        }
+        if (kCode == kHit) steps_ += count;
+        return (b & stop) == 0;
+    }
+
+    int n_[3];
+    int py_, pz_;
     float res_;
     Eigen::Vector3f offset_;
-    std::vector<float> cx_, cy_, cz_;
-    std::vector<std::uint32_t> traversed_;
+    std::vector<std::uint8_t> cell_;
+    std::vector<float> centres_[3];
     std::int64_t stride_[3];
     struct AxisTable {
         std::vector<float> next, delta;
-        std::vector<int> step, out;
+        std::vector<std::int64_t> inc;
     };
     AxisTable axis_[3];
-    Eigen::Vector3f end_ = Eigen::Vector3f::Zero();
-    int end_cell_[3] = {0, 0, 0};
+    bool end_marked_ = false;
+    std::uint32_t end_ = 0;
+    int column_i_ = -1, column_j_ = -1;
+    std::size_t events_ = 0;
+    float n0_ = 0.0f, n1_ = 0.0f;
+    std::vector<float> xt_;
+    std::vector<std::int64_t> xinc_;
 };
 
-// A visit of the official order: the voxel's file index and its coordinates.
-struct VisitEntry {
-    std::uint32_t index;
-    std::uint16_t i, j, k;
+// Bit q set where cell c[q] (q < 16) is "still blocked, cached hit": a visit there changes nothing.
+std::uint32_t BlockedHitLanes(const std::uint8_t* c) {
+#if defined(__SSE2__)
+    const __m128i state = _mm_and_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(c)),
+                                        _mm_set1_epi8(static_cast<char>(kBlocked | kCacheBits)));
+    return static_cast<std::uint32_t>(
+        _mm_movemask_epi8(_mm_cmpeq_epi8(state, _mm_set1_epi8(static_cast<char>(kBlocked | kHit)))));
+#else
+    std::uint32_t lanes = 0;
+    for (std::uint32_t q = 0; q < 16; ++q) {
+        if ((c[q] & (kBlocked | kCacheBits)) == (kBlocked | kHit)) lanes |= 1u << q;
+    }
+    return lanes;
+#endif
+}
+
+// Consecutive visits of one column's cells (k, k+1, ...), at most 16, in visiting order.
+struct VisitRun {
+    std::uint32_t cell;
+    std::uint16_t len, i, j, k;
 };
 
 Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& grid,
                     const std::vector<Eigen::Vector3f>& origins) {
     const auto n = static_cast<std::size_t>(grid.NumVoxels());
-    if (grid.NumVoxels() >= (std::int64_t{1} << 32) || grid.dims[0] > 65535 ||
+    const std::int64_t padded = std::int64_t{grid.dims[0] + 2} * (grid.dims[1] + 2) *
+                                (grid.dims[2] + 2);
+    if (padded + 16 >= (std::int64_t{1} << 32) || grid.dims[0] > 65535 ||
         grid.dims[1] > 65535 || grid.dims[2] > 65535) {
         Fail("ray casting: grid ", grid.Describe(), " is too large");
     }
-    std::vector<VisitEntry> order;
+    OfficialPass pass(occupied, grid);
+    std::uint8_t* const cell = pass.Cells();
+    std::vector<std::uint32_t> order;
     {
         const std::vector<std::uint32_t> linear = OfficialVisitOrder(grid);
         order.reserve(linear.size());
         for (const std::uint32_t idx : linear) {
             const VoxelIndex v = grid.Unravel(idx);
-            order.push_back({idx, static_cast<std::uint16_t>(v[0]),
-                             static_cast<std::uint16_t>(v[1]), static_cast<std::uint16_t>(v[2])});
+            order.push_back(pass.Cell(v[0], v[1], v[2]));
         }
     }
-    std::vector<std::uint8_t> blocked(n, 0);  // the state: 1 while no pass has seen the voxel
-    OfficialPass pass(occupied, grid);
     // Pass 0: toward the current origin (updateOcclusions); a repeat visit copies the cache again.
     pass.Begin(Eigen::Vector3f::Zero());
-    for (const VisitEntry& v : order) blocked[v.index] = pass.Visit(v.index, v.i, v.j, v.k) ? 1 : 0;
+    for (const std::uint32_t c : order) {
+        bool blocked;
+        if ((cell[c] & kCacheBits) != 0) {
+            blocked = (cell[c] & kCacheBits) == kHit;
+        } else {
+            int i, j, k;
+            pass.Coords(c, i, j, k);
+            blocked = pass.Cast(c, i, j, k);
+        }
+        cell[c] = static_cast<std::uint8_t>(blocked ? (cell[c] | kBlocked) : (cell[c] & ~kBlocked));
+    }
     Masks masks;
-    masks.occluded = blocked;
-    // Passes 1..: voxels already seen are skipped; the others take min(state, result), i.e.
-    // become seen when this origin sees them (updateInvalid). The visits of still-blocked voxels
-    // are kept in visiting order (repeats included), so the skipped ones cost nothing: a voxel
-    // seen after a pass would be skipped in every later one. Occupied voxels are left out too:
-    // their ray stops at once on themselves, they stay blocked, and no other ray ever writes or
-    // reads their cache entry, so visiting them changes nothing.
-    std::vector<VisitEntry> active;
-    active.reserve(order.size() / 2);
-    for (const VisitEntry& v : order) {
-        if (blocked[v.index] != 0 && occupied[v.index] == 0) active.push_back(v);
+    masks.occluded.resize(n);
+    for (int i = 0; i < grid.dims[0]; ++i) {
+        for (int j = 0; j < grid.dims[1]; ++j) {
+            for (int k = 0; k < grid.dims[2]; ++k) {
+                masks.occluded[static_cast<std::size_t>(grid.Linear(i, j, k))] =
+                    (cell[pass.Cell(i, j, k)] & kBlocked) != 0 ? 1 : 0;
+            }
+        }
+    }
+    // Passes 1..: voxels already seen are skipped; the others become seen when this origin sees
+    // them (updateInvalid: the state is the minimum over the passes). Only the visits of
+    // still-blocked, unoccupied voxels are kept, in visiting order (repeats included): a voxel
+    // seen in a pass is skipped in every later one, and an occupied one stays blocked while no
+    // ray ever writes or reads its cache entry. They are kept as runs of one column's
+    // consecutive cells, so that a visit finding "hit" in the cache (nearly all of them) costs a
+    // 16-byte compare for the whole run.
+    std::vector<VisitRun> runs;
+    std::vector<VisitRun> next;
+    for (const std::uint32_t c : order) {
+        if ((cell[c] & (kBlocked | kOccupied)) != kBlocked) continue;
+        if (!runs.empty() && runs.back().cell + runs.back().len == c && runs.back().len < 16) {
+            ++runs.back().len;
+        } else {
+            int i, j, k;
+            pass.Coords(c, i, j, k);
+            runs.push_back({c, 1, static_cast<std::uint16_t>(i), static_cast<std::uint16_t>(j),
+                            static_cast<std::uint16_t>(k)});
+        }
     }
     order = {};
     for (const Eigen::Vector3f& origin : origins) {
         pass.Begin(origin);
-        for (const VisitEntry& v : active) {
-            if (blocked[v.index] == 0) continue;  // seen earlier in this pass (a repeat visit)
-            if (!pass.Visit(v.index, v.i, v.j, v.k)) blocked[v.index] = 0;
+        next.clear();
+        for (const VisitRun& run : runs) {
+            std::uint8_t* const c = cell + run.cell;
+            const std::uint32_t full = (1u << run.len) - 1u;
+            // The lanes that are not "blocked, cached hit" need a visit.
+            std::uint32_t todo = ~BlockedHitLanes(c) & full;
+            if (todo == 0) {
+                next.push_back(run);
+                continue;
+            }
+            bool lost = false;
+            while (todo != 0) {
+                const auto q = static_cast<std::uint32_t>(__builtin_ctz(todo));
+                const std::uint8_t b = c[q];
+                if ((b & kBlocked) == 0) {
+                    lost = true;  // seen earlier in this pass (a repeat visit)
+                } else if ((b & kCacheBits) == kSeen) {
+                    c[q] = static_cast<std::uint8_t>(b & ~kBlocked);
+                    lost = true;
+                } else if ((b & kCacheBits) == 0) {
+                    if (!pass.Cast(run.cell + q, run.i, run.j, run.k + static_cast<int>(q))) {
+                        c[q] = static_cast<std::uint8_t>(c[q] & ~kBlocked);
+                        lost = true;
+                    }
+                    // The ray may have cached later cells of this run: read them again.
+                    const std::uint32_t later = full & ~((2u << q) - 1u);
+                    todo = ~BlockedHitLanes(c) & later;
+                    continue;
+                }
+                todo &= todo - 1u;
+            }
+            if (!lost) {
+                next.push_back(run);
+                continue;
+            }
+            // Split the run around the voxels it lost.
+            bool open = false;
+            for (std::uint32_t q = 0; q < run.len; ++q) {
+                if ((c[q] & kBlocked) == 0) {
+                    open = false;
+                } else if (open) {
+                    ++next.back().len;
+                } else {
+                    next.push_back({run.cell + q, 1, run.i, run.j,
+                                    static_cast<std::uint16_t>(run.k + q)});
+                    open = true;
+                }
+            }
         }
-        active.erase(std::remove_if(active.begin(), active.end(),
-                                    [&](const VisitEntry& v) { return blocked[v.index] == 0; }),
-                     active.end());
+        runs.swap(next);
     }
     masks.invalid.resize(n);
-    for (std::size_t v = 0; v < n; ++v) {
-        masks.invalid[v] = (blocked[v] != 0 && occupied[v] == 0) ? 1 : 0;
+    for (int i = 0; i < grid.dims[0]; ++i) {
+        for (int j = 0; j < grid.dims[1]; ++j) {
+            for (int k = 0; k < grid.dims[2]; ++k) {
+                masks.invalid[static_cast<std::size_t>(grid.Linear(i, j, k))] =
+                    (cell[pass.Cell(i, j, k)] & (kBlocked | kOccupied)) == kBlocked ? 1 : 0;
+            }
+        }
     }
     masks.casts = pass.casts_;
     masks.steps = pass.steps_;
@@ -381,6 +544,9 @@ Masks ComputeMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& gr
     if (occupied.size() != static_cast<std::size_t>(grid.NumVoxels())) {
         Fail("ray casting: ", occupied.size(), " occupancy values for a grid of ",
              grid.NumVoxels());
+    }
+    for (std::size_t o = 0; o < origins.size(); ++o) {
+        if (!origins[o].allFinite()) Fail("ray casting: sensor origin ", o, " is not finite");
     }
     return mode == MaskMode::kOfficial ? OfficialMasks(occupied, grid, origins)
                                        : GeometricMasks(occupied, grid, origins);
