@@ -47,6 +47,9 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
     const int nz = grid.dims[2];
     const float res = grid.voxel_size;
     const Eigen::Vector4f offset(grid.origin.x(), grid.origin.y(), grid.origin.z(), 1.0f);
+    const auto fnx = static_cast<float>(nx);
+    const auto fny = static_cast<float>(ny);
+    const auto fnz = static_cast<float>(nz);
 
     // Pass 1: the voxel of every point (official VoxelGrid::insert arithmetic).
     std::size_t total = 0;
@@ -61,17 +64,18 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
         for (std::size_t n = 0; n < scan.Size(); ++n) {
             const float* q = &scan.xyz[3 * n];
             const Eigen::Vector4f p = ap * Eigen::Vector4f(q[0], q[1], q[2], 1.0f);
-            const Eigen::Vector4f tp = p - offset;
-            const float fi = std::floor(tp.x() / res);
-            const float fj = std::floor(tp.y() / res);
-            const float fk = std::floor(tp.z() / res);
-            if (!(fi >= 0.0f && fj >= 0.0f && fk >= 0.0f && fi < static_cast<float>(nx) &&
-                  fj < static_cast<float>(ny) && fk < static_cast<float>(nz))) {
+            // (p - offset) / res per lane (IEEE division, as the official scalar code), then
+            // floor. floor(x) is in [0, n) exactly when x is (n an integer; NaN is neither), and
+            // there floor equals truncation, so the bounds test comes first and the conversion
+            // truncates.
+            const Eigen::Vector4f q4 = (p - offset) / res;
+            if (!(q4.x() >= 0.0f && q4.y() >= 0.0f && q4.z() >= 0.0f && q4.x() < fnx &&
+                  q4.y() < fny && q4.z() < fnz)) {
                 continue;
             }
-            const auto i = static_cast<std::uint32_t>(fi);
-            const auto j = static_cast<std::uint32_t>(fj);
-            const auto k = static_cast<std::uint32_t>(fk);
+            const auto i = static_cast<std::uint32_t>(q4.x());
+            const auto j = static_cast<std::uint32_t>(q4.y());
+            const auto k = static_cast<std::uint32_t>(q4.z());
             voxel_of.push_back(
                 (i * static_cast<std::uint32_t>(ny) + j) * static_cast<std::uint32_t>(nz) + k);
             label_of.push_back(scan.semantic[n]);
@@ -83,32 +87,56 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
         }
     }
 
-    // Pass 2: counting sort of the labels by voxel, then the plurality per voxel.
+    // Pass 2: the plurality per voxel. Most voxels hold a single label, so a first sweep keeps
+    // per voxel its first label (+1, so 0 means empty) and a flag once another label falls in;
+    // only the flagged ("mixed") voxels get their labels gathered (a counting sort over the
+    // mixed voxels alone), sorted and counted.
+    constexpr std::uint32_t kMixed = 0x80000000u;
     FusedGrid out;
     out.points = static_cast<std::int64_t>(voxel_of.size());
     out.labels.assign(num_voxels, 0);
     out.occupied.assign(num_voxels, 0);
-    std::vector<std::uint32_t> start(num_voxels + 1, 0);
-    for (std::uint32_t v : voxel_of) ++start[v + 1];
-    for (std::size_t v = 0; v < num_voxels; ++v) start[v + 1] += start[v];
-    std::vector<std::uint16_t> bucket(voxel_of.size());
+    std::vector<std::uint32_t> state(num_voxels, 0);
+    for (std::size_t n = 0; n < voxel_of.size(); ++n) {
+        std::uint32_t& st = state[voxel_of[n]];
+        const std::uint32_t mine = std::uint32_t{label_of[n]} + 1u;
+        if (st == 0) {
+            st = mine;
+        } else if ((st & ~kMixed) != mine) {
+            st |= kMixed;
+        }
+    }
+    std::vector<std::uint32_t> mixed;  // the mixed voxels; state becomes kMixed | their rank
+    for (std::size_t v = 0; v < num_voxels; ++v) {
+        const std::uint32_t st = state[v];
+        if (st == 0) continue;
+        out.occupied[v] = 1;
+        if ((st & kMixed) == 0) {
+            out.labels[v] = static_cast<std::uint16_t>(st - 1u);
+        } else {
+            state[v] = kMixed | static_cast<std::uint32_t>(mixed.size());
+            mixed.push_back(static_cast<std::uint32_t>(v));
+        }
+    }
+    if (mixed.empty()) return out;
+    std::vector<std::uint32_t> start(mixed.size() + 1, 0);
+    for (const std::uint32_t v : voxel_of) {
+        if ((state[v] & kMixed) != 0) ++start[(state[v] & ~kMixed) + 1];
+    }
+    for (std::size_t m = 0; m < mixed.size(); ++m) start[m + 1] += start[m];
+    std::vector<std::uint16_t> bucket(start.back());
     {
         std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-        for (std::size_t n = 0; n < voxel_of.size(); ++n) bucket[fill[voxel_of[n]]++] = label_of[n];
-    }
-    for (std::size_t v = 0; v < num_voxels; ++v) {
-        const std::uint32_t b = start[v];
-        const std::uint32_t e = start[v + 1];
-        if (b == e) continue;
-        out.occupied[v] = 1;
-        std::uint16_t* first = bucket.data() + b;
-        std::uint16_t* last = bucket.data() + e;
-        if (std::all_of(first + 1, last, [&](std::uint16_t l) { return l == *first; })) {
-            out.labels[v] = *first;
-            continue;
+        for (std::size_t n = 0; n < voxel_of.size(); ++n) {
+            const std::uint32_t st = state[voxel_of[n]];
+            if ((st & kMixed) != 0) bucket[fill[st & ~kMixed]++] = label_of[n];
         }
+    }
+    for (std::size_t m = 0; m < mixed.size(); ++m) {
+        std::uint16_t* first = bucket.data() + start[m];
+        std::uint16_t* last = bucket.data() + start[m + 1];
         std::sort(first, last);
-        out.labels[v] = PluralityOfSorted(first, last);
+        out.labels[mixed[m]] = PluralityOfSorted(first, last);
     }
     return out;
 }
