@@ -29,6 +29,24 @@ std::vector<float> Centres(float offset, float res, int n) {
     return c;
 }
 
+// The official visiting order of a pass, column by column (each column's k = 0 .. nz-1 in turn):
+// shells from the far x plane inward. Shells overlap (the j planes of earlier shells reach into
+// later i planes), so some voxels are visited twice. The repeats matter: a later ray may have
+// overwritten a voxel's cached result, and the repeat visit copies the new value (official
+// updateOcclusions/updateInvalid).
+template <typename F>
+void ForEachVisitedColumn(const GridSpec& grid, F&& column) {
+    const int nx = grid.dims[0];
+    const int ny = grid.dims[1];
+    const int shells = std::min(nx, static_cast<int>(std::ceil(0.5 * ny)));
+    for (int o = 0; o < shells; ++o) {
+        const int i_plane = nx - o - 1;
+        for (int j = 0; j < ny; ++j) column(i_plane, j);
+        for (int i = 0; i < nx - o - 1; ++i) column(i, o);
+        for (int i = 0; i < nx - o - 1; ++i) column(i, ny - o - 1);
+    }
+}
+
 // The official ray casting, fast form. One byte per cell of a grid padded by one cell on every
 // side (z fastest) holds everything a ray or a visit reads or writes, so a step touches one cache
 // line:
@@ -304,14 +322,10 @@ Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& g
     OfficialPass pass(occupied, grid);
     std::uint8_t* const cell = pass.Cells();
     std::vector<std::uint32_t> order;
-    {
-        const std::vector<std::uint32_t> linear = OfficialVisitOrder(grid);
-        order.reserve(linear.size());
-        for (const std::uint32_t idx : linear) {
-            const VoxelIndex v = grid.Unravel(idx);
-            order.push_back(pass.Cell(v[0], v[1], v[2]));
-        }
-    }
+    ForEachVisitedColumn(grid, [&](int i, int j) {
+        const std::uint32_t column = pass.Cell(i, j, 0);
+        for (int k = 0; k < grid.dims[2]; ++k) order.push_back(column + static_cast<std::uint32_t>(k));
+    });
     // Pass 0: toward the current origin (updateOcclusions); a repeat visit copies the cache again.
     pass.Begin(Eigen::Vector3f::Zero());
     for (const std::uint32_t c : order) {
@@ -371,6 +385,7 @@ Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& g
             bool lost = false;
             while (todo != 0) {
                 const auto q = static_cast<std::uint32_t>(__builtin_ctz(todo));
+                todo &= todo - 1u;
                 const std::uint8_t b = c[q];
                 if ((b & kBlocked) == 0) {
                     lost = true;  // seen earlier in this pass (a repeat visit)
@@ -381,13 +396,12 @@ Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& g
                     if (!pass.Cast(run.cell + q, run.i, run.j, run.k + static_cast<int>(q))) {
                         c[q] = static_cast<std::uint8_t>(c[q] & ~kBlocked);
                         lost = true;
+                        // The ray cached "seen" along its path, maybe on later cells of this
+                        // run that needed no visit before: read them again. (A blocked ray only
+                        // turns cells to "hit", which the lanes still to do check themselves.)
+                        todo = ~BlockedHitLanes(c) & full & ~((2u << q) - 1u);
                     }
-                    // The ray may have cached later cells of this run: read them again.
-                    const std::uint32_t later = full & ~((2u << q) - 1u);
-                    todo = ~BlockedHitLanes(c) & later;
-                    continue;
                 }
-                todo &= todo - 1u;
             }
             if (!lost) {
                 next.push_back(run);
@@ -518,24 +532,11 @@ Masks GeometricMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& 
 }  // namespace
 
 std::vector<std::uint32_t> OfficialVisitOrder(const GridSpec& grid) {
-    const int nx = grid.dims[0];
-    const int ny = grid.dims[1];
-    const int nz = grid.dims[2];
     std::vector<std::uint32_t> order;
-    // Shells overlap (the j planes of earlier shells reach into later i planes), so some voxels
-    // are visited twice. The repeats matter: a later ray may have overwritten a voxel's cached
-    // result, and the repeat visit copies the new value (official updateOcclusions/updateInvalid).
-    const auto add_column = [&](int i, int j) {
-        for (int k = 0; k < nz; ++k)
+    ForEachVisitedColumn(grid, [&](int i, int j) {
+        for (int k = 0; k < grid.dims[2]; ++k)
             order.push_back(static_cast<std::uint32_t>(grid.Linear(i, j, k)));
-    };
-    const int shells = std::min(nx, static_cast<int>(std::ceil(0.5 * ny)));
-    for (int o = 0; o < shells; ++o) {
-        const int i_plane = nx - o - 1;
-        for (int j = 0; j < ny; ++j) add_column(i_plane, j);
-        for (int i = 0; i < nx - o - 1; ++i) add_column(i, o);
-        for (int i = 0; i < nx - o - 1; ++i) add_column(i, ny - o - 1);
-    }
+    });
     return order;
 }
 
