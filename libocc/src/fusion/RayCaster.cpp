@@ -187,7 +187,7 @@ class OfficialPass {
         events_ = 0;
         n0_ = axis_[0].next[static_cast<std::size_t>(i)];
         n1_ = axis_[1].next[static_cast<std::size_t>(j)];
-        Extend(16);
+        Extend(8);
     }
     void Extend(std::size_t want) {
         const auto i = static_cast<std::size_t>(column_i_);
@@ -256,7 +256,7 @@ class OfficialPass {
             } else {
                 idx += xinc[s];
                 if (++s == events) {
-                    Extend(events + 16);
+                    Extend(events + 8);
                     events = events_;
                 }
             }
