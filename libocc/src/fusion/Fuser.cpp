@@ -51,13 +51,17 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
     const auto fny = static_cast<float>(ny);
     const auto fnz = static_cast<float>(nz);
 
-    // Pass 1: the voxel of every point (official VoxelGrid::insert arithmetic).
+    // Pass 1: the voxel of every point (official VoxelGrid::insert arithmetic), and the first
+    // sweep of the plurality: most voxels hold a single label, so each keeps its first label (+1,
+    // so 0 means empty) and a flag once another label falls in.
+    constexpr std::uint32_t kMixed = 0x80000000u;
+    std::vector<std::uint32_t> state(num_voxels, 0);
     std::size_t total = 0;
     for (const FilteredScan* s : scans) total += s->Size();
     std::vector<std::uint32_t> voxel_of;
     std::vector<std::uint16_t> label_of;
-    voxel_of.reserve(total / 4);
-    label_of.reserve(total / 4);
+    voxel_of.reserve(total);
+    label_of.reserve(total);
     for (std::size_t s = 0; s < scans.size(); ++s) {
         const FilteredScan& scan = *scans[s];
         const Eigen::Matrix4f& ap = transforms[s];
@@ -76,9 +80,18 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
             const auto i = static_cast<std::uint32_t>(q4.x());
             const auto j = static_cast<std::uint32_t>(q4.y());
             const auto k = static_cast<std::uint32_t>(q4.z());
-            voxel_of.push_back(
-                (i * static_cast<std::uint32_t>(ny) + j) * static_cast<std::uint32_t>(nz) + k);
-            label_of.push_back(scan.semantic[n]);
+            const std::uint32_t v =
+                (i * static_cast<std::uint32_t>(ny) + j) * static_cast<std::uint32_t>(nz) + k;
+            const std::uint16_t label = scan.semantic[n];
+            voxel_of.push_back(v);
+            label_of.push_back(label);
+            std::uint32_t& st = state[v];
+            const std::uint32_t mine = std::uint32_t{label} + 1u;
+            if (st == 0) {
+                st = mine;
+            } else if ((st & ~kMixed) != mine) {
+                st |= kMixed;
+            }
             if (cloud != nullptr) {
                 cloud->push_back({p.x(), p.y(), p.z(),
                                   static_cast<std::uint32_t>(scan.semantic[n]) |
@@ -87,25 +100,12 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
         }
     }
 
-    // Pass 2: the plurality per voxel. Most voxels hold a single label, so a first sweep keeps
-    // per voxel its first label (+1, so 0 means empty) and a flag once another label falls in;
-    // only the flagged ("mixed") voxels get their labels gathered (a counting sort over the
-    // mixed voxels alone), sorted and counted.
-    constexpr std::uint32_t kMixed = 0x80000000u;
+    // Pass 2: the plurality per voxel. Only the mixed voxels get their labels gathered (a
+    // counting sort over the mixed voxels alone), sorted and counted.
     FusedGrid out;
     out.points = static_cast<std::int64_t>(voxel_of.size());
     out.labels.assign(num_voxels, 0);
     out.occupied.assign(num_voxels, 0);
-    std::vector<std::uint32_t> state(num_voxels, 0);
-    for (std::size_t n = 0; n < voxel_of.size(); ++n) {
-        std::uint32_t& st = state[voxel_of[n]];
-        const std::uint32_t mine = std::uint32_t{label_of[n]} + 1u;
-        if (st == 0) {
-            st = mine;
-        } else if ((st & ~kMixed) != mine) {
-            st |= kMixed;
-        }
-    }
     std::vector<std::uint32_t> mixed;  // the mixed voxels; state becomes kMixed | their rank
     for (std::size_t v = 0; v < num_voxels; ++v) {
         const std::uint32_t st = state[v];
