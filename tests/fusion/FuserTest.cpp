@@ -1,6 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "occ/core/Error.hpp"
+#include "occ/core/Random.hpp"
 #include "occ/fusion/Fuser.hpp"
 #include "occ/fusion/RayCaster.hpp"
 #include "occ/fusion/ScanWindow.hpp"
@@ -43,6 +47,82 @@ TEST(Fuser, PluralityTiesGoToTheLowestRawId) {
     EXPECT_EQ(LabelAt(f, g, c), 48);
     EXPECT_EQ(f.points, 9);
     EXPECT_EQ(std::count(f.occupied.begin(), f.occupied.end(), 1), 3);
+}
+
+// Counts past the fast path's per-voxel counter (2^15 - 1) and the histogram it switches to.
+TEST(Fuser, LargeCountsAndManyLabelsKeepTheExactPlurality) {
+    const GridSpec g;
+    const Eigen::Vector3f a(10.05f, 0.05f, 0.05f);  // 40000 x 40 then 40001 x 48 -> 48
+    const Eigen::Vector3f b(20.05f, 0.05f, 0.05f);  // 70000 x 44 -> 44
+    const Eigen::Vector3f c(30.05f, 0.05f, 0.05f);  // 33000 x 51, then 33000 x 50 -> tie -> 50
+    const Eigen::Vector3f d(40.05f, 0.05f, 0.05f);  // labels 1..12 once, 7 once more -> 7
+    std::vector<std::pair<Eigen::Vector3f, std::uint16_t>> pts;
+    for (int n = 0; n < 70000; ++n) pts.emplace_back(b, 44);  // first: no histogram exists yet
+    for (int n = 0; n < 40000; ++n) pts.emplace_back(a, 40);
+    for (int n = 0; n < 40001; ++n) pts.emplace_back(a, 48);
+    for (int n = 0; n < 33000; ++n) pts.emplace_back(c, 51);
+    for (int n = 0; n < 33000; ++n) pts.emplace_back(c, 50);
+    for (std::uint16_t l = 12; l >= 1; --l) pts.emplace_back(d, l);
+    pts.emplace_back(d, 7);
+    const FilteredScan s = Points(pts);
+    const FusedGrid f = Fuse({&s}, {Eigen::Matrix4f::Identity()}, g);
+    EXPECT_EQ(LabelAt(f, g, a), 48);
+    EXPECT_EQ(LabelAt(f, g, b), 44);
+    EXPECT_EQ(LabelAt(f, g, c), 50);
+    EXPECT_EQ(LabelAt(f, g, d), 7);
+    EXPECT_EQ(f.points, static_cast<std::int64_t>(pts.size()));
+}
+
+// The fast fusion against the naive transcription (a std::map histogram per voxel): random
+// points clustered into few voxels of a small grid, so that most voxels are mixed, with points
+// outside, on the upper faces, and not finite; random anchor transforms.
+TEST(Fuser, FastFusionEqualsTheReferenceOnRandomClouds) {
+    Rng rng(5);
+    for (int trial = 0; trial < 20; ++trial) {
+        GridSpec g;
+        g.dims = {rng.UniformInt(1, 12), rng.UniformInt(1, 12), rng.UniformInt(1, 6)};
+        g.voxel_size = trial % 2 == 0 ? 0.2f : 0.5f;
+        g.origin = {static_cast<float>(rng.Uniform(-2, 0)), static_cast<float>(rng.Uniform(-2, 0)),
+                    static_cast<float>(rng.Uniform(-2, 0))};
+        std::vector<FilteredScan> scans(static_cast<std::size_t>(rng.UniformInt(1, 4)));
+        std::vector<Eigen::Matrix4f> transforms;
+        for (FilteredScan& s : scans) {
+            std::vector<std::pair<Eigen::Vector3f, std::uint16_t>> pts;
+            const int n = rng.UniformInt(0, 3000);
+            for (int m = 0; m < n; ++m) {
+                Eigen::Vector3f p;
+                for (int a = 0; a < 3; ++a) {
+                    const double extent = g.dims[static_cast<std::size_t>(a)] * double{g.voxel_size};
+                    // Mostly inside, some outside, some exactly on the upper face.
+                    const int kind = rng.UniformInt(0, 9);
+                    p[a] = kind == 0   ? static_cast<float>(g.origin[a] + extent)
+                           : kind == 1 ? static_cast<float>(g.origin[a] + rng.Uniform(-1, 0))
+                                       : static_cast<float>(g.origin[a] + rng.Uniform(0, extent));
+                }
+                if (rng.UniformInt(0, 200) == 0) p.x() = std::numeric_limits<float>::quiet_NaN();
+                const std::uint16_t labels[] = {0, 10, 40, 44, 48, 252, 65535};
+                pts.emplace_back(p, labels[rng.UniformInt(0, 6)]);
+            }
+            s = Points(pts);
+            Eigen::Matrix4f t = Eigen::Matrix4f::Identity();
+            if (rng.Bernoulli(0.5)) {
+                const float yaw = static_cast<float>(rng.Uniform(-0.05, 0.05));
+                t(0, 0) = std::cos(yaw);
+                t(0, 1) = -std::sin(yaw);
+                t(1, 0) = std::sin(yaw);
+                t(1, 1) = std::cos(yaw);
+                t(0, 3) = static_cast<float>(rng.Uniform(-0.3, 0.3));
+            }
+            transforms.push_back(t);
+        }
+        std::vector<const FilteredScan*> ptrs;
+        for (const FilteredScan& s : scans) ptrs.push_back(&s);
+        const FusedGrid fast = Fuse(ptrs, transforms, g);
+        const FusedGrid ref = reference::FuseOfficial(ptrs, transforms, g);
+        ASSERT_EQ(fast.labels, ref.labels) << "trial " << trial;
+        ASSERT_EQ(fast.occupied, ref.occupied) << "trial " << trial;
+        ASSERT_EQ(fast.points, ref.points) << "trial " << trial;
+    }
 }
 
 TEST(Fuser, LabelZeroPluralityIsEmptyButStillOccludes) {

@@ -27,6 +27,35 @@ std::uint16_t PluralityOfSorted(const std::uint16_t* first, const std::uint16_t*
     return best;
 }
 
+// The labels of a voxel that holds more than one, with their counts.
+class LabelHistogram {
+  public:
+    void Add(std::uint16_t label, std::uint32_t count) {
+        for (auto& [l, c] : entries_) {
+            if (l == label) {
+                c += count;
+                return;
+            }
+        }
+        entries_.emplace_back(label, count);
+    }
+    /// The plurality, ties to the lowest raw id (official std::map order, strict comparison).
+    std::uint16_t Plurality() const {
+        std::uint16_t best = entries_.front().first;
+        std::uint32_t best_count = 0;
+        for (const auto& [l, c] : entries_) {
+            if (c > best_count || (c == best_count && l < best)) {
+                best = l;
+                best_count = c;
+            }
+        }
+        return best;
+    }
+
+  private:
+    std::vector<std::pair<std::uint16_t, std::uint32_t>> entries_;
+};
+
 }  // namespace
 
 Eigen::Matrix4f AnchorTransform(const Eigen::Matrix4f& anchor_pose,
@@ -51,17 +80,16 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
     const auto fny = static_cast<float>(ny);
     const auto fnz = static_cast<float>(nz);
 
-    // Pass 1: the voxel of every point (official VoxelGrid::insert arithmetic), and the first
-    // sweep of the plurality: most voxels hold a single label, so each keeps its first label (+1,
-    // so 0 means empty) and a flag once another label falls in.
+    // One pass: the voxel of every point (official VoxelGrid::insert arithmetic) and its vote.
+    // Most voxels hold a single label, so a voxel's state is that label and its count (0 =
+    // empty); when a second label falls in (or the count would overflow), the voxel gets a
+    // histogram and its state the histogram's index with the top bit set.
     constexpr std::uint32_t kMixed = 0x80000000u;
+    constexpr std::uint32_t kOne = 1u << 16;
+    constexpr std::uint32_t kMaxCount = 0x7FFFu;
     std::vector<std::uint32_t> state(num_voxels, 0);
-    std::size_t total = 0;
-    for (const FilteredScan* s : scans) total += s->Size();
-    std::vector<std::uint32_t> voxel_of;
-    std::vector<std::uint16_t> label_of;
-    voxel_of.reserve(total);
-    label_of.reserve(total);
+    std::vector<LabelHistogram> mixed;
+    std::int64_t points = 0;
     for (std::size_t s = 0; s < scans.size(); ++s) {
         const FilteredScan& scan = *scans[s];
         const Eigen::Matrix4f& ap = transforms[s];
@@ -83,14 +111,19 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
             const std::uint32_t v =
                 (i * static_cast<std::uint32_t>(ny) + j) * static_cast<std::uint32_t>(nz) + k;
             const std::uint16_t label = scan.semantic[n];
-            voxel_of.push_back(v);
-            label_of.push_back(label);
+            ++points;
             std::uint32_t& st = state[v];
-            const std::uint32_t mine = std::uint32_t{label} + 1u;
             if (st == 0) {
-                st = mine;
-            } else if ((st & ~kMixed) != mine) {
-                st |= kMixed;
+                st = kOne | label;
+            } else if ((st & kMixed) != 0) {
+                mixed[st & ~kMixed].Add(label, 1);
+            } else if ((st & 0xFFFFu) == label && (st >> 16) < kMaxCount) {
+                st += kOne;
+            } else {
+                mixed.emplace_back();
+                mixed.back().Add(static_cast<std::uint16_t>(st & 0xFFFFu), st >> 16);
+                mixed.back().Add(label, 1);
+                st = kMixed | static_cast<std::uint32_t>(mixed.size() - 1);
             }
             if (cloud != nullptr) {
                 cloud->push_back({p.x(), p.y(), p.z(),
@@ -100,43 +133,16 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
         }
     }
 
-    // Pass 2: the plurality per voxel. Only the mixed voxels get their labels gathered (a
-    // counting sort over the mixed voxels alone), sorted and counted.
     FusedGrid out;
-    out.points = static_cast<std::int64_t>(voxel_of.size());
+    out.points = points;
     out.labels.assign(num_voxels, 0);
     out.occupied.assign(num_voxels, 0);
-    std::vector<std::uint32_t> mixed;  // the mixed voxels; state becomes kMixed | their rank
     for (std::size_t v = 0; v < num_voxels; ++v) {
         const std::uint32_t st = state[v];
         if (st == 0) continue;
         out.occupied[v] = 1;
-        if ((st & kMixed) == 0) {
-            out.labels[v] = static_cast<std::uint16_t>(st - 1u);
-        } else {
-            state[v] = kMixed | static_cast<std::uint32_t>(mixed.size());
-            mixed.push_back(static_cast<std::uint32_t>(v));
-        }
-    }
-    if (mixed.empty()) return out;
-    std::vector<std::uint32_t> start(mixed.size() + 1, 0);
-    for (const std::uint32_t v : voxel_of) {
-        if ((state[v] & kMixed) != 0) ++start[(state[v] & ~kMixed) + 1];
-    }
-    for (std::size_t m = 0; m < mixed.size(); ++m) start[m + 1] += start[m];
-    std::vector<std::uint16_t> bucket(start.back());
-    {
-        std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-        for (std::size_t n = 0; n < voxel_of.size(); ++n) {
-            const std::uint32_t st = state[voxel_of[n]];
-            if ((st & kMixed) != 0) bucket[fill[st & ~kMixed]++] = label_of[n];
-        }
-    }
-    for (std::size_t m = 0; m < mixed.size(); ++m) {
-        std::uint16_t* first = bucket.data() + start[m];
-        std::uint16_t* last = bucket.data() + start[m + 1];
-        std::sort(first, last);
-        out.labels[mixed[m]] = PluralityOfSorted(first, last);
+        out.labels[v] = (st & kMixed) == 0 ? static_cast<std::uint16_t>(st & 0xFFFFu)
+                                           : mixed[st & ~kMixed].Plurality();
     }
     return out;
 }
