@@ -106,13 +106,6 @@ class OfficialPass {
         return static_cast<std::uint32_t>((static_cast<std::int64_t>(i + 1) * py_ + (j + 1)) * pz_ +
                                           (k + 1));
     }
-    void Coords(std::uint32_t c, int& i, int& j, int& k) const {
-        const auto plane = static_cast<std::uint32_t>(py_ * pz_);
-        i = static_cast<int>(c / plane) - 1;
-        const std::uint32_t r = c % plane;
-        j = static_cast<int>(r / static_cast<std::uint32_t>(pz_)) - 1;
-        k = static_cast<int>(r % static_cast<std::uint32_t>(pz_)) - 1;
-    }
     std::uint8_t* Cells() { return cell_.data(); }
 
     /// Starts a pass toward `e`: a fresh cache, the endpoint mark moved.
@@ -244,15 +237,15 @@ class OfficialPass {
         const std::int64_t* xinc = xinc_.data();
         std::size_t events = events_;
         std::size_t s = 0;
-        std::int64_t count = 0;
+        std::int64_t z_steps = 0;
         std::int64_t idx = c;
         std::uint8_t b = cell[c];
         for (;;) {
             cell[idx] = static_cast<std::uint8_t>((b & ~kCacheBits) | kCode);
-            ++count;
             if (n2 <= xt[s]) {
                 idx += i2;
                 n2 += d2;
+                ++z_steps;
             } else {
                 idx += xinc[s];
                 if (++s == events) {
@@ -263,7 +256,8 @@ class OfficialPass {
             b = cell[idx];
             if ((b & end) != 0) break;
         }
-        if (kCode == kHit) steps_ += count;
+        // One step per cell written: the x/y events taken and the z steps.
+        if (kCode == kHit) steps_ += static_cast<std::int64_t>(s) + z_steps;
         return (b & stop) == 0;
     }
 
@@ -287,6 +281,18 @@ class OfficialPass {
     std::vector<float> xt_;
     std::vector<std::int64_t> xinc_;
 };
+
+// Every voxel of the grid: its file index and its padded cell.
+template <typename F>
+void ForEachVoxel(const GridSpec& grid, const OfficialPass& pass, F&& f) {
+    std::size_t v = 0;
+    for (int i = 0; i < grid.dims[0]; ++i) {
+        for (int j = 0; j < grid.dims[1]; ++j) {
+            const std::uint32_t column = pass.Cell(i, j, 0);
+            for (int k = 0; k < grid.dims[2]; ++k) f(v++, column + static_cast<std::uint32_t>(k));
+        }
+    }
+}
 
 // Bit q set where cell c[q] (q < 16) is "still blocked, cached hit": a visit there changes nothing.
 std::uint32_t BlockedHitLanes(const std::uint8_t* c) {
@@ -321,34 +327,24 @@ Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& g
     }
     OfficialPass pass(occupied, grid);
     std::uint8_t* const cell = pass.Cells();
-    std::vector<std::uint32_t> order;
-    ForEachVisitedColumn(grid, [&](int i, int j) {
-        const std::uint32_t column = pass.Cell(i, j, 0);
-        for (int k = 0; k < grid.dims[2]; ++k) order.push_back(column + static_cast<std::uint32_t>(k));
-    });
+    const int nz = grid.dims[2];
     // Pass 0: toward the current origin (updateOcclusions); a repeat visit copies the cache again.
     pass.Begin(Eigen::Vector3f::Zero());
-    for (const std::uint32_t c : order) {
-        bool blocked;
-        if ((cell[c] & kCacheBits) != 0) {
-            blocked = (cell[c] & kCacheBits) == kHit;
-        } else {
-            int i, j, k;
-            pass.Coords(c, i, j, k);
-            blocked = pass.Cast(c, i, j, k);
+    ForEachVisitedColumn(grid, [&](int i, int j) {
+        const std::uint32_t column = pass.Cell(i, j, 0);
+        for (int k = 0; k < nz; ++k) {
+            const std::uint32_t c = column + static_cast<std::uint32_t>(k);
+            const bool blocked = (cell[c] & kCacheBits) != 0 ? (cell[c] & kCacheBits) == kHit
+                                                            : pass.Cast(c, i, j, k);
+            cell[c] =
+                static_cast<std::uint8_t>(blocked ? (cell[c] | kBlocked) : (cell[c] & ~kBlocked));
         }
-        cell[c] = static_cast<std::uint8_t>(blocked ? (cell[c] | kBlocked) : (cell[c] & ~kBlocked));
-    }
+    });
     Masks masks;
     masks.occluded.resize(n);
-    for (int i = 0; i < grid.dims[0]; ++i) {
-        for (int j = 0; j < grid.dims[1]; ++j) {
-            for (int k = 0; k < grid.dims[2]; ++k) {
-                masks.occluded[static_cast<std::size_t>(grid.Linear(i, j, k))] =
-                    (cell[pass.Cell(i, j, k)] & kBlocked) != 0 ? 1 : 0;
-            }
-        }
-    }
+    ForEachVoxel(grid, pass, [&](std::size_t v, std::uint32_t c) {
+        masks.occluded[v] = (cell[c] & kBlocked) != 0 ? 1 : 0;
+    });
     // Passes 1..: voxels already seen are skipped; the others become seen when this origin sees
     // them (updateInvalid: the state is the minimum over the passes). Only the visits of
     // still-blocked, unoccupied voxels are kept, in visiting order (repeats included): a voxel
@@ -358,18 +354,19 @@ Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& g
     // 16-byte compare for the whole run.
     std::vector<VisitRun> runs;
     std::vector<VisitRun> next;
-    for (const std::uint32_t c : order) {
-        if ((cell[c] & (kBlocked | kOccupied)) != kBlocked) continue;
-        if (!runs.empty() && runs.back().cell + runs.back().len == c && runs.back().len < 16) {
-            ++runs.back().len;
-        } else {
-            int i, j, k;
-            pass.Coords(c, i, j, k);
-            runs.push_back({c, 1, static_cast<std::uint16_t>(i), static_cast<std::uint16_t>(j),
-                            static_cast<std::uint16_t>(k)});
+    ForEachVisitedColumn(grid, [&](int i, int j) {
+        const std::uint32_t column = pass.Cell(i, j, 0);
+        for (int k = 0; k < nz; ++k) {
+            const std::uint32_t c = column + static_cast<std::uint32_t>(k);
+            if ((cell[c] & (kBlocked | kOccupied)) != kBlocked) continue;
+            if (!runs.empty() && runs.back().cell + runs.back().len == c && runs.back().len < 16) {
+                ++runs.back().len;
+            } else {
+                runs.push_back({c, 1, static_cast<std::uint16_t>(i), static_cast<std::uint16_t>(j),
+                                static_cast<std::uint16_t>(k)});
+            }
         }
-    }
-    order = {};
+    });
     for (const Eigen::Vector3f& origin : origins) {
         pass.Begin(origin);
         next.clear();
@@ -424,14 +421,9 @@ Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& g
         runs.swap(next);
     }
     masks.invalid.resize(n);
-    for (int i = 0; i < grid.dims[0]; ++i) {
-        for (int j = 0; j < grid.dims[1]; ++j) {
-            for (int k = 0; k < grid.dims[2]; ++k) {
-                masks.invalid[static_cast<std::size_t>(grid.Linear(i, j, k))] =
-                    (cell[pass.Cell(i, j, k)] & (kBlocked | kOccupied)) == kBlocked ? 1 : 0;
-            }
-        }
-    }
+    ForEachVoxel(grid, pass, [&](std::size_t v, std::uint32_t c) {
+        masks.invalid[v] = (cell[c] & (kBlocked | kOccupied)) == kBlocked ? 1 : 0;
+    });
     masks.casts = pass.casts_;
     masks.steps = pass.steps_;
     return masks;
