@@ -2,7 +2,10 @@
 // ~116k points per scan, 256 x 256 x 32 grid), mild and moderate windows, with the split between
 // fusion and ray casting, against the naive single-threaded reference of the official algorithm
 // (std::map votes, uncached-structure ray casting) measured in the same run.
-//   bench_voxelize [--scans 120] [--frames 4] [--reference-frames 1] [--threads 2]
+// Each measurement is repeated (--repeat, interleaved: fast 1 thread, fast N threads, reference)
+// and the fastest repetition of each is reported, which keeps a noisy shared host's stalls out of
+// the ratios.
+//   bench_voxelize [--scans 120] [--frames 4] [--reference-frames 1] [--threads 2] [--repeat 3]
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
@@ -105,12 +108,13 @@ void Print(const char* name, const Run& r) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    int scans = 120, frames = 4, ref_frames = 1, threads = 2;
+    int scans = 120, frames = 4, ref_frames = 1, threads = 2, repeat = 3;
     for (int i = 1; i + 1 < argc; i += 2) {
         if (std::strcmp(argv[i], "--scans") == 0) scans = std::stoi(argv[i + 1]);
         if (std::strcmp(argv[i], "--frames") == 0) frames = std::stoi(argv[i + 1]);
         if (std::strcmp(argv[i], "--reference-frames") == 0) ref_frames = std::stoi(argv[i + 1]);
         if (std::strcmp(argv[i], "--threads") == 0) threads = std::stoi(argv[i + 1]);
+        if (std::strcmp(argv[i], "--repeat") == 0) repeat = std::max(1, std::stoi(argv[i + 1]));
     }
     const std::filesystem::path root =
         std::filesystem::temp_directory_path() / "occnl-bench-voxelize";
@@ -127,16 +131,23 @@ int main(int argc, char** argv) {
     ref_picked.resize(std::min(picked.size(), static_cast<std::size_t>(std::max(0, ref_frames))));
     for (const char* preset : {"mild", "moderate"}) {
         const occ::fusion::FusionConfig c = occ::fusion::TrailingPreset(preset);
-        const Run fast1 = Fast(seq, c, picked, 1);
-        const Run fastn = Fast(seq, c, picked, threads);
-        const Run ref = Reference(seq, c, ref_picked);
+        Run fast1, fastn, ref;
+        for (int r = 0; r < repeat; ++r) {
+            const auto keep_faster = [](Run& best, const Run& now) {
+                if (best.frames == 0 || now.seconds < best.seconds) best = now;
+            };
+            keep_faster(fast1, Fast(seq, c, picked, 1));
+            keep_faster(fastn, Fast(seq, c, picked, threads));
+            keep_faster(ref, Reference(seq, c, ref_picked));
+        }
         std::printf(
             "%s (%d label scans, %d sensor origins, %.2f M points fused per frame, %lld casts and "
             "%.1f M "
-            "steps per frame)\n",
+            "steps per frame; fastest of %d runs each)\n",
             preset, 1 + c.past + c.future, fast1.origins,
             static_cast<double>(fast1.fused_points) / fast1.frames * 1e-6,
-            fast1.casts / fast1.frames, static_cast<double>(fast1.steps) / fast1.frames * 1e-6);
+            fast1.casts / fast1.frames, static_cast<double>(fast1.steps) / fast1.frames * 1e-6,
+            repeat);
         Print("naive reference, 1 thread", ref);
         Print("fast path, 1 thread", fast1);
         Print(("fast path, " + std::to_string(threads) + " threads").c_str(), fastn);
