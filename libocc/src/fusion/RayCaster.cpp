@@ -312,8 +312,9 @@ std::uint32_t BlockedHitLanes(const std::uint8_t* c) {
 
 // Consecutive visits of one column's cells (k, k+1, ...), at most 16, in visiting order.
 struct VisitRun {
-    std::uint32_t cell;
-    std::uint16_t len, i, j, k;
+    std::uint32_t cell;  // the run's first cell
+    std::uint16_t live;  // bit q: cell + q is still visited (blocked so far)
+    std::uint16_t i, j, k;
 };
 
 Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& grid,
@@ -353,72 +354,65 @@ Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& g
     // consecutive cells, so that a visit finding "hit" in the cache (nearly all of them) costs a
     // 16-byte compare for the whole run.
     std::vector<VisitRun> runs;
-    std::vector<VisitRun> next;
     ForEachVisitedColumn(grid, [&](int i, int j) {
         const std::uint32_t column = pass.Cell(i, j, 0);
         for (int k = 0; k < nz; ++k) {
             const std::uint32_t c = column + static_cast<std::uint32_t>(k);
             if ((cell[c] & (kBlocked | kOccupied)) != kBlocked) continue;
-            if (!runs.empty() && runs.back().cell + runs.back().len == c && runs.back().len < 16) {
-                ++runs.back().len;
+            VisitRun* last = runs.empty() ? nullptr : &runs.back();
+            const std::uint32_t len =
+                last == nullptr ? 0u : 32u - static_cast<std::uint32_t>(__builtin_clz(last->live));
+            if (last != nullptr && last->cell + len == c && len < 16) {
+                last->live = static_cast<std::uint16_t>(last->live | (1u << len));
             } else {
                 runs.push_back({c, 1, static_cast<std::uint16_t>(i), static_cast<std::uint16_t>(j),
                                 static_cast<std::uint16_t>(k)});
             }
         }
     });
+    // A lane leaves its run when its voxel is seen (its bit cleared in place); runs left empty
+    // are dropped now and then, so a pass streams the run list once, reading.
+    std::size_t dead = 0;
     for (const Eigen::Vector3f& origin : origins) {
         pass.Begin(origin);
-        next.clear();
-        for (const VisitRun& run : runs) {
+        for (VisitRun& run : runs) {
             std::uint8_t* const c = cell + run.cell;
-            const std::uint32_t full = (1u << run.len) - 1u;
-            // The lanes that are not "blocked, cached hit" need a visit.
-            std::uint32_t todo = ~BlockedHitLanes(c) & full;
-            if (todo == 0) {
-                next.push_back(run);
-                continue;
-            }
-            bool lost = false;
+            const std::uint32_t live = run.live;
+            // The live lanes that are not "blocked, cached hit" need a visit.
+            std::uint32_t todo = ~BlockedHitLanes(c) & live;
+            if (todo == 0) continue;
+            std::uint32_t lost = 0;
             while (todo != 0) {
                 const auto q = static_cast<std::uint32_t>(__builtin_ctz(todo));
                 todo &= todo - 1u;
                 const std::uint8_t b = c[q];
                 if ((b & kBlocked) == 0) {
-                    lost = true;  // seen earlier in this pass (a repeat visit)
+                    lost |= 1u << q;  // seen earlier in this pass (a repeat visit)
                 } else if ((b & kCacheBits) == kSeen) {
                     c[q] = static_cast<std::uint8_t>(b & ~kBlocked);
-                    lost = true;
+                    lost |= 1u << q;
                 } else if ((b & kCacheBits) == 0) {
                     if (!pass.Cast(run.cell + q, run.i, run.j, run.k + static_cast<int>(q))) {
                         c[q] = static_cast<std::uint8_t>(c[q] & ~kBlocked);
-                        lost = true;
+                        lost |= 1u << q;
                         // The ray cached "seen" along its path, maybe on later cells of this
                         // run that needed no visit before: read them again. (A blocked ray only
                         // turns cells to "hit", which the lanes still to do check themselves.)
-                        todo = ~BlockedHitLanes(c) & full & ~((2u << q) - 1u);
+                        todo = ~BlockedHitLanes(c) & live & ~((2u << q) - 1u);
                     }
                 }
             }
-            if (!lost) {
-                next.push_back(run);
-                continue;
-            }
-            // Split the run around the voxels it lost.
-            bool open = false;
-            for (std::uint32_t q = 0; q < run.len; ++q) {
-                if ((c[q] & kBlocked) == 0) {
-                    open = false;
-                } else if (open) {
-                    ++next.back().len;
-                } else {
-                    next.push_back({run.cell + q, 1, run.i, run.j,
-                                    static_cast<std::uint16_t>(run.k + q)});
-                    open = true;
-                }
+            if (lost != 0) {
+                run.live = static_cast<std::uint16_t>(live & ~lost);
+                if (run.live == 0) ++dead;
             }
         }
-        runs.swap(next);
+        if (dead * 4 > runs.size()) {
+            runs.erase(std::remove_if(runs.begin(), runs.end(),
+                                      [](const VisitRun& r) { return r.live == 0; }),
+                       runs.end());
+            dead = 0;
+        }
     }
     masks.invalid.resize(n);
     ForEachVoxel(grid, pass, [&](std::size_t v, std::uint32_t c) {
