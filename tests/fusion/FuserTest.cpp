@@ -8,6 +8,7 @@
 #include "occ/fusion/Fuser.hpp"
 #include "occ/fusion/RayCaster.hpp"
 #include "occ/fusion/ScanWindow.hpp"
+#include "RandomGrid.hpp"
 
 namespace occ::fusion {
 namespace {
@@ -79,11 +80,8 @@ TEST(Fuser, LargeCountsAndManyLabelsKeepTheExactPlurality) {
 TEST(Fuser, FastFusionEqualsTheReferenceOnRandomClouds) {
     Rng rng(5);
     for (int trial = 0; trial < 20; ++trial) {
-        GridSpec g;
-        g.dims = {rng.UniformInt(1, 12), rng.UniformInt(1, 12), rng.UniformInt(1, 6)};
-        g.voxel_size = trial % 2 == 0 ? 0.2f : 0.5f;
-        g.origin = {static_cast<float>(rng.Uniform(-2, 0)), static_cast<float>(rng.Uniform(-2, 0)),
-                    static_cast<float>(rng.Uniform(-2, 0))};
+        const GridSpec g =
+            test::RandomGrid(rng, {1, 1, 1}, {12, 12, 6}, trial % 2 == 0 ? 0.2f : 0.5f, 2.0);
         std::vector<FilteredScan> scans(static_cast<std::size_t>(rng.UniformInt(1, 4)));
         std::vector<Eigen::Matrix4f> transforms;
         for (FilteredScan& s : scans) {

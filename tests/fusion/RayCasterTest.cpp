@@ -2,6 +2,7 @@
 
 #include "occ/core/Random.hpp"
 #include "occ/fusion/RayCaster.hpp"
+#include "RandomGrid.hpp"
 
 namespace occ::fusion {
 namespace {
@@ -160,11 +161,8 @@ TEST(RayCaster, FastOfficialEqualsReferenceOnRandomScenes) {
 TEST(RayCaster, FastOfficialEqualsReferenceOnEdgeScenes) {
     Rng rng(99);
     for (int scene = 0; scene < 48; ++scene) {
-        GridSpec g;
-        g.dims = {rng.UniformInt(2, 20), rng.UniformInt(2, 20), rng.UniformInt(1, 40)};
-        g.voxel_size = scene % 3 == 0 ? 0.2f : 0.25f;
-        g.origin = {static_cast<float>(rng.Uniform(-3, 0)), static_cast<float>(rng.Uniform(-3, 0)),
-                    static_cast<float>(rng.Uniform(-3, 0))};
+        GridSpec g =
+            test::RandomGrid(rng, {2, 2, 1}, {20, 20, 40}, scene % 3 == 0 ? 0.2f : 0.25f, 3.0);
         std::vector<std::uint8_t> occ(static_cast<std::size_t>(g.NumVoxels()), 0);
         const int ground = rng.UniformInt(0, g.dims[2] - 1);
         const int wall = rng.UniformInt(0, g.dims[0] - 1);
