@@ -3,12 +3,12 @@
 #include <cmath>
 #include <limits>
 
+#include "RandomGrid.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Random.hpp"
 #include "occ/fusion/Fuser.hpp"
 #include "occ/fusion/RayCaster.hpp"
 #include "occ/fusion/ScanWindow.hpp"
-#include "RandomGrid.hpp"
 
 namespace occ::fusion {
 namespace {
@@ -90,7 +90,8 @@ TEST(Fuser, FastFusionEqualsTheReferenceOnRandomClouds) {
             for (int m = 0; m < n; ++m) {
                 Eigen::Vector3f p;
                 for (int a = 0; a < 3; ++a) {
-                    const double extent = g.dims[static_cast<std::size_t>(a)] * double{g.voxel_size};
+                    const double extent =
+                        g.dims[static_cast<std::size_t>(a)] * double{g.voxel_size};
                     // Mostly inside, some outside, some exactly on the upper face.
                     const int kind = rng.UniformInt(0, 9);
                     p[a] = kind == 0   ? static_cast<float>(g.origin[a] + extent)

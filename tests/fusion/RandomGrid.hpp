@@ -14,7 +14,8 @@ inline GridSpec RandomGrid(Rng& rng, const std::array<int, 3>& lo, const std::ar
     GridSpec g;
     for (std::size_t a = 0; a < 3; ++a) g.dims[a] = rng.UniformInt(lo[a], hi[a]);
     g.voxel_size = voxel_size;
-    g.origin = {static_cast<float>(rng.Uniform(-reach, 0)), static_cast<float>(rng.Uniform(-reach, 0)),
+    g.origin = {static_cast<float>(rng.Uniform(-reach, 0)),
+                static_cast<float>(rng.Uniform(-reach, 0)),
                 static_cast<float>(rng.Uniform(-reach, 0))};
     return g;
 }

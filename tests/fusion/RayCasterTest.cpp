@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
+#include "RandomGrid.hpp"
 #include "occ/core/Random.hpp"
 #include "occ/fusion/RayCaster.hpp"
-#include "RandomGrid.hpp"
 
 namespace occ::fusion {
 namespace {
@@ -199,7 +199,8 @@ TEST(RayCaster, FastOfficialEqualsReferenceOnEdgeScenes) {
                 } else if (kind == 2) {
                     e[a] = static_cast<float>(g.origin[a] - rng.Uniform(0, 2));  // below
                 } else if (kind == 3) {
-                    e[a] = static_cast<float>(g.origin[a] + extent(a) + rng.Uniform(0, 2));  // above
+                    e[a] =
+                        static_cast<float>(g.origin[a] + extent(a) + rng.Uniform(0, 2));  // above
                 } else {
                     e[a] = static_cast<float>(g.origin[a] + rng.Uniform(0, extent(a)));  // inside
                 }
@@ -207,7 +208,8 @@ TEST(RayCaster, FastOfficialEqualsReferenceOnEdgeScenes) {
             origins.push_back(e);
         }
         // Pass 0 casts toward (0, 0, 0): sometimes put a voxel centre exactly there.
-        if (scene % 4 == 1) g.origin = {-0.5f * g.voxel_size, -0.5f * g.voxel_size, -0.5f * g.voxel_size};
+        if (scene % 4 == 1)
+            g.origin = {-0.5f * g.voxel_size, -0.5f * g.voxel_size, -0.5f * g.voxel_size};
         const Masks fast = ComputeMasks(occ, g, origins, MaskMode::kOfficial);
         const Masks ref = reference::ComputeMasksOfficial(occ, g, origins);
         ASSERT_EQ(fast.occluded, ref.occluded) << "scene " << scene << " " << g.Describe();

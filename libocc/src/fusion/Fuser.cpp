@@ -127,7 +127,7 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
             }
             if (cloud != nullptr) {
                 cloud->push_back({p.x(), p.y(), p.z(),
-                                  static_cast<std::uint32_t>(scan.semantic[n]) |
+                                  static_cast<std::uint32_t>(label) |
                                       (static_cast<std::uint32_t>(scan.instance[n]) << 16)});
             }
         }

@@ -81,19 +81,13 @@ class OfficialPass {
                 kStop),
           xt_(static_cast<std::size_t>(n_[0] + n_[1] + 4)),
           xinc_(xt_.size()) {
-        for (int i = 0; i < n_[0]; ++i) {
-            for (int j = 0; j < n_[1]; ++j) {
-                for (int k = 0; k < n_[2]; ++k) {
-                    std::uint8_t b = occupied[static_cast<std::size_t>(grid.Linear(i, j, k))] != 0
-                                         ? kOccupied
-                                         : 0;
-                    if (i == 0) b |= kIndex0[0];
-                    if (j == 0) b |= kIndex0[1];
-                    if (k == 0) b |= kIndex0[2];
-                    cell_[Cell(i, j, k)] = b;
-                }
-            }
-        }
+        ForEachVoxel([&](std::size_t v, std::uint32_t c, int i, int j, int k) {
+            std::uint8_t b = occupied[v] != 0 ? kOccupied : 0;
+            if (i == 0) b |= kIndex0[0];
+            if (j == 0) b |= kIndex0[1];
+            if (k == 0) b |= kIndex0[2];
+            cell_[c] = b;
+        });
         centres_[0] = Centres(grid.origin.x(), grid.voxel_size, n_[0]);
         centres_[1] = Centres(grid.origin.y(), grid.voxel_size, n_[1]);
         centres_[2] = Centres(grid.origin.z(), grid.voxel_size, n_[2]);
@@ -107,6 +101,19 @@ class OfficialPass {
                                           (k + 1));
     }
     std::uint8_t* Cells() { return cell_.data(); }
+
+    /// Every voxel in file order: f(file index, padded cell, i, j, k).
+    template <typename F>
+    void ForEachVoxel(F&& f) const {
+        std::size_t v = 0;
+        for (int i = 0; i < n_[0]; ++i) {
+            for (int j = 0; j < n_[1]; ++j) {
+                const std::uint32_t column = Cell(i, j, 0);
+                for (int k = 0; k < n_[2]; ++k)
+                    f(v++, column + static_cast<std::uint32_t>(k), i, j, k);
+            }
+        }
+    }
 
     /// Starts a pass toward `e`: a fresh cache, the endpoint mark moved.
     void Begin(const Eigen::Vector3f& e) {
@@ -225,9 +232,8 @@ class OfficialPass {
         Column(i, j);
         // A ray starting on an index-0 plane leaves it by its first step on that axis (to 1, or
         // to the padding), so that plane's mark does not apply to it.
-        const auto stop = static_cast<std::uint8_t>(kStop | (i > 0 ? kIndex0[0] : 0) |
-                                                    (j > 0 ? kIndex0[1] : 0) |
-                                                    (k > 0 ? kIndex0[2] : 0));
+        const auto stop = static_cast<std::uint8_t>(
+            kStop | (i > 0 ? kIndex0[0] : 0) | (j > 0 ? kIndex0[1] : 0) | (k > 0 ? kIndex0[2] : 0));
         const auto end = static_cast<std::uint8_t>(stop | kOccupied);
         const auto uk = static_cast<std::size_t>(k);
         float n2 = axis_[2].next[uk];
@@ -282,25 +288,13 @@ class OfficialPass {
     std::vector<std::int64_t> xinc_;
 };
 
-// Every voxel of the grid: its file index and its padded cell.
-template <typename F>
-void ForEachVoxel(const GridSpec& grid, const OfficialPass& pass, F&& f) {
-    std::size_t v = 0;
-    for (int i = 0; i < grid.dims[0]; ++i) {
-        for (int j = 0; j < grid.dims[1]; ++j) {
-            const std::uint32_t column = pass.Cell(i, j, 0);
-            for (int k = 0; k < grid.dims[2]; ++k) f(v++, column + static_cast<std::uint32_t>(k));
-        }
-    }
-}
-
 // Bit q set where cell c[q] (q < 16) is "still blocked, cached hit": a visit there changes nothing.
 std::uint32_t BlockedHitLanes(const std::uint8_t* c) {
 #if defined(__SSE2__)
     const __m128i state = _mm_and_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(c)),
                                         _mm_set1_epi8(static_cast<char>(kBlocked | kCacheBits)));
-    return static_cast<std::uint32_t>(
-        _mm_movemask_epi8(_mm_cmpeq_epi8(state, _mm_set1_epi8(static_cast<char>(kBlocked | kHit)))));
+    return static_cast<std::uint32_t>(_mm_movemask_epi8(
+        _mm_cmpeq_epi8(state, _mm_set1_epi8(static_cast<char>(kBlocked | kHit)))));
 #else
     std::uint32_t lanes = 0;
     for (std::uint32_t q = 0; q < 16; ++q) {
@@ -320,10 +314,10 @@ struct VisitRun {
 Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& grid,
                     const std::vector<Eigen::Vector3f>& origins) {
     const auto n = static_cast<std::size_t>(grid.NumVoxels());
-    const std::int64_t padded = std::int64_t{grid.dims[0] + 2} * (grid.dims[1] + 2) *
-                                (grid.dims[2] + 2);
-    if (padded + 16 >= (std::int64_t{1} << 32) || grid.dims[0] > 65535 ||
-        grid.dims[1] > 65535 || grid.dims[2] > 65535) {
+    const std::int64_t padded =
+        std::int64_t{grid.dims[0] + 2} * (grid.dims[1] + 2) * (grid.dims[2] + 2);
+    if (padded + 16 >= (std::int64_t{1} << 32) || grid.dims[0] > 65535 || grid.dims[1] > 65535 ||
+        grid.dims[2] > 65535) {
         Fail("ray casting: grid ", grid.Describe(), " is too large");
     }
     OfficialPass pass(occupied, grid);
@@ -336,14 +330,14 @@ Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& g
         for (int k = 0; k < nz; ++k) {
             const std::uint32_t c = column + static_cast<std::uint32_t>(k);
             const bool blocked = (cell[c] & kCacheBits) != 0 ? (cell[c] & kCacheBits) == kHit
-                                                            : pass.Cast(c, i, j, k);
+                                                             : pass.Cast(c, i, j, k);
             cell[c] =
                 static_cast<std::uint8_t>(blocked ? (cell[c] | kBlocked) : (cell[c] & ~kBlocked));
         }
     });
     Masks masks;
     masks.occluded.resize(n);
-    ForEachVoxel(grid, pass, [&](std::size_t v, std::uint32_t c) {
+    pass.ForEachVoxel([&](std::size_t v, std::uint32_t c, int, int, int) {
         masks.occluded[v] = (cell[c] & kBlocked) != 0 ? 1 : 0;
     });
     // Passes 1..: voxels already seen are skipped; the others become seen when this origin sees
@@ -354,20 +348,21 @@ Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& g
     // consecutive cells, so that a visit finding "hit" in the cache (nearly all of them) costs a
     // 16-byte compare for the whole run.
     std::vector<VisitRun> runs;
+    std::uint32_t extends = 0;  // the cell that would extend the last run
+    std::uint32_t len = 16;     // the last run's length (16: none to extend)
     ForEachVisitedColumn(grid, [&](int i, int j) {
         const std::uint32_t column = pass.Cell(i, j, 0);
         for (int k = 0; k < nz; ++k) {
             const std::uint32_t c = column + static_cast<std::uint32_t>(k);
             if ((cell[c] & (kBlocked | kOccupied)) != kBlocked) continue;
-            VisitRun* last = runs.empty() ? nullptr : &runs.back();
-            const std::uint32_t len =
-                last == nullptr ? 0u : 32u - static_cast<std::uint32_t>(__builtin_clz(last->live));
-            if (last != nullptr && last->cell + len == c && len < 16) {
-                last->live = static_cast<std::uint16_t>(last->live | (1u << len));
+            if (c == extends && len < 16) {
+                runs.back().live = static_cast<std::uint16_t>(runs.back().live | (1u << len++));
             } else {
                 runs.push_back({c, 1, static_cast<std::uint16_t>(i), static_cast<std::uint16_t>(j),
                                 static_cast<std::uint16_t>(k)});
+                len = 1;
             }
+            extends = c + 1;
         }
     });
     // A lane leaves its run when its voxel is seen (its bit cleared in place); runs left empty
@@ -415,7 +410,7 @@ Masks OfficialMasks(const std::vector<std::uint8_t>& occupied, const GridSpec& g
         }
     }
     masks.invalid.resize(n);
-    ForEachVoxel(grid, pass, [&](std::size_t v, std::uint32_t c) {
+    pass.ForEachVoxel([&](std::size_t v, std::uint32_t c, int, int, int) {
         masks.invalid[v] = (cell[c] & (kBlocked | kOccupied)) == kBlocked ? 1 : 0;
     });
     masks.casts = pass.casts_;
