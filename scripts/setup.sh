@@ -21,6 +21,7 @@ packages=(
     libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libzstd-dev libtbb-dev libgtest-dev
     libtorch-dev                                               # trainer only
     python3 python3-numpy python3-yaml python3-zstandard       # interop helpers and their tests
+    python3-torch                                              # independent loss oracles (tests)
     libopenblas0-pthread                                       # fast BLAS for LibTorch on CPU (4x)
 )
 

@@ -1,13 +1,24 @@
 # occnl-train: the only targets that include LibTorch (Debian's libtorch-dev for CPU, or the CUDA
 # LibTorch inside PyTorch through CMAKE_PREFIX_PATH=$(python3 -c 'import torch;print(torch.utils.cmake_prefix_path)')).
-# torch/torch.h is included by Model.cpp, Losses.cpp, Data.cpp and Trainer.cpp only; main.cpp
-# sees the LibTorch-free Trainer.hpp.
+# torch/torch.h is included by the occnl_trainer sources only (the model, losses, data, trainer and
+# methods); main.cpp sees the LibTorch-free Trainer.hpp.
+
+# The method configuration (methods/MethodConfig, dpr_occ/KSchedule) is LibTorch-free so that the
+# benchmark runner can resolve and hash configurations without it.
+add_library(occnl_train_config STATIC
+    src/Config.cpp src/methods/MethodConfig.cpp src/methods/dpr_occ/KSchedule.cpp)
+target_include_directories(occnl_train_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(occnl_train_config PUBLIC occ::core PRIVATE occ::eval yaml-cpp)
+occnl_target_options(occnl_train_config)
 
 add_library(occnl_trainer STATIC
-    src/Config.cpp src/Downsample.cpp src/Model.cpp src/Losses.cpp src/Data.cpp src/Trainer.cpp)
+    src/Downsample.cpp src/Model.cpp src/Losses.cpp src/Data.cpp src/Trainer.cpp
+    src/methods/Method.cpp src/methods/RobustLosses.cpp src/methods/Sntd.cpp
+    src/methods/dpr_occ/Prototypes.cpp src/methods/dpr_occ/CandidateSets.cpp
+    src/methods/dpr_occ/DprOcc.cpp)
 target_include_directories(occnl_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(occnl_trainer
-    PUBLIC occ::pack occ::eval occ::fusion ${TORCH_LIBRARIES}
+    PUBLIC occnl_train_config occ::pack occ::eval occ::fusion ${TORCH_LIBRARIES}
     PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
 occnl_target_options(occnl_trainer)
 # LibTorch's headers do not build warning-free under our warning set.

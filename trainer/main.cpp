@@ -11,12 +11,13 @@ int main(int argc, char** argv) {
     CLI::App app{"occnl-train: train SSC models on OccNL packs (LibTorch)", "occnl-train"};
     app.set_version_flag("--version", std::string("occnl-train ") + occ::Version() + " (commit " +
                                           occ::GitCommit() + ")");
-    std::string config, device = "cpu";
+    std::string config;
     occ::train::RunPaths paths;
     occ::train::RunOptions options;
     bool devices = false;
     std::string pack, input, out;
     int epochs = 0;
+    std::string method;
     app.add_flag("--devices", devices, "List the compute devices LibTorch sees and exit");
     app.add_option("--config", config, "Training configuration (trainer/configs/*.yaml)");
     app.add_option("--pack", pack, "OccNL pack with the training and validation targets");
@@ -32,7 +33,12 @@ int main(int argc, char** argv) {
         "(submission layout, raw ids)");
     app.add_flag("--predict-ema", options.predict_ema,
                  "Predict with the EMA teacher instead of the trained model");
-    app.add_option("--epochs", epochs, "Override the configuration's number of epochs");
+    app.add_option("--method", method,
+                   "Replace the configuration's method by this one with its defaults (base, agce, "
+                   "anl, jal, vbl, sntd, dpr-occ)");
+    app.add_option("--epochs", epochs,
+                   "Override the configuration's number of epochs (with --resume: extend the run)")
+        ->check(CLI::PositiveNumber);
     app.footer(
         "Example:\n  occnl-train --config trainer/configs/tiny-cpu.yaml --pack "
         "out/demo/pack-occnl-v1 "
@@ -45,6 +51,11 @@ int main(int argc, char** argv) {
     }
     std::printf("%s\n", occ::train::DeviceReport().c_str());
     if (devices) return 0;
+    if (options.predict_ema && !options.predict) {
+        std::fprintf(stderr, "occnl-train: error: --predict-ema needs --predict\n");
+        return 2;
+    }
+
     if (config.empty() || pack.empty() || input.empty() || out.empty()) {
         std::fprintf(stderr,
                      "occnl-train: error: --config, --pack, --input and --out are required\n");
@@ -53,18 +64,26 @@ int main(int argc, char** argv) {
     try {
         occ::train::TrainConfig c = occ::train::LoadTrainConfig(config);
         if (epochs > 0) c.epochs = epochs;
+        if (!method.empty()) {
+            c.method = occ::train::MethodConfig{};
+            c.method.name = method;
+            c.method.params.where = "--method";
+            occ::train::ResolveMethod(c.method);
+        }
         paths.pack = pack;
         paths.input = input;
         paths.out = out;
         const occ::train::RunResult r = occ::train::RunTraining(c, paths, options);
-        std::printf("model %s, %lld parameters; %zu epochs in %s/log.json\n", c.model.c_str(),
-                    static_cast<long long>(r.parameters), r.epochs.size(), out.c_str());
+        std::printf("model %s, method %s, %lld parameters; %zu epochs in %s/log.json\n",
+                    c.model.c_str(), c.method.name.c_str(), static_cast<long long>(r.parameters),
+                    r.epochs.size(), out.c_str());
         for (const occ::train::EpochRecord& e : r.epochs) {
             std::printf("epoch %3d  lr %.2e  loss %.4f  %.2f samples/s", e.epoch, e.lr, e.loss,
                         e.samples_per_second);
             if (e.validated)
                 std::printf("  valid IoU %.2f mIoU %.2f  (EMA %.2f / %.2f)", 100 * e.iou,
                             100 * e.miou, 100 * e.ema_iou, 100 * e.ema_miou);
+            for (const auto& [name, value] : e.terms) std::printf("  %s %.4g", name.c_str(), value);
             std::printf("\n");
         }
         if (!r.predictions.empty())

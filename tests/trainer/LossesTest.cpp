@@ -52,9 +52,11 @@ TEST(Losses, BaseLossAddsItsTerms) {
     BaseLoss base{std::make_shared<WeightedCrossEntropy>(), true, true};
     const double want = WeightedCrossEntropy()(z, y).item<double>() + 0.9432598821 + 0.9502787007;
     EXPECT_NEAR(base(z, y).item<double>(), want, 1e-5);
+    // LMSCNet's compute_loss averages the heads' CE terms: (CE(z) + CE(2z)) / 2.
     BaseLoss ms{std::make_shared<WeightedCrossEntropy>(), false, false};
-    EXPECT_NEAR(ms(z, y, {z}, {y}).item<double>(), 2 * WeightedCrossEntropy()(z, y).item<double>(),
-                1e-6);
+    const WeightedCrossEntropy ce;
+    EXPECT_NEAR(ms(z, y, {2 * z}, {y}).item<double>(),
+                (ce(z, y).item<double>() + ce(2 * z, y).item<double>()) / 2, 1e-6);
 }
 
 }  // namespace

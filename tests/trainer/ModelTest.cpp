@@ -18,13 +18,15 @@ std::int64_t ExpectedParameters(std::int64_t f, bool multi) {
                              c(f2 + h8, f2, 3) + c(f2, h4, 3) + c(h4, h4, 4) + c(h4, h4, 6) +
                              c(f15 + h4 + h8, f15, 3) + c(f15, h2, 3) + c(h2, h2, 6) +
                              c(f + h2 + h4 + h8, f, 3);
-    const std::int64_t head = c3(1, 8) + 3 * (2 * c3(8, 8) + 2 * 2 * 8) + c3(8, 20);
+    // The dilated branches' convolutions have no bias (LMSCNet: bias=False); BatchNorm: 2 x 8.
+    const std::int64_t head = c3(1, 8) + 3 * (2 * (c3(8, 8) - 8) + 2 * 2 * 8) + c3(8, 20);
     return enc + dec + (multi ? 4 : 1) * head;
 }
 
 TEST(Lmscnet, PublishedSizeAtFullResolution) {
     const auto m = MakeLmscnet(32, 20, false);
     EXPECT_EQ(CountParameters(*m), ExpectedParameters(32, false));
+    EXPECT_EQ(CountParameters(*m), 348044);  // the original LMSCNet-SS's count
     // LMSCNet-SS is published at 0.35 M parameters.
     EXPECT_NEAR(static_cast<double>(CountParameters(*m)), 0.35e6, 0.01e6);
     EXPECT_EQ(CountParameters(*MakeLmscnet(32, 20, true)), ExpectedParameters(32, true));

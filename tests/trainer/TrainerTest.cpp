@@ -12,6 +12,7 @@
 #include "occ/io/Files.hpp"
 #include "occ/io/VoxelIo.hpp"
 #include "occ/pack/Builder.hpp"
+#include "eval/PythonOracle.hpp"
 #include "pack/PackFixture.hpp"
 
 namespace occ::train {
@@ -156,24 +157,159 @@ TEST(FrameSource, InputFromTheScanEqualsTheVoxelizersBin) {
     EXPECT_TRUE(torch::equal(tx, target.flip({0})));
 }
 
-TEST(Downsample, LmscnetLabelRule) {
+TEST(Downsample, BothLabelRulesOnHandCases) {
     GridSpec g;
     g.dims = {2, 2, 2};
+    const auto lms = [&](const std::vector<std::uint8_t>& l) {
+        return DownsampleLabels(l, g, 2, LabelDownscale::kLmscnet)[0];
+    };
+    const auto mono = [&](const std::vector<std::uint8_t>& l) {
+        return DownsampleLabels(l, g, 2, LabelDownscale::kMonoScene)[0];
+    };
     std::vector<std::uint8_t> l(8, 0);
-    EXPECT_EQ(DownsampleLabels(l, g, 2), std::vector<std::uint8_t>{0});
-    l[3] = 9;  // one class voxel of 8: 7/8 < 95 % empty -> the class wins
-    EXPECT_EQ(DownsampleLabels(l, g, 2), std::vector<std::uint8_t>{9});
-    l = {255, 255, 255, 255, 255, 0, 0, 0};  // all empty-or-ignored: the more frequent
-    EXPECT_EQ(DownsampleLabels(l, g, 2), std::vector<std::uint8_t>{255});
+    EXPECT_EQ(lms(l), 0);
+    EXPECT_EQ(mono(l), 0);
+    l[3] = 9;  // one class voxel of 8: 7/8 < 95 % empty -> the class wins under both rules
+    EXPECT_EQ(lms(l), 9);
+    EXPECT_EQ(mono(l), 9);
+    l = {255, 255, 255, 255, 255, 0, 0, 0};  // no class: LMSCNet empty (any empty), MonoScene 255
+    EXPECT_EQ(lms(l), 0);
+    EXPECT_EQ(mono(l), 255);
+    l = {255, 255, 255, 255, 0, 0, 0, 0};  // 4 empty + 4 ignored: MonoScene's tie goes to 255
+    EXPECT_EQ(lms(l), 0);
+    EXPECT_EQ(mono(l), 255);
+    l = {0, 0, 0, 0, 0, 0, 0, 0};
+    l[0] = 255;  // more empty than ignored
+    EXPECT_EQ(mono(l), 0);
+    l = std::vector<std::uint8_t>(8, 255);
+    EXPECT_EQ(lms(l), 255);
     l = {1, 1, 4, 4, 4, 0, 0, 255};  // most frequent class
-    EXPECT_EQ(DownsampleLabels(l, g, 2), std::vector<std::uint8_t>{4});
+    EXPECT_EQ(lms(l), 4);
+    EXPECT_EQ(mono(l), 4);
     l = {1, 1, 4, 4, 0, 0, 0, 255};  // tie -> lowest id
-    EXPECT_EQ(DownsampleLabels(l, g, 2), std::vector<std::uint8_t>{1});
+    EXPECT_EQ(lms(l), 1);
+    EXPECT_EQ(mono(l), 1);
     EXPECT_EQ(DownsampleOccupancy({0, 0, 0, 0, 0, 0, 1, 0}, g, 2), std::vector<std::uint8_t>{1});
     EXPECT_EQ(Upsample({7}, g, 2), std::vector<std::uint8_t>(8, 7));
     GridSpec bad;
     bad.dims = {3, 2, 2};
     EXPECT_NE(test::ErrorOf([&] { Coarsen(bad, 2); }).find("does not divide"), std::string::npos);
+}
+
+TEST(Downsample, BothRulesAgreeWithTranscriptionsOfTheOriginals) {
+    // A random 64 x 64 x 16 grid (95 % empty, 3 % ignored, classes in clumps) at x2 and x4,
+    // against numpy transcriptions of LMSCNet's majority_pooling and MonoScene's
+    // _downsample_label (tests/trainer/label_downscale.py).
+    ASSERT_TRUE(test::HavePythonOracle()) << "needs /usr/bin/python3 with numpy";
+    GridSpec g;
+    g.dims = {64, 64, 16};
+    std::vector<std::uint8_t> labels(static_cast<std::size_t>(g.NumVoxels()));
+    std::uint64_t state = 12345;
+    const auto next = [&] {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return static_cast<std::uint32_t>(state >> 33);
+    };
+    for (int i = 0; i < 64; ++i)
+        for (int j = 0; j < 64; ++j)
+            for (int k = 0; k < 16; ++k) {
+                const std::uint32_t r = next() % 1000;
+                const std::uint8_t clump = static_cast<std::uint8_t>(1 + ((i / 8 + j / 8) % 19));
+                labels[static_cast<std::size_t>(g.Linear(i, j, k))] =
+                    r < 950   ? 0
+                    : r < 980 ? 255
+                    : r < 995 ? clump
+                              : static_cast<std::uint8_t>(1 + next() % 19);
+            }
+    test::TempDir d;
+    test::WriteRaw(d / "grid.bin", labels);
+    for (const int factor : {2, 4}) {
+        ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/label_downscale.py " +
+                                  (d / "grid.bin").string() + " 64 64 16 " +
+                                  std::to_string(factor) + " " + (d / "l.bin").string() + " " +
+                                  (d / "m.bin").string()),
+                  0);
+        const std::vector<std::uint8_t> lms = DownsampleLabels(labels, g, factor, LabelDownscale::kLmscnet);
+        const std::vector<std::uint8_t> mono =
+            DownsampleLabels(labels, g, factor, LabelDownscale::kMonoScene);
+        EXPECT_EQ(lms, test::ReadRaw(d / "l.bin")) << factor;
+        EXPECT_EQ(mono, test::ReadRaw(d / "m.bin")) << factor;
+        // The rules differ on this sparse grid: at x4 LMSCNet keeps far more occupied blocks (a
+        // single class voxel suffices where MonoScene needs more than 3 of 64).
+        const auto occupied = [](const std::vector<std::uint8_t>& v) {
+            return std::count_if(v.begin(), v.end(), [](std::uint8_t l) { return l > 0 && l < 255; });
+        };
+        if (factor == 4) {
+            EXPECT_GT(occupied(lms), 2 * occupied(mono));
+        }
+    }
+}
+
+// A configuration of `method` whose robust parts act from epoch 2 on (SNTD needs a previous
+// epoch, DPR-Occ a warm-up of 1).
+TrainConfig MethodConfigOf(const std::string& method) {
+    std::string text =
+        "name: m\n"
+        "data: {train_variant: asym-50, train_sequences: [0], valid_sequences: [8], downsample: 2,\n"
+        "       workers: 0, max_train_frames: 2, max_valid_frames: 1}\n"
+        "train: {epochs: 3, batch_size: 1, lr: 0.003, grad_clip: 5.0, ema_momentum: 0.9, seed: 3, "
+        "threads: 1}\n"
+        "loss: {sem_scal: true, geo_scal: true}\n"
+        "method: {name: " + method;
+    if (method == "dpr-occ") text += ", warmup_epochs: 1";
+    return ParseTrainConfig(text + "}\n", "method config");
+}
+
+TEST(Trainer, EveryMethodResumesToTheSameNextStepLoss) {
+    for (const std::string& method : MethodNames()) {
+        test::TempDir d;
+        RunOptions quiet;
+        quiet.quiet = true;
+        const RunResult straight = RunTraining(MethodConfigOf(method), Paths(d / "a"), quiet);
+        ASSERT_EQ(straight.epochs.size(), 3u) << method;
+        RunOptions first = quiet;
+        first.stop_after = 2;
+        RunTraining(MethodConfigOf(method), Paths(d / "b"), first);
+        RunOptions resume = quiet;
+        resume.resume = true;
+        const RunResult resumed = RunTraining(MethodConfigOf(method), Paths(d / "b"), resume);
+        ASSERT_EQ(resumed.epochs.size(), 3u) << method;
+        EXPECT_EQ(resumed.epochs[2].first_loss, straight.epochs[2].first_loss) << method;
+        EXPECT_EQ(resumed.epochs[2].loss, straight.epochs[2].loss) << method;
+        EXPECT_EQ(resumed.epochs[2].terms, straight.epochs[2].terms) << method;
+        const std::string log = io::ReadText(d / "b/log.json");
+        EXPECT_NE(log.find("\"method\": \"" + method + "\""), std::string::npos) << method;
+        if (method == "dpr-occ") {
+            EXPECT_EQ(straight.epochs[0].terms.count("pll"), 0u);  // warm-up
+            EXPECT_EQ(straight.epochs[2].terms.count("pll"), 1u);
+            EXPECT_EQ(straight.epochs[2].terms.at("k"), 7.0);  // K_e = 9 - 2 (3 - 1 - 1)
+        }
+        if (method == "sntd") {
+            EXPECT_EQ(straight.epochs[0].terms.count("ntd"), 0u);  // no previous epoch yet
+            EXPECT_EQ(straight.epochs[1].terms.count("ntd"), 1u);
+        }
+    }
+}
+
+TEST(Trainer, ARunExtendsWithMoreEpochsButNotAnotherConfiguration) {
+    test::TempDir d;
+    RunOptions quiet;
+    quiet.quiet = true;
+    TrainConfig c = MethodConfigOf("base");
+    c.epochs = 1;
+    RunTraining(c, Paths(d / "run"), quiet);
+    RunOptions resume = quiet;
+    resume.resume = true;
+    c.epochs = 2;
+    const RunResult longer = RunTraining(c, Paths(d / "run"), resume);
+    ASSERT_EQ(longer.epochs.size(), 2u);
+    EXPECT_NE(io::ReadText(d / "run/config.yaml").find("epochs: 2"), std::string::npos);
+    c.epochs = 3;
+    c.lr = 0.01;
+    c.method = MethodConfigOf("agce").method;
+    EXPECT_NE(test::ErrorOf([&] { RunTraining(c, Paths(d / "run"), resume); })
+                  .find("differs in method.a, method.alpha, method.beta, method.name, method.q, train.epochs, "
+                        "train.lr"),
+              std::string::npos);
 }
 
 TEST(TrainConfig, ScheduleAndErrors) {
@@ -200,6 +336,37 @@ TEST(TrainConfig, ScheduleAndErrors) {
                   ParseTrainConfig("data: {train_sequences: [0]}\ntrain: {lr: -1}\n", "c.yaml");
               }).find("lr must be positive"),
               std::string::npos);
+    // Every setting is range-checked, naming the key.
+    for (const auto& [text, key] : std::vector<std::pair<std::string, std::string>>{
+             {"train: {lr_gamma: -0.1}", "train.lr_gamma must be positive"},
+             {"train: {weight_decay: -0.5}", "train.weight_decay must be >= 0"},
+             {"train: {grad_clip: -1}", "train.grad_clip must be >= 0"},
+             {"train: {threads: -1}", "train.threads must be >= 0"},
+             {"train: {validate_every: -1}", "train.validate_every must be >= 0"},
+             {"data: {train_sequences: [0], workers: -2}", "data.workers must be >= 0"},
+             {"model: {head_width: 12}", "model.head_width must be 8, 16 or 32"},
+             {"data: {train_sequences: [0], label_downscale: mean}", "data.label_downscale"},
+             {"method: {name: dpr-occ, evidence: teacher}", "method.evidence: 'teacher'"},
+         }) {
+        const std::string full =
+            text.rfind("data:", 0) == 0 ? text + "\n" : "data: {train_sequences: [0]}\n" + text + "\n";
+        EXPECT_NE(test::ErrorOf([&] { ParseTrainConfig(full, "c.yaml"); }).find(key),
+                  std::string::npos)
+            << text;
+    }
+    // A method with non-default values survives the recorded form.
+    const TrainConfig m = ParseTrainConfig(
+        "data: {train_sequences: [0], label_downscale: monoscene}\nmodel: {head_width: 16}\n"
+        "method: {name: dpr-occ, k_schedule: random, components: [pll, sntd], tau: 2.5}\n",
+        "m.yaml");
+    const TrainConfig back = ParseTrainConfig(m.ToYaml(), "back");
+    EXPECT_EQ(back.ToYaml(), m.ToYaml());
+    EXPECT_EQ(back.method.params.Lists().at("components"),
+              (std::vector<std::string>{"pll", "sntd"}));
+    EXPECT_EQ(back.method.params.Scalars().at("tau"), "2.5");
+    EXPECT_EQ(back.head_width, 16);
+    EXPECT_EQ(back.label_downscale, "monoscene");
+    EXPECT_TRUE(ConfigDifferences(m.ToYaml(), back.ToYaml()).empty());
 }
 
 }  // namespace

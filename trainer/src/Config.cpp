@@ -51,6 +51,66 @@ std::vector<std::string> Sequences(const std::vector<int>& numbers) {
     return out;
 }
 
+// Every setting's range, checked once (a message names the key and what is allowed).
+void Validate(const TrainConfig& c, const std::string& what) {
+    const auto need = [&](bool ok, const char* key, const char* rule) {
+        if (!ok) Fail(what, ": ", key, " must be ", rule);
+    };
+    const auto positive = [](double v) { return v > 0 && std::isfinite(v); };
+    const auto non_negative = [](double v) { return v >= 0 && std::isfinite(v); };
+    need(!c.train_sequences.empty(), "data.train_sequences", "a non-empty list");
+    need(c.head_width == 8 || c.head_width == 16 || c.head_width == 32, "model.head_width",
+         "8, 16 or 32");
+    need(c.epochs >= 1, "train.epochs", ">= 1");
+    need(c.batch_size >= 1, "train.batch_size", ">= 1");
+    need(positive(c.lr), "train.lr", "positive");
+    need(non_negative(c.weight_decay), "train.weight_decay", ">= 0");
+    need(positive(c.lr_gamma), "train.lr_gamma", "positive");
+    for (const int s : c.lr_steps) need(s >= 1, "train.lr_steps", "epochs >= 1");
+    need(non_negative(c.grad_clip), "train.grad_clip", ">= 0 (0 = off)");
+    need(c.downsample >= 1, "data.downsample", ">= 1");
+    need(c.label_downscale == "lmscnet" || c.label_downscale == "monoscene",
+         "data.label_downscale", "lmscnet or monoscene");
+    need(c.workers >= 0, "data.workers", ">= 0");
+    need(c.max_train_frames >= 0, "data.max_train_frames", ">= 0 (0 = all)");
+    need(c.max_valid_frames >= 0, "data.max_valid_frames", ">= 0 (0 = all)");
+    need(c.validate_every >= 0, "train.validate_every", ">= 0 (0 = never)");
+    need(c.threads >= 0, "train.threads", ">= 0 (0 = LibTorch's default)");
+    need(c.ema_momentum >= 0 && c.ema_momentum < 1, "train.ema_momentum", "in [0, 1)");
+    need(c.class_weights == "pack" || c.class_weights == "none", "loss.class_weights",
+         "pack or none");
+}
+
+// The method section: `name` plus the method's own keys (scalars or lists of scalars).
+void ReadMethod(const YAML::Node& node, const std::string& what, MethodConfig& m) {
+    m.params.where = what + ": method";
+    if (!node) {
+        ResolveMethod(m);
+        return;
+    }
+    if (!node.IsMap()) Fail(what, ": method must be a mapping");
+    for (const auto& e : node) {
+        const std::string key = e.first.as<std::string>();
+        const YAML::Node& v = e.second;
+        if (key == "name") {
+            if (!v.IsScalar()) Fail(what, ": method.name must be a string");
+            m.name = v.as<std::string>();
+        } else if (v.IsScalar()) {
+            m.params.Set(key, v.as<std::string>());
+        } else if (v.IsSequence()) {
+            std::vector<std::string> items;
+            for (const auto& i : v) {
+                if (!i.IsScalar()) Fail(what, ": method.", key, ": expected a list of scalars");
+                items.push_back(i.as<std::string>());
+            }
+            m.params.SetList(key, items);
+        } else {
+            Fail(what, ": method.", key, ": expected a scalar or a list");
+        }
+    }
+    ResolveMethod(m);
+}
+
 }  // namespace
 
 TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
@@ -60,14 +120,15 @@ TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
     } catch (const YAML::Exception& e) {
         Fail(what, ": not valid YAML (", e.what(), ")");
     }
-    OnlyKeys(root, {"name", "model", "data", "train", "loss"}, what, "");
+    OnlyKeys(root, {"name", "model", "data", "train", "loss", "method"}, what, "");
     TrainConfig c;
     c.source = what;
     Read(root, "name", c.name, what, "");
     const YAML::Node model = root["model"];
-    OnlyKeys(model, {"name", "heads"}, what, "model");
+    OnlyKeys(model, {"name", "heads", "head_width"}, what, "model");
     if (model) {
         Read(model, "name", c.model, what, "model");
+        Read(model, "head_width", c.head_width, what, "model");
         std::string heads = "single";
         Read(model, "heads", heads, what, "model");
         if (heads != "single" && heads != "multi")
@@ -79,7 +140,7 @@ TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
     const YAML::Node data = root["data"];
     OnlyKeys(data,
              {"train_variant", "train_sequences", "valid_variant", "valid_sequences", "downsample",
-              "flip", "workers", "max_train_frames", "max_valid_frames"},
+              "label_downscale", "flip", "workers", "max_train_frames", "max_valid_frames"},
              what, "data");
     if (data) {
         Read(data, "train_variant", c.train_variant, what, "data");
@@ -91,6 +152,7 @@ TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
         Read(data, "valid_sequences", seqs, what, "data");
         c.valid_sequences = Sequences(seqs);
         Read(data, "downsample", c.downsample, what, "data");
+        Read(data, "label_downscale", c.label_downscale, what, "data");
         Read(data, "flip", c.flip, what, "data");
         Read(data, "workers", c.workers, what, "data");
         Read(data, "max_train_frames", c.max_train_frames, what, "data");
@@ -121,16 +183,35 @@ TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
         Read(loss, "sem_scal", c.sem_scal, what, "loss");
         Read(loss, "geo_scal", c.geo_scal, what, "loss");
     }
-    if (c.train_sequences.empty()) Fail(what, ": data.train_sequences is empty");
-    if (c.epochs < 1) Fail(what, ": train.epochs must be >= 1");
-    if (c.batch_size < 1) Fail(what, ": train.batch_size must be >= 1");
-    if (!(c.lr > 0) || !std::isfinite(c.lr)) Fail(what, ": train.lr must be positive");
-    if (c.downsample < 1) Fail(what, ": data.downsample must be >= 1");
-    if (c.ema_momentum < 0 || c.ema_momentum >= 1)
-        Fail(what, ": train.ema_momentum must be in [0, 1)");
-    if (c.class_weights != "pack" && c.class_weights != "none")
-        Fail(what, ": loss.class_weights must be pack or none");
+    ReadMethod(root["method"], what, c.method);
+    Validate(c, what);
     return c;
+}
+
+std::vector<std::string> ConfigDifferences(const std::string& a, const std::string& b) {
+    const YAML::Node na = YAML::Load(a), nb = YAML::Load(b);
+    std::set<std::string> out;
+    const auto text = [](const YAML::Node& n) { return n ? YAML::Dump(n) : std::string("~"); };
+    const auto keys = [](const YAML::Node& x, const YAML::Node& y) {
+        std::set<std::string> k;
+        for (const YAML::Node& n : {x, y}) {
+            if (!n || !n.IsMap()) continue;
+            for (const auto& e : n) k.insert(e.first.as<std::string>());
+        }
+        return k;
+    };
+    for (const std::string& top : keys(na, nb)) {
+        const YAML::Node sa = na[top], sb = nb[top];
+        const bool maps = sa && sb && sa.IsMap() && sb.IsMap();
+        if (!maps) {
+            if (text(sa) != text(sb)) out.insert(top);
+            continue;
+        }
+        for (const std::string& k : keys(sa, sb)) {
+            if (text(sa[k]) != text(sb[k])) out.insert(top + "." + k);
+        }
+    }
+    return {out.begin(), out.end()};
 }
 
 TrainConfig LoadTrainConfig(const std::string& path) {
@@ -152,13 +233,15 @@ std::string TrainConfig::ToYaml() const {
     out << YAML::Key << "name" << YAML::Value << name;
     out << YAML::Key << "model" << YAML::Value << YAML::BeginMap << YAML::Key << "name"
         << YAML::Value << model << YAML::Key << "heads" << YAML::Value
-        << (multi_scale ? "multi" : "single") << YAML::EndMap;
+        << (multi_scale ? "multi" : "single") << YAML::Key << "head_width" << YAML::Value
+        << head_width << YAML::EndMap;
     out << YAML::Key << "data" << YAML::Value << YAML::BeginMap;
     out << YAML::Key << "train_variant" << YAML::Value << train_variant;
     out << YAML::Key << "train_sequences" << YAML::Value << YAML::Flow << numbers(train_sequences);
     out << YAML::Key << "valid_variant" << YAML::Value << valid_variant;
     out << YAML::Key << "valid_sequences" << YAML::Value << YAML::Flow << numbers(valid_sequences);
     out << YAML::Key << "downsample" << YAML::Value << downsample;
+    out << YAML::Key << "label_downscale" << YAML::Value << label_downscale;
     out << YAML::Key << "flip" << YAML::Value << flip;
     out << YAML::Key << "workers" << YAML::Value << workers;
     out << YAML::Key << "max_train_frames" << YAML::Value << max_train_frames;
@@ -181,6 +264,12 @@ std::string TrainConfig::ToYaml() const {
     out << YAML::Key << "class_weights" << YAML::Value << class_weights;
     out << YAML::Key << "sem_scal" << YAML::Value << sem_scal;
     out << YAML::Key << "geo_scal" << YAML::Value << geo_scal;
+    out << YAML::EndMap;
+    out << YAML::Key << "method" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "name" << YAML::Value << method.name;
+    for (const auto& [k, v] : method.params.Scalars()) out << YAML::Key << k << YAML::Value << v;
+    for (const auto& [k, v] : method.params.Lists())
+        out << YAML::Key << k << YAML::Value << YAML::Flow << v;
     out << YAML::EndMap << YAML::EndMap;
     return std::string(out.c_str()) + "\n";
 }

@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "methods/MethodConfig.hpp"
+
 namespace occ::train {
 
 /// A training configuration (trainer/configs/*.yaml). Every field is recorded in the run.
@@ -11,13 +13,16 @@ struct TrainConfig {
     std::string name;
     // model
     std::string model = "lmscnet";
-    bool multi_scale = false;  ///< LMSCNet's heads at 1/2, 1/4, 1/8 too (their CE terms are added)
+    bool multi_scale = false;  ///< LMSCNet's heads at 1/2, 1/4, 1/8 too (their CE terms averaged)
+    int head_width = 8;        ///< channels of the 3D heads (the features DPR-Occ's prototypes use)
     // data
     std::string train_variant = "refined";  ///< pack variant of the training targets
     std::vector<std::string> train_sequences;
     std::string valid_variant = "refined";
     std::vector<std::string> valid_sequences;
     int downsample = 1;  ///< train on the pack grid coarsened by this factor (1 = full resolution)
+    /// How labels are coarsened (training grid and multi-scale targets): lmscnet | monoscene.
+    std::string label_downscale = "lmscnet";
     bool flip = true;    ///< random x / y flips
     int workers = 1;     ///< data loader threads
     int max_train_frames = 0;  ///< 0 = all
@@ -39,6 +44,8 @@ struct TrainConfig {
         "pack";  ///< pack: 1/ln(count + 0.001) of the training variant; none
     bool sem_scal = false;
     bool geo_scal = false;
+    // method (DPR-Occ, the baselines; `base` is L_base alone)
+    MethodConfig method;
     std::string source;  ///< the file it came from
 
     /// Learning rate of epoch e (1-based).
@@ -47,9 +54,13 @@ struct TrainConfig {
     std::string ToYaml() const;
 };
 
-/// Parses a config; throws occ::Error naming the file and key on unknown keys or bad values.
+/// Parses a config (the method resolved: every default filled in); throws occ::Error naming the file and key on unknown keys or bad values.
 TrainConfig LoadTrainConfig(const std::string& path);
 /// Parses config text (for tests and resumed runs).
 TrainConfig ParseTrainConfig(const std::string& text, const std::string& what);
+
+/// The keys ("section.key", or "section" / "key" at the top) whose values differ between two
+/// recorded configurations (ToYaml texts), sorted.
+std::vector<std::string> ConfigDifferences(const std::string& a, const std::string& b);
 
 }  // namespace occ::train

@@ -16,11 +16,12 @@ namespace fs = std::filesystem;
 
 FrameSource::FrameSource(std::shared_ptr<const pack::Pack> pack, std::string variant,
                          const std::vector<std::string>& sequences, const fs::path& kitti_root,
-                         int downsample, int max_frames)
+                         int downsample, int max_frames, LabelDownscale rule)
     : pack_(std::move(pack)),
       variant_(std::move(variant)),
       root_(kitti_root),
-      downsample_(downsample) {
+      downsample_(downsample),
+      rule_(rule) {
     grid_ = Coarsen(pack_->Grid(), downsample);
     const pack::VariantEntry& v = pack_->GetManifest().Variant(variant_);
     for (const std::string& s : sequences) {
@@ -57,7 +58,7 @@ std::pair<torch::Tensor, torch::Tensor> FrameSource::Load(std::size_t i, bool fl
                                                           bool flip_y) const {
     const FrameRef& f = frames_.at(i);
     const std::vector<std::uint8_t> labels = DownsampleLabels(
-        pack_->ReadFrame(variant_, f.sequence, f.frame).labels, pack_->Grid(), downsample_);
+        pack_->ReadFrame(variant_, f.sequence, f.frame).labels, pack_->Grid(), downsample_, rule_);
     const std::vector<std::uint8_t> occ =
         DownsampleOccupancy(InputOccupancy(f), pack_->Grid(), downsample_);
     const auto nx = grid_.dims[0], ny = grid_.dims[1], nz = grid_.dims[2];

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "Downsample.hpp"
 #include "occ/io/KittiSequence.hpp"
 #include "occ/pack/Pack.hpp"
 
@@ -25,7 +26,8 @@ class FrameSource {
   public:
     FrameSource(std::shared_ptr<const pack::Pack> pack, std::string variant,
                 const std::vector<std::string>& sequences, const std::filesystem::path& kitti_root,
-                int downsample, int max_frames);
+                int downsample, int max_frames,
+                LabelDownscale rule = LabelDownscale::kLmscnet);
     std::size_t Size() const { return frames_.size(); }
     const FrameRef& Frame(std::size_t i) const { return frames_.at(i); }
     const GridSpec& TrainGrid() const { return grid_; }
@@ -42,6 +44,7 @@ class FrameSource {
     std::string variant_;
     std::filesystem::path root_;
     int downsample_;
+    LabelDownscale rule_;
     GridSpec grid_;
     std::vector<FrameRef> frames_;
     std::map<std::string, io::KittiSequence> sequences_;
@@ -54,6 +57,8 @@ class EpochDataset : public torch::data::datasets::Dataset<EpochDataset> {
                  bool shuffle, bool flip);
     torch::data::Example<> get(std::size_t index) override;
     torch::optional<std::size_t> size() const override { return order_.size(); }
+    /// The frame (an index into the source) at each position of the epoch.
+    const std::vector<std::size_t>& Order() const { return order_; }
 
   private:
     std::shared_ptr<const FrameSource> source_;

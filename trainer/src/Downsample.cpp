@@ -36,8 +36,45 @@ void ForBlocks(const GridSpec& fine, int factor, F&& f) {
 
 }  // namespace
 
+LabelDownscale ParseLabelDownscale(const std::string& name) {
+    if (name == "lmscnet") return LabelDownscale::kLmscnet;
+    if (name == "monoscene") return LabelDownscale::kMonoScene;
+    Fail("label downscale rule '", name, "': expected lmscnet or monoscene");
+}
+
+namespace {
+
+// The most frequent class 1..19 of a block's histogram (lowest id on a tie), or 0 when none.
+int MostFrequentClass(const std::array<int, 21>& count) {
+    int best = 0, best_count = 0;
+    for (int l = 1; l < 20; ++l) {
+        const int c = count[static_cast<std::size_t>(l)];
+        if (c > best_count) {
+            best = l;
+            best_count = c;
+        }
+    }
+    return best;
+}
+
+std::uint8_t LmscnetBlock(const std::array<int, 21>& count) {
+    // labels_downscale.py: np.unique + argmax over the classes other than 0 and 255 first.
+    const int best = MostFrequentClass(count);
+    if (best > 0) return static_cast<std::uint8_t>(best);
+    return count[0] > 0 ? 0 : 255;
+}
+
+std::uint8_t MonoSceneBlock(const std::array<int, 21>& count, int block) {
+    // _downsample_label: "empty_t > 0.95 * ds^3", then 0 only if strictly more empty than ignored.
+    if (static_cast<double>(count[0] + count[20]) > 0.95 * block)
+        return count[0] > count[20] ? 0 : 255;
+    return static_cast<std::uint8_t>(MostFrequentClass(count));
+}
+
+}  // namespace
+
 std::vector<std::uint8_t> DownsampleLabels(const std::vector<std::uint8_t>& labels,
-                                           const GridSpec& grid, int factor) {
+                                           const GridSpec& grid, int factor, LabelDownscale rule) {
     if (labels.size() != static_cast<std::size_t>(grid.NumVoxels()))
         Fail("downsample: labels do not fit the grid");
     if (factor == 1) return labels;
@@ -54,17 +91,8 @@ std::vector<std::uint8_t> DownsampleLabels(const std::vector<std::uint8_t>& labe
                 }
             }
         }
-        const int empty_or_ignored = count[0] + count[20];
-        if (static_cast<double>(empty_or_ignored) > 0.95 * block) {
-            out[c] = count[0] >= count[20] ? 0 : 255;
-            return;
-        }
-        int best = 1;
-        for (int l = 2; l < 20; ++l) {
-            if (count[static_cast<std::size_t>(l)] > count[static_cast<std::size_t>(best)])
-                best = l;
-        }
-        out[c] = static_cast<std::uint8_t>(best);
+        out[c] = rule == LabelDownscale::kLmscnet ? LmscnetBlock(count)
+                                                  : MonoSceneBlock(count, block);
     });
     return out;
 }

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "occ/core/GridSpec.hpp"
@@ -10,12 +11,24 @@ namespace occ::train {
 /// The grid of `grid` coarsened by `factor` on every axis (dims must divide).
 GridSpec Coarsen(const GridSpec& grid, int factor);
 
-/// Labels (train ids, 255 ignored) coarsened by `factor` with the rule of LMSCNet's label
-/// downscaling: a block whose empty + ignored voxels are more than 95 % of it becomes empty or
-/// ignored, whichever is more frequent (empty on a tie); otherwise it takes its most frequent class
-/// (lowest id on a tie). factor 1 copies.
+/// The two label-coarsening rules of the SSC literature.
+enum class LabelDownscale {
+    /// LMSCNet's `majority_pooling` (labels_downscale.py): the most frequent class among the
+    /// block's non-empty, non-ignored voxels when there is one (lowest id on a tie), else empty if
+    /// any voxel is empty, else ignored.
+    kLmscnet,
+    /// MonoScene's `_downsample_label`: a block whose empty + ignored voxels are more than 95 % of
+    /// it becomes empty or ignored, whichever is more frequent (ignored on a tie: empty only when
+    /// strictly more frequent); otherwise its most frequent class (lowest id on a tie).
+    kMonoScene,
+};
+
+/// "lmscnet" | "monoscene" (the config names); throws on anything else.
+LabelDownscale ParseLabelDownscale(const std::string& name);
+
+/// Labels (train ids, 255 ignored) coarsened by `factor` with `rule`. factor 1 copies.
 std::vector<std::uint8_t> DownsampleLabels(const std::vector<std::uint8_t>& labels,
-                                           const GridSpec& grid, int factor);
+                                           const GridSpec& grid, int factor, LabelDownscale rule);
 
 /// Occupancy (0/1) coarsened by `factor`: a block is occupied if any voxel of it is.
 std::vector<std::uint8_t> DownsampleOccupancy(const std::vector<std::uint8_t>& occupied,

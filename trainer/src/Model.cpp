@@ -31,11 +31,13 @@ class SegHeadImpl : public nn::Module {
             const std::string n = std::to_string(i);
             conv1_.push_back(register_module(
                 "conv1_" + n,
-                nn::Conv3d(nn::Conv3dOptions(planes, planes, 3).padding(d).dilation(d))));
+                nn::Conv3d(
+                    nn::Conv3dOptions(planes, planes, 3).padding(d).dilation(d).bias(false))));
             bn1_.push_back(register_module("bn1_" + n, nn::BatchNorm3d(planes)));
             conv2_.push_back(register_module(
                 "conv2_" + n,
-                nn::Conv3d(nn::Conv3dOptions(planes, planes, 3).padding(d).dilation(d))));
+                nn::Conv3d(
+                    nn::Conv3dOptions(planes, planes, 3).padding(d).dilation(d).bias(false))));
             bn2_.push_back(register_module("bn2_" + n, nn::BatchNorm3d(planes)));
         }
         classes_ = register_module(
@@ -61,8 +63,8 @@ TORCH_MODULE(SegHead);
 
 class Lmscnet : public SscBackbone {
   public:
-    Lmscnet(int height, int num_classes, bool multi_scale)
-        : height_(height), classes_(num_classes), multi_(multi_scale) {
+    Lmscnet(int height, int num_classes, bool multi_scale, int head_width)
+        : height_(height), classes_(num_classes), multi_(multi_scale), width_(head_width) {
         const int f = height;
         const int f15 = f * 3 / 2, f2 = 2 * f, f25 = f * 5 / 2;
         if (f < 8 || f % 8 != 0)
@@ -90,15 +92,16 @@ class Lmscnet : public SscBackbone {
         up_1_2_ = register_module("deconv1_2", Up(h2, h2, 6, 2, 2));
         conv_1_1_ = register_module("conv1_1", Conv(f + h2 + h4 + h8, f));
         head_1_1_ =
-            register_module("seg_head_1_1", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
+            register_module("seg_head_1_1", SegHead(width_, num_classes, std::vector<int>{1, 2, 3}));
         if (multi_) {
             head_1_2_ =
-                register_module("seg_head_1_2", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
+                register_module("seg_head_1_2", SegHead(width_, num_classes, std::vector<int>{1, 2, 3}));
             head_1_4_ =
-                register_module("seg_head_1_4", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
+                register_module("seg_head_1_4", SegHead(width_, num_classes, std::vector<int>{1, 2, 3}));
             head_1_8_ =
-                register_module("seg_head_1_8", SegHead(8, num_classes, std::vector<int>{1, 2, 3}));
+                register_module("seg_head_1_8", SegHead(width_, num_classes, std::vector<int>{1, 2, 3}));
         }
+        InitWeights();
     }
 
     SscOutput Forward(const torch::Tensor& input) override {
@@ -133,7 +136,7 @@ class Lmscnet : public SscBackbone {
     }
 
     std::shared_ptr<SscBackbone> Copy(const torch::Device& device) const override {
-        auto copy = std::make_shared<Lmscnet>(height_, classes_, multi_);
+        auto copy = std::make_shared<Lmscnet>(height_, classes_, multi_, width_);
         torch::NoGradGuard no_grad;
         const auto src = named_parameters(true);
         for (auto& p : copy->named_parameters(true)) p.value().copy_(src[p.key()]);
@@ -143,10 +146,24 @@ class Lmscnet : public SscBackbone {
         return copy;
     }
     std::string Name() const override { return multi_ ? "lmscnet" : "lmscnet-ss"; }
+    std::int64_t FeatureDims() const override { return width_; }
 
   private:
+    // LMSCNet's weights_initializer: Kaiming-uniform weights and zero biases for the 2D
+    // convolutions only (the transposed and 3D convolutions keep PyTorch's defaults).
+    void InitWeights() {
+        torch::NoGradGuard no_grad;
+        for (const auto& m : modules(false)) {
+            if (auto* conv = m->as<nn::Conv2d>()) {
+                nn::init::kaiming_uniform_(conv->weight);
+                nn::init::zeros_(conv->bias);
+            }
+        }
+    }
+
     int height_, classes_;
     bool multi_;
+    int width_;
     nn::Conv2d enc1_a_{nullptr}, enc1_b_{nullptr}, enc2_a_{nullptr}, enc2_b_{nullptr},
         enc3_a_{nullptr}, enc3_b_{nullptr}, enc4_a_{nullptr}, enc4_b_{nullptr}, out_1_8_{nullptr},
         conv_1_4_{nullptr}, out_1_4_{nullptr}, conv_1_2_{nullptr}, out_1_2_{nullptr},
@@ -158,8 +175,9 @@ class Lmscnet : public SscBackbone {
 
 }  // namespace
 
-std::shared_ptr<SscBackbone> MakeLmscnet(int height, int num_classes, bool multi_scale) {
-    return std::make_shared<Lmscnet>(height, num_classes, multi_scale);
+std::shared_ptr<SscBackbone> MakeLmscnet(int height, int num_classes, bool multi_scale,
+                                         int head_width) {
+    return std::make_shared<Lmscnet>(height, num_classes, multi_scale, head_width);
 }
 
 }  // namespace occ::train

@@ -27,14 +27,18 @@ class SscBackbone : public torch::nn::Module {
     /// A fresh copy with the same parameters and buffers (the EMA teacher), on `device`.
     virtual std::shared_ptr<SscBackbone> Copy(const torch::Device& device) const = 0;
     virtual std::string Name() const = 0;
+    /// Channels of `SscOutput::features`.
+    virtual std::int64_t FeatureDims() const = 0;
 };
 
 /// LMSCNet (Roldao et al., 3DV 2020): a 2D U-Net over the bird's-eye view with height as channels
 /// (encoder Z, 1.5Z, 2Z, 2.5Z channels; for Z = 32: 32-48-64-80) and 3D ASPP-like segmentation
 /// heads (Conv3d 1->8, dilated residual branches d = 1, 2, 3 with BatchNorm, Conv3d 8->20). With
-/// `multi_scale`, heads at 1/2, 1/4 and 1/8 too. Features: the 8 channels before the classifier.
-/// Grid dims must be multiples of 8 in x and y.
-std::shared_ptr<SscBackbone> MakeLmscnet(int height, int num_classes, bool multi_scale);
+/// `multi_scale`, heads at 1/2, 1/4 and 1/8 too. `head_width` replaces the heads' 8 channels;
+/// features: the full-scale head's `head_width` channels before its classifier. Grid dims must be
+/// multiples of 8 in x and y. Initialised as LMSCNet's weights_init.
+std::shared_ptr<SscBackbone> MakeLmscnet(int height, int num_classes, bool multi_scale,
+                                         int head_width = 8);
 
 /// Parameters of a module (for the published-size test and reports).
 std::int64_t CountParameters(const torch::nn::Module& m);

@@ -13,6 +13,7 @@
 #include "Downsample.hpp"
 #include "Losses.hpp"
 #include "Model.hpp"
+#include "methods/Method.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/eval/Confusion.hpp"
@@ -65,9 +66,9 @@ void UpdateEma(SscBackbone& ema, const SscBackbone& model, double d) {
     }
 }
 
-// Multi-scale targets with LMSCNet's label downscaling, from the full-scale batch target.
+// Multi-scale targets from the training-grid batch target, with the configured label rule.
 std::vector<torch::Tensor> AuxTargets(const torch::Tensor& target, const GridSpec& grid,
-                                      const torch::Device& device) {
+                                      LabelDownscale rule, const torch::Device& device) {
     std::vector<torch::Tensor> out;
     const torch::Tensor cpu = target.to(torch::kCPU).to(torch::kUInt8).contiguous();
     for (const int s : {2, 4, 8}) {
@@ -77,7 +78,7 @@ std::vector<torch::Tensor> AuxTargets(const torch::Tensor& target, const GridSpe
             const torch::Tensor one = cpu[b].contiguous();
             const std::vector<std::uint8_t> labels(one.data_ptr<std::uint8_t>(),
                                                    one.data_ptr<std::uint8_t>() + one.numel());
-            std::vector<std::uint8_t> d = DownsampleLabels(labels, grid, s);
+            std::vector<std::uint8_t> d = DownsampleLabels(labels, grid, s, rule);
             batch.push_back(torch::from_blob(d.data(),
                                              {coarse.dims[0], coarse.dims[1], coarse.dims[2]},
                                              torch::kUInt8)
@@ -88,86 +89,38 @@ std::vector<torch::Tensor> AuxTargets(const torch::Tensor& target, const GridSpe
     return out;
 }
 
-struct Scores {
-    double iou = 0.0, miou = 0.0;
-    eval::SscScores full;
-};
+// The argmax of `model` on valid frame i, on the CPU as train ids.
+torch::Tensor PredictFrame(SscBackbone& model, const FrameSource& valid, std::size_t i,
+                           const torch::Device& device) {
+    auto [input, target] = valid.Load(i);
+    return model.Forward(input.unsqueeze(0).to(device))
+        .logits.argmax(1)[0]
+        .to(torch::kCPU)
+        .to(torch::kUInt8)
+        .contiguous();
+}
 
 // Scores `model` on the valid frames with occ::eval (argmax vs the targets at the training grid).
-Scores Validate(SscBackbone& model, const FrameSource& valid, const torch::Device& device) {
+eval::SscScores Validate(SscBackbone& model, const FrameSource& valid,
+                         const torch::Device& device) {
     torch::NoGradGuard no_grad;
     model.eval();
     eval::ConfusionMatrix conf;
     for (std::size_t i = 0; i < valid.Size(); ++i) {
-        auto [input, target] = valid.Load(i);
-        const torch::Tensor pred = model.Forward(input.unsqueeze(0).to(device))
-                                       .logits.argmax(1)[0]
-                                       .to(torch::kCPU)
-                                       .to(torch::kUInt8)
-                                       .contiguous();
-        const torch::Tensor t = target.to(torch::kUInt8).contiguous();
+        const torch::Tensor pred = PredictFrame(model, valid, i, device);
+        const torch::Tensor t = valid.Load(i).second.to(torch::kUInt8).contiguous();
         eval::AccumulateTrain(pred.data_ptr<std::uint8_t>(), t.data_ptr<std::uint8_t>(),
                               static_cast<std::size_t>(t.numel()), conf);
     }
     model.train();
-    Scores s;
-    s.full = eval::Score(conf);
-    s.iou = s.full.iou_completion;
-    s.miou = s.full.iou_mean;
-    return s;
-}
-
-void SaveCheckpoint(const fs::path& path, SscBackbone& model, SscBackbone& ema,
-                    torch::optim::AdamW& opt, int epoch, const std::string& config_yaml) {
-    torch::serialize::OutputArchive archive;
-    torch::serialize::OutputArchive m, e, o;
-    model.save(m);
-    ema.save(e);
-    opt.save(o);
-    archive.write("model", m);
-    archive.write("ema", e);
-    archive.write("optimizer", o);
-    archive.write("epoch", torch::tensor(static_cast<std::int64_t>(epoch)));
-    archive.write("config", c10::IValue(config_yaml));
-    archive.write("torch_rng", at::detail::getDefaultCPUGenerator().get_state());
-    const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
-    archive.save_to(tmp.string());
-    fs::rename(tmp, path);
-}
-
-int LoadCheckpoint(const fs::path& path, SscBackbone& model, SscBackbone& ema,
-                   torch::optim::AdamW& opt, const std::string& config_yaml,
-                   const torch::Device& device) {
-    torch::serialize::InputArchive archive;
-    try {
-        archive.load_from(path.string(), device);
-    } catch (const c10::Error& e) {
-        Fail(path.string(), ": not a readable checkpoint (", e.what_without_backtrace(), ")");
-    }
-    c10::IValue config;
-    archive.read("config", config);
-    if (config.toStringRef() != config_yaml)
-        Fail(path.string(), ": the run was started with another configuration (see ",
-             path.parent_path().parent_path().string(), "/config.yaml); use a fresh run directory");
-    torch::serialize::InputArchive m, e, o;
-    archive.read("model", m);
-    archive.read("ema", e);
-    archive.read("optimizer", o);
-    model.load(m);
-    ema.load(e);
-    opt.load(o);
-    torch::Tensor epoch, rng;
-    archive.read("epoch", epoch);
-    archive.read("torch_rng", rng);
-    at::Generator gen = at::detail::getDefaultCPUGenerator();
-    gen.set_state(rng);
-    return static_cast<int>(epoch.item<std::int64_t>());
+    return eval::Score(conf);
 }
 
 json RecordJson(const EpochRecord& r) {
     json j = {{"epoch", r.epoch},     {"lr", r.lr},
               {"loss", r.loss},       {"first_loss", r.first_loss},
-              {"seconds", r.seconds}, {"samples_per_second", r.samples_per_second}};
+              {"seconds", r.seconds}, {"samples_per_second", r.samples_per_second},
+              {"terms", r.terms}};
     if (r.validated) {
         j["valid"] = {{"iou", r.iou}, {"miou", r.miou}};
         j["valid_ema"] = {{"iou", r.ema_iou}, {"miou", r.ema_miou}};
@@ -183,6 +136,7 @@ EpochRecord RecordFromJson(const json& j) {
     r.first_loss = j.at("first_loss").get<double>();
     r.seconds = j.at("seconds").get<double>();
     r.samples_per_second = j.at("samples_per_second").get<double>();
+    if (j.contains("terms")) r.terms = j["terms"].get<std::map<std::string, double>>();
     if (j.contains("valid")) {
         r.validated = true;
         r.iou = j["valid"].at("iou").get<double>();
@@ -201,180 +155,336 @@ void Progress(bool quiet, int epoch, int epochs, std::size_t done, std::size_t t
     std::fflush(stderr);
 }
 
-}  // namespace
-
-RunResult RunTraining(const TrainConfig& config, const RunPaths& paths, const RunOptions& options) {
-    const torch::Device device = ParseDevice(options.device);
-    if (config.threads > 0) torch::set_num_threads(config.threads);
-    const auto pack = std::make_shared<const pack::Pack>(pack::Pack::Open(paths.pack));
-    const ClassTable& classes = io::DefaultClassTable();
-    const auto train = std::make_shared<const FrameSource>(
-        pack, config.train_variant, config.train_sequences, paths.input, config.downsample,
-        config.max_train_frames);
-    std::shared_ptr<const FrameSource> valid;
-    if (!config.valid_sequences.empty())
-        valid = std::make_shared<const FrameSource>(pack, config.valid_variant,
-                                                    config.valid_sequences, paths.input,
-                                                    config.downsample, config.max_valid_frames);
-    const GridSpec& grid = train->TrainGrid();
-    if (grid.dims[0] % 8 != 0 || grid.dims[1] % 8 != 0)
-        Fail("training grid ", grid.Describe(),
-             ": LMSCNet needs x and y dims that are multiples of 8");
-
-    torch::manual_seed(config.seed);
-    std::shared_ptr<SscBackbone> model =
-        MakeLmscnet(grid.dims[2], ClassTable::kNumTrain, config.multi_scale);
-    model->to(device);
-    std::shared_ptr<SscBackbone> ema = model->Copy(device);
-    torch::optim::AdamW opt(model->parameters(), torch::optim::AdamWOptions(config.lr).weight_decay(
-                                                     config.weight_decay));
-
-    // Class weights from the training variant's own counts (losses.md).
-    torch::Tensor weights;
-    if (config.class_weights == "pack") {
-        const pack::ClassCounts& c = pack->GetManifest().Variant(config.train_variant).counts;
-        std::array<std::int64_t, 20> counts{};
-        for (std::size_t k = 0; k < 20; ++k) counts[k] = c[k];
-        weights = ClassWeights(counts);
+// One training run: set-up, resume, the epoch loop, validation, checkpoints and predictions, each
+// a member; the method (methods/) turns every batch into the loss.
+class Trainer {
+  public:
+    Trainer(const TrainConfig& config, const RunPaths& paths, const RunOptions& options)
+        : config_(config),
+          paths_(paths),
+          options_(options),
+          device_(ParseDevice(options.device)),
+          rule_(ParseLabelDownscale(config.label_downscale)) {
+        ResolveMethod(config_.method);  // a no-op for parsed configurations
+        if (config_.threads > 0) torch::set_num_threads(config_.threads);
+        SetUpData();
+        SetUpModel();
+        config_yaml_ = config_.ToYaml();
     }
-    BaseLoss loss_fn{std::make_shared<WeightedCrossEntropy>(weights), config.sem_scal,
-                     config.geo_scal};
 
-    fs::create_directories(paths.out / "checkpoints");
-    const std::string config_yaml = config.ToYaml();
-    const fs::path last = paths.out / "checkpoints" / "last.pt";
-    RunResult result;
-    result.parameters = CountParameters(*model);
-    int start = 1;
-    if (options.resume) {
-        std::error_code ec;
-        if (!fs::exists(last, ec)) Fail(last.string(), ": no checkpoint to resume from");
-        start = LoadCheckpoint(last, *model, *ema, opt, config_yaml, device) + 1;
-        const json log = json::parse(io::ReadText(paths.out / "log.json"));
-        for (const json& e : log.at("epochs")) {
-            if (e.at("epoch").get<int>() < start) result.epochs.push_back(RecordFromJson(e));
+    RunResult Run() {
+        const int start = Start();
+        int ran = 0;
+        for (int epoch = start; epoch <= config_.epochs; ++epoch) {
+            if (options_.stop_after > 0 && ran == options_.stop_after) break;
+            EpochRecord rec = TrainEpoch(epoch);
+            if (valid_ && config_.validate_every > 0 &&
+                (epoch % config_.validate_every == 0 || epoch == config_.epochs))
+                ValidateInto(rec);
+            result_.epochs.push_back(rec);
+            SaveCheckpoint(paths_.out / "checkpoints" / Str("epoch-", epoch, ".pt"), epoch);
+            SaveCheckpoint(LastCheckpoint(), epoch);
+            WriteLog();
+            ++ran;
         }
-    } else {
-        std::error_code ec;
-        if (fs::exists(last, ec))
-            Fail(paths.out.string(), ": holds a run already (use --resume, or a fresh directory)");
+        WriteLog();
+        if (options_.predict) result_.predictions = Predict();
+        return result_;
     }
-    io::WriteAtomic(paths.out / "config.yaml", config_yaml);
 
-    const auto write_log = [&] {
-        json epochs = json::array();
-        for (const EpochRecord& r : result.epochs) epochs.push_back(RecordJson(r));
-        const json log = {
-            {"tool", std::string("occnl-train ") + Version() + " (commit " + GitCommit() + ")"},
-            {"torch", TORCH_VERSION},
-            {"device", options.device},
-            {"model", model->Name()},
-            {"parameters", result.parameters},
-            {"pack", pack->GetManifest().pack_id},
-            {"train_variant", config.train_variant},
-            {"grid",
-             {{"dims", grid.dims},
-              {"voxel_size", grid.voxel_size},
-              {"downsample", config.downsample}}},
-            {"train_frames", train->Size()},
-            {"valid_frames", valid ? valid->Size() : 0},
-            {"epochs", epochs}};
-        io::WriteAtomic(paths.out / "log.json", log.dump(2) + "\n");
-    };
+  private:
+    void SetUpData() {
+        pack_ = std::make_shared<const pack::Pack>(pack::Pack::Open(paths_.pack));
+        train_ = std::make_shared<const FrameSource>(pack_, config_.train_variant,
+                                                     config_.train_sequences, paths_.input,
+                                                     config_.downsample,
+                                                     config_.max_train_frames, rule_);
+        if (!config_.valid_sequences.empty())
+            valid_ = std::make_shared<const FrameSource>(
+                pack_, config_.valid_variant, config_.valid_sequences, paths_.input,
+                config_.downsample, config_.max_valid_frames, rule_);
+        grid_ = train_->TrainGrid();
+        if (grid_.dims[0] % 8 != 0 || grid_.dims[1] % 8 != 0)
+            Fail("training grid ", grid_.Describe(),
+                 ": LMSCNet needs x and y dims that are multiples of 8");
+    }
 
-    int ran = 0;
-    for (int epoch = start; epoch <= config.epochs; ++epoch) {
-        if (options.stop_after > 0 && ran == options.stop_after) break;
+    void SetUpModel() {
+        torch::manual_seed(config_.seed);
+        model_ = MakeLmscnet(grid_.dims[2], ClassTable::kNumTrain, config_.multi_scale,
+                             config_.head_width);
+        model_->to(device_);
+        ema_ = model_->Copy(device_);
+        MethodSetup setup;
+        // Class weights from the training variant's own counts (losses.md).
+        if (config_.class_weights == "pack") {
+            const pack::ClassCounts& c =
+                pack_->GetManifest().Variant(config_.train_variant).counts;
+            std::array<std::int64_t, ClassTable::kNumTrain> counts{};
+            for (std::size_t k = 0; k < counts.size(); ++k) counts[k] = c[k];
+            setup.class_weights = ClassWeights(counts);
+        }
+        setup.sem_scal = config_.sem_scal;
+        setup.geo_scal = config_.geo_scal;
+        setup.seed = config_.seed;
+        setup.device = device_;
+        method_ = MakeMethod(config_.method, setup, *model_);
+        weight_decay_ = method_->ForcesZeroWeightDecay() ? 0.0 : config_.weight_decay;
+        opt_ = std::make_unique<torch::optim::AdamW>(
+            model_->parameters(), torch::optim::AdamWOptions(config_.lr).weight_decay(weight_decay_));
+        result_.parameters = CountParameters(*model_);
+    }
+
+    fs::path LastCheckpoint() const { return paths_.out / "checkpoints" / "last.pt"; }
+
+    // The first epoch to train: 1, or the one after the checkpoint with --resume.
+    int Start() {
+        std::error_code ec;
+        const bool exists = fs::exists(LastCheckpoint(), ec);
+        int start = 1;
+        if (options_.resume) {
+            if (!exists) Fail(LastCheckpoint().string(), ": no checkpoint to resume from");
+            start = LoadCheckpoint(LastCheckpoint()) + 1;
+            const json log = json::parse(io::ReadText(paths_.out / "log.json"));
+            for (const json& e : log.at("epochs")) {
+                if (e.at("epoch").get<int>() < start) result_.epochs.push_back(RecordFromJson(e));
+            }
+        } else if (exists) {
+            Fail(paths_.out.string(), ": holds a run already (use --resume, or a fresh directory)");
+        }
+        fs::create_directories(paths_.out / "checkpoints");
+        io::WriteAtomic(paths_.out / "config.yaml", config_yaml_);
+        return start;
+    }
+
+    void SetLearningRate(double lr) {
+        for (auto& group : opt_->param_groups())
+            static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+    }
+
+    EpochRecord TrainEpoch(int epoch) {
         const auto t0 = Clock::now();
         EpochRecord rec;
         rec.epoch = epoch;
-        rec.lr = config.LearningRate(epoch);
-        for (auto& group : opt.param_groups())
-            static_cast<torch::optim::AdamWOptions&>(group.options()).lr(rec.lr);
+        rec.lr = config_.LearningRate(epoch);
+        SetLearningRate(rec.lr);
+        EpochDataset dataset(train_, config_.seed, epoch, true, config_.flip);
+        const std::vector<std::size_t> order = dataset.Order();
         auto loader = torch::data::make_data_loader<torch::data::samplers::SequentialSampler>(
-            EpochDataset(train, config.seed, epoch, true, config.flip)
-                .map(torch::data::transforms::Stack<>()),
+            std::move(dataset).map(torch::data::transforms::Stack<>()),
             torch::data::DataLoaderOptions()
-                .batch_size(static_cast<std::size_t>(config.batch_size))
-                .workers(static_cast<std::size_t>(std::max(0, config.workers))));
+                .batch_size(static_cast<std::size_t>(config_.batch_size))
+                .workers(static_cast<std::size_t>(config_.workers)));
+        model_->train();
+        method_->OnEpochStart(epoch, *model_);
+        terms_.Reset();
         double sum = 0.0;
         std::size_t steps = 0, samples = 0;
-        model->train();
         for (auto& batch : *loader) {
-            const torch::Tensor input = batch.data.to(device);
-            const torch::Tensor target = batch.target.to(device);
-            const SscOutput out = model->Forward(input);
-            const torch::Tensor loss =
-                config.multi_scale
-                    ? loss_fn(out.logits, target, out.aux_logits, AuxTargets(target, grid, device))
-                    : loss_fn(out.logits, target);
-            opt.zero_grad();
-            loss.backward();
-            if (config.grad_clip > 0)
-                torch::nn::utils::clip_grad_norm_(model->parameters(), config.grad_clip);
-            opt.step();
-            UpdateEma(*ema, *model, config.ema_momentum);
-            const double l = loss.item<double>();
-            if (!std::isfinite(l)) Fail("epoch ", epoch, " step ", steps + 1, ": the loss is ", l);
+            std::vector<std::int64_t> frames;
+            for (std::int64_t b = 0; b < batch.data.size(0); ++b)
+                frames.push_back(static_cast<std::int64_t>(order.at(samples + b)));
+            const double l = Step(epoch, batch.data.to(device_), batch.target.to(device_), frames);
             if (steps == 0) rec.first_loss = l;
             sum += l;
             ++steps;
-            samples += static_cast<std::size_t>(input.size(0));
-            Progress(options.quiet, epoch, config.epochs, samples, train->Size(),
+            samples += frames.size();
+            Progress(options_.quiet, epoch, config_.epochs, samples, train_->Size(),
                      sum / static_cast<double>(steps), static_cast<double>(samples) / Since(t0));
         }
+        if (!options_.quiet && ::isatty(2) != 0) std::fprintf(stderr, "\n");
         rec.loss = sum / static_cast<double>(std::max<std::size_t>(1, steps));
+        rec.terms = terms_.Means();
         rec.seconds = Since(t0);
         rec.samples_per_second = static_cast<double>(samples) / rec.seconds;
-        if (valid && config.validate_every > 0 &&
-            (epoch % config.validate_every == 0 || epoch == config.epochs)) {
-            const Scores s = Validate(*model, *valid, device);
-            const Scores e = Validate(*ema, *valid, device);
-            rec.validated = true;
-            rec.iou = s.iou;
-            rec.miou = s.miou;
-            rec.ema_iou = e.iou;
-            rec.ema_miou = e.miou;
-        }
-        if (!options.quiet && ::isatty(2) != 0) std::fprintf(stderr, "\n");
-        result.epochs.push_back(rec);
-        SaveCheckpoint(paths.out / "checkpoints" / Str("epoch-", epoch, ".pt"), *model, *ema, opt,
-                       epoch, config_yaml);
-        SaveCheckpoint(last, *model, *ema, opt, epoch, config_yaml);
-        write_log();
-        ++ran;
+        return rec;
     }
-    write_log();
 
-    if (options.predict) {
-        if (!valid) Fail("--predict: the configuration has no valid_sequences");
-        // Predictions of the trained model (or of its EMA teacher), at the pack's grid, in raw ids
-        // (the submission format).
+    // One optimizer step; returns the loss. A non-finite loss stops the run before it reaches
+    // the weights or the EMA teacher.
+    double Step(int epoch, const torch::Tensor& input, const torch::Tensor& target,
+                const std::vector<std::int64_t>& frames) {
+        const std::vector<torch::Tensor> aux =
+            config_.multi_scale ? AuxTargets(target, grid_, rule_, device_)
+                                : std::vector<torch::Tensor>{};
+        const SscOutput out = model_->Forward(input);
+        StepContext ctx;
+        ctx.epoch = epoch;
+        ctx.step = step_;
+        ctx.input = &input;
+        ctx.target = &target;
+        ctx.aux_targets = &aux;
+        ctx.frames = &frames;
+        ctx.student = &out;
+        ctx.teacher = ema_.get();
+        torch::Tensor loss = method_->Loss(ctx, terms_);
+        const torch::Tensor reg = method_->Regulariser(*model_);
+        if (reg.defined()) {
+            terms_.Add("regulariser", reg);
+            loss = loss + reg;
+        }
+        const double l = loss.item<double>();  // the step's one host synchronisation
+        if (!std::isfinite(l))
+            Fail("epoch ", epoch, " step ", step_ + 1, ": the loss is ", l,
+                 " (nothing of this step was applied)");
+        opt_->zero_grad();
+        loss.backward();
+        if (config_.grad_clip > 0)
+            torch::nn::utils::clip_grad_norm_(model_->parameters(), config_.grad_clip);
+        opt_->step();
+        UpdateEma(*ema_, *model_, config_.ema_momentum);
+        method_->AfterStep(ctx);
+        ++step_;
+        return l;
+    }
+
+    void ValidateInto(EpochRecord& rec) {
+        const eval::SscScores s = Validate(*model_, *valid_, device_);
+        const eval::SscScores e = Validate(*ema_, *valid_, device_);
+        rec.validated = true;
+        rec.iou = s.iou_completion;
+        rec.miou = s.iou_mean;
+        rec.ema_iou = e.iou_completion;
+        rec.ema_miou = e.iou_mean;
+    }
+
+    void SaveCheckpoint(const fs::path& path, int epoch) {
+        torch::serialize::OutputArchive archive;
+        torch::serialize::OutputArchive m, e, o, method;
+        model_->save(m);
+        ema_->save(e);
+        opt_->save(o);
+        method_->Save(method);
+        archive.write("model", m);
+        archive.write("ema", e);
+        archive.write("optimizer", o);
+        archive.write("method", method);
+        archive.write("epoch", torch::tensor(static_cast<std::int64_t>(epoch)));
+        archive.write("step", torch::tensor(step_));
+        archive.write("config", c10::IValue(config_yaml_));
+        archive.write("torch_rng", at::detail::getDefaultCPUGenerator().get_state());
+        const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
+        archive.save_to(tmp.string());
+        fs::rename(tmp, path);
+    }
+
+    // Restores everything of the checkpoint; returns its epoch.
+    int LoadCheckpoint(const fs::path& path) {
+        torch::serialize::InputArchive archive;
+        try {
+            archive.load_from(path.string(), device_);
+        } catch (const c10::Error& e) {
+            Fail(path.string(), ": not a readable checkpoint (", e.what_without_backtrace(), ")");
+        }
+        c10::IValue config;
+        archive.read("config", config);
+        torch::Tensor epoch, step, rng;
+        archive.read("epoch", epoch);
+        archive.read("step", step);
+        const int done = static_cast<int>(epoch.item<std::int64_t>());
+        CheckResumable(path, config.toStringRef(), done);
+        torch::serialize::InputArchive m, e, o, method;
+        archive.read("model", m);
+        archive.read("ema", e);
+        archive.read("optimizer", o);
+        archive.read("method", method);
+        model_->load(m);
+        ema_->load(e);
+        opt_->load(o);
+        method_->Load(method, *model_, device_);
+        step_ = step.item<std::int64_t>();
+        archive.read("torch_rng", rng);
+        at::Generator gen = at::detail::getDefaultCPUGenerator();
+        gen.set_state(rng);
+        return done;
+    }
+
+    // The same configuration, or the same one with more epochs (the schedule is absolute in
+    // epochs, so a longer run is the recorded one continued).
+    void CheckResumable(const fs::path& path, const std::string& recorded, int done) const {
+        if (recorded == config_yaml_) return;
+        const std::vector<std::string> diff = ConfigDifferences(recorded, config_yaml_);
+        if (diff == std::vector<std::string>{"train.epochs"} && config_.epochs >= done) return;
+        std::string keys;
+        for (const std::string& k : diff) keys += (keys.empty() ? "" : ", ") + k;
+        Fail(path.string(), ": the run was started with another configuration (differs in ",
+             keys.empty() ? std::string("its text") : keys, "; see ",
+             path.parent_path().parent_path().string(),
+             "/config.yaml); use a fresh run directory");
+    }
+
+    void WriteLog() const {
+        json epochs = json::array();
+        for (const EpochRecord& r : result_.epochs) epochs.push_back(RecordJson(r));
+        const json log = {
+            {"tool", std::string("occnl-train ") + Version() + " (commit " + GitCommit() + ")"},
+            {"torch", TORCH_VERSION},
+            {"device", options_.device},
+            {"model", model_->Name()},
+            {"method", method_->Name()},
+            {"weight_decay", weight_decay_},
+            {"parameters", result_.parameters},
+            {"pack", pack_->GetManifest().pack_id},
+            {"train_variant", config_.train_variant},
+            {"grid",
+             {{"dims", grid_.dims},
+              {"voxel_size", grid_.voxel_size},
+              {"downsample", config_.downsample},
+              {"label_downscale", config_.label_downscale}}},
+            {"train_frames", train_->Size()},
+            {"valid_frames", valid_ ? valid_->Size() : 0},
+            {"epochs", epochs}};
+        io::WriteAtomic(paths_.out / "log.json", log.dump(2) + "\n");
+    }
+
+    // Predictions of the trained model (or of its EMA teacher) at the pack's grid, in raw ids
+    // (the submission format).
+    fs::path Predict() {
+        if (!valid_) Fail("--predict: the configuration has no valid_sequences");
         torch::NoGradGuard no_grad;
-        SscBackbone& predictor = options.predict_ema ? *ema : *model;
+        SscBackbone& predictor = options_.predict_ema ? *ema_ : *model_;
         predictor.eval();
-        const fs::path root = paths.out / "predictions";
-        for (std::size_t i = 0; i < valid->Size(); ++i) {
-            auto [input, target] = valid->Load(i);
-            const torch::Tensor pred = predictor.Forward(input.unsqueeze(0).to(device))
-                                           .logits.argmax(1)[0]
-                                           .to(torch::kCPU)
-                                           .to(torch::kUInt8)
-                                           .contiguous();
+        const ClassTable& classes = io::DefaultClassTable();
+        const fs::path root = paths_.out / "predictions";
+        for (std::size_t i = 0; i < valid_->Size(); ++i) {
+            const torch::Tensor pred = PredictFrame(predictor, *valid_, i, device_);
             std::vector<std::uint8_t> train_ids(pred.data_ptr<std::uint8_t>(),
                                                 pred.data_ptr<std::uint8_t>() + pred.numel());
-            if (config.downsample > 1)
-                train_ids = Upsample(train_ids, pack->Grid(), config.downsample);
+            if (config_.downsample > 1)
+                train_ids = Upsample(train_ids, pack_->Grid(), config_.downsample);
             std::vector<std::uint16_t> raw(train_ids.size());
             for (std::size_t v = 0; v < raw.size(); ++v) raw[v] = classes.RawOfTrain(train_ids[v]);
-            const FrameRef& f = valid->Frame(i);
+            const FrameRef& f = valid_->Frame(i);
             const fs::path dir = root / "sequences" / f.sequence / "predictions";
             fs::create_directories(dir);
-            io::WriteVoxelLabels(dir / (io::FrameName(f.frame) + ".label"), raw, pack->Grid());
+            io::WriteVoxelLabels(dir / (io::FrameName(f.frame) + ".label"), raw, pack_->Grid());
         }
-        result.predictions = root;
+        return root;
     }
-    return result;
+
+    TrainConfig config_;
+    RunPaths paths_;
+    RunOptions options_;
+    torch::Device device_;
+    LabelDownscale rule_;
+    std::shared_ptr<const pack::Pack> pack_;
+    std::shared_ptr<const FrameSource> train_, valid_;
+    GridSpec grid_;
+    std::shared_ptr<SscBackbone> model_, ema_;
+    std::unique_ptr<Method> method_;
+    std::unique_ptr<torch::optim::AdamW> opt_;
+    double weight_decay_ = 0.0;
+    std::string config_yaml_;
+    RunResult result_;
+    TermLog terms_;
+    std::int64_t step_ = 0;
+};
+
+}  // namespace
+
+RunResult RunTraining(const TrainConfig& config, const RunPaths& paths, const RunOptions& options) {
+    Trainer trainer(config, paths, options);
+    return trainer.Run();
 }
 
 }  // namespace occ::train

@@ -3,6 +3,7 @@
 // The training run, behind a LibTorch-free interface (main.cpp and the tools see only this).
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,7 @@ struct EpochRecord {
     bool validated = false;
     double iou = 0.0, miou = 0.0;          ///< student on the valid frames
     double ema_iou = 0.0, ema_miou = 0.0;  ///< EMA teacher
+    std::map<std::string, double> terms;   ///< the method's logged terms, epoch means
 };
 
 struct RunResult {
@@ -44,8 +46,10 @@ struct RunResult {
     std::filesystem::path predictions;  ///< set when predictions were written
 };
 
-/// Trains (or resumes) the configured model on the pack, validating through occ::eval, with a
-/// checkpoint and a log entry after every epoch. Throws occ::Error on bad input.
+/// Trains (or resumes) the configured model with the configured method on the pack, validating
+/// through occ::eval, with a checkpoint and a log entry after every epoch. A resumed run may have a
+/// larger train.epochs than recorded (the schedule then extends); any other difference is refused.
+/// Throws occ::Error on bad input.
 RunResult RunTraining(const TrainConfig& config, const RunPaths& paths, const RunOptions& options);
 
 /// "LibTorch 1.13.1, CUDA available (1 device)".

@@ -1,0 +1,106 @@
+#pragma once
+
+// A training method turns a batch into the loss (docs/training.md "Methods"). The trainer owns the
+// model, the EMA teacher, the optimizer and the loop; a method sees the student's outputs, the
+// noisy targets, the frames, the epoch and the step, may run the EMA teacher, and keeps its own
+// state (prototypes, snapshots) in the run's checkpoints. A new method is one class here plus a
+// line in the registry (methods/Registry.cpp) and its keys in MethodConfig.
+#include <torch/torch.h>
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "Losses.hpp"
+#include "Model.hpp"
+#include "methods/MethodConfig.hpp"
+
+namespace occ::train {
+
+/// What a method sees of one training step.
+struct StepContext {
+    int epoch = 0;                                ///< 1-based
+    std::int64_t step = 0;                        ///< global optimizer step, 0-based
+    const torch::Tensor* input = nullptr;         ///< [B, Z, X, Y] occupancy (the teacher's input)
+    const torch::Tensor* target = nullptr;        ///< [B, X, Y, Z] noisy train ids, 255 ignored
+    const std::vector<torch::Tensor>* aux_targets = nullptr;  ///< multi-scale heads' targets
+    const std::vector<std::int64_t>* frames = nullptr;  ///< training-set indices of the samples
+    const SscOutput* student = nullptr;           ///< the student's forward (with graph)
+    SscBackbone* teacher = nullptr;               ///< the EMA teacher (forward only)
+};
+
+/// Per-epoch means of the terms a method logs. Terms are added as detached tensors and summed on
+/// the device; the host sees them once per epoch.
+class TermLog {
+  public:
+    void Add(const std::string& name, const torch::Tensor& value);
+    /// The means since the last Reset (one host transfer per term).
+    std::map<std::string, double> Means() const;
+    void Reset();
+
+  private:
+    std::map<std::string, std::pair<torch::Tensor, std::int64_t>> sums_;
+};
+
+/// What the trainer gives a method at construction.
+struct MethodSetup {
+    torch::Tensor class_weights;  ///< [20] or undefined (unweighted)
+    bool sem_scal = false;
+    bool geo_scal = false;
+    std::uint64_t seed = 1;
+    torch::Device device = torch::kCPU;
+};
+
+class Method {
+  public:
+    virtual ~Method() = default;
+    virtual std::string Name() const = 0;
+    /// The loss of one step (a scalar with graph). Logs its terms into `log`.
+    virtual torch::Tensor Loss(const StepContext& step, TermLog& log) = 0;
+    /// Called before an epoch's first step, with the student as it is then.
+    virtual void OnEpochStart(int /*epoch*/, const SscBackbone& /*model*/) {}
+    /// Called after each optimizer step (and after the EMA update).
+    virtual void AfterStep(const StepContext& /*step*/) {}
+    /// A regulariser on the student's parameters added to the loss (undefined: none).
+    virtual torch::Tensor Regulariser(const SscBackbone& /*model*/) { return {}; }
+    /// True when the method replaces the optimizer's weight decay (ANL / JAL's L1).
+    virtual bool ForcesZeroWeightDecay() const { return false; }
+    /// The method's own state, saved in and restored from the run's checkpoints.
+    virtual void Save(torch::serialize::OutputArchive& /*archive*/) const {}
+    /// `model`: the restored student (the shape of any module the method keeps).
+    virtual void Load(torch::serialize::InputArchive& /*archive*/, const SscBackbone& /*model*/,
+                      const torch::Device& /*device*/) {}
+};
+
+/// L_base with `semantic` as the CE terms (the base method and the loss-replacing baselines).
+class LossMethod : public Method {
+  public:
+    LossMethod(std::string name, BaseLoss loss) : name_(std::move(name)), loss_(std::move(loss)) {}
+    std::string Name() const override { return name_; }
+    torch::Tensor Loss(const StepContext& step, TermLog& log) override;
+
+  protected:
+    /// L_base on the student's outputs.
+    torch::Tensor Base(const StepContext& step) const;
+
+  private:
+    std::string name_;
+    BaseLoss loss_;
+};
+
+/// L_base (class-weighted CE + the configured scal terms) for `setup`.
+BaseLoss MakeBaseLoss(std::shared_ptr<SemanticLoss> semantic, const MethodSetup& setup);
+
+/// The method of a resolved configuration. Throws occ::Error for an unknown name.
+std::unique_ptr<Method> MakeMethod(const MethodConfig& config, const MethodSetup& setup,
+                                   const SscBackbone& model);
+
+/// The teacher's forward on the step's input, in eval mode and without a graph, so that its
+/// BatchNorm statistics stay untouched (they follow the student through the EMA).
+SscOutput TeacherForward(SscBackbone& teacher, const torch::Tensor& input);
+
+/// sum |theta| over every parameter (ANL / JAL's L1 regulariser).
+torch::Tensor L1OfParameters(const SscBackbone& model);
+
+}  // namespace occ::train

@@ -1,0 +1,116 @@
+// DPR-Occ (paper IV, Alg. 1): L_total = L_base + [e > E_w] (L_PLL + L_NL + L_SNTD), with the
+// candidate sets from the EMA teacher's top-K classes and the top-K prototype similarities.
+// The robust terms act on the full-scale head (the one whose features define the prototypes);
+// L_base keeps every head.
+#include "methods/Factories.hpp"
+#include "methods/dpr_occ/CandidateSets.hpp"
+#include "methods/dpr_occ/KSchedule.hpp"
+#include "methods/dpr_occ/Prototypes.hpp"
+
+namespace occ::train {
+
+namespace {
+
+class DprOcc : public LossMethod {
+  public:
+    DprOcc(DprOccOptions o, const MethodSetup& setup, std::int64_t feature_dims)
+        : LossMethod("dpr-occ",
+                     MakeBaseLoss(std::make_shared<WeightedCrossEntropy>(setup.class_weights),
+                                  setup)),
+          o_(std::move(o)),
+          seed_(setup.seed),
+          bank_(20, feature_dims, o_.proto_momentum, setup.device) {}
+
+    torch::Tensor Loss(const StepContext& step, TermLog& log) override {
+        const torch::Tensor base = Base(step);
+        log.Add("base", base);
+        const bool robust = step.epoch > o_.warmup_epochs;
+        const bool protos = o_.evidence != "pred";
+        if (!robust && !(protos && o_.proto_warmup)) return base;
+        const SscOutput teacher = TeacherForward(*step.teacher, *step.input);
+        torch::Tensor probs, similarity;
+        {
+            torch::NoGradGuard no_grad;
+            probs = torch::softmax(teacher.logits, 1);
+            if (protos) {
+                const dpr::ScenePrototypes scene = dpr::ComputeScenePrototypes(
+                    teacher.features, probs, o_.proto_assign, o_.proto_margin);
+                // The bank before this batch: "accumulated across training samples" (the others).
+                if (robust) {
+                    const auto [fused, valid] = bank_.Fuse(scene, o_.proto_mix);
+                    similarity = dpr::CosineSimilarity(teacher.features, fused, valid);
+                }
+                bank_.Update(scene);
+            }
+        }
+        if (!robust) return base;
+        return base + Robust(step, teacher, probs, similarity, log);
+    }
+
+    void Save(torch::serialize::OutputArchive& archive) const override { bank_.Save(archive); }
+    void Load(torch::serialize::InputArchive& archive, const SscBackbone& /*model*/,
+              const torch::Device& device) override {
+        bank_.Load(archive, device);
+    }
+
+  private:
+    torch::Tensor Robust(const StepContext& step, const SscOutput& teacher,
+                         const torch::Tensor& probs, const torch::Tensor& similarity,
+                         TermLog& log) const {
+        const torch::Tensor& z = step.student->logits;
+        const torch::Tensor& y = *step.target;
+        const int k = dpr::CandidateK(o_, step.epoch, seed_);
+        const torch::Tensor pl =
+            dpr::CandidateMask(o_.evidence == "proto" ? torch::Tensor() : probs, similarity, k);
+        torch::Tensor robust = torch::zeros({}, z.options());
+        if (o_.Has("pll")) {
+            const torch::Tensor l = dpr::PartialLabelLoss(z, pl, y);
+            log.Add("pll", l);
+            robust = robust + l;
+        }
+        if (o_.Has("nl")) {
+            const torch::Tensor l = dpr::NegativeLabelLoss(z, pl, y);
+            log.Add("nl", l);
+            robust = robust + l;
+        }
+        if (o_.Has("sntd")) {
+            // The paper writes a sum over voxels; the mean keeps the term's scale independent of
+            // the grid and batch (docs/training.md).
+            const torch::Tensor l =
+                WeightedMean(VoxelNtd(z, teacher.logits, SafeTarget(y), o_.tau), y, {});
+            log.Add("sntd", l);
+            robust = robust + l;
+        }
+        LogSets(pl, teacher.logits, y, k, log);
+        return robust;
+    }
+
+    // Candidate-set size, teacher agreement with the noisy label, and how often the noisy label
+    // is a candidate, over the evaluated voxels.
+    static void LogSets(const torch::Tensor& pl, const torch::Tensor& teacher_logits,
+                        const torch::Tensor& y, int k, TermLog& log) {
+        torch::NoGradGuard no_grad;
+        const torch::Tensor safe = SafeTarget(y);
+        const torch::Tensor none;
+        log.Add("k", torch::tensor(static_cast<double>(k)));
+        log.Add("pl_size", WeightedMean(pl.sum(1).to(torch::kFloat), y, none));
+        log.Add("teacher_agreement",
+                WeightedMean((teacher_logits.argmax(1) == safe).to(torch::kFloat), y, none));
+        log.Add("label_in_pl",
+                WeightedMean(pl.gather(1, safe.unsqueeze(1)).squeeze(1).to(torch::kFloat), y,
+                             none));
+    }
+
+    DprOccOptions o_;
+    std::uint64_t seed_;
+    dpr::PrototypeBank bank_;
+};
+
+}  // namespace
+
+std::unique_ptr<Method> MakeDprOcc(MethodParams params, const MethodSetup& setup,
+                                   const SscBackbone& model) {
+    return std::make_unique<DprOcc>(ParseDprOcc(params), setup, model.FeatureDims());
+}
+
+}  // namespace occ::train
