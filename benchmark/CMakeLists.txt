@@ -15,4 +15,11 @@ if(TARGET occnl_trainer)
     occnl_add_benchmark(bench_train_step SOURCES perf/BenchTrainStep.cpp DEPS occnl_trainer)
     target_compile_options(bench_train_step PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
     target_compile_definitions(bench_train_step PRIVATE OCCNL_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+    occnl_add_benchmark(bench_methods SOURCES perf/BenchMethods.cpp DEPS occnl_trainer)
+    # bench_train_step allocates as occnl-train does; bench_methods preloads tcmalloc into the
+    # children that measure it, and runs others on glibc's allocator for the comparison.
+    target_link_libraries(bench_train_step PRIVATE occnl_allocator)
+    target_compile_options(bench_methods PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
+    target_compile_definitions(bench_methods PRIVATE OCCNL_TCMALLOC_PATH="${OCCNL_TCMALLOC_LIBRARY}")
+    target_compile_options(bench_methods PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
 endif()

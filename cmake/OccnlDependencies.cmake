@@ -26,5 +26,16 @@ endif()
 # LibTorch for the trainer, found here so that its imported targets are visible to the tests too.
 if(OCCNL_BUILD_TRAINER)
     occnl_require(Torch libtorch-dev)
+    # The trainer's programs allocate with tcmalloc: glibc returns every tensor above 32 MB to the
+    # kernel when it is freed, so each loss temporary of a training step page-faults its memory
+    # in again (docs/training.md "Memory allocator": 1.2-2x per step on CPU).
+    find_library(OCCNL_TCMALLOC_LIBRARY NAMES tcmalloc_minimal libtcmalloc_minimal.so.4)
+    if(NOT OCCNL_TCMALLOC_LIBRARY)
+        message(FATAL_ERROR
+            "OccNL's trainer needs tcmalloc, which was not found. Install the Debian package "
+            "'libgoogle-perftools-dev' (apt-get install libgoogle-perftools-dev) or run scripts/setup.sh.")
+    endif()
+    add_library(occnl_allocator INTERFACE)
+    target_link_libraries(occnl_allocator INTERFACE ${OCCNL_TCMALLOC_LIBRARY})
 endif()
 find_package(Threads REQUIRED)

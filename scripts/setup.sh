@@ -23,6 +23,7 @@ packages=(
     python3 python3-numpy python3-yaml python3-zstandard       # interop helpers and their tests
     python3-torch                                              # independent loss oracles (tests)
     libopenblas0-pthread                                       # fast BLAS for LibTorch on CPU (4x)
+    libgoogle-perftools-dev                                    # tcmalloc for the trainer (1.2-2x)
 )
 
 missing=()

@@ -25,7 +25,7 @@ occnl_target_options(occnl_trainer)
 target_compile_options(occnl_trainer PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
 
 add_executable(occnl-train main.cpp)
-target_link_libraries(occnl-train PRIVATE occnl_trainer CLI11::CLI11)
+target_link_libraries(occnl-train PRIVATE occnl_trainer CLI11::CLI11 occnl_allocator)
 occnl_target_options(occnl-train)
 install(TARGETS occnl-train)
 install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl/trainer-configs)

@@ -91,9 +91,12 @@ torch::Tensor OurLoss(const std::string& name, const torch::Tensor& z, const Bat
     if (name == "agce")
         return weighted([](T a, T t) { return VoxelNce(a, t) + 4.0 * VoxelAgce(a, t, 6, 1.5); });
     if (name == "anl")
-        return weighted([](T a, T t) { return 5.0 * VoxelNce(a, t) + 5.0 * VoxelNnce(a, t, 1e-7); });
-    if (name == "jal") return weighted([](T a, T t) { return VoxelNce(a, t) + VoxelAmse(a, t, 30); });
-    if (name == "vbl") return weighted([](T a, T t) { return VoxelNce(a, t) + VoxelVce(a, t, 0.5); });
+        return weighted(
+            [](T a, T t) { return 5.0 * VoxelNce(a, t) + 5.0 * VoxelNnce(a, t, 1e-7); });
+    if (name == "jal")
+        return weighted([](T a, T t) { return VoxelNce(a, t) + VoxelAmse(a, t, 30); });
+    if (name == "vbl")
+        return weighted([](T a, T t) { return VoxelNce(a, t) + VoxelVce(a, t, 0.5); });
     if (name == "ntd") return weighted([&](T a, T t) { return VoxelNtd(a, zt, t, 3.0); });
     if (name == "geo_scal") return GeoScalLoss(z, y);
     if (name == "sem_scal") return SemScalLoss(z, y);
@@ -120,9 +123,8 @@ TEST(Losses, AgreeWithAnIndependentTorchComputation) {
     const Batch b;
     test::TempDir d;
     test::WriteText(d / "in.txt", std::to_string(b.n) + " " + std::to_string(b.k) + "\n" +
-                                      Numbers(b.z) + "\n" + Numbers(b.zt) + "\n" +
-                                      Numbers(b.sim) + "\n" + Numbers(b.y) + "\n" +
-                                      Numbers(b.w) + "\n");
+                                      Numbers(b.z) + "\n" + Numbers(b.zt) + "\n" + Numbers(b.sim) +
+                                      "\n" + Numbers(b.y) + "\n" + Numbers(b.w) + "\n");
     ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/loss_oracle.py " +
                               (d / "in.txt").string() + " " + (d / "out.txt").string()),
               0);
@@ -142,8 +144,8 @@ TEST(Losses, AgreeWithAnIndependentTorchComputation) {
         const torch::Tensor g = z.grad()[0].t().contiguous();  // back to [N, K]
         double worst = 0;
         for (std::int64_t i = 0; i < g.numel(); ++i)
-            worst = std::max(worst,
-                             std::abs(g.data_ptr<double>()[i] - grad_want[static_cast<std::size_t>(i)]));
+            worst = std::max(
+                worst, std::abs(g.data_ptr<double>()[i] - grad_want[static_cast<std::size_t>(i)]));
         EXPECT_LT(worst, 1e-10) << name << ": gradient";
         ++checked;
     }
@@ -152,8 +154,8 @@ TEST(Losses, AgreeWithAnIndependentTorchComputation) {
 
 TEST(Losses, GradientsMatchFiniteDifferences) {
     const Batch b;
-    for (const char* name : {"ce", "agce", "anl", "jal", "vbl", "ntd", "geo_scal", "sem_scal",
-                             "pll", "nl", "sntd"}) {
+    for (const char* name :
+         {"ce", "agce", "anl", "jal", "vbl", "ntd", "geo_scal", "sem_scal", "pll", "nl", "sntd"}) {
         const torch::Tensor z0 = Batch::Vol(b.z);
         const torch::Tensor z = z0.clone().requires_grad_(true);
         OurLoss(name, z, b).backward();
@@ -174,7 +176,8 @@ TEST(Losses, ScalTermsClampLikeMonoScenesBce) {
     // A batch whose only evaluated voxel is occupied but predicted empty with near certainty
     // (p_occupied = e^-400): recall's -log would be 400; binary_cross_entropy clamps it at 100,
     // precision is 1, specificity has no voxel. The gradient stays finite.
-    const torch::Tensor z = torch::tensor({200.0, -200.0}, kF64).reshape({1, 2, 1}).requires_grad_(true);
+    const torch::Tensor z =
+        torch::tensor({200.0, -200.0}, kF64).reshape({1, 2, 1}).requires_grad_(true);
     const torch::Tensor y = torch::tensor({1}, torch::kLong).reshape({1, 1});
     const torch::Tensor geo = GeoScalLoss(z, y);
     EXPECT_NEAR(geo.item<double>(), 100.0, 1e-6);
@@ -300,8 +303,8 @@ TEST(DprOcc, PrototypeBankUpdateAndFusion) {
     p.scene = torch::tensor({{{2.0f, 2.0f}, {0.0f, 0.0f}, {0.0f, 0.0f}}});
     p.scene_present = torch::tensor({{true, false, false}});
     const auto [fused, valid] = bank.Fuse(p, 0.5);
-    EXPECT_TRUE(torch::allclose(fused[0][0], 0.5 * torch::tensor({2.0f, 2.0f}) +
-                                                 0.5 * torch::tensor({1.02f, 0.01f})));
+    EXPECT_TRUE(torch::allclose(
+        fused[0][0], 0.5 * torch::tensor({2.0f, 2.0f}) + 0.5 * torch::tensor({1.02f, 0.01f})));
     EXPECT_TRUE(torch::allclose(fused[0][1], torch::tensor({0.0f, 2.0f})));
     EXPECT_TRUE(valid.all().item<bool>());
     // Similarity: cosines, and -2 for an invalid class.
@@ -400,10 +403,11 @@ TEST(DprOcc, TheTeacherForwardLeavesItsStatisticsAlone) {
 TEST(Methods, EveryMethodGivesAFiniteLossWithGradients) {
     Fixture fx;
     for (const std::string& name : MethodNames()) {
-        auto m = MakeMethod(Resolved(name, name == "dpr-occ"
-                                               ? std::map<std::string, std::string>{{"warmup_epochs", "0"}}
-                                               : std::map<std::string, std::string>{}),
-                            {}, *fx.model);
+        auto m = MakeMethod(
+            Resolved(name, name == "dpr-occ"
+                               ? std::map<std::string, std::string>{{"warmup_epochs", "0"}}
+                               : std::map<std::string, std::string>{}),
+            {}, *fx.model);
         m->OnEpochStart(2, *fx.model);  // SNTD takes its snapshot
         fx.model->zero_grad();
         const SscOutput out = fx.model->Forward(fx.input);

@@ -55,6 +55,54 @@ TEST(TrainTool, ExitCodesAndAShortRunThatEvalAccepts) {
         " --labels " + (d / "pack").string() + " --allow-partial");
     EXPECT_EQ(eval.code, 0) << eval.output;
     EXPECT_NE(eval.output.find("frames scored  2 of 5"), std::string::npos) << eval.output;
+    // Meaningless combinations and counts are usage errors.
+    EXPECT_EQ(RunTrain("--config " + (d / "c.yaml").string() + common + " --predict-ema").code, 2);
+    EXPECT_EQ(RunTrain("--config " + (d / "c.yaml").string() + common + " --epochs 0").code, 2);
+    const test::RunResult unknown =
+        RunTrain("--config " + (d / "c.yaml").string() + common + "-x --method gce");
+    EXPECT_EQ(unknown.code, 1);
+    EXPECT_NE(unknown.output.find("'gce' is not a known method"), std::string::npos)
+        << unknown.output;
+}
+
+TEST(TrainTool, EveryMethodTrainsAndItsPredictionsAreScored) {
+    // Two epochs of each method on the 90 % noisy labels (DPR-Occ's warm-up shortened to one
+    // epoch so that its robust stage runs), predictions scored by occnl eval.
+    test::TempDir d;
+    const fs::path root = test::PackData::Get().Root();
+    pack::BuildOptions o;
+    o.variants = {"refined", "asym-90"};
+    pack::BuildPack(root, d / "pack", test::PackData::Get().MakeRecipe(), io::DefaultClassTable(),
+                    o);
+    for (const std::string method : {"base", "agce", "anl", "jal", "vbl", "sntd", "dpr-occ"}) {
+        const fs::path run = d / ("run-" + method);
+        test::WriteText(
+            d / "m.yaml",
+            "name: m\n"
+            "data: {train_variant: asym-90, train_sequences: [0], valid_sequences: [8], "
+            "downsample: 2,\n"
+            "       workers: 1, max_train_frames: 2, max_valid_frames: 1}\n"
+            "train: {epochs: 2, batch_size: 2, lr: 0.003}\n"
+            "method: {name: dpr-occ, warmup_epochs: 1}\n");
+        const std::string args = "--config " + (d / "m.yaml").string() + " --pack " +
+                                 (d / "pack").string() + " --input " + root.string() + " --out " +
+                                 run.string() + " --predict" +
+                                 (method == "dpr-occ" ? "" : " --method " + method);
+        const test::RunResult r = RunTrain(args);
+        ASSERT_EQ(r.code, 0) << method << "\n" << r.output;
+        EXPECT_NE(r.output.find("method " + method), std::string::npos) << r.output;
+        const std::string config = io::ReadText(run / "config.yaml");
+        EXPECT_NE(config.find("name: " + method), std::string::npos) << config;
+        if (method == "dpr-occ") {
+            EXPECT_NE(r.output.find("pll "), std::string::npos) << r.output;
+            EXPECT_NE(config.find("warmup_epochs: 1"), std::string::npos) << config;
+        }
+        const test::RunResult eval = test::RunTool(
+            "eval --dataset " + root.string() + " --predictions " + (run / "predictions").string() +
+            " --labels " + (d / "pack").string() + " --allow-partial");
+        EXPECT_EQ(eval.code, 0) << method << "\n" << eval.output;
+        EXPECT_NE(eval.output.find("frames scored  1 of 5"), std::string::npos) << eval.output;
+    }
 }
 
 }  // namespace

@@ -9,10 +9,10 @@
 #include "Downsample.hpp"
 #include "Model.hpp"
 #include "Trainer.hpp"
+#include "eval/PythonOracle.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/VoxelIo.hpp"
 #include "occ/pack/Builder.hpp"
-#include "eval/PythonOracle.hpp"
 #include "pack/PackFixture.hpp"
 
 namespace occ::train {
@@ -223,12 +223,13 @@ TEST(Downsample, BothRulesAgreeWithTranscriptionsOfTheOriginals) {
     test::TempDir d;
     test::WriteRaw(d / "grid.bin", labels);
     for (const int factor : {2, 4}) {
-        ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/label_downscale.py " +
-                                  (d / "grid.bin").string() + " 64 64 16 " +
-                                  std::to_string(factor) + " " + (d / "l.bin").string() + " " +
-                                  (d / "m.bin").string()),
-                  0);
-        const std::vector<std::uint8_t> lms = DownsampleLabels(labels, g, factor, LabelDownscale::kLmscnet);
+        ASSERT_EQ(
+            test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/label_downscale.py " +
+                            (d / "grid.bin").string() + " 64 64 16 " + std::to_string(factor) +
+                            " " + (d / "l.bin").string() + " " + (d / "m.bin").string()),
+            0);
+        const std::vector<std::uint8_t> lms =
+            DownsampleLabels(labels, g, factor, LabelDownscale::kLmscnet);
         const std::vector<std::uint8_t> mono =
             DownsampleLabels(labels, g, factor, LabelDownscale::kMonoScene);
         EXPECT_EQ(lms, test::ReadRaw(d / "l.bin")) << factor;
@@ -236,7 +237,8 @@ TEST(Downsample, BothRulesAgreeWithTranscriptionsOfTheOriginals) {
         // The rules differ on this sparse grid: at x4 LMSCNet keeps far more occupied blocks (a
         // single class voxel suffices where MonoScene needs more than 3 of 64).
         const auto occupied = [](const std::vector<std::uint8_t>& v) {
-            return std::count_if(v.begin(), v.end(), [](std::uint8_t l) { return l > 0 && l < 255; });
+            return std::count_if(v.begin(), v.end(),
+                                 [](std::uint8_t l) { return l > 0 && l < 255; });
         };
         if (factor == 4) {
             EXPECT_GT(occupied(lms), 2 * occupied(mono));
@@ -249,12 +251,14 @@ TEST(Downsample, BothRulesAgreeWithTranscriptionsOfTheOriginals) {
 TrainConfig MethodConfigOf(const std::string& method) {
     std::string text =
         "name: m\n"
-        "data: {train_variant: asym-50, train_sequences: [0], valid_sequences: [8], downsample: 2,\n"
+        "data: {train_variant: asym-50, train_sequences: [0], valid_sequences: [8], downsample: "
+        "2,\n"
         "       workers: 0, max_train_frames: 2, max_valid_frames: 1}\n"
         "train: {epochs: 3, batch_size: 1, lr: 0.003, grad_clip: 5.0, ema_momentum: 0.9, seed: 3, "
         "threads: 1}\n"
         "loss: {sem_scal: true, geo_scal: true}\n"
-        "method: {name: " + method;
+        "method: {name: " +
+        method;
     if (method == "dpr-occ") text += ", warmup_epochs: 1";
     return ParseTrainConfig(text + "}\n", "method config");
 }
@@ -307,7 +311,8 @@ TEST(Trainer, ARunExtendsWithMoreEpochsButNotAnotherConfiguration) {
     c.lr = 0.01;
     c.method = MethodConfigOf("agce").method;
     EXPECT_NE(test::ErrorOf([&] { RunTraining(c, Paths(d / "run"), resume); })
-                  .find("differs in method.a, method.alpha, method.beta, method.name, method.q, train.epochs, "
+                  .find("differs in method.a, method.alpha, method.beta, method.name, method.q, "
+                        "train.epochs, "
                         "train.lr"),
               std::string::npos);
 }
@@ -348,8 +353,9 @@ TEST(TrainConfig, ScheduleAndErrors) {
              {"data: {train_sequences: [0], label_downscale: mean}", "data.label_downscale"},
              {"method: {name: dpr-occ, evidence: teacher}", "method.evidence: 'teacher'"},
          }) {
-        const std::string full =
-            text.rfind("data:", 0) == 0 ? text + "\n" : "data: {train_sequences: [0]}\n" + text + "\n";
+        const std::string full = text.rfind("data:", 0) == 0
+                                     ? text + "\n"
+                                     : "data: {train_sequences: [0]}\n" + text + "\n";
         EXPECT_NE(test::ErrorOf([&] { ParseTrainConfig(full, "c.yaml"); }).find(key),
                   std::string::npos)
             << text;

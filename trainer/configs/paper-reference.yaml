@@ -1,16 +1,20 @@
 # The paper's reference training configuration (paper IV-B; shared/spec/protocol.md) with LMSCNet
 # as the backbone at full resolution: 20 epochs, batch 16, AdamW lr 4e-4 decayed x0.1 at epoch 18,
-# EMA momentum 0.999 every iteration. Needs a GPU (a full-resolution CPU step takes about a minute).
+# EMA momentum 0.999 every iteration, and DPR-Occ with the paper's defaults (E_w 12, K 9 -> 2 by 2,
+# tau_s 3, both evidence sources, all three components). Needs a GPU (a full-resolution CPU step
+# takes about a minute).
 name: paper-reference
 model:
   name: lmscnet
   heads: single
+  head_width: 8              # LMSCNet's; the prototypes' dimension (ProtoOcc uses 32)
 data:
   train_variant: asym-50
   train_sequences: [0, 1, 2, 3, 4, 5, 6, 7, 9, 10]
   valid_variant: refined
   valid_sequences: [8]
   downsample: 1
+  label_downscale: lmscnet   # only used by multi-scale heads at full resolution
   flip: true
   workers: 4
 train:
@@ -28,3 +32,19 @@ loss:
   class_weights: pack
   sem_scal: false
   geo_scal: false
+method:
+  name: dpr-occ
+  warmup_epochs: 12
+  k_schedule: linear
+  k_start: 9
+  k_end: 2
+  gamma: 2
+  k_fixed: 5
+  evidence: both
+  components: [pll, nl, sntd]
+  tau: 3.0
+  proto_momentum: 0.01
+  proto_assign: margin
+  proto_margin: 0.1
+  proto_mix: 0.5
+  proto_warmup: true

@@ -10,6 +10,8 @@ data:
   valid_variant: refined     # evaluation is always on the refined labels
   valid_sequences: [8]
   downsample: 4
+  label_downscale: monoscene # coarse predictions are upsampled to the pack grid for scoring: a block
+                             # is occupied only if > 5 % of it is (LMSCNet's rule: any voxel)
   flip: true
   workers: 1
 train:
@@ -27,3 +29,5 @@ loss:
   class_weights: pack        # 1 / ln(count + 0.001) from the training variant's own counts
   sem_scal: true
   geo_scal: true
+method:
+  name: base                 # L_base; occnl-train --method dpr-occ|agce|anl|jal|vbl|sntd swaps it

@@ -69,8 +69,8 @@ void Validate(const TrainConfig& c, const std::string& what) {
     for (const int s : c.lr_steps) need(s >= 1, "train.lr_steps", "epochs >= 1");
     need(non_negative(c.grad_clip), "train.grad_clip", ">= 0 (0 = off)");
     need(c.downsample >= 1, "data.downsample", ">= 1");
-    need(c.label_downscale == "lmscnet" || c.label_downscale == "monoscene",
-         "data.label_downscale", "lmscnet or monoscene");
+    need(c.label_downscale == "lmscnet" || c.label_downscale == "monoscene", "data.label_downscale",
+         "lmscnet or monoscene");
     need(c.workers >= 0, "data.workers", ">= 0");
     need(c.max_train_frames >= 0, "data.max_train_frames", ">= 0 (0 = all)");
     need(c.max_valid_frames >= 0, "data.max_valid_frames", ">= 0 (0 = all)");

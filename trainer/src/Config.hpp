@@ -23,8 +23,8 @@ struct TrainConfig {
     int downsample = 1;  ///< train on the pack grid coarsened by this factor (1 = full resolution)
     /// How labels are coarsened (training grid and multi-scale targets): lmscnet | monoscene.
     std::string label_downscale = "lmscnet";
-    bool flip = true;    ///< random x / y flips
-    int workers = 1;     ///< data loader threads
+    bool flip = true;          ///< random x / y flips
+    int workers = 1;           ///< data loader threads
     int max_train_frames = 0;  ///< 0 = all
     int max_valid_frames = 0;
     // optimisation
@@ -54,7 +54,8 @@ struct TrainConfig {
     std::string ToYaml() const;
 };
 
-/// Parses a config (the method resolved: every default filled in); throws occ::Error naming the file and key on unknown keys or bad values.
+/// Parses a config (the method resolved: every default filled in); throws occ::Error naming the
+/// file and key on unknown keys or bad values.
 TrainConfig LoadTrainConfig(const std::string& path);
 /// Parses config text (for tests and resumed runs).
 TrainConfig ParseTrainConfig(const std::string& text, const std::string& what);

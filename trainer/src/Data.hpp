@@ -26,8 +26,7 @@ class FrameSource {
   public:
     FrameSource(std::shared_ptr<const pack::Pack> pack, std::string variant,
                 const std::vector<std::string>& sequences, const std::filesystem::path& kitti_root,
-                int downsample, int max_frames,
-                LabelDownscale rule = LabelDownscale::kLmscnet);
+                int downsample, int max_frames, LabelDownscale rule = LabelDownscale::kLmscnet);
     std::size_t Size() const { return frames_.size(); }
     const FrameRef& Frame(std::size_t i) const { return frames_.at(i); }
     const GridSpec& TrainGrid() const { return grid_; }

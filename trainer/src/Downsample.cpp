@@ -91,8 +91,8 @@ std::vector<std::uint8_t> DownsampleLabels(const std::vector<std::uint8_t>& labe
                 }
             }
         }
-        out[c] = rule == LabelDownscale::kLmscnet ? LmscnetBlock(count)
-                                                  : MonoSceneBlock(count, block);
+        out[c] =
+            rule == LabelDownscale::kLmscnet ? LmscnetBlock(count) : MonoSceneBlock(count, block);
     });
     return out;
 }

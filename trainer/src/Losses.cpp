@@ -134,8 +134,8 @@ torch::Tensor SemScalLoss(const torch::Tensor& logits, const torch::Tensor& targ
     const torch::Tensor hit = zeros.scatter_add(0, y, py);
     const torch::Tensor n = zeros.scatter_add(0, y, m);
     const torch::Tensor rest = m.sum() - n;
-    const torch::Tensor per_class = NegLogRatio(hit, all) + NegLogRatio(hit, n) +
-                                    NegLogRatio(rest - (all - hit), rest);
+    const torch::Tensor per_class =
+        NegLogRatio(hit, all) + NegLogRatio(hit, n) + NegLogRatio(rest - (all - hit), rest);
     const torch::Tensor present = (n > 0).to(logits.scalar_type());
     return (per_class * present).sum() / present.sum().clamp_min(1.0);
 }

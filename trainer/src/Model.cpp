@@ -91,15 +91,15 @@ class Lmscnet : public SscBackbone {
         out_1_2_ = register_module("conv_out_scale_1_2", Conv(f15, h2));
         up_1_2_ = register_module("deconv1_2", Up(h2, h2, 6, 2, 2));
         conv_1_1_ = register_module("conv1_1", Conv(f + h2 + h4 + h8, f));
-        head_1_1_ =
-            register_module("seg_head_1_1", SegHead(width_, num_classes, std::vector<int>{1, 2, 3}));
+        head_1_1_ = register_module("seg_head_1_1",
+                                    SegHead(width_, num_classes, std::vector<int>{1, 2, 3}));
         if (multi_) {
-            head_1_2_ =
-                register_module("seg_head_1_2", SegHead(width_, num_classes, std::vector<int>{1, 2, 3}));
-            head_1_4_ =
-                register_module("seg_head_1_4", SegHead(width_, num_classes, std::vector<int>{1, 2, 3}));
-            head_1_8_ =
-                register_module("seg_head_1_8", SegHead(width_, num_classes, std::vector<int>{1, 2, 3}));
+            head_1_2_ = register_module("seg_head_1_2",
+                                        SegHead(width_, num_classes, std::vector<int>{1, 2, 3}));
+            head_1_4_ = register_module("seg_head_1_4",
+                                        SegHead(width_, num_classes, std::vector<int>{1, 2, 3}));
+            head_1_8_ = register_module("seg_head_1_8",
+                                        SegHead(width_, num_classes, std::vector<int>{1, 2, 3}));
         }
         InitWeights();
     }

@@ -195,10 +195,9 @@ class Trainer {
   private:
     void SetUpData() {
         pack_ = std::make_shared<const pack::Pack>(pack::Pack::Open(paths_.pack));
-        train_ = std::make_shared<const FrameSource>(pack_, config_.train_variant,
-                                                     config_.train_sequences, paths_.input,
-                                                     config_.downsample,
-                                                     config_.max_train_frames, rule_);
+        train_ = std::make_shared<const FrameSource>(
+            pack_, config_.train_variant, config_.train_sequences, paths_.input, config_.downsample,
+            config_.max_train_frames, rule_);
         if (!config_.valid_sequences.empty())
             valid_ = std::make_shared<const FrameSource>(
                 pack_, config_.valid_variant, config_.valid_sequences, paths_.input,
@@ -218,8 +217,7 @@ class Trainer {
         MethodSetup setup;
         // Class weights from the training variant's own counts (losses.md).
         if (config_.class_weights == "pack") {
-            const pack::ClassCounts& c =
-                pack_->GetManifest().Variant(config_.train_variant).counts;
+            const pack::ClassCounts& c = pack_->GetManifest().Variant(config_.train_variant).counts;
             std::array<std::int64_t, ClassTable::kNumTrain> counts{};
             for (std::size_t k = 0; k < counts.size(); ++k) counts[k] = c[k];
             setup.class_weights = ClassWeights(counts);
@@ -231,7 +229,8 @@ class Trainer {
         method_ = MakeMethod(config_.method, setup, *model_);
         weight_decay_ = method_->ForcesZeroWeightDecay() ? 0.0 : config_.weight_decay;
         opt_ = std::make_unique<torch::optim::AdamW>(
-            model_->parameters(), torch::optim::AdamWOptions(config_.lr).weight_decay(weight_decay_));
+            model_->parameters(),
+            torch::optim::AdamWOptions(config_.lr).weight_decay(weight_decay_));
         result_.parameters = CountParameters(*model_);
     }
 
@@ -304,9 +303,9 @@ class Trainer {
     // the weights or the EMA teacher.
     double Step(int epoch, const torch::Tensor& input, const torch::Tensor& target,
                 const std::vector<std::int64_t>& frames) {
-        const std::vector<torch::Tensor> aux =
-            config_.multi_scale ? AuxTargets(target, grid_, rule_, device_)
-                                : std::vector<torch::Tensor>{};
+        const std::vector<torch::Tensor> aux = config_.multi_scale
+                                                   ? AuxTargets(target, grid_, rule_, device_)
+                                                   : std::vector<torch::Tensor>{};
         const SscOutput out = model_->Forward(input);
         StepContext ctx;
         ctx.epoch = epoch;
@@ -409,8 +408,7 @@ class Trainer {
         for (const std::string& k : diff) keys += (keys.empty() ? "" : ", ") + k;
         Fail(path.string(), ": the run was started with another configuration (differs in ",
              keys.empty() ? std::string("its text") : keys, "; see ",
-             path.parent_path().parent_path().string(),
-             "/config.yaml); use a fresh run directory");
+             path.parent_path().parent_path().string(), "/config.yaml); use a fresh run directory");
     }
 
     void WriteLog() const {

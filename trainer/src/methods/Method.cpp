@@ -58,7 +58,8 @@ std::unique_ptr<Method> MakeMethod(const MethodConfig& config, const MethodSetup
     const std::string& n = config.name;
     if (n == "base")
         return std::make_unique<LossMethod>(
-            "base", MakeBaseLoss(std::make_shared<WeightedCrossEntropy>(setup.class_weights), setup));
+            "base",
+            MakeBaseLoss(std::make_shared<WeightedCrossEntropy>(setup.class_weights), setup));
     if (n == "agce") return MakeAgce(config.params, setup);
     if (n == "anl") return MakeAnl(config.params, setup);
     if (n == "jal") return MakeJal(config.params, setup);

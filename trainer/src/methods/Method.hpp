@@ -20,14 +20,14 @@ namespace occ::train {
 
 /// What a method sees of one training step.
 struct StepContext {
-    int epoch = 0;                                ///< 1-based
-    std::int64_t step = 0;                        ///< global optimizer step, 0-based
-    const torch::Tensor* input = nullptr;         ///< [B, Z, X, Y] occupancy (the teacher's input)
-    const torch::Tensor* target = nullptr;        ///< [B, X, Y, Z] noisy train ids, 255 ignored
+    int epoch = 0;                          ///< 1-based
+    std::int64_t step = 0;                  ///< global optimizer step, 0-based
+    const torch::Tensor* input = nullptr;   ///< [B, Z, X, Y] occupancy (the teacher's input)
+    const torch::Tensor* target = nullptr;  ///< [B, X, Y, Z] noisy train ids, 255 ignored
     const std::vector<torch::Tensor>* aux_targets = nullptr;  ///< multi-scale heads' targets
     const std::vector<std::int64_t>* frames = nullptr;  ///< training-set indices of the samples
-    const SscOutput* student = nullptr;           ///< the student's forward (with graph)
-    SscBackbone* teacher = nullptr;               ///< the EMA teacher (forward only)
+    const SscOutput* student = nullptr;                 ///< the student's forward (with graph)
+    SscBackbone* teacher = nullptr;                     ///< the EMA teacher (forward only)
 };
 
 /// Per-epoch means of the terms a method logs. Terms are added as detached tensors and summed on

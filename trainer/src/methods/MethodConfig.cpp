@@ -95,8 +95,7 @@ std::vector<std::string> MethodParams::Subset(const std::string& key,
 
 void MethodParams::CheckAllUsed(const std::string& method) const {
     const auto check = [&](const std::string& key) {
-        if (used_.count(key) == 0)
-            Fail(where, ": unknown key '", key, "' for method ", method);
+        if (used_.count(key) == 0) Fail(where, ": unknown key '", key, "' for method ", method);
     };
     for (const auto& [k, v] : scalars_) check(k);
     for (const auto& [k, v] : lists_) check(k);

@@ -66,7 +66,8 @@ struct AnlOptions {
     double alpha = 5.0, beta = 5.0, delta = 5e-5;  ///< CIFAR-10 values
     double min_prob = 1e-7;                        ///< NNCE's clamp of p
 };
-/// JAL-CE (Wang et al.): alpha * NCE + beta * (1/K) sum_k (p_k - a [k = y])^2 + delta * sum |theta|.
+/// JAL-CE (Wang et al.): alpha * NCE + beta * (1/K) sum_k (p_k - a [k = y])^2 + delta * sum
+/// |theta|.
 struct JalOptions {
     double alpha = 1.0, beta = 1.0, a = 30.0, delta = 5e-5;  ///< CIFAR-10 values
 };
@@ -82,17 +83,17 @@ struct SntdOptions {
 
 /// DPR-Occ (paper IV, Alg. 1); defaults are the paper's (shared/spec/protocol.md "Training").
 struct DprOccOptions {
-    int warmup_epochs = 12;               ///< E_w: L_base alone for epochs e <= E_w
-    std::string k_schedule = "linear";    ///< linear | fixed | random
+    int warmup_epochs = 12;                 ///< E_w: L_base alone for epochs e <= E_w
+    std::string k_schedule = "linear";      ///< linear | fixed | random
     int k_start = 9, k_end = 2, gamma = 2;  ///< Eq. (dynamic K)
-    int k_fixed = 5;                      ///< K for k_schedule: fixed
-    std::string evidence = "both";        ///< pred | proto | both (Table VI)
+    int k_fixed = 5;                        ///< K for k_schedule: fixed
+    std::string evidence = "both";          ///< pred | proto | both (Table VI)
     std::vector<std::string> components = {"pll", "nl", "sntd"};  ///< Table VII
-    double tau = 3.0;                     ///< tau_s of L_SNTD
+    double tau = 3.0;                                             ///< tau_s of L_SNTD
     double proto_momentum = 0.01;         ///< scene-agnostic EMA weight (ProtoOcc)
     std::string proto_assign = "margin";  ///< argmax | margin: which voxels define a class mean
     double proto_margin = 0.1;            ///< top-1 minus top-2 teacher probability (ProtoOcc)
-    double proto_mix = 0.5;  ///< fused p_c = (1 - mix) adaptive + mix agnostic (class in scene)
+    double proto_mix = 0.5;    ///< fused p_c = (1 - mix) adaptive + mix agnostic (class in scene)
     bool proto_warmup = true;  ///< keep the prototypes up to date during the warm-up too
     bool Has(const std::string& component) const;
 };

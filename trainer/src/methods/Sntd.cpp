@@ -11,9 +11,9 @@ namespace {
 class Sntd : public LossMethod {
   public:
     Sntd(SntdOptions o, const MethodSetup& setup)
-        : LossMethod("sntd",
-                     MakeBaseLoss(std::make_shared<WeightedCrossEntropy>(setup.class_weights),
-                                  setup)),
+        : LossMethod(
+              "sntd",
+              MakeBaseLoss(std::make_shared<WeightedCrossEntropy>(setup.class_weights), setup)),
           o_(o),
           weights_(setup.class_weights),
           device_(setup.device) {}
@@ -57,7 +57,8 @@ class Sntd : public LossMethod {
     }
 
   private:
-    torch::Tensor Ntd(const torch::Tensor& z, const torch::Tensor& zt, const torch::Tensor& y) const {
+    torch::Tensor Ntd(const torch::Tensor& z, const torch::Tensor& zt,
+                      const torch::Tensor& y) const {
         return WeightedMean(VoxelNtd(z, zt, SafeTarget(y), o_.tau), y, weights_);
     }
 

@@ -7,7 +7,8 @@ namespace occ::train::dpr {
 torch::Tensor TopKMask(const torch::Tensor& scores, int k) {
     torch::NoGradGuard no_grad;
     const auto idx = std::get<1>(scores.topk(std::min<std::int64_t>(k, scores.size(1)), 1));
-    return torch::zeros(scores.sizes(), scores.options().dtype(torch::kBool)).scatter_(1, idx, true);
+    return torch::zeros(scores.sizes(), scores.options().dtype(torch::kBool))
+        .scatter_(1, idx, true);
 }
 
 torch::Tensor CandidateMask(const torch::Tensor& teacher_probs, const torch::Tensor& similarity,

@@ -14,9 +14,9 @@ namespace {
 class DprOcc : public LossMethod {
   public:
     DprOcc(DprOccOptions o, const MethodSetup& setup, std::int64_t feature_dims)
-        : LossMethod("dpr-occ",
-                     MakeBaseLoss(std::make_shared<WeightedCrossEntropy>(setup.class_weights),
-                                  setup)),
+        : LossMethod(
+              "dpr-occ",
+              MakeBaseLoss(std::make_shared<WeightedCrossEntropy>(setup.class_weights), setup)),
           o_(std::move(o)),
           seed_(setup.seed),
           bank_(20, feature_dims, o_.proto_momentum, setup.device) {}
@@ -96,9 +96,9 @@ class DprOcc : public LossMethod {
         log.Add("pl_size", WeightedMean(pl.sum(1).to(torch::kFloat), y, none));
         log.Add("teacher_agreement",
                 WeightedMean((teacher_logits.argmax(1) == safe).to(torch::kFloat), y, none));
-        log.Add("label_in_pl",
-                WeightedMean(pl.gather(1, safe.unsqueeze(1)).squeeze(1).to(torch::kFloat), y,
-                             none));
+        log.Add(
+            "label_in_pl",
+            WeightedMean(pl.gather(1, safe.unsqueeze(1)).squeeze(1).to(torch::kFloat), y, none));
     }
 
     DprOccOptions o_;

@@ -5,9 +5,7 @@ namespace occ::train::dpr {
 namespace {
 
 // [B, C, ...] -> [B, V, C] rows (one per voxel).
-torch::Tensor Rows(const torch::Tensor& t) {
-    return t.flatten(2).transpose(1, 2);
-}
+torch::Tensor Rows(const torch::Tensor& t) { return t.flatten(2).transpose(1, 2); }
 
 }  // namespace
 
@@ -17,7 +15,7 @@ ScenePrototypes ComputeScenePrototypes(const torch::Tensor& features, const torc
     const std::int64_t b = features.size(0), f = features.size(1), k = probs.size(1);
     const torch::Tensor p = probs.flatten(2);  // [B, K, V]
     const std::int64_t v = p.size(2);
-    const auto [top, cls] = p.topk(2, 1);        // [B, 2, V]
+    const auto [top, cls] = p.topk(2, 1);  // [B, 2, V]
     torch::Tensor keep = torch::ones({b, v}, torch::dtype(torch::kBool).device(p.device()));
     if (assign == "margin") keep = (top.select(1, 0) - top.select(1, 1)) > margin;
     // One index_add over rows b * K + c; voxels left out go to a spare row b * K.
@@ -29,9 +27,8 @@ ScenePrototypes ComputeScenePrototypes(const torch::Tensor& features, const torc
     const torch::Tensor flat = row.reshape({-1});
     const torch::Tensor sums =
         torch::zeros({b * k + 1, f}, features.options()).index_add_(0, flat, feats);
-    const torch::Tensor counts =
-        torch::zeros({b * k + 1}, features.options())
-            .index_add_(0, flat, torch::ones({b * v}, features.options()));
+    const torch::Tensor counts = torch::zeros({b * k + 1}, features.options())
+                                     .index_add_(0, flat, torch::ones({b * v}, features.options()));
     ScenePrototypes out;
     const torch::Tensor s = sums.narrow(0, 0, b * k).view({b, k, f});
     const torch::Tensor n = counts.narrow(0, 0, b * k).view({b, k});
@@ -62,13 +59,13 @@ void PrototypeBank::Update(const ScenePrototypes& p) {
 std::pair<torch::Tensor, torch::Tensor> PrototypeBank::Fuse(const ScenePrototypes& p,
                                                             double mix) const {
     torch::NoGradGuard no_grad;
-    const torch::Tensor scene = p.scene;                                   // [B, K, F]
+    const torch::Tensor scene = p.scene;  // [B, K, F]
     const torch::Tensor bank = table_.to(scene.dtype()).unsqueeze(0).expand_as(scene);
     const torch::Tensor in_scene = p.scene_present.unsqueeze(2);           // [B, K, 1]
     const torch::Tensor in_bank = initialised_.unsqueeze(0).unsqueeze(2);  // [1, K, 1]
     const torch::Tensor both = (1 - mix) * scene + mix * bank;
-    const torch::Tensor fused = torch::where(
-        in_scene & in_bank, both, torch::where(in_scene, scene, bank));
+    const torch::Tensor fused =
+        torch::where(in_scene & in_bank, both, torch::where(in_scene, scene, bank));
     return {fused, p.scene_present | initialised_.unsqueeze(0)};
 }
 
