@@ -24,19 +24,19 @@ score() {
 }
 pack="$demo_dir/pack-occnl-v1"
 echo
-echo "demo: [1/7] synthetic SemanticKITTI: sequences 00 (train) and 08 (valid), $scans scans each ($preset preset)"
+echo "demo: [1/8] synthetic SemanticKITTI: sequences 00 (train) and 08 (valid), $scans scans each ($preset preset)"
 mkdir -p "$demo_dir"
 "$occnl" synth "$kitti" --sequence 00 --scans "$scans" --seed 1 --preset "$preset" --force > "$demo_dir/synth-00.log"
 "$occnl" synth "$kitti" --sequence 08 --scans "$scans" --seed 8 --preset "$preset" --force > "$demo_dir/synth-08.log"
 head -n 2 "$demo_dir/synth-08.log" | sed 's/^/demo:   /'
 
 echo
-echo "demo: [2/7] validating sequence 08 with the SemanticKITTI readers"
+echo "demo: [2/8] validating sequence 08 with the SemanticKITTI readers"
 "$occnl" info "$kitti/sequences/08" --check > "$demo_dir/info-08.log"
 head -n 8 "$demo_dir/info-08.log" | sed 's/^/demo:   /'
 
 echo
-echo "demo: [3/7] voxelizing frames $frames of both sequences with the official rules into their voxels/"
+echo "demo: [3/8] voxelizing frames $frames of both sequences with the official rules into their voxels/"
 echo "demo:       (what SemanticKITTI released: the mild trailing of 70 future scans)"
 for seq in 00 08; do
     "$occnl" voxelize "$kitti/sequences/$seq" "$kitti/sequences/$seq/voxels" --preset mild --frames "$frames" \
@@ -45,7 +45,7 @@ for seq in 00 08; do
 done
 
 echo
-echo "demo: [4/7] building the OccNL v1 packs (refined, asym-0..90, trail-mild/moderate/severe)"
+echo "demo: [4/8] building the OccNL v1 packs (refined, asym-0..90, trail-mild/moderate/severe)"
 rm -rf "$pack"
 "$occnl" pack build "$kitti" "$pack" --recipe "$root/benchmark/packs/occnl-v1.yaml" --sequences 00,08 \
     | sed 's/^/demo:   /'
@@ -54,7 +54,7 @@ rm -rf "$pack"
 sed -n '/^variant /,/^$/p' "$demo_dir/pack-info.log" | sed 's/^/demo:   /'
 
 echo
-echo "demo: [5/7] figures: class distribution per noise rate, bird's-eye views and a mesh"
+echo "demo: [5/8] figures: class distribution per noise rate, bird's-eye views and a mesh"
 "$occnl" pack stats "$pack" --plot "$demo_dir/class-distribution.png" > "$demo_dir/pack-stats.log"
 first=${frames%%:*}
 for variant in refined asym-50 trail-severe; do
@@ -66,7 +66,7 @@ done
 echo "demo:   $demo_dir/class-distribution.png, $demo_dir/bev-00-{refined,asym-50,trail-severe}.png"
 
 echo
-echo "demo: [6/7] scoring the 50 % noisy training labels against the clean (refined) ones with the"
+echo "demo: [6/8] scoring the 50 % noisy training labels against the clean (refined) ones with the"
 echo "demo:       official SSC metric: what the noise costs"
 rm -rf "$demo_dir/pred-asym-50" "$demo_dir/export-asym-50"
 "$occnl" pack export "$pack" "$demo_dir/export-asym-50" --variant asym-50 --sequences 00 > /dev/null
@@ -75,7 +75,7 @@ mv "$demo_dir/export-asym-50/sequences/00/voxels" "$demo_dir/pred-asym-50/sequen
 score "$demo_dir/pred-asym-50" 00 "$demo_dir/scores-asym-50"
 
 echo
-echo "demo: [7/7] training LMSCNet (tiny CPU configuration: 64 x 64 x 8, a few epochs) on the 50 % noisy"
+echo "demo: [7/8] training LMSCNet (tiny CPU configuration: 64 x 64 x 8, a few epochs) on the 50 % noisy"
 echo "demo:       labels of 00, validating on the refined labels of 08, and scoring its predictions"
 run="$demo_dir/run-tiny"
 rm -rf "$run"
@@ -84,7 +84,24 @@ rm -rf "$run"
 score "$run/predictions" 08 "$run/scores"
 
 echo
+echo "demo: [8/8] the paper's method under heavy noise: DPR-Occ against the base method on the 90 %"
+echo "demo:       noisy labels (trainer/configs/cpu-methods.yaml: 15 epochs, DPR-Occ warm-up 9), same"
+echo "demo:       steps and seed, each scored by occnl eval (the other baselines:"
+echo "demo:       benchmark/perf/methods_asym90.sh)"
+for method in base dpr-occ; do
+    mrun="$demo_dir/run-asym90-$method"
+    rm -rf "$mrun"
+    # The configuration's own method section is DPR-Occ with its warm-up scaled to 15 epochs.
+    flag=()
+    [[ $method == base ]] && flag=(--method base)
+    "$build_dir/trainer/occnl-train" --config "$root/trainer/configs/cpu-methods.yaml" "${flag[@]}" \
+        --pack "$pack" --input "$kitti" --out "$mrun" --predict > "$mrun.log"
+    echo "demo:   $method:"
+    score "$mrun/predictions" 08 "$mrun/scores"
+done
+
+echo
 echo "demo: done. The dataset is in $kitti (SemanticKITTI layout; truth/ holds the true object boxes),"
 echo "demo: the packs in $pack, figures and scores in $demo_dir, the training run in $run"
-echo "demo: (config.yaml, log.json, checkpoints/, predictions/, scores/)."
-echo "demo: not built yet: the robust methods (DPR-Occ and the baselines) and the benchmark runner."
+echo "demo: (config.yaml, log.json, checkpoints/, predictions/, scores/), the asym-90 runs in $demo_dir/run-asym90-*."
+echo "demo: not built yet: the benchmark runner (every table row of the paper, one command)."

@@ -21,6 +21,10 @@ target_link_libraries(occnl_trainer
     PUBLIC occnl_train_config occ::pack occ::eval occ::fusion ${TORCH_LIBRARIES}
     PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
 occnl_target_options(occnl_trainer)
+# at::parallel_for is a header template over OpenMP (Debian's LibTorch backend): without -fopenmp
+# the CPU kernels of the methods would run on one thread.
+find_package(OpenMP REQUIRED)
+target_link_libraries(occnl_trainer PRIVATE OpenMP::OpenMP_CXX)
 # LibTorch's headers do not build warning-free under our warning set.
 target_compile_options(occnl_trainer PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
 

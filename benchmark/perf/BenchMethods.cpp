@@ -67,15 +67,7 @@ double Child(const std::string& method, int x, int y, int z, int batch, int step
     for (int s = 0; s <= steps; ++s) {
         const auto t0 = std::chrono::steady_clock::now();
         const SscOutput out = model->Forward(input);
-        StepContext c;
-        c.epoch = epoch;
-        c.step = s;
-        c.input = &input;
-        c.target = &target;
-        c.aux_targets = &aux;
-        c.frames = &frames;
-        c.student = &out;
-        c.teacher = ema.get();
+        const StepContext c(epoch, s, input, target, aux, frames, out, *ema);
         torch::Tensor loss = m->Loss(c, log);
         const torch::Tensor reg = m->Regulariser(*model);
         if (reg.defined()) loss = loss + reg;

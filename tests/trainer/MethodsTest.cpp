@@ -230,6 +230,28 @@ TEST(DprOcc, UnionAndComplementOnAHandCase) {
     EXPECT_EQ(dpr::PartialLabelLoss(z, pl, torch::tensor({255}, torch::kLong)).item<double>(), 0);
 }
 
+TEST(DprOcc, TheCpuSelectionAgreesWithTorchTopk) {
+    // The float32 CPU paths (selection loops) against torch::topk on random scores.
+    torch::manual_seed(9);
+    const torch::Tensor s = torch::randn({2, 20, 7, 11, 3});
+    for (const int k : {1, 2, 5, 9, 20}) {
+        const auto idx = std::get<1>(s.topk(k, 1));
+        const torch::Tensor want = torch::zeros(s.sizes(), torch::kBool).scatter_(1, idx, true);
+        EXPECT_TRUE(torch::equal(dpr::TopKMask(s, k), want)) << k;
+        EXPECT_TRUE(torch::equal(dpr::TopKMask(s.to(kF64), k), want)) << k;  // torch's path
+    }
+    const torch::Tensor p = torch::softmax(s, 1).flatten(2);
+    const auto [margin, arg] = dpr::TopTwoMargin(p);
+    const auto [top, cls] = p.topk(2, 1);
+    EXPECT_TRUE(torch::allclose(margin, top.select(1, 0) - top.select(1, 1)));
+    EXPECT_TRUE(torch::equal(arg, cls.select(1, 0)));
+    // Ties keep the lower classes.
+    const torch::Tensor flat = torch::tensor({0.5f, 1.0f, 1.0f, 1.0f, 0.0f}).reshape({1, 5});
+    EXPECT_TRUE(
+        torch::equal(dpr::TopKMask(flat, 2)[0], torch::tensor({false, true, true, false, false})));
+    EXPECT_EQ(std::get<1>(dpr::TopTwoMargin(flat.unsqueeze(2)))[0][0].item<std::int64_t>(), 1);
+}
+
 TEST(DprOcc, SntdRemovesTheNoisyLabel) {
     // Moving the noisy label's logit changes neither the value nor any other gradient, and its
     // own gradient is 0; any other logit does change it.
@@ -249,11 +271,18 @@ TEST(DprOcc, SntdRemovesTheNoisyLabel) {
 TEST(DprOcc, ScenePrototypesAgainstALoop) {
     torch::manual_seed(5);
     const std::int64_t b = 2, f = 3, k = 4, n = 30;
-    const torch::Tensor feats = torch::randn({b, f, n}, kF64);
-    const torch::Tensor probs = torch::softmax(torch::randn({b, k, n}, kF64) * 2, 1);
-    for (const std::string assign : {"argmax", "margin"}) {
+    const torch::Tensor feats64 = torch::randn({b, f, n}, kF64);
+    const torch::Tensor probs64 = torch::softmax(torch::randn({b, k, n}, kF64) * 2, 1);
+    // Float32 takes the CPU selection path, float64 torch's; both against the loop.
+    for (const auto& [assign, dtype] :
+         std::vector<std::pair<std::string, torch::ScalarType>>{{"argmax", kF64},
+                                                                {"margin", kF64},
+                                                                {"argmax", torch::kFloat},
+                                                                {"margin", torch::kFloat}}) {
+        const torch::Tensor feats = feats64.to(dtype), probs = probs64.to(dtype);
+        const double tol = dtype == kF64 ? 1e-12 : 1e-5;
         const dpr::ScenePrototypes p = dpr::ComputeScenePrototypes(feats, probs, assign, 0.1);
-        torch::Tensor sum = torch::zeros({b, k, f}, kF64), cnt = torch::zeros({b, k}, kF64);
+        torch::Tensor sum = torch::zeros({b, k, f}, dtype), cnt = torch::zeros({b, k}, dtype);
         for (std::int64_t s = 0; s < b; ++s) {
             for (std::int64_t v = 0; v < n; ++v) {
                 const torch::Tensor pv = probs[s].select(1, v);
@@ -270,14 +299,14 @@ TEST(DprOcc, ScenePrototypesAgainstALoop) {
                 const double m = cnt[s][c].item<double>();
                 EXPECT_EQ(p.scene_present[s][c].item<bool>(), m > 0);
                 if (m > 0) {
-                    EXPECT_TRUE(torch::allclose(p.scene[s][c], sum[s][c] / m, 1e-12, 1e-12));
+                    EXPECT_TRUE(torch::allclose(p.scene[s][c], sum[s][c] / m, tol, tol));
                 }
             }
         }
         const torch::Tensor bc = cnt.sum(0);
         for (std::int64_t c = 0; c < k; ++c) {
             if (bc[c].item<double>() > 0) {
-                EXPECT_TRUE(torch::allclose(p.batch[c], sum.sum(0)[c] / bc[c], 1e-12, 1e-12));
+                EXPECT_TRUE(torch::allclose(p.batch[c], sum.sum(0)[c] / bc[c], tol, tol));
             }
         }
     }
@@ -328,15 +357,7 @@ struct Fixture {
         target.index_put_({target > 17}, 255);
     }
     StepContext Step(int epoch, const SscOutput& out) const {
-        StepContext c;
-        c.epoch = epoch;
-        c.input = &input;
-        c.target = &target;
-        c.aux_targets = &aux;
-        c.frames = &frames;
-        c.student = &out;
-        c.teacher = teacher.get();
-        return c;
+        return StepContext(epoch, 0, input, target, aux, frames, out, *teacher);
     }
 };
 

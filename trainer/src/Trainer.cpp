@@ -307,15 +307,7 @@ class Trainer {
                                                    ? AuxTargets(target, grid_, rule_, device_)
                                                    : std::vector<torch::Tensor>{};
         const SscOutput out = model_->Forward(input);
-        StepContext ctx;
-        ctx.epoch = epoch;
-        ctx.step = step_;
-        ctx.input = &input;
-        ctx.target = &target;
-        ctx.aux_targets = &aux;
-        ctx.frames = &frames;
-        ctx.student = &out;
-        ctx.teacher = ema_.get();
+        const StepContext ctx(epoch, step_, input, target, aux, frames, out, *ema_);
         torch::Tensor loss = method_->Loss(ctx, terms_);
         const torch::Tensor reg = method_->Regulariser(*model_);
         if (reg.defined()) {

@@ -18,16 +18,29 @@
 
 namespace occ::train {
 
-/// What a method sees of one training step.
+/// What a method sees of one training step (references to the trainer's tensors, valid during the
+/// step).
 struct StepContext {
-    int epoch = 0;                          ///< 1-based
-    std::int64_t step = 0;                  ///< global optimizer step, 0-based
-    const torch::Tensor* input = nullptr;   ///< [B, Z, X, Y] occupancy (the teacher's input)
-    const torch::Tensor* target = nullptr;  ///< [B, X, Y, Z] noisy train ids, 255 ignored
-    const std::vector<torch::Tensor>* aux_targets = nullptr;  ///< multi-scale heads' targets
-    const std::vector<std::int64_t>* frames = nullptr;  ///< training-set indices of the samples
-    const SscOutput* student = nullptr;                 ///< the student's forward (with graph)
-    SscBackbone* teacher = nullptr;                     ///< the EMA teacher (forward only)
+    StepContext(int epoch_, std::int64_t step_, const torch::Tensor& input_,
+                const torch::Tensor& target_, const std::vector<torch::Tensor>& aux_targets_,
+                const std::vector<std::int64_t>& frames_, const SscOutput& student_,
+                SscBackbone& teacher_)
+        : epoch(epoch_),
+          step(step_),
+          input(&input_),
+          target(&target_),
+          aux_targets(&aux_targets_),
+          frames(&frames_),
+          student(&student_),
+          teacher(&teacher_) {}
+    int epoch;                    ///< 1-based
+    std::int64_t step;            ///< global optimizer step, 0-based
+    const torch::Tensor* input;   ///< [B, Z, X, Y] occupancy (the teacher's input)
+    const torch::Tensor* target;  ///< [B, X, Y, Z] noisy train ids, 255 ignored
+    const std::vector<torch::Tensor>* aux_targets;  ///< multi-scale heads' targets
+    const std::vector<std::int64_t>* frames;        ///< training-set indices of the samples
+    const SscOutput* student;                       ///< the student's forward (with graph)
+    SscBackbone* teacher;                           ///< the EMA teacher (forward only)
 };
 
 /// Per-epoch means of the terms a method logs. Terms are added as detached tensors and summed on

@@ -1,12 +1,64 @@
 #include "methods/dpr_occ/CandidateSets.hpp"
 
+#include <ATen/Parallel.h>
+
+#include <vector>
+
 #include "Losses.hpp"
 
 namespace occ::train::dpr {
 
+namespace {
+
+// The CPU path. torch::topk along the class axis costs about 200 ns a voxel on this layout
+// ([B, K, V], classes V apart). Here each class's rank is counted, for a block of voxels at a time
+// and across the voxels (contiguous, so the compiler vectorises it):
+// rank_c = #{j < c : s_j >= s_c} + #{j > c : s_j > s_c}, and c is a candidate when rank_c < k.
+// Ties therefore keep the lower class.
+torch::Tensor TopKMaskCpu(const torch::Tensor& scores, int k) {
+    constexpr std::int64_t kBlock = 512;
+    const torch::Tensor s = scores.contiguous();
+    const std::int64_t b_count = s.size(0), classes = s.size(1);
+    const std::int64_t voxels = s.numel() / std::max<std::int64_t>(1, b_count * classes);
+    const std::int64_t blocks_per_scene = (voxels + kBlock - 1) / kBlock;
+    torch::Tensor out = torch::empty(s.sizes(), s.options().dtype(torch::kBool));
+    const float* in = s.data_ptr<float>();
+    bool* mask = out.data_ptr<bool>();
+    at::parallel_for(0, b_count * blocks_per_scene, 1, [&](std::int64_t first, std::int64_t last) {
+        std::vector<std::uint8_t> rank(static_cast<std::size_t>(kBlock));
+        for (std::int64_t blk = first; blk < last; ++blk) {
+            const std::int64_t v0 = (blk % blocks_per_scene) * kBlock;
+            const std::int64_t n_v = std::min(kBlock, voxels - v0);
+            const std::int64_t base = (blk / blocks_per_scene) * classes * voxels + v0;
+            for (std::int64_t c = 0; c < classes; ++c) {
+                const float* sc = in + base + c * voxels;
+                std::uint8_t* r = rank.data();
+                std::fill(r, r + n_v, std::uint8_t{0});
+                for (std::int64_t j = 0; j < classes; ++j) {
+                    if (j == c) continue;
+                    const float* sj = in + base + j * voxels;
+                    if (j < c) {
+                        for (std::int64_t v = 0; v < n_v; ++v) r[v] += sj[v] >= sc[v];
+                    } else {
+                        for (std::int64_t v = 0; v < n_v; ++v) r[v] += sj[v] > sc[v];
+                    }
+                }
+                bool* m = mask + base + c * voxels;
+                for (std::int64_t v = 0; v < n_v; ++v) m[v] = r[v] < k;
+            }
+        }
+    });
+    return out;
+}
+
+}  // namespace
+
 torch::Tensor TopKMask(const torch::Tensor& scores, int k) {
     torch::NoGradGuard no_grad;
-    const auto idx = std::get<1>(scores.topk(std::min<std::int64_t>(k, scores.size(1)), 1));
+    const auto kk = std::min<std::int64_t>(k, scores.size(1));
+    if (scores.device().is_cpu() && scores.scalar_type() == torch::kFloat)
+        return TopKMaskCpu(scores, static_cast<int>(kk));
+    const auto idx = std::get<1>(scores.topk(kk, 1));
     return torch::zeros(scores.sizes(), scores.options().dtype(torch::kBool))
         .scatter_(1, idx, true);
 }

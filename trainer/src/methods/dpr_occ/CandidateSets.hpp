@@ -6,7 +6,8 @@
 
 namespace occ::train::dpr {
 
-/// The classes among the top `k` of `scores` (dim 1) as a bool mask; ties as torch::topk.
+/// The classes among the top `k` of `scores` (dim 1) as a bool mask. On the CPU in float32 a
+/// selection loop (ties keep the lower class); elsewhere torch::topk.
 torch::Tensor TopKMask(const torch::Tensor& scores, int k);
 
 /// PL_v = TopK(teacher probabilities, k) union TopK(S(v, .), k); either source may be undefined

@@ -81,21 +81,23 @@ class DprOcc : public LossMethod {
             log.Add("sntd", l);
             robust = robust + l;
         }
-        LogSets(pl, teacher.logits, y, k, log);
+        LogSets(pl, probs, y, k, log);
         return robust;
     }
 
     // Candidate-set size, teacher agreement with the noisy label, and how often the noisy label
     // is a candidate, over the evaluated voxels.
-    static void LogSets(const torch::Tensor& pl, const torch::Tensor& teacher_logits,
+    static void LogSets(const torch::Tensor& pl, const torch::Tensor& teacher_probs,
                         const torch::Tensor& y, int k, TermLog& log) {
         torch::NoGradGuard no_grad;
         const torch::Tensor safe = SafeTarget(y);
         const torch::Tensor none;
         log.Add("k", torch::tensor(static_cast<double>(k)));
         log.Add("pl_size", WeightedMean(pl.sum(1).to(torch::kFloat), y, none));
-        log.Add("teacher_agreement",
-                WeightedMean((teacher_logits.argmax(1) == safe).to(torch::kFloat), y, none));
+        // The argmax through TopTwoMargin: torch's argmax over the strided class axis is 5x slower.
+        const torch::Tensor argmax =
+            dpr::TopTwoMargin(teacher_probs.flatten(2)).second.view(safe.sizes());
+        log.Add("teacher_agreement", WeightedMean((argmax == safe).to(torch::kFloat), y, none));
         log.Add(
             "label_in_pl",
             WeightedMean(pl.gather(1, safe.unsqueeze(1)).squeeze(1).to(torch::kFloat), y, none));

@@ -17,6 +17,10 @@ struct ScenePrototypes {
     torch::Tensor batch_present;  ///< [K] bool
 };
 
+/// For probabilities [B, K, V]: the top-1 minus top-2 probability and the argmax class, [B, V]
+/// each (ties keep the lower class).
+std::pair<torch::Tensor, torch::Tensor> TopTwoMargin(const torch::Tensor& probs);
+
 /// Which voxels define a class's mean: the teacher's argmax class of every voxel (`argmax`), or
 /// only voxels whose top-1 minus top-2 probability exceeds `margin` (`margin`, ProtoOcc's rule).
 /// Every voxel of the scene counts (ProtoOcc uses no ignore mask: features of unobserved voxels
