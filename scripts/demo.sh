@@ -85,13 +85,13 @@ score "$run/predictions" 08 "$run/scores"
 
 echo
 echo "demo: [8/8] the paper's method under heavy noise: DPR-Occ against the base method on the 90 %"
-echo "demo:       noisy labels (trainer/configs/cpu-methods.yaml: 15 epochs, DPR-Occ warm-up 9), same"
+echo "demo:       noisy labels (trainer/configs/cpu-methods.yaml: 40 epochs, DPR-Occ warm-up 24), same"
 echo "demo:       steps and seed, each scored by occnl eval (the other baselines:"
 echo "demo:       benchmark/perf/methods_asym90.sh)"
 for method in base dpr-occ; do
     mrun="$demo_dir/run-asym90-$method"
     rm -rf "$mrun"
-    # The configuration's own method section is DPR-Occ with its warm-up scaled to 15 epochs.
+    # The configuration's own method section is DPR-Occ with its warm-up scaled to 40 epochs.
     flag=()
     [[ $method == base ]] && flag=(--method base)
     "$build_dir/trainer/occnl-train" --config "$root/trainer/configs/cpu-methods.yaml" "${flag[@]}" \

@@ -30,7 +30,7 @@ for seed in "${seeds[@]}"; do
         iou=$(awk '/^completion IoU/ {print $3}' "$run/scores.log")
         miou=$(awk '/^mIoU/ {print $2}' "$run/scores.log")
         awk -v m="$method" -v s="$seed" -v i="$iou" -v u="$miou" -v a="$start" -v b="$end" \
-            'BEGIN { printf "%-8s %4s %9s %9s %9.1f %8.2f\n", m, s, i, u, b - a, (b - a) / 15 }'
+            'BEGIN { printf "%-8s %4s %9s %9s %9.1f %8.2f\n", m, s, i, u, b - a, (b - a) / 40 }'
 
     done
 done

@@ -326,6 +326,13 @@ TEST(TrainConfig, ScheduleAndErrors) {
     EXPECT_DOUBLE_EQ(paper.LearningRate(17), 4e-4);
     EXPECT_NEAR(paper.LearningRate(18), 4e-5, 1e-18);
     EXPECT_DOUBLE_EQ(paper.ema_momentum, 0.999);
+    // The protocol's constant d, or Mean Teacher's ramp 1 - 1 / (t + 1) until it reaches d.
+    EXPECT_DOUBLE_EQ(paper.EmaMomentum(1), 0.999);
+    TrainConfig ramp = paper;
+    ramp.ema_ramp = true;
+    EXPECT_DOUBLE_EQ(ramp.EmaMomentum(1), 0.5);
+    EXPECT_DOUBLE_EQ(ramp.EmaMomentum(9), 0.9);
+    EXPECT_DOUBLE_EQ(ramp.EmaMomentum(5000), 0.999);
     // The recorded form parses back to the same configuration.
     EXPECT_EQ(ParseTrainConfig(paper.ToYaml(), "x").ToYaml(), paper.ToYaml());
     LoadTrainConfig(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/trainer/configs/tiny-cpu.yaml");

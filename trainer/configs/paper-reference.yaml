@@ -26,6 +26,7 @@ train:
   lr_gamma: 0.1
   grad_clip: 5.0
   ema_momentum: 0.999
+  ema_ramp: false            # true: d_t = min(d, 1 - 1 / (t + 1)), Mean Teacher's ramp
   seed: 1
   validate_every: 1
 loss:

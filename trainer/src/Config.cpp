@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -11,6 +12,14 @@
 #include "occ/eval/GroundTruth.hpp"
 
 namespace occ::train {
+
+double TrainConfig::EmaMomentum(std::int64_t step) const {
+    // Mean Teacher's ramp (Tarvainen & Valpola 2017): d_t = min(d, 1 - 1 / (t + 1)), t the
+    // number of steps taken, so the teacher starts as the student and never averages in the
+    // random initialisation.
+    if (!ema_ramp) return ema_momentum;
+    return std::min(ema_momentum, 1.0 - 1.0 / static_cast<double>(step + 1));
+}
 
 double TrainConfig::LearningRate(int epoch) const {
     double lr_e = lr;
@@ -161,7 +170,7 @@ TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
     const YAML::Node train = root["train"];
     OnlyKeys(train,
              {"epochs", "batch_size", "lr", "weight_decay", "lr_steps", "lr_gamma", "grad_clip",
-              "ema_momentum", "seed", "validate_every", "threads"},
+              "ema_momentum", "ema_ramp", "seed", "validate_every", "threads"},
              what, "train");
     if (train) {
         Read(train, "epochs", c.epochs, what, "train");
@@ -172,6 +181,7 @@ TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
         Read(train, "lr_gamma", c.lr_gamma, what, "train");
         Read(train, "grad_clip", c.grad_clip, what, "train");
         Read(train, "ema_momentum", c.ema_momentum, what, "train");
+        Read(train, "ema_ramp", c.ema_ramp, what, "train");
         Read(train, "seed", c.seed, what, "train");
         Read(train, "validate_every", c.validate_every, what, "train");
         Read(train, "threads", c.threads, what, "train");
@@ -256,6 +266,7 @@ std::string TrainConfig::ToYaml() const {
     out << YAML::Key << "lr_gamma" << YAML::Value << lr_gamma;
     out << YAML::Key << "grad_clip" << YAML::Value << grad_clip;
     out << YAML::Key << "ema_momentum" << YAML::Value << ema_momentum;
+    out << YAML::Key << "ema_ramp" << YAML::Value << ema_ramp;
     out << YAML::Key << "seed" << YAML::Value << seed;
     out << YAML::Key << "validate_every" << YAML::Value << validate_every;
     out << YAML::Key << "threads" << YAML::Value << threads;

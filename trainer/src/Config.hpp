@@ -35,7 +35,8 @@ struct TrainConfig {
     std::vector<int> lr_steps = {18};  ///< epochs (1-based) from which lr is multiplied by lr_gamma
     double lr_gamma = 0.1;
     double grad_clip = 0.0;       ///< global gradient-norm clip (0 = off)
-    double ema_momentum = 0.999;  ///< d: ema = d * ema + (1 - d) * model, every iteration
+    double ema_momentum = 0.999;  ///< d: ema = d_t * ema + (1 - d_t) * model, every iteration
+    bool ema_ramp = false;  ///< true: d_t = min(d, 1 - 1 / (t + 1)) (Mean Teacher); false: d
     std::uint64_t seed = 1;
     int validate_every = 1;  ///< epochs; 0 = never
     int threads = 0;         ///< intra-op threads (0 = LibTorch's default)
@@ -48,6 +49,8 @@ struct TrainConfig {
     MethodConfig method;
     std::string source;  ///< the file it came from
 
+    /// d_t after `step` optimizer steps (1 = the first step's update).
+    double EmaMomentum(std::int64_t step) const;
     /// Learning rate of epoch e (1-based).
     double LearningRate(int epoch) const;
     /// The configuration as YAML text (what the run records).

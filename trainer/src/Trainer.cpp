@@ -323,7 +323,7 @@ class Trainer {
         if (config_.grad_clip > 0)
             torch::nn::utils::clip_grad_norm_(model_->parameters(), config_.grad_clip);
         opt_->step();
-        UpdateEma(*ema_, *model_, config_.ema_momentum);
+        UpdateEma(*ema_, *model_, config_.EmaMomentum(step_ + 1));
         method_->AfterStep(ctx);
         ++step_;
         return l;
