@@ -36,7 +36,7 @@ struct TrainConfig {
     double lr_gamma = 0.1;
     double grad_clip = 0.0;       ///< global gradient-norm clip (0 = off)
     double ema_momentum = 0.999;  ///< d: ema = d_t * ema + (1 - d_t) * model, every iteration
-    bool ema_ramp = false;  ///< true: d_t = min(d, 1 - 1 / (t + 1)) (Mean Teacher); false: d
+    bool ema_ramp = false;        ///< true: d_t = min(d, 1 - 1 / (t + 1)) (Mean Teacher); false: d
     std::uint64_t seed = 1;
     int validate_every = 1;  ///< epochs; 0 = never
     int threads = 0;         ///< intra-op threads (0 = LibTorch's default)
