@@ -76,12 +76,7 @@ double Child(const std::string& method, int x, int y, int z, int batch, int step
         loss.backward();
         torch::nn::utils::clip_grad_norm_(model->parameters(), 5.0);
         opt.step();
-        {
-            torch::NoGradGuard g;
-            const auto src = model->named_parameters(true);
-            for (auto& p : ema->named_parameters(true))
-                p.value().mul_(0.999).add_(src[p.key()], 0.001);
-        }
+        UpdateEma(*ema, *model, 0.999);
         m->AfterStep(c);
         if (s > 0)
             times.push_back(

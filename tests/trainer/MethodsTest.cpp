@@ -282,6 +282,7 @@ TEST(DprOcc, ScenePrototypesAgainstALoop) {
         const torch::Tensor feats = feats64.to(dtype), probs = probs64.to(dtype);
         const double tol = dtype == kF64 ? 1e-12 : 1e-5;
         const dpr::ScenePrototypes p = dpr::ComputeScenePrototypes(feats, probs, assign, 0.1);
+        EXPECT_TRUE(torch::equal(p.argmax, probs.argmax(1)));
         torch::Tensor sum = torch::zeros({b, k, f}, dtype), cnt = torch::zeros({b, k}, dtype);
         for (std::int64_t s = 0; s < b; ++s) {
             for (std::int64_t v = 0; v < n; ++v) {

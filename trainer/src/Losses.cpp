@@ -124,12 +124,13 @@ torch::Tensor SemScalLoss(const torch::Tensor& logits, const torch::Tensor& targ
     // P_c = true_c / all_c, R_c = true_c / n_c, S_c = ((N - n_c) - (all_c - true_c)) / (N - n_c).
     const std::int64_t k = logits.size(1);
     const torch::Tensor m = EvaluatedMask(target, logits.scalar_type()).reshape({-1});
-    const torch::Tensor y = SafeTarget(target).reshape({-1});
+    const torch::Tensor safe = SafeTarget(target);
+    const torch::Tensor y = safe.reshape({-1});
     const torch::Tensor p = torch::softmax(logits, 1);
     std::vector<std::int64_t> voxel_dims = {0};
     for (std::int64_t d = 2; d < logits.dim(); ++d) voxel_dims.push_back(d);
     const torch::Tensor all = (p * m.view(target.sizes()).unsqueeze(1)).sum(voxel_dims);
-    const torch::Tensor py = Pick(p, SafeTarget(target)).reshape({-1}) * m;
+    const torch::Tensor py = Pick(p, safe).reshape({-1}) * m;
     const torch::Tensor zeros = torch::zeros({k}, logits.options());
     const torch::Tensor hit = zeros.scatter_add(0, y, py);
     const torch::Tensor n = zeros.scatter_add(0, y, m);

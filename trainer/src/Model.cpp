@@ -12,6 +12,19 @@ std::int64_t CountParameters(const torch::nn::Module& m) {
     return n;
 }
 
+void UpdateEma(SscBackbone& ema, const SscBackbone& model, double d) {
+    torch::NoGradGuard no_grad;
+    const auto params = model.named_parameters(true);
+    for (auto& p : ema.named_parameters(true)) p.value().mul_(d).add_(params[p.key()], 1.0 - d);
+    const auto buffers = model.named_buffers(true);
+    for (auto& b : ema.named_buffers(true)) {
+        if (b.value().is_floating_point())
+            b.value().mul_(d).add_(buffers[b.key()], 1.0 - d);
+        else
+            b.value().copy_(buffers[b.key()]);
+    }
+}
+
 namespace {
 
 nn::Conv2d Conv(int in, int out) { return nn::Conv2d(nn::Conv2dOptions(in, out, 3).padding(1)); }

@@ -40,6 +40,11 @@ class SscBackbone : public torch::nn::Module {
 std::shared_ptr<SscBackbone> MakeLmscnet(int height, int num_classes, bool multi_scale,
                                          int head_width = 8);
 
+/// The EMA teacher's update, as timm's ModelEmaV2: ema = d * ema + (1 - d) * model for the
+/// parameters and the floating-point buffers (BatchNorm statistics, so that they match the
+/// averaged weights); integer buffers (BatchNorm's step counters) are copied.
+void UpdateEma(SscBackbone& ema, const SscBackbone& model, double d);
+
 /// Parameters of a module (for the published-size test and reports).
 std::int64_t CountParameters(const torch::nn::Module& m);
 

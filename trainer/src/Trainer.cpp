@@ -50,22 +50,6 @@ torch::Device ParseDevice(const std::string& text) {
     Fail("--device ", text, ": expected cpu, cuda or cuda:N");
 }
 
-// EMA update, as timm's ModelEmaV2: ema = d * ema + (1 - d) * model for the parameters and the
-// floating-point buffers (BatchNorm statistics, so that they match the averaged weights); integer
-// buffers (BatchNorm's step counters) are copied.
-void UpdateEma(SscBackbone& ema, const SscBackbone& model, double d) {
-    torch::NoGradGuard no_grad;
-    const auto params = model.named_parameters(true);
-    for (auto& p : ema.named_parameters(true)) p.value().mul_(d).add_(params[p.key()], 1.0 - d);
-    const auto buffers = model.named_buffers(true);
-    for (auto& b : ema.named_buffers(true)) {
-        if (b.value().is_floating_point())
-            b.value().mul_(d).add_(buffers[b.key()], 1.0 - d);
-        else
-            b.value().copy_(buffers[b.key()]);
-    }
-}
-
 // Multi-scale targets from the training-grid batch target, with the configured label rule.
 std::vector<torch::Tensor> AuxTargets(const torch::Tensor& target, const GridSpec& grid,
                                       LabelDownscale rule, const torch::Device& device) {

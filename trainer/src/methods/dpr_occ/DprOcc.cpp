@@ -28,7 +28,7 @@ class DprOcc : public LossMethod {
         const bool protos = o_.evidence != "pred";
         if (!robust && !(protos && o_.proto_warmup)) return base;
         const SscOutput teacher = TeacherForward(*step.teacher, *step.input);
-        torch::Tensor probs, similarity;
+        torch::Tensor probs, similarity, argmax;
         {
             torch::NoGradGuard no_grad;
             probs = torch::softmax(teacher.logits, 1);
@@ -41,10 +41,11 @@ class DprOcc : public LossMethod {
                     similarity = dpr::CosineSimilarity(teacher.features, fused, valid);
                 }
                 bank_.Update(scene);
+                argmax = scene.argmax;
             }
         }
         if (!robust) return base;
-        return base + Robust(step, teacher, probs, similarity, log);
+        return base + Robust(step, teacher, probs, similarity, argmax, log);
     }
 
     void Save(torch::serialize::OutputArchive& archive) const override { bank_.Save(archive); }
@@ -56,7 +57,7 @@ class DprOcc : public LossMethod {
   private:
     torch::Tensor Robust(const StepContext& step, const SscOutput& teacher,
                          const torch::Tensor& probs, const torch::Tensor& similarity,
-                         TermLog& log) const {
+                         const torch::Tensor& argmax, TermLog& log) const {
         const torch::Tensor& z = step.student->logits;
         const torch::Tensor& y = *step.target;
         const int k = dpr::CandidateK(o_, step.epoch, seed_);
@@ -81,22 +82,23 @@ class DprOcc : public LossMethod {
             log.Add("sntd", l);
             robust = robust + l;
         }
-        LogSets(pl, probs, y, k, log);
+        LogSets(pl, probs, argmax, y, k, log);
         return robust;
     }
 
     // Candidate-set size, teacher agreement with the noisy label, and how often the noisy label
     // is a candidate, over the evaluated voxels.
+    // `argmax`: the teacher's classes when the prototypes computed them already, else undefined.
     static void LogSets(const torch::Tensor& pl, const torch::Tensor& teacher_probs,
-                        const torch::Tensor& y, int k, TermLog& log) {
+                        torch::Tensor argmax, const torch::Tensor& y, int k, TermLog& log) {
         torch::NoGradGuard no_grad;
         const torch::Tensor safe = SafeTarget(y);
         const torch::Tensor none;
         log.Add("k", torch::tensor(static_cast<double>(k)));
         log.Add("pl_size", WeightedMean(pl.sum(1).to(torch::kFloat), y, none));
         // The argmax through TopTwoMargin: torch's argmax over the strided class axis is 5x slower.
-        const torch::Tensor argmax =
-            dpr::TopTwoMargin(teacher_probs.flatten(2)).second.view(safe.sizes());
+        if (!argmax.defined()) argmax = dpr::TopTwoMargin(teacher_probs.flatten(2)).second;
+        argmax = argmax.view(safe.sizes());
         log.Add("teacher_agreement", WeightedMean((argmax == safe).to(torch::kFloat), y, none));
         log.Add(
             "label_in_pl",

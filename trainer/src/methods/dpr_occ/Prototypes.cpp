@@ -84,6 +84,7 @@ ScenePrototypes ComputeScenePrototypes(const torch::Tensor& features, const torc
     const torch::Tensor bn = n.sum(0);
     out.batch = s.sum(0) / bn.clamp_min(1).unsqueeze(1);
     out.batch_present = bn > 0;
+    out.argmax = top1;
     return out;
 }
 

@@ -15,6 +15,7 @@ struct ScenePrototypes {
     torch::Tensor scene_present;  ///< [B, K] bool: the class has an assigned voxel in the scene
     torch::Tensor batch;          ///< [K, F] mean over the batch's assigned voxels
     torch::Tensor batch_present;  ///< [K] bool
+    torch::Tensor argmax;         ///< [B, V] the teacher's class of every voxel
 };
 
 /// For probabilities [B, K, V]: the top-1 minus top-2 probability and the argmax class, [B, V]
