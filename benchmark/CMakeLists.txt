@@ -23,3 +23,29 @@ if(TARGET occnl_trainer)
     target_compile_definitions(bench_methods PRIVATE OCCNL_TCMALLOC_PATH="${OCCNL_TCMALLOC_LIBRARY}")
     target_compile_options(bench_methods PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
 endif()
+
+# occnl-bench: the benchmark runner. It does not include LibTorch: it resolves configurations
+# through the trainer's LibTorch-free configuration library and runs one occnl-train process per
+# row. Its plots go through occ::viz_render (the OpenCV target).
+if(TARGET occnl_train_config)
+    add_library(occnl_bench STATIC
+        runner/YamlUtil.cpp runner/Spec.cpp runner/Plan.cpp runner/Runs.cpp runner/Report.cpp
+        runner/Findings.cpp runner/Leaderboard.cpp)
+    target_include_directories(occnl_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runner)
+    target_link_libraries(occnl_bench
+        PUBLIC occnl_train_config occ::pack occ::eval yaml-cpp
+        PRIVATE occ::viz_render nlohmann_json::nlohmann_json)
+    target_compile_definitions(occnl_bench PRIVATE
+        OCCNL_BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+        OCCNL_BENCH_INSTALL_DIR="${CMAKE_INSTALL_FULL_DATADIR}/occnl/benchmark"
+        OCCNL_TRAINER_CONFIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}/trainer/configs"
+        OCCNL_TRAINER_CONFIG_INSTALL_DIR="${CMAKE_INSTALL_FULL_DATADIR}/occnl/trainer-configs")
+    occnl_target_options(occnl_bench)
+
+    add_executable(occnl-bench runner/main.cpp)
+    target_link_libraries(occnl-bench PRIVATE occnl_bench CLI11::CLI11)
+    occnl_target_options(occnl-bench)
+    install(TARGETS occnl-bench)
+    install(DIRECTORY tables profiles reference leaderboard DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl/benchmark
+            FILES_MATCHING PATTERN "*.yaml")
+endif()

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -137,6 +138,170 @@ void RenderBirdsEye(const std::vector<std::uint8_t>& labels, const GridSpec& gri
     cv::Mat big;
     cv::resize(img, big, {ny * scale, nx * scale}, 0, 0, cv::INTER_NEAREST);
     WritePng(png, big);
+}
+
+namespace {
+
+void Text(cv::Mat& img, const std::string& t, cv::Point at, double size = 0.42) {
+    cv::putText(img, t, at, cv::FONT_HERSHEY_SIMPLEX, size, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+}
+
+std::string Tick(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, v == std::floor(v) ? "%.0f" : "%.1f", v);
+    return buf;
+}
+
+// A "nice" upper bound for an axis from 0 (1, 2 or 5 times a power of ten) and its step.
+std::pair<double, double> NiceAxis(double hi) {
+    if (!(hi > 0)) hi = 1;
+    const double p = std::pow(10.0, std::floor(std::log10(hi)));
+    for (const double m : {1.0, 2.0, 5.0, 10.0})
+        if (hi <= m * p) return {m * p, m * p / 5};
+    return {10 * p, 2 * p};
+}
+
+void Legend(cv::Mat& img, const std::vector<std::string>& names,
+            const std::vector<cv::Scalar>& colours, int x, int y) {
+    for (std::size_t s = 0; s < names.size(); ++s) {
+        const int ly = y + static_cast<int>(s) * 18;
+        cv::rectangle(img, {x, ly - 10}, {x + 12, ly + 2}, colours[s], cv::FILLED);
+        Text(img, names[s], {x + 18, ly});
+    }
+}
+
+}  // namespace
+
+void PlotLines(const std::vector<LineSeries>& series, const std::string& x_label,
+               const std::string& y_label, const std::string& title,
+               const std::filesystem::path& png) {
+    if (series.empty()) Fail(png.string(), ": line plot without series");
+    const int left = 70, right = 230, top = 50, bottom = 60, width = 900, height = 520;
+    cv::Mat img(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
+    double x_lo = INFINITY, x_hi = -INFINITY, y_hi = 0;
+    for (const LineSeries& s : series) {
+        for (std::size_t i = 0; i < s.x.size(); ++i) {
+            if (!std::isfinite(s.y[i])) continue;
+            x_lo = std::min(x_lo, s.x[i]);
+            x_hi = std::max(x_hi, s.x[i]);
+            y_hi = std::max(y_hi, s.y[i]);
+        }
+    }
+    if (!(x_hi > x_lo)) {
+        x_lo -= 1;
+        x_hi += 1;
+    }
+    const auto [y_max, y_step] = NiceAxis(y_hi);
+    const int pw = width - left - right, ph = height - top - bottom;
+    const auto px = [&](double x) {
+        return left + static_cast<int>(std::lround((x - x_lo) / (x_hi - x_lo) * pw));
+    };
+    const auto py = [&, y_max = y_max](double y) {
+        return top + ph - static_cast<int>(std::lround(y / y_max * ph));
+    };
+    const cv::Scalar black(0, 0, 0), grey(220, 220, 220);
+    for (double y = 0; y <= y_max + 1e-9; y += y_step) {
+        cv::line(img, {left, py(y)}, {left + pw, py(y)}, grey, 1);
+        Text(img, Tick(y), {left - 40, py(y) + 5});
+    }
+    std::vector<double> xs;
+    for (const LineSeries& s : series)
+        for (const double x : s.x) xs.push_back(x);
+    std::sort(xs.begin(), xs.end());
+    xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
+    for (const double x : xs) {
+        cv::line(img, {px(x), top + ph}, {px(x), top + ph + 5}, black, 1);
+        Text(img, Tick(x), {px(x) - 8, top + ph + 22});
+    }
+    cv::line(img, {left, top}, {left, top + ph}, black, 1);
+    cv::line(img, {left, top + ph}, {left + pw, top + ph}, black, 1);
+    std::vector<std::string> names;
+    std::vector<cv::Scalar> colours;
+    int shared = 0;
+    for (const LineSeries& s : series) shared = std::max(shared, s.colour + 1);
+    for (std::size_t s = 0; s < series.size(); ++s) {
+        const cv::Scalar colour = series[s].colour >= 0
+                                      ? SeriesColour(static_cast<std::size_t>(series[s].colour),
+                                                     static_cast<std::size_t>(shared))
+                                      : SeriesColour(s, series.size());
+        names.push_back(series[s].name);
+        colours.push_back(colour);
+        cv::Point prev(-1, -1);
+        for (std::size_t i = 0; i < series[s].x.size(); ++i) {
+            if (!std::isfinite(series[s].y[i])) continue;
+            const cv::Point p(px(series[s].x[i]), py(series[s].y[i]));
+            if (prev.x >= 0) {
+                if (series[s].dashed) {
+                    for (int k = 0; k < 10; k += 2) {
+                        const cv::Point a = prev + (p - prev) * k / 10;
+                        const cv::Point b = prev + (p - prev) * (k + 1) / 10;
+                        cv::line(img, a, b, colour, 2, cv::LINE_AA);
+                    }
+                } else {
+                    cv::line(img, prev, p, colour, 2, cv::LINE_AA);
+                }
+            }
+            cv::circle(img, p, 4, colour, cv::FILLED, cv::LINE_AA);
+            prev = p;
+        }
+    }
+    Legend(img, names, colours, left + pw + 20, top + 10);
+    Text(img, title, {left, 26}, 0.6);
+    Text(img, y_label, {left, top - 8});
+    Text(img, x_label, {left + pw / 2 - 40, height - 16});
+    WritePng(png, img);
+}
+
+void PlotGroupedBars(const std::vector<std::string>& groups, const std::vector<std::string>& series,
+                     const std::vector<std::vector<double>>& values, const std::string& y_label,
+                     const std::string& title, const std::filesystem::path& png) {
+    if (groups.empty() || series.empty() || values.size() != series.size())
+        Fail(png.string(), ": bar plot without data");
+    const int left = 70, right = 200, top = 50, bottom = 130;
+    const int group_w = std::max(30, 6 * static_cast<int>(series.size()) + 10);
+    const int width = left + right + group_w * static_cast<int>(groups.size());
+    const int height = 520;
+    cv::Mat img(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
+    double hi = 0;
+    for (const auto& v : values)
+        for (const double x : v)
+            if (std::isfinite(x)) hi = std::max(hi, x);
+    const auto [y_max, y_step] = NiceAxis(hi);
+    const int pw = group_w * static_cast<int>(groups.size()), ph = height - top - bottom;
+    const auto py = [&, y_max = y_max](double y) {
+        return top + ph - static_cast<int>(std::lround(y / y_max * ph));
+    };
+    const cv::Scalar black(0, 0, 0), grey(220, 220, 220);
+    for (double y = 0; y <= y_max + 1e-9; y += y_step) {
+        cv::line(img, {left, py(y)}, {left + pw, py(y)}, grey, 1);
+        Text(img, Tick(y), {left - 40, py(y) + 5});
+    }
+    const int bar = std::max(2, (group_w - 8) / static_cast<int>(series.size()));
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+        const int x0 = left + static_cast<int>(g) * group_w + 4;
+        for (std::size_t s = 0; s < series.size(); ++s) {
+            const double v = g < values[s].size() ? values[s][g] : NAN;
+            if (!std::isfinite(v) || v <= 0) continue;
+            const int x = x0 + static_cast<int>(s) * bar;
+            cv::rectangle(img, {x, py(v)}, {x + bar - 1, top + ph - 1},
+                          SeriesColour(s, series.size()), cv::FILLED);
+        }
+        cv::Mat text(18, bottom - 10, CV_8UC3, cv::Scalar(255, 255, 255));
+        Text(text, groups[g], {2, 13}, 0.4);
+        cv::Mat rotated;
+        cv::rotate(text, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
+        const int rx = std::clamp(x0 + group_w / 2 - 12, 0, width - rotated.cols);
+        rotated.copyTo(img(cv::Rect(rx, top + ph + 6, rotated.cols, rotated.rows)));
+    }
+    cv::line(img, {left, top}, {left, top + ph}, black, 1);
+    cv::line(img, {left, top + ph}, {left + pw, top + ph}, black, 1);
+    std::vector<cv::Scalar> colours;
+    for (std::size_t s = 0; s < series.size(); ++s)
+        colours.push_back(SeriesColour(s, series.size()));
+    Legend(img, series, colours, left + pw + 20, top + 10);
+    Text(img, title, {left, 26}, 0.6);
+    Text(img, y_label, {left, top - 8});
+    WritePng(png, img);
 }
 
 }  // namespace occ::viz

@@ -24,4 +24,24 @@ void PlotClassDistribution(const std::vector<std::pair<std::string, pack::ClassC
 void RenderBirdsEye(const std::vector<std::uint8_t>& labels, const GridSpec& grid,
                     const ClassTable& classes, const std::filesystem::path& png, int scale = 3);
 
+/// One named series of a line plot: y values at x positions (NaN: no point).
+struct LineSeries {
+    std::string name;
+    std::vector<double> x, y;
+    bool dashed = false;  ///< drawn dashed (the paper's numbers beside ours)
+    int colour = -1;      ///< series sharing a colour index share the colour (-1: its own)
+};
+
+/// A line plot (points joined, one colour per series, a legend), y from 0 to the largest value
+/// rounded up, written as PNG (atomically).
+void PlotLines(const std::vector<LineSeries>& series, const std::string& x_label,
+               const std::string& y_label, const std::string& title,
+               const std::filesystem::path& png);
+
+/// Grouped bars: for each group (e.g. a class) one bar per series (e.g. a method), linear y from
+/// 0, written as PNG (atomically). values[s][g].
+void PlotGroupedBars(const std::vector<std::string>& groups, const std::vector<std::string>& series,
+                     const std::vector<std::vector<double>>& values, const std::string& y_label,
+                     const std::string& title, const std::filesystem::path& png);
+
 }  // namespace occ::viz

@@ -1,0 +1,115 @@
+#include "Plan.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "YamlUtil.hpp"
+#include "occ/core/Sha256.hpp"
+#include "occ/core/Version.hpp"
+#include "occ/io/Files.hpp"
+#include "occ/pack/Pack.hpp"
+
+namespace occ::bench {
+
+const std::vector<std::string>& EpochValuedKeys() {
+    static const std::vector<std::string> keys = {"warmup_epochs"};
+    return keys;
+}
+
+namespace {
+
+// Writes `params` into the YAML mapping `node`, epoch-valued keys scaled.
+void Apply(YAML::Node& node, const train::MethodParams& params, double scale) {
+    for (const auto& [key, value] : params.Scalars()) {
+        const bool epochs = std::find(EpochValuedKeys().begin(), EpochValuedKeys().end(), key) !=
+                            EpochValuedKeys().end();
+        if (epochs && scale != 1.0) {
+            double v = 0;
+            try {
+                v = std::stod(value);
+            } catch (const std::exception&) {
+                Fail(params.where, ".", key, ": '", value, "' is not a number of epochs");
+            }
+            node[key] = std::max<long>(1, std::lround(v * scale));
+        } else {
+            node[key] = YAML::Load(value);
+        }
+    }
+    for (const auto& [key, items] : params.Lists()) {
+        YAML::Node list(YAML::NodeType::Sequence);
+        for (const std::string& i : items) list.push_back(YAML::Load(i));
+        node[key] = list;
+    }
+}
+
+}  // namespace
+
+std::string ResolveConfig(const Profile& profile, const std::string& variant,
+                          const std::string& method, const train::MethodParams& overrides,
+                          const std::string& what, bool resolve_method) {
+    YAML::Node root = yaml::LoadText(profile.base_yaml, profile.trainer_config.string());
+    root["name"] = "occnl-bench";
+    root["data"]["train_variant"] = variant;
+    YAML::Node m(YAML::NodeType::Map);
+    m["name"] = method;
+    const auto d = profile.method_defaults.find(method);
+    if (d != profile.method_defaults.end()) Apply(m, d->second, profile.epoch_scale);
+    Apply(m, overrides, profile.epoch_scale);
+    if (!resolve_method) {
+        // Checked by the trainer's parser with the method left out, then written back as given.
+        root.remove("method");
+        std::string text = train::ParseTrainConfig(yaml::Dump(root), what).ToYaml();
+        YAML::Node checked = yaml::LoadText(text, what);
+        checked["method"] = m;
+        return yaml::Dump(checked);
+    }
+    root["method"] = m;
+    return train::ParseTrainConfig(yaml::Dump(root), what).ToYaml();
+}
+
+std::string RunId(const std::string& config_yaml, const std::string& pack_id,
+                  const std::string& device, const std::string& extra) {
+    Sha256 h;
+    const std::string text = config_yaml + "\n# pack " + pack_id + "\n# device " + device +
+                             "\n# occnl " + Version() + "\n" + extra;
+    h.Update(text.data(), text.size());
+    return h.HexDigest().substr(0, 16);
+}
+
+std::vector<PlannedRow> PlanRows(const Profile& profile, const std::vector<TableSpec>& tables,
+                                 const std::string& pack_id) {
+    std::vector<PlannedRow> out;
+    for (const TableSpec& t : tables) {
+        for (const RowSpec& r : t.rows) {
+            PlannedRow p;
+            p.table = t.table;
+            p.row = r.id;
+            p.key = t.table + "/" + r.id;
+            p.variant = r.variant;
+            p.method = r.method;
+            p.config_yaml = ResolveConfig(profile, r.variant, r.method, r.overrides,
+                                          t.source.string() + ": row " + r.id);
+            p.run_id = RunId(p.config_yaml, pack_id, profile.device);
+            out.push_back(std::move(p));
+        }
+    }
+    return out;
+}
+
+std::vector<std::string> DistinctRuns(const std::vector<PlannedRow>& rows) {
+    std::vector<std::string> ids;
+    std::set<std::string> seen;
+    for (const PlannedRow& r : rows)
+        if (seen.insert(r.run_id).second) ids.push_back(r.run_id);
+    return ids;
+}
+
+std::string PackId(const fs::path& dir) {
+    if (!pack::IsPack(dir)) Fail(dir.string(), ": not an OccNL pack (no pack manifest.json)");
+    const nlohmann::json m = nlohmann::json::parse(io::ReadText(dir / "manifest.json"));
+    return m.at("pack_id").get<std::string>();
+}
+
+}  // namespace occ::bench

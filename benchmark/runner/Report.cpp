@@ -1,0 +1,588 @@
+#include "Report.hpp"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include "occ/core/Error.hpp"
+#include "occ/core/Version.hpp"
+#include "occ/eval/Scores.hpp"
+#include "occ/io/ClassTableIo.hpp"
+#include "occ/io/Files.hpp"
+#include "occ/viz/Render.hpp"
+
+namespace occ::bench {
+
+using json = nlohmann::json;
+
+namespace {
+
+constexpr const char* kReportFormat = "occnl-bench-report";
+
+// Train ids in the paper's column order.
+std::vector<int> PaperOrder(const Reference& ref) {
+    const ClassTable& classes = io::DefaultClassTable();
+    std::vector<int> ids;
+    for (const std::string& name : ref.classes) {
+        int id = -1;
+        for (int c = 1; c < 20; ++c)
+            if (eval::OfficialClassName(classes, c) == name) id = c;
+        if (id < 0) Fail("paper.yaml: class '", name, "' is not a class of the class table");
+        ids.push_back(id);
+    }
+    return ids;
+}
+
+std::string F(double v) {
+    if (!std::isfinite(v)) return "n/a";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f", v);
+    return buf;
+}
+
+std::string Delta(double ours, double paper) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%+.2f", ours - paper);
+    return buf;
+}
+
+std::string HtmlEscape(const std::string& s) {
+    std::string o;
+    for (const char c : s) {
+        switch (c) {
+            case '<':
+                o += "&lt;";
+                break;
+            case '>':
+                o += "&gt;";
+                break;
+            case '&':
+                o += "&amp;";
+                break;
+            case '"':
+                o += "&quot;";
+                break;
+            default:
+                o += c;
+        }
+    }
+    return o;
+}
+
+std::string TexEscape(const std::string& s) {
+    std::string o;
+    for (const char c : s) {
+        if (c == '%' || c == '&' || c == '_' || c == '#') o += '\\';
+        o += c;
+    }
+    return o;
+}
+
+struct ReportRow {
+    const RowSpec* spec = nullptr;
+    std::string run_id, state;
+    std::optional<RowNumbers> ours;
+    const RowNumbers* paper = nullptr;
+};
+
+struct ReportTable {
+    const TableSpec* spec = nullptr;
+    std::vector<ReportRow> rows;
+};
+
+struct Provenance {
+    std::string profile, description, data_note, model, grid, frames, devices, tools, packs;
+    int runs_done = 0, runs_total = 0;
+    double seconds = 0;
+};
+
+std::string JoinSet(const std::set<std::string>& s) {
+    std::string o;
+    for (const std::string& x : s) o += (o.empty() ? "" : ", ") + x;
+    return o.empty() ? "none" : o;
+}
+
+RowNumbers FromResult(const RunResult& r) {
+    RowNumbers n;
+    n.iou = r.iou;
+    n.miou = r.miou;
+    n.classes = r.classes;
+    n.has_classes = true;
+    return n;
+}
+
+// --- Markdown -----------------------------------------------------------------------------------
+
+std::string Markdown(const std::vector<ReportTable>& tables, const std::vector<Finding>& ours,
+                     const std::vector<Finding>& paper, const Provenance& p,
+                     const std::vector<int>& order, const std::vector<std::string>& plots) {
+    const ClassTable& classes = io::DefaultClassTable();
+    std::ostringstream o;
+    o << "# OccNL benchmark report: profile `" << p.profile << "`\n\n";
+    o << "> **These are not the paper's numbers.** They were produced by OccNL under the profile `"
+      << p.profile << "` (" << p.description << "): " << p.data_note
+      << ". The paper's numbers (ProtoOcc on SemanticKITTI at 256 x 256 x 32) are printed beside "
+         "ours for reference; the differences compare two different settings.\n\n";
+    o << "| | |\n|---|---|\n";
+    o << "| profile | `" << p.profile << "`: " << p.description << " |\n";
+    o << "| backbone | " << p.model << " |\n";
+    o << "| grid | " << p.grid << " |\n";
+    o << "| data | " << p.frames << " |\n";
+    o << "| pack | " << p.packs << " |\n";
+    o << "| device | " << p.devices << " |\n";
+    o << "| tool | " << p.tools << " |\n";
+    o << "| runs | " << p.runs_done << " of " << p.runs_total << " done, " << F(p.seconds / 60)
+      << " min of training |\n\n";
+    o << "## Findings\n\nEach qualitative claim of the paper, tested on our numbers and, as a "
+         "check of the test, on the paper's (docs/benchmark.md gives each test).\n\n";
+    o << "| claim | ours | evidence (ours) | paper |\n|---|---|---|---|\n";
+    for (std::size_t i = 0; i < ours.size(); ++i)
+        o << "| " << ours[i].claim << " | **" << ours[i].verdict << "** | " << ours[i].evidence
+          << " | " << paper[i].verdict << " |\n";
+    o << "\n";
+    for (const ReportTable& t : tables) {
+        o << "## Table " << t.spec->table << ": " << t.spec->title << "\n\n";
+        std::string head = "|", rule = "|";
+        for (const std::string& c : t.spec->columns) {
+            head += " " + c + " |";
+            rule += "---|";
+        }
+        o << head << " IoU | paper | diff | mIoU | paper | diff | run |\n"
+          << rule << "---:|---:|---:|---:|---:|---:|---|\n";
+        for (const ReportRow& r : t.rows) {
+            o << "|";
+            for (const std::string& c : r.spec->cells) o << " " << c << " |";
+            if (r.ours) {
+                o << " " << F(r.ours->iou) << " |";
+            } else {
+                o << " " << r.state << " |";
+            }
+            o << " " << (r.paper ? F(r.paper->iou) : "") << " | "
+              << (r.ours && r.paper ? Delta(r.ours->iou, r.paper->iou) : "") << " | "
+              << (r.ours ? F(r.ours->miou) : "") << " | " << (r.paper ? F(r.paper->miou) : "")
+              << " | " << (r.ours && r.paper ? Delta(r.ours->miou, r.paper->miou) : "") << " | `"
+              << r.run_id << "` |\n";
+        }
+        o << "\n";
+        if (t.spec->layout == "classes") {
+            o << "Per-class IoU, ours (paper):\n\n";
+            o << head;
+            for (const int c : order) o << " " << eval::OfficialClassName(classes, c) << " |";
+            o << "\n" << rule;
+            for (std::size_t i = 0; i < order.size(); ++i) o << "---:|";
+            o << "\n";
+            for (const ReportRow& r : t.rows) {
+                o << "|";
+                for (const std::string& c : r.spec->cells) o << " " << c << " |";
+                for (const int c : order) {
+                    const std::size_t k = static_cast<std::size_t>(c);
+                    o << " " << (r.ours ? F(r.ours->classes[k]) : "-");
+                    if (r.paper && r.paper->has_classes) o << " (" << F(r.paper->classes[k]) << ")";
+                    o << " |";
+                }
+                o << "\n";
+            }
+            o << "\n";
+        }
+    }
+    if (!plots.empty()) {
+        o << "## Plots\n\n";
+        for (const std::string& png : plots) o << "![" << png << "](plots/" << png << ")\n\n";
+    }
+    return o.str();
+}
+
+// --- HTML ---------------------------------------------------------------------------------------
+
+std::string Html(const std::vector<ReportTable>& tables, const std::vector<Finding>& ours,
+                 const std::vector<Finding>& paper, const Provenance& p,
+                 const std::vector<int>& order, const std::vector<std::string>& plots) {
+    const ClassTable& classes = io::DefaultClassTable();
+    std::ostringstream o;
+    o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>OccNL report: "
+      << HtmlEscape(p.profile) << "</title>\n<style>\n"
+      << "body{font-family:sans-serif;margin:2em;max-width:110em}"
+         "table{border-collapse:collapse;margin:1em 0;font-size:90%}"
+         "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
+         "td.l,th.l{text-align:left}.paper{color:#777}.warn{background:#fff3cd;padding:1em;"
+         "border:1px solid #e0c060}.holds{color:#060}.fails{color:#a00}\n"
+      << "</style></head><body>\n";
+    o << "<h1>OccNL benchmark report: profile <code>" << HtmlEscape(p.profile) << "</code></h1>\n";
+    o << "<p class=\"warn\"><b>These are not the paper's numbers.</b> Profile <code>"
+      << HtmlEscape(p.profile) << "</code> (" << HtmlEscape(p.description)
+      << "): " << HtmlEscape(p.data_note)
+      << ". The paper's numbers (ProtoOcc on SemanticKITTI at 256 x 256 x 32) are shown in grey "
+         "for reference.</p>\n<table>\n";
+    const auto kv = [&](const std::string& k, const std::string& v) {
+        o << "<tr><th class=\"l\">" << k << "</th><td class=\"l\">" << HtmlEscape(v)
+          << "</td></tr>\n";
+    };
+    kv("backbone", p.model);
+    kv("grid", p.grid);
+    kv("data", p.frames);
+    kv("pack", p.packs);
+    kv("device", p.devices);
+    kv("tool", p.tools);
+    kv("runs",
+       Str(p.runs_done, " of ", p.runs_total, " done, ", F(p.seconds / 60), " min of training"));
+    o << "</table>\n<h2>Findings</h2>\n<table>\n<tr><th class=\"l\">claim</th><th>ours</th>"
+         "<th class=\"l\">evidence</th><th>paper</th></tr>\n";
+    for (std::size_t i = 0; i < ours.size(); ++i) {
+        const char* cls = ours[i].verdict == "holds" ? "holds" : "fails";
+        o << "<tr><td class=\"l\">" << HtmlEscape(ours[i].claim) << "</td><td class=\"" << cls
+          << "\">" << ours[i].verdict << "</td><td class=\"l\">" << HtmlEscape(ours[i].evidence)
+          << "</td><td>" << paper[i].verdict << "</td></tr>\n";
+    }
+    o << "</table>\n";
+    for (const ReportTable& t : tables) {
+        o << "<h2>Table " << t.spec->table << ": " << HtmlEscape(t.spec->title) << "</h2>\n";
+        o << "<table class=\"results\" data-table=\"" << t.spec->table << "\">\n<tr>";
+        for (const std::string& c : t.spec->columns)
+            o << "<th class=\"l\">" << HtmlEscape(c) << "</th>";
+        o << "<th>IoU</th><th>mIoU</th>";
+        if (t.spec->layout == "classes")
+            for (const int c : order) o << "<th>" << eval::OfficialClassName(classes, c) << "</th>";
+        o << "<th class=\"l\">run</th></tr>\n";
+        for (const ReportRow& r : t.rows) {
+            o << "<tr data-row=\"" << HtmlEscape(r.spec->id) << "\">";
+            for (const std::string& c : r.spec->cells)
+                o << "<td class=\"l\">" << HtmlEscape(c) << "</td>";
+            const auto cell = [&](double ours_v, bool have, double paper_v, bool have_paper) {
+                o << "<td>" << (have ? F(ours_v) : r.state);
+                if (have_paper) o << "<br><span class=\"paper\">" << F(paper_v) << "</span>";
+                o << "</td>";
+            };
+            cell(r.ours ? r.ours->iou : 0, r.ours.has_value(), r.paper ? r.paper->iou : 0,
+                 r.paper != nullptr);
+            cell(r.ours ? r.ours->miou : 0, r.ours.has_value(), r.paper ? r.paper->miou : 0,
+                 r.paper != nullptr);
+            if (t.spec->layout == "classes")
+                for (const int c : order) {
+                    const std::size_t k = static_cast<std::size_t>(c);
+                    cell(r.ours ? r.ours->classes[k] : 0, r.ours.has_value(),
+                         r.paper ? r.paper->classes[k] : 0, r.paper && r.paper->has_classes);
+                }
+            o << "<td class=\"l\"><code>" << r.run_id << "</code></td></tr>\n";
+        }
+        o << "</table>\n";
+    }
+    for (const std::string& png : plots)
+        o << "<p><img src=\"plots/" << png << "\" alt=\"" << png << "\"></p>\n";
+    o << "</body></html>\n";
+    return o.str();
+}
+
+// --- LaTeX --------------------------------------------------------------------------------------
+
+std::string Latex(const std::vector<ReportTable>& tables, const Provenance& p,
+                  const std::vector<int>& order) {
+    const ClassTable& classes = io::DefaultClassTable();
+    std::ostringstream o;
+    o << "% OccNL benchmark report, profile " << p.profile << " (" << p.description << ").\n"
+      << "% Not the paper's numbers: " << p.data_note << ".\n% Backbone " << p.model << "; grid "
+      << p.grid << "; pack " << p.packs << "; " << p.tools << ".\n"
+      << "% Each cell: ours, then the paper's in grey. Needs \\usepackage{booktabs,xcolor}.\n\n";
+    for (const ReportTable& t : tables) {
+        const bool cls = t.spec->layout == "classes";
+        o << "\\begin{table*}[t]\\centering\\small\n\\caption{" << TexEscape(t.spec->title)
+          << " (OccNL profile \\texttt{" << TexEscape(p.profile) << "}; paper in grey)}\n";
+        o << "\\resizebox{\\linewidth}{!}{\\begin{tabular}{"
+          << std::string(t.spec->columns.size(), 'l') << "|cc"
+          << (cls ? "|" + std::string(order.size(), 'c') : "") << "}\n\\toprule\n";
+        for (const std::string& c : t.spec->columns) o << TexEscape(c) << " & ";
+        o << "IoU & mIoU";
+        if (cls)
+            for (const int c : order)
+                o << " & \\rotatebox{90}{" << eval::OfficialClassName(classes, c) << "}";
+        o << " \\\\\n\\midrule\n";
+        for (const ReportRow& r : t.rows) {
+            for (const std::string& c : r.spec->cells) o << TexEscape(c) << " & ";
+            const auto cell = [&](double v, bool have, double pv, bool have_p) {
+                o << (have ? F(v) : "--");
+                if (have_p) o << " {\\color{gray}" << F(pv) << "}";
+            };
+            cell(r.ours ? r.ours->iou : 0, r.ours.has_value(), r.paper ? r.paper->iou : 0,
+                 r.paper != nullptr);
+            o << " & ";
+            cell(r.ours ? r.ours->miou : 0, r.ours.has_value(), r.paper ? r.paper->miou : 0,
+                 r.paper != nullptr);
+            if (cls)
+                for (const int c : order) {
+                    const std::size_t k = static_cast<std::size_t>(c);
+                    o << " & ";
+                    cell(r.ours ? r.ours->classes[k] : 0, r.ours.has_value(),
+                         r.paper ? r.paper->classes[k] : 0, r.paper && r.paper->has_classes);
+                }
+            o << " \\\\\n";
+        }
+        o << "\\bottomrule\n\\end{tabular}}\n\\end{table*}\n\n";
+    }
+    return o.str();
+}
+
+// --- Plots --------------------------------------------------------------------------------------
+
+std::vector<std::string> Plots(const fs::path& dir, const NumbersOf& ours, const NumbersOf& paper,
+                               const std::vector<int>& order) {
+    std::vector<std::string> made;
+    io::MakeDirectories(dir);
+    const std::vector<std::pair<std::string, std::string>> methods = {
+        {"agce", "AGCE"}, {"anl", "ANL"},   {"jal", "JAL"},
+        {"vbl", "VBL"},   {"sntd", "SNTD"}, {"dpr-occ", "DPR-Occ"}};
+    for (const bool miou : {true, false}) {
+        std::vector<viz::LineSeries> series;
+        for (const NumbersOf* src : {&ours, &paper}) {
+            const bool is_paper = src == &paper;
+            viz::LineSeries base{
+                std::string("base") + (is_paper ? " (paper)" : ""), {}, {}, is_paper, 0};
+            for (const int r : {0, 20, 50, 70, 90})
+                if (const RowNumbers* n = (*src)("I", "asym-" + std::to_string(r))) {
+                    base.x.push_back(r);
+                    base.y.push_back(miou ? n->miou : n->iou);
+                }
+            if (!base.x.empty()) series.push_back(base);
+            int colour = 1;
+            for (const auto& [m, label] : methods) {
+                viz::LineSeries s{label + (is_paper ? " (paper)" : ""), {}, {}, is_paper, colour++};
+                for (const int r : {50, 70, 90})
+                    if (const RowNumbers* n = (*src)("II", "asym-" + std::to_string(r) + "/" + m)) {
+                        s.x.push_back(r);
+                        s.y.push_back(miou ? n->miou : n->iou);
+                    }
+                if (!s.x.empty()) series.push_back(s);
+            }
+        }
+        const std::string name = miou ? "miou-vs-noise.png" : "iou-vs-noise.png";
+        // Ours only when we have any; the paper's dashed for reference.
+        if (series.empty()) continue;
+        viz::PlotLines(series, "asymmetric noise rate (%)", miou ? "mIoU (%)" : "IoU (%)",
+                       std::string(miou ? "mIoU" : "IoU") +
+                           " against the noise rate (solid: ours, dashed: paper)",
+                       dir / name);
+        made.push_back(name);
+    }
+    std::vector<std::string> names, groups;
+    std::vector<std::vector<double>> values;
+    const ClassTable& classes = io::DefaultClassTable();
+    for (const int c : order) groups.push_back(eval::OfficialClassName(classes, c));
+    for (const auto& [m, label] : methods) {
+        const RowNumbers* n = ours("II", "asym-90/" + m);
+        if (n == nullptr) continue;
+        names.push_back(label);
+        std::vector<double> v;
+        for (const int c : order) v.push_back(n->classes[static_cast<std::size_t>(c)]);
+        values.push_back(v);
+    }
+    if (!names.empty()) {
+        viz::PlotGroupedBars(groups, names, values, "IoU (%)",
+                             "Per-class IoU at 90 % asymmetric noise (ours)",
+                             dir / "classes-at-90.png");
+        made.push_back("classes-at-90.png");
+    }
+    return made;
+}
+
+std::string UtcNow() {
+    const std::time_t t = std::time(nullptr);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", std::gmtime(&t));
+    return buf;
+}
+
+}  // namespace
+
+std::map<std::string, std::map<std::string, RowNumbers>> PaperNumbers(const Reference& ref) {
+    const std::vector<int> order = PaperOrder(ref);
+    std::map<std::string, std::map<std::string, RowNumbers>> out;
+    for (const auto& [table, rows] : ref.tables) {
+        for (const auto& [id, r] : rows) {
+            RowNumbers n;
+            n.iou = r.iou;
+            n.miou = r.miou;
+            n.classes.fill(NAN);
+            n.has_classes = !r.classes.empty();
+            for (std::size_t i = 0; i < r.classes.size(); ++i)
+                n.classes[static_cast<std::size_t>(order[i])] = r.classes[i];
+            out[table][id] = n;
+        }
+    }
+    return out;
+}
+
+void WriteReport(const fs::path& results, const fs::path& out, bool force) {
+    const std::string profile_name = ResultsProfile(results);
+    if (profile_name.empty())
+        Fail(results.string(), ": not an occnl-bench results directory (no occnl-bench.json)");
+    const Profile profile = LoadProfile(profile_name);
+    std::error_code ec;
+    if (!fs::exists(results / "rows.json", ec)) Fail(results.string(), ": no rows have run yet");
+    const json index = json::parse(io::ReadText(results / "rows.json"));
+    const Reference ref = LoadPaperReference();
+    const auto paper = PaperNumbers(ref);
+    const std::vector<int> order = PaperOrder(ref);
+    const std::vector<TableSpec> specs = LoadTables();
+
+    // Our numbers, per (table, row), from the recorded plan.
+    std::map<std::string, std::map<std::string, RowNumbers>> ours;
+    std::vector<ReportTable> tables;
+    Provenance p;
+    p.profile = profile.name;
+    p.description = profile.description;
+    p.data_note = profile.data_note;
+    std::set<std::string> models, grids, frames, devices, tools, packs, runs_seen, runs_done;
+    json jtables = json::object();
+    for (const TableSpec& t : specs) {
+        ReportTable rt;
+        rt.spec = &t;
+        json jrows = json::array();
+        for (const RowSpec& r : t.rows) {
+            const std::string key = t.table + "/" + r.id;
+            if (!index.contains(key)) continue;
+            ReportRow row;
+            row.spec = &r;
+            row.run_id = index.at(key);
+            runs_seen.insert(row.run_id);
+            const fs::path dir = RunDir(results, row.run_id);
+            if (const auto res = LoadResult(results, row.run_id)) {
+                row.ours = FromResult(*res);
+                row.state = "done";
+                ours[t.table][r.id] = *row.ours;
+                if (runs_done.insert(row.run_id).second) p.seconds += res->seconds;
+                devices.insert(Str(res->device, ", threads per run: ", res->threads));
+                tools.insert(Str("occnl ", res->tool_version, " (", res->tool_commit, ")"));
+                packs.insert(res->pack_id);
+                const json log = json::parse(io::ReadText(dir / "train" / "log.json"));
+                const json& g = log.at("grid");
+                models.insert(Str(log.at("model").get<std::string>(), ", ",
+                                  log.at("parameters").get<long long>(), " parameters"));
+                grids.insert(Str(g.at("dims")[0].get<int>(), " x ", g.at("dims")[1].get<int>(),
+                                 " x ", g.at("dims")[2].get<int>(), " at ",
+                                 F(g.at("voxel_size").get<double>()), " m (pack grid / ",
+                                 g.at("downsample").get<int>(), ", labels coarsened by ",
+                                 g.at("label_downscale").get<std::string>(),
+                                 "'s rule); scored at the pack grid"));
+                frames.insert(Str(log.at("train_frames").get<int>(), " training frames, ",
+                                  log.at("valid_frames").get<int>(),
+                                  " valid frames (refined labels)"));
+            } else if (fs::exists(dir / "failed.json", ec)) {
+                row.state = "failed";
+            } else if (fs::exists(dir / "train" / "checkpoints" / "last.pt", ec)) {
+                row.state = "partial";
+            } else {
+                row.state = "missing";
+            }
+            const auto pt = paper.find(t.table);
+            if (pt != paper.end()) {
+                const auto pr = pt->second.find(r.id);
+                if (pr != pt->second.end()) row.paper = &pr->second;
+            }
+            json jr = {
+                {"id", r.id}, {"cells", r.cells}, {"run_id", row.run_id}, {"state", row.state}};
+            const auto nums = [&](const RowNumbers& n) {
+                json c = json::object();
+                for (int k = 1; k < 20; ++k)
+                    if (std::isfinite(n.classes[static_cast<std::size_t>(k)]))
+                        c[eval::OfficialClassName(io::DefaultClassTable(), k)] =
+                            n.classes[static_cast<std::size_t>(k)];
+                return json{{"iou", n.iou}, {"miou", n.miou}, {"classes", c}};
+            };
+            if (row.ours) jr["ours"] = nums(*row.ours);
+            if (row.paper) jr["paper"] = nums(*row.paper);
+            jrows.push_back(jr);
+            rt.rows.push_back(std::move(row));
+        }
+        if (!rt.rows.empty()) {
+            jtables[t.table] = {{"title", t.title}, {"rows", jrows}};
+            tables.push_back(std::move(rt));
+        }
+    }
+    if (tables.empty()) Fail(results.string(), ": no table rows recorded");
+    p.runs_total = static_cast<int>(runs_seen.size());
+    p.runs_done = static_cast<int>(runs_done.size());
+    p.model = JoinSet(models);
+    p.grid = JoinSet(grids);
+    p.frames = JoinSet(frames);
+    p.devices = JoinSet(devices);
+    p.tools = JoinSet(tools) + "; report by occnl-bench " + Version() + " (" + GitCommit() + "), " +
+              UtcNow();
+    p.packs = JoinSet(packs);
+
+    const auto lookup = [](const std::map<std::string, std::map<std::string, RowNumbers>>& m) {
+        return [&m](const std::string& table, const std::string& row) -> const RowNumbers* {
+            const auto t = m.find(table);
+            if (t == m.end()) return nullptr;
+            const auto r = t->second.find(row);
+            return r == t->second.end() ? nullptr : &r->second;
+        };
+    };
+    const NumbersOf ours_of = lookup(ours), paper_of = lookup(paper);
+    const std::vector<Finding> f_ours = CheckFindings(ours_of);
+    const std::vector<Finding> f_paper = CheckFindings(paper_of);
+
+    // Everything is written into a fresh directory beside `out`, then renamed into place.
+    if (fs::exists(out, ec)) {
+        const bool ours_before =
+            fs::exists(out / "report.json", ec) &&
+            json::parse(io::ReadText(out / "report.json")).value("format", "") == kReportFormat;
+        if (!ours_before)
+            Fail(out.string(), ": exists and is not an occnl-bench report; choose another --out");
+        if (!force) Fail(out.string(), ": holds an earlier report (--force replaces it)");
+    }
+    const fs::path parent = fs::absolute(out).parent_path();
+    io::MakeDirectories(parent);
+    const fs::path tmp = parent / (out.filename().string() + ".tmp-" + std::to_string(::getpid()));
+    fs::remove_all(tmp, ec);
+    try {
+        io::MakeDirectories(tmp);
+        const std::vector<std::string> plots = Plots(tmp / "plots", ours_of, paper_of, order);
+        io::WriteAtomic(tmp / "report.md", Markdown(tables, f_ours, f_paper, p, order, plots));
+        io::WriteAtomic(tmp / "report.html", Html(tables, f_ours, f_paper, p, order, plots));
+        io::WriteAtomic(tmp / "report.tex", Latex(tables, p, order));
+        json jf = json::array();
+        for (std::size_t i = 0; i < f_ours.size(); ++i)
+            jf.push_back({{"claim", f_ours[i].claim},
+                          {"ours", f_ours[i].verdict},
+                          {"evidence", f_ours[i].evidence},
+                          {"paper", f_paper[i].verdict}});
+        io::WriteAtomic(tmp / "report.json", json{{"format", kReportFormat},
+                                                  {"profile", p.profile},
+                                                  {"provenance",
+                                                   {{"backbone", p.model},
+                                                    {"grid", p.grid},
+                                                    {"data", p.frames},
+                                                    {"data_note", p.data_note},
+                                                    {"pack", p.packs},
+                                                    {"device", p.devices},
+                                                    {"tool", p.tools},
+                                                    {"runs_done", p.runs_done},
+                                                    {"runs_total", p.runs_total},
+                                                    {"training_seconds", p.seconds}}},
+                                                  {"findings", jf},
+                                                  {"tables", jtables}}
+                                                     .dump(1) +
+                                                 "\n");
+    } catch (...) {
+        fs::remove_all(tmp, ec);
+        throw;
+    }
+    if (fs::exists(out, ec)) {
+        const fs::path old =
+            parent / (out.filename().string() + ".old-" + std::to_string(::getpid()));
+        fs::rename(out, old);
+        fs::rename(tmp, out);
+        fs::remove_all(old, ec);
+    } else {
+        fs::rename(tmp, out);
+    }
+    std::printf("report: %s/report.{md,html,tex,json}, plots/ (%d of %d runs done)\n", out.c_str(),
+                p.runs_done, p.runs_total);
+    for (const Finding& f : f_ours) std::printf("  %-14s %s\n", f.verdict.c_str(), f.claim.c_str());
+}
+
+}  // namespace occ::bench

@@ -1,0 +1,556 @@
+#include "Runs.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <deque>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+
+#include "occ/core/Error.hpp"
+#include "occ/core/Sha256.hpp"
+#include "occ/core/Version.hpp"
+#include "occ/eval/Evaluator.hpp"
+#include "occ/io/ClassTableIo.hpp"
+#include "occ/io/Files.hpp"
+#include "occ/pack/Pack.hpp"
+
+namespace occ::bench {
+
+using json = nlohmann::json;
+
+namespace {
+
+constexpr const char* kMarker = "occnl-bench.json";
+
+std::string UtcNow() {
+    const std::time_t t = std::time(nullptr);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+    return buf;
+}
+
+void WriteJson(const fs::path& path, const json& j) { io::WriteAtomic(path, j.dump(1) + "\n"); }
+
+std::string Tail(const fs::path& log, int lines) {
+    std::ifstream in(log);
+    std::deque<std::string> last;
+    std::string line;
+    while (std::getline(in, line)) {
+        last.push_back(line);
+        if (static_cast<int>(last.size()) > lines) last.pop_front();
+    }
+    std::string out;
+    for (const std::string& l : last) out += l + "\n";
+    return out;
+}
+
+// The last non-empty line that says "error" (what a failed run reports), else the last line.
+std::string ErrorLine(const std::string& tail) {
+    std::string best, last;
+    std::size_t pos = 0;
+    while (pos < tail.size()) {
+        const std::size_t end = tail.find('\n', pos);
+        const std::string l = tail.substr(pos, end == std::string::npos ? end : end - pos);
+        if (!l.empty()) last = l;
+        if (l.find("error") != std::string::npos) best = l;
+        if (end == std::string::npos) break;
+        pos = end + 1;
+    }
+    return best.empty() ? last : best;
+}
+
+std::string HashText(const std::string& text) {
+    Sha256 h;
+    h.Update(text.data(), text.size());
+    return h.HexDigest();
+}
+
+volatile sig_atomic_t g_interrupted = 0;
+void OnSignal(int sig) { g_interrupted = sig; }
+
+struct Child {
+    pid_t pid = -1;
+    std::string run_id;
+    const PlannedRow* row = nullptr;
+    std::chrono::steady_clock::time_point start;
+    double previous_seconds = 0.0;  // wall time of earlier (interrupted) invocations
+};
+
+double Seconds(std::chrono::steady_clock::duration d) {
+    return std::chrono::duration<double>(d).count();
+}
+
+std::string Minutes(double seconds) {
+    if (seconds < 90) return Str(static_cast<int>(std::lround(seconds)), " s");
+    return Str(static_cast<int>(std::lround(seconds / 60)), " min");
+}
+
+int EpochsRecorded(const fs::path& train_dir) {
+    std::error_code ec;
+    if (!fs::exists(train_dir / "log.json", ec)) return 0;
+    try {
+        return static_cast<int>(
+            json::parse(io::ReadText(train_dir / "log.json")).at("epochs").size());
+    } catch (const std::exception&) {
+        return 0;
+    }
+}
+
+}  // namespace
+
+const char* StateName(RunState s) {
+    switch (s) {
+        case RunState::kDone:
+            return "done";
+        case RunState::kMissing:
+            return "missing";
+        case RunState::kPartial:
+            return "partial";
+        case RunState::kFailed:
+            return "failed";
+        case RunState::kStale:
+            return "stale";
+    }
+    return "?";
+}
+
+std::string ResultsProfile(const fs::path& root) {
+    std::error_code ec;
+    if (!fs::exists(root / kMarker, ec)) return "";
+    const json m = json::parse(io::ReadText(root / kMarker));
+    return m.at("profile").get<std::string>();
+}
+
+void OpenResults(const fs::path& root, const std::string& profile, bool create) {
+    std::error_code ec;
+    if (fs::exists(root / kMarker, ec)) {
+        const json m = json::parse(io::ReadText(root / kMarker));
+        if (m.value("format", "") != "occnl-bench-results")
+            Fail((root / kMarker).string(), ": not an occnl-bench results marker");
+        const std::string p = m.at("profile").get<std::string>();
+        if (p != profile)
+            Fail(root.string(), ": holds results of profile '", p, "', not '", profile,
+                 "' (use another --results directory)");
+        return;
+    }
+    if (fs::exists(root, ec)) {
+        if (!fs::is_directory(root, ec)) Fail(root.string(), ": exists and is not a directory");
+        if (!fs::is_empty(root, ec))
+            Fail(root.string(),
+                 ": exists, is not empty and was not made by occnl-bench (no occnl-bench.json);"
+                 " choose a new or empty directory");
+    }
+    if (!create) Fail(root.string(), ": not an occnl-bench results directory");
+    io::MakeDirectories(root / "runs");
+    WriteJson(root / kMarker, {{"format", "occnl-bench-results"},
+                               {"version", 1},
+                               {"profile", profile},
+                               {"created", UtcNow()},
+                               {"tool", Str("occnl-bench ", Version(), " (", GitCommit(), ")")}});
+}
+
+fs::path RunDir(const fs::path& root, const std::string& run_id) { return root / "runs" / run_id; }
+
+std::optional<RunResult> LoadResult(const fs::path& root, const std::string& run_id) {
+    const fs::path f = RunDir(root, run_id) / "result.json";
+    std::error_code ec;
+    if (!fs::exists(f, ec)) return std::nullopt;
+    const json j = json::parse(io::ReadText(f));
+    RunResult r;
+    r.run_id = j.at("run_id");
+    r.iou = j.at("iou");
+    r.miou = j.at("miou");
+    r.precision = j.at("precision");
+    r.recall = j.at("recall");
+    const json& cls = j.at("class_iou");
+    for (std::size_t c = 0; c < r.classes.size() && c < cls.size(); ++c)
+        r.classes[c] = cls[c].at("iou");
+    r.seconds = j.at("seconds");
+    r.epochs = j.at("epochs");
+    r.variant = j.at("variant");
+    r.method = j.at("method");
+    r.pack_id = j.at("pack_id");
+    r.profile = j.at("profile");
+    r.device = j.at("device");
+    r.threads = j.at("threads");
+    r.tool_version = j.at("tool").at("version");
+    r.tool_commit = j.at("tool").at("commit");
+    return r;
+}
+
+RunState StateOf(const fs::path& root, const PlannedRow& row) {
+    const fs::path dir = RunDir(root, row.run_id);
+    std::error_code ec;
+    if (fs::exists(dir / "result.json", ec)) return RunState::kDone;
+    if (fs::exists(dir / "failed.json", ec)) return RunState::kFailed;
+    if (fs::exists(dir / "train" / "checkpoints" / "last.pt", ec)) return RunState::kPartial;
+    if (fs::exists(root / "rows.json", ec)) {
+        const json rows = json::parse(io::ReadText(root / "rows.json"));
+        if (rows.contains(row.key)) {
+            const std::string old = rows.at(row.key);
+            if (old != row.run_id && fs::exists(RunDir(root, old) / "result.json", ec))
+                return RunState::kStale;
+        }
+    }
+    return RunState::kMissing;
+}
+
+fs::path FindTrainer(const fs::path& configured) {
+    if (!configured.empty()) return configured;
+    if (const char* e = std::getenv("OCCNL_TRAIN"); e != nullptr && *e != '\0') return e;
+    std::error_code ec;
+    const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) {
+        for (const fs::path& c : {self.parent_path() / "occnl-train",
+                                  self.parent_path().parent_path() / "trainer" / "occnl-train"})
+            if (fs::exists(c, ec)) return c;
+    }
+    if (const char* path = std::getenv("PATH")) {
+        std::string p = path;
+        std::size_t pos = 0;
+        while (pos <= p.size()) {
+            const std::size_t end = std::min(p.find(':', pos), p.size());
+            const fs::path c = fs::path(p.substr(pos, end - pos)) / "occnl-train";
+            if (fs::exists(c, ec)) return c;
+            pos = end + 1;
+        }
+    }
+    Fail("cannot find occnl-train (beside occnl-bench, on PATH, or $OCCNL_TRAIN)");
+}
+
+RunResult ScoreRun(const fs::path& run_dir, const PlannedRow& row, const Profile& profile,
+                   const fs::path& pack, double seconds, int threads) {
+    const train::TrainConfig config =
+        train::ParseTrainConfig(io::ReadText(run_dir / "config.yaml"), row.key);
+    const fs::path predictions = run_dir / "train" / "predictions";
+    const auto gt = pack::OpenPackGroundTruth(pack, config.valid_sequences, config.valid_variant);
+    const ClassTable& classes = io::DefaultClassTable();
+    const eval::EvalReport report = eval::Evaluate(*gt, predictions, classes);
+    io::WriteAtomic(run_dir / "scores.json",
+                    eval::ReportJson(report, *gt, predictions, classes) + "\n");
+    const json log = json::parse(io::ReadText(run_dir / "train" / "log.json"));
+    RunResult r;
+    r.run_id = row.run_id;
+    r.iou = 100 * report.scores.iou_completion;
+    r.miou = 100 * report.scores.iou_mean;
+    r.precision = 100 * report.scores.precision;
+    r.recall = 100 * report.scores.recall;
+    json cls = json::array();
+    for (int c = 0; c < 20; ++c) {
+        r.classes[static_cast<std::size_t>(c)] =
+            100 * report.scores.classes[static_cast<std::size_t>(c)].iou;
+        cls.push_back({{"id", c},
+                       {"name", c == 0 ? "empty" : eval::OfficialClassName(classes, c)},
+                       {"iou", r.classes[static_cast<std::size_t>(c)]}});
+    }
+    r.seconds = seconds;
+    r.epochs = static_cast<int>(log.at("epochs").size());
+    r.variant = row.variant;
+    r.method = row.method;
+    r.pack_id = log.at("pack");
+    r.profile = profile.name;
+    r.device = log.at("device");
+    r.threads = threads;
+    r.tool_version = Version();
+    r.tool_commit = GitCommit();
+    const std::string cfg = io::ReadText(run_dir / "config.yaml");
+    WriteJson(run_dir / "result.json",
+              {{"format", "occnl-bench-run"},
+               {"run_id", r.run_id},
+               {"variant", r.variant},
+               {"method", r.method},
+               {"iou", r.iou},
+               {"miou", r.miou},
+               {"precision", r.precision},
+               {"recall", r.recall},
+               {"class_iou", cls},
+               {"frames_scored", report.frames_scored},
+               {"seconds", r.seconds},
+               {"epochs", r.epochs},
+               {"scored_model", profile.predict_ema ? "ema" : "student"},
+               {"pack_id", r.pack_id},
+               {"profile", r.profile},
+               {"device", r.device},
+               {"threads", r.threads},
+               {"config_sha256", HashText(cfg)},
+               {"tool", {{"version", r.tool_version}, {"commit", r.tool_commit}}},
+               {"finished", UtcNow()}});
+    return r;
+}
+
+std::vector<std::string> RunRows(const Profile& profile, const std::vector<PlannedRow>& rows,
+                                 const RunnerOptions& options) {
+    const fs::path root = options.results;
+    OpenResults(root, profile.name, true);
+    // One runner per results directory at a time.
+    const int lock = ::open((root / ".lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (lock < 0 || ::flock(lock, LOCK_EX | LOCK_NB) != 0)
+        Fail(root.string(), ": another occnl-bench run is using this results directory");
+    const fs::path trainer = FindTrainer(options.trainer);
+    const fs::path pack = fs::absolute(options.pack);
+    const fs::path input = fs::absolute(options.input);
+
+    // Record the plan (row -> run id) so that a later change shows as stale.
+    json index = json::object();
+    std::error_code ec;
+    if (fs::exists(root / "rows.json", ec)) index = json::parse(io::ReadText(root / "rows.json"));
+    for (const PlannedRow& r : rows) index[r.key] = r.run_id;
+    WriteJson(root / "rows.json", index);
+
+    // The distinct runs still to do, and the rows that use each.
+    std::vector<const PlannedRow*> todo;
+    std::map<std::string, std::vector<std::string>> keys_of;
+    std::set<std::string> seen;
+    int already = 0;
+    for (const PlannedRow& r : rows) {
+        keys_of[r.run_id].push_back(r.key);
+        if (!seen.insert(r.run_id).second) continue;
+        if (StateOf(root, r) == RunState::kDone) {
+            ++already;
+            continue;
+        }
+        todo.push_back(&r);
+    }
+    const int jobs = std::max(1, options.jobs);
+    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    const unsigned threads = std::max(1u, cores / static_cast<unsigned>(jobs));
+    if (!options.quiet)
+        std::printf(
+            "occnl-bench: %zu rows, %zu distinct runs: %d done, %zu to run (%d at a time, "
+            "%u threads each) in %s\n",
+            rows.size(), seen.size(), already, todo.size(), jobs, threads, root.c_str());
+    std::fflush(stdout);
+
+    struct sigaction sa {};
+    sa.sa_handler = OnSignal;
+    sigemptyset(&sa.sa_mask);
+    struct sigaction old_int {
+    }, old_term{};
+    sigaction(SIGINT, &sa, &old_int);
+    sigaction(SIGTERM, &sa, &old_term);
+    g_interrupted = 0;
+
+    std::vector<std::string> failed;
+    std::vector<Child> running;
+    std::size_t next = 0;
+    int finished = 0;
+    double finished_seconds = 0.0;
+    const auto t_start = std::chrono::steady_clock::now();
+
+    const auto launch = [&](const PlannedRow& row) {
+        const fs::path dir = fs::absolute(RunDir(root, row.run_id));
+        io::MakeDirectories(dir);
+        io::WriteAtomic(dir / "config.yaml", row.config_yaml);
+        fs::remove(dir / "failed.json", ec);
+        const fs::path train_dir = dir / "train";
+        // Predictions are rewritten by every invocation (this runner's own files).
+        fs::remove_all(train_dir / "predictions", ec);
+        const bool resume = fs::exists(train_dir / "checkpoints" / "last.pt", ec);
+        double previous = 0.0;
+        if (fs::exists(dir / "seconds", ec)) previous = std::stod(io::ReadText(dir / "seconds"));
+        std::vector<std::string> argv;
+        if (options.sandbox) {
+            io::MakeDirectories(dir / "tmp");
+            argv = {"bwrap",
+                    "--ro-bind",
+                    "/",
+                    "/",
+                    "--bind",
+                    dir.string(),
+                    dir.string(),
+                    "--dev",
+                    "/dev",
+                    "--proc",
+                    "/proc",
+                    "--unshare-net",
+                    "--unshare-pid",
+                    "--unshare-ipc",
+                    "--die-with-parent",
+                    "--new-session",
+                    "--setenv",
+                    "TMPDIR",
+                    (dir / "tmp").string(),
+                    "--"};
+            if (options.sandbox_seconds > 0) {
+                for (const std::string& a :
+                     {std::string("timeout"), std::string("-s"), std::string("KILL"),
+                      std::to_string(options.sandbox_seconds)})
+                    argv.push_back(a);
+            }
+        }
+        for (const std::string& a :
+             {trainer.string(), std::string("--config"), (dir / "config.yaml").string(),
+              std::string("--pack"), pack.string(), std::string("--input"), input.string(),
+              std::string("--out"), train_dir.string(), std::string("--device"), profile.device,
+              std::string("--predict")})
+            argv.push_back(a);
+        if (profile.predict_ema) argv.push_back("--predict-ema");
+        if (resume) argv.push_back("--resume");
+        for (const std::string& a : options.train_args) argv.push_back(a);
+        const fs::path log = dir / "train.log";
+        {
+            std::ofstream l(log, std::ios::app);
+            l << "# occnl-bench " << UtcNow() << ":";
+            for (const std::string& a : argv) l << ' ' << a;
+            l << "\n";
+        }
+        const int epochs_before = EpochsRecorded(train_dir);
+        std::fflush(stdout);
+        const pid_t pid = ::fork();
+        if (pid < 0) Fail("cannot start occnl-train: ", std::strerror(errno));
+        if (pid == 0) {
+            ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+            const int fd = ::open(log.c_str(), O_WRONLY | O_APPEND | O_CREAT, 0644);
+            if (fd >= 0) {
+                ::dup2(fd, 1);
+                ::dup2(fd, 2);
+                ::close(fd);
+            }
+            ::setenv("OMP_NUM_THREADS", std::to_string(threads).c_str(), 1);
+            if (options.sandbox && options.sandbox_file_bytes > 0) {
+                struct rlimit lim {};
+                lim.rlim_cur = lim.rlim_max = static_cast<rlim_t>(options.sandbox_file_bytes);
+                ::setrlimit(RLIMIT_FSIZE, &lim);
+            }
+            std::vector<char*> args;
+            for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+            args.push_back(nullptr);
+            ::execvp(args[0], args.data());
+            std::fprintf(stderr, "occnl-bench: cannot run %s: %s\n", args[0], std::strerror(errno));
+            ::_exit(127);
+        }
+        Child c;
+        c.pid = pid;
+        c.run_id = row.run_id;
+        c.row = &row;
+        c.start = std::chrono::steady_clock::now();
+        c.previous_seconds = previous;
+        running.push_back(c);
+        if (!options.quiet) {
+            std::printf("occnl-bench: [%d/%zu] %s %s (run %s)%s\n",
+                        finished + static_cast<int>(running.size()), todo.size(),
+                        resume ? "resuming" : "starting", row.key.c_str(), row.run_id.c_str(),
+                        resume ? Str(" from epoch ", epochs_before + 1).c_str() : "");
+            std::fflush(stdout);
+        }
+    };
+
+    const auto finish = [&](const Child& c, int status) {
+        const fs::path dir = RunDir(root, c.run_id);
+        const double seconds =
+            c.previous_seconds + Seconds(std::chrono::steady_clock::now() - c.start);
+        io::WriteAtomic(dir / "seconds", Str(seconds, "\n"));
+        std::string line;
+        std::string problem;
+        if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+            try {
+                const RunResult r =
+                    ScoreRun(dir, *c.row, profile, pack, seconds, static_cast<int>(threads));
+                line = Str("IoU ", std::round(r.iou * 100) / 100, " mIoU ",
+                           std::round(r.miou * 100) / 100);
+                if (!options.keep_predictions) fs::remove_all(dir / "train" / "predictions", ec);
+                // Keep the last checkpoint only (the run is finished; it re-predicts).
+                for (const auto& e : fs::directory_iterator(dir / "train" / "checkpoints", ec))
+                    if (e.path().filename() != "last.pt") fs::remove(e.path(), ec);
+            } catch (const std::exception& e) {
+                problem = Str("scoring failed: ", e.what());
+            }
+        } else if (WIFSIGNALED(status)) {
+            problem = Str("occnl-train killed by signal ", WTERMSIG(status));
+        } else {
+            problem = Str("occnl-train exited with status ", WEXITSTATUS(status));
+        }
+        ++finished;
+        if (!problem.empty()) {
+            const std::string tail = Tail(dir / "train.log", 20);
+            WriteJson(dir / "failed.json", {{"run_id", c.run_id},
+                                            {"rows", keys_of[c.run_id]},
+                                            {"problem", problem},
+                                            {"error", ErrorLine(tail)},
+                                            {"log_tail", tail},
+                                            {"when", UtcNow()}});
+            for (const std::string& k : keys_of[c.run_id]) failed.push_back(k);
+            line = "FAILED: " + problem + ": " + ErrorLine(tail);
+        } else {
+            finished_seconds += seconds - c.previous_seconds;
+        }
+        if (!options.quiet) {
+            const int left = static_cast<int>(todo.size()) - finished;
+            std::string eta;
+            if (left > 0 && finished_seconds > 0) {
+                const double per = Seconds(std::chrono::steady_clock::now() - t_start) /
+                                   static_cast<double>(finished);
+                eta = ", ETA " + Minutes(per * left);
+            }
+            std::printf("occnl-bench: [%d/%zu] %s %s in %s: %s (%d left%s)\n", finished,
+                        todo.size(), problem.empty() ? "done" : "failed", c.row->key.c_str(),
+                        Minutes(seconds).c_str(), line.c_str(), left, eta.c_str());
+            std::fflush(stdout);
+        }
+    };
+
+    while ((next < todo.size() || !running.empty()) && g_interrupted == 0) {
+        while (next < todo.size() && static_cast<int>(running.size()) < jobs && g_interrupted == 0)
+            launch(*todo[next++]);
+        int status = 0;
+        const pid_t pid = ::waitpid(-1, &status, 0);
+        if (pid < 0) {
+            if (errno == EINTR) continue;
+            break;
+        }
+        const auto it = std::find_if(running.begin(), running.end(),
+                                     [&](const Child& c) { return c.pid == pid; });
+        if (it == running.end()) continue;
+        const Child c = *it;
+        running.erase(it);
+        if (g_interrupted != 0) {
+            // Interrupted while this one ran: its checkpoints stay, the next run resumes.
+            io::WriteAtomic(
+                RunDir(root, c.run_id) / "seconds",
+                Str(c.previous_seconds + Seconds(std::chrono::steady_clock::now() - c.start),
+                    "\n"));
+            continue;
+        }
+        finish(c, status);
+    }
+    if (g_interrupted != 0) {
+        for (const Child& c : running) ::kill(c.pid, SIGTERM);
+        for (const Child& c : running) {
+            int status = 0;
+            ::waitpid(c.pid, &status, 0);
+            io::WriteAtomic(
+                RunDir(root, c.run_id) / "seconds",
+                Str(c.previous_seconds + Seconds(std::chrono::steady_clock::now() - c.start),
+                    "\n"));
+        }
+        sigaction(SIGINT, &old_int, nullptr);
+        sigaction(SIGTERM, &old_term, nullptr);
+        ::close(lock);
+        Fail("interrupted: ", todo.size() - static_cast<std::size_t>(finished),
+             " runs not finished; the same command resumes them from their checkpoints");
+    }
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
+    ::close(lock);
+    if (!options.quiet)
+        std::printf("occnl-bench: %d runs in %s, %zu rows failed\n", finished,
+                    Minutes(Seconds(std::chrono::steady_clock::now() - t_start)).c_str(),
+                    failed.size());
+    return failed;
+}
+
+}  // namespace occ::bench

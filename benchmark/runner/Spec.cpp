@@ -1,0 +1,266 @@
+#include "Spec.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <set>
+
+#include "YamlUtil.hpp"
+#include "occ/core/Error.hpp"
+#include "occ/io/Files.hpp"
+
+namespace occ::bench {
+
+namespace {
+
+fs::path FirstExisting(const char* env, const std::vector<fs::path>& candidates,
+                       const std::string& probe, const std::string& what) {
+    if (const char* e = std::getenv(env); e != nullptr && *e != '\0') {
+        if (!fs::exists(fs::path(e) / probe))
+            Fail(env, "=", e, ": has no ", probe, " (the ", what, ")");
+        return e;
+    }
+    std::string tried;
+    for (const fs::path& c : candidates) {
+        if (fs::exists(c / probe)) return c;
+        tried += (tried.empty() ? "" : ", ") + c.string();
+    }
+    Fail("cannot find the ", what, " (", probe, "); tried ", tried, "; set ", env);
+}
+
+train::MethodParams ReadParams(const YAML::Node& node, const std::string& where) {
+    train::MethodParams p;
+    p.where = where;
+    if (!node) return p;
+    if (!node.IsMap()) Fail(where, ": must be a mapping");
+    for (const auto& e : node) {
+        const std::string key = e.first.as<std::string>();
+        if (key == "name") Fail(where, ": 'name' is not a method key here");
+        if (e.second.IsScalar()) {
+            p.Set(key, e.second.as<std::string>());
+        } else if (e.second.IsSequence()) {
+            std::vector<std::string> items;
+            for (const auto& i : e.second) {
+                if (!i.IsScalar()) Fail(where, ".", key, ": expected a list of scalars");
+                items.push_back(i.as<std::string>());
+            }
+            p.SetList(key, items);
+        } else {
+            Fail(where, ".", key, ": expected a scalar or a list");
+        }
+    }
+    return p;
+}
+
+const std::vector<std::string>& TableOrder() {
+    static const std::vector<std::string> order = {"I", "II", "III", "IV", "V", "VI", "VII"};
+    return order;
+}
+
+}  // namespace
+
+fs::path BenchDir() {
+    return FirstExisting("OCCNL_BENCH_DIR", {OCCNL_BENCH_SOURCE_DIR, OCCNL_BENCH_INSTALL_DIR},
+                         "tables", "benchmark data directory");
+}
+
+fs::path TrainerConfigDir() {
+    return FirstExisting("OCCNL_TRAINER_CONFIGS",
+                         {OCCNL_TRAINER_CONFIG_SOURCE_DIR, OCCNL_TRAINER_CONFIG_INSTALL_DIR},
+                         "tiny-cpu.yaml", "trainer configurations");
+}
+
+const RowSpec* TableSpec::Find(const std::string& id) const {
+    for (const RowSpec& r : rows)
+        if (r.id == id) return &r;
+    return nullptr;
+}
+
+const ReferenceRow* Reference::Find(const std::string& table, const std::string& row) const {
+    const auto t = tables.find(table);
+    if (t == tables.end()) return nullptr;
+    const auto r = t->second.find(row);
+    return r == t->second.end() ? nullptr : &r->second;
+}
+
+TableSpec LoadTable(const fs::path& path) {
+    const std::string what = path.string();
+    const YAML::Node root = yaml::LoadFile(path);
+    yaml::OnlyKeys(root, {"table", "title", "layout", "columns", "rows"}, what);
+    TableSpec t;
+    t.source = path;
+    t.table = yaml::Required<std::string>(root, "table", what);
+    if (std::find(TableOrder().begin(), TableOrder().end(), t.table) == TableOrder().end())
+        Fail(what, ": table: '", t.table, "' is not one of I .. VII");
+    t.title = yaml::Required<std::string>(root, "title", what);
+    t.layout = yaml::Required<std::string>(root, "layout", what);
+    if (t.layout != "classes" && t.layout != "summary")
+        Fail(what, ": layout: '", t.layout, "' is not one of classes, summary");
+    t.columns = yaml::Required<std::vector<std::string>>(root, "columns", what);
+    const YAML::Node rows = root["rows"];
+    if (!rows || !rows.IsSequence() || rows.size() == 0)
+        Fail(what, ": rows must be a non-empty list");
+    std::set<std::string> ids;
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        const YAML::Node r = rows[i];
+        const std::string where = Str(what, ": rows[", i, "]");
+        yaml::OnlyKeys(r, {"id", "cells", "variant", "method", "overrides"}, where);
+        RowSpec row;
+        row.id = yaml::Required<std::string>(r, "id", where);
+        if (!ids.insert(row.id).second) Fail(where, ": id '", row.id, "' repeats");
+        row.cells = yaml::Required<std::vector<std::string>>(r, "cells", where);
+        if (row.cells.size() != t.columns.size())
+            Fail(where, ": ", row.cells.size(), " cells for ", t.columns.size(), " columns");
+        row.variant = yaml::Required<std::string>(r, "variant", where);
+        row.method = yaml::Required<std::string>(r, "method", where);
+        row.overrides = ReadParams(r["overrides"], where + ".overrides");
+        t.rows.push_back(std::move(row));
+    }
+    return t;
+}
+
+std::vector<TableSpec> LoadTables() {
+    std::vector<TableSpec> tables;
+    const fs::path dir = BenchDir() / "tables";
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(dir))
+        if (e.path().extension() == ".yaml") files.push_back(e.path());
+    for (const fs::path& f : files) tables.push_back(LoadTable(f));
+    const auto rank = [](const TableSpec& t) {
+        return std::find(TableOrder().begin(), TableOrder().end(), t.table) - TableOrder().begin();
+    };
+    std::sort(tables.begin(), tables.end(),
+              [&](const TableSpec& a, const TableSpec& b) { return rank(a) < rank(b); });
+    for (std::size_t i = 1; i < tables.size(); ++i)
+        if (tables[i].table == tables[i - 1].table)
+            Fail(tables[i].source.string(), ": table ", tables[i].table, " is also defined in ",
+                 tables[i - 1].source.string());
+    return tables;
+}
+
+std::vector<TableSpec> SelectTables(const std::vector<std::string>& names) {
+    std::vector<TableSpec> all = LoadTables();
+    if (names.empty() || (names.size() == 1 && names[0] == "all")) return all;
+    std::set<std::string> wanted;
+    for (const std::string& n : names) {
+        std::string k = n;
+        if (k.rfind("table", 0) == 0 && k.size() > 5) {
+            const int i = std::atoi(k.c_str() + 5);  // "table2" -> "II"
+            if (i >= 1 && i <= static_cast<int>(TableOrder().size()))
+                k = TableOrder()[static_cast<std::size_t>(i - 1)];
+        }
+        const bool known =
+            std::any_of(all.begin(), all.end(), [&](const TableSpec& t) { return t.table == k; });
+        if (!known) Fail("no table '", n, "' (tables: I .. VII, table1 .. table7, or all)");
+        wanted.insert(k);
+    }
+    std::vector<TableSpec> out;
+    for (TableSpec& t : all)
+        if (wanted.count(t.table) != 0) out.push_back(std::move(t));
+    return out;
+}
+
+Profile LoadProfile(const std::string& name_or_path) {
+    const bool is_path = name_or_path.find('/') != std::string::npos ||
+                         fs::path(name_or_path).extension() == ".yaml";
+    const fs::path path =
+        is_path ? fs::path(name_or_path) : BenchDir() / "profiles" / (name_or_path + ".yaml");
+    if (!is_path && !fs::exists(path)) {
+        std::string names;
+        for (const auto& e : fs::directory_iterator(BenchDir() / "profiles"))
+            if (e.path().extension() == ".yaml")
+                names += (names.empty() ? "" : ", ") + e.path().stem().string();
+        Fail("no profile '", name_or_path, "' (profiles: ", names, ")");
+    }
+    const std::string what = path.string();
+    const YAML::Node root = yaml::LoadFile(path);
+    yaml::OnlyKeys(root,
+                   {"name", "description", "trainer_config", "overrides", "epoch_scale",
+                    "method_defaults", "device", "predict_ema", "data_note"},
+                   what);
+    Profile p;
+    p.source = path;
+    p.name = yaml::Required<std::string>(root, "name", what);
+    p.description = yaml::Optional<std::string>(root, "description", what, "");
+    p.data_note = yaml::Optional<std::string>(root, "data_note", what, "");
+    const std::string config = yaml::Required<std::string>(root, "trainer_config", what);
+    p.trainer_config = config.find('/') != std::string::npos ? path.parent_path() / config
+                                                             : TrainerConfigDir() / config;
+    p.epoch_scale = yaml::Optional<double>(root, "epoch_scale", what, 1.0);
+    if (!(p.epoch_scale > 0)) Fail(what, ": epoch_scale must be positive");
+    p.device = yaml::Optional<std::string>(root, "device", what, "cpu");
+    p.predict_ema = yaml::Optional<bool>(root, "predict_ema", what, false);
+    YAML::Node base = yaml::LoadFile(p.trainer_config);
+    if (const YAML::Node o = root["overrides"]) {
+        if (!o.IsMap()) Fail(what, ": overrides must be a mapping");
+        if (o["method"]) Fail(what, ": overrides.method: rows choose the method (method_defaults)");
+        yaml::Merge(base, o);
+    }
+    // The runner scores every valid frame; a subset would be a different benchmark.
+    if (base["data"] && base["data"]["max_valid_frames"] &&
+        base["data"]["max_valid_frames"].as<int>() != 0)
+        Fail(what, ": data.max_valid_frames must be 0: every valid frame is scored");
+    p.base_yaml = yaml::Dump(base);
+    if (const YAML::Node d = root["method_defaults"]) {
+        if (!d.IsMap()) Fail(what, ": method_defaults must be a mapping of method -> keys");
+        for (const auto& e : d) {
+            const std::string m = e.first.as<std::string>();
+            p.method_defaults[m] = ReadParams(e.second, what + ": method_defaults." + m);
+        }
+    }
+    return p;
+}
+
+Reference LoadReference(const fs::path& path) {
+    const std::string what = path.string();
+    const YAML::Node root = yaml::LoadFile(path);
+    yaml::OnlyKeys(root, {"source", "backbone", "data", "classes", "tables"}, what);
+    Reference ref;
+    ref.classes = yaml::Required<std::vector<std::string>>(root, "classes", what);
+    if (ref.classes.size() != 19) Fail(what, ": classes must name the 19 classes");
+    ref.backbone = yaml::Optional<std::string>(root, "backbone", what, "");
+    ref.data = yaml::Optional<std::string>(root, "data", what, "");
+    const YAML::Node tables = root["tables"];
+    if (!tables || !tables.IsMap()) Fail(what, ": tables must be a mapping");
+    for (const auto& t : tables) {
+        const std::string name = t.first.as<std::string>();
+        for (const auto& r : t.second) {
+            const std::string id = r.first.as<std::string>();
+            const std::string where = what + ": tables." + name + "." + id;
+            yaml::OnlyKeys(r.second, {"iou", "miou", "classes"}, where);
+            ReferenceRow row;
+            row.iou = yaml::Required<double>(r.second, "iou", where);
+            row.miou = yaml::Required<double>(r.second, "miou", where);
+            row.classes = yaml::Optional<std::vector<double>>(r.second, "classes", where, {});
+            if (!row.classes.empty() && row.classes.size() != 19)
+                Fail(where, ": classes has ", row.classes.size(), " values, expected 19");
+            ref.tables[name][id] = std::move(row);
+        }
+    }
+    return ref;
+}
+
+Reference LoadPaperReference() { return LoadReference(BenchDir() / "reference" / "paper.yaml"); }
+
+LeaderboardSpec LoadLeaderboardSpec() {
+    const fs::path path = BenchDir() / "leaderboard" / "leaderboard.yaml";
+    const std::string what = path.string();
+    const YAML::Node root = yaml::LoadFile(path);
+    yaml::OnlyKeys(root, {"settings"}, what);
+    LeaderboardSpec s;
+    const YAML::Node settings = root["settings"];
+    if (!settings || !settings.IsSequence() || settings.size() == 0)
+        Fail(what, ": settings must be a non-empty list");
+    for (std::size_t i = 0; i < settings.size(); ++i) {
+        const std::string where = Str(what, ": settings[", i, "]");
+        yaml::OnlyKeys(settings[i], {"variant", "reference_table"}, where);
+        const std::string v = yaml::Required<std::string>(settings[i], "variant", where);
+        s.settings.push_back(v);
+        s.reference_rows[v] = {yaml::Required<std::string>(settings[i], "reference_table", where),
+                               v + "/"};
+    }
+    return s;
+}
+
+}  // namespace occ::bench

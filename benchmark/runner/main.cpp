@@ -1,0 +1,193 @@
+// occnl-bench: the paper's tables as runnable rows, one-command reproduction, reports beside the
+// paper, and the leaderboard (docs/benchmark.md). Exit codes: 0 success, 1 bad input or failed
+// rows, 2 usage error.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+#include <map>
+
+#include "Leaderboard.hpp"
+#include "Plan.hpp"
+#include "Report.hpp"
+#include "Runs.hpp"
+#include "Spec.hpp"
+#include "occ/core/Error.hpp"
+#include "occ/core/Version.hpp"
+
+namespace {
+
+using namespace occ::bench;
+
+// "II/asym-90/dpr-occ" matches "II/asym-90/dpr-occ", "II/asym-90/*" and "II/*".
+bool Matches(const std::string& key, const std::vector<std::string>& patterns) {
+    if (patterns.empty()) return true;
+    for (const std::string& p : patterns) {
+        if (p == key) return true;
+        if (!p.empty() && p.back() == '*' && key.rfind(p.substr(0, p.size() - 1), 0) == 0)
+            return true;
+    }
+    return false;
+}
+
+std::vector<PlannedRow> Filter(std::vector<PlannedRow> rows, const std::vector<std::string>& pats) {
+    std::vector<PlannedRow> out;
+    for (PlannedRow& r : rows)
+        if (Matches(r.key, pats)) out.push_back(std::move(r));
+    if (out.empty()) occ::Fail("--rows matches no row of the selected tables");
+    return out;
+}
+
+int List(const std::vector<std::string>& tables, const std::string& profile_name,
+         const std::string& pack, const std::string& results,
+         const std::vector<std::string>& row_patterns) {
+    std::string name = profile_name;
+    if (name.empty() && !results.empty()) name = ResultsProfile(results);
+    if (name.empty()) occ::Fail("--profile is needed (or --results of an existing run)");
+    const Profile profile = LoadProfile(name);
+    std::string pack_id;
+    if (!pack.empty()) {
+        pack_id = PackId(pack);
+    } else {
+        occ::Fail("--pack is needed: the run ids depend on the pack");
+    }
+    const std::vector<PlannedRow> rows =
+        Filter(PlanRows(profile, SelectTables(tables), pack_id), row_patterns);
+    std::map<std::string, int> count;
+    std::printf("profile %s, pack %s%s\n", profile.name.c_str(), pack_id.c_str(),
+                results.empty() ? "" : (", results " + results).c_str());
+    std::printf("%-5s %-28s %-10s %-12s %-16s %s\n", "table", "row", "variant", "method", "run",
+                "state");
+    std::map<std::string, int> uses;
+    for (const PlannedRow& r : rows) ++uses[r.run_id];
+    for (const PlannedRow& r : rows) {
+        const std::string state = results.empty() ? "missing" : StateName(StateOf(results, r));
+        ++count[state];
+        std::printf(
+            "%-5s %-28s %-10s %-12s %-16s %s%s\n", r.table.c_str(), r.row.c_str(),
+            r.variant.c_str(), r.method.c_str(), r.run_id.c_str(), state.c_str(),
+            uses[r.run_id] > 1 ? occ::Str("  (shared by ", uses[r.run_id], " rows)").c_str() : "");
+    }
+    std::printf("%zu rows, %zu distinct runs:", rows.size(), DistinctRuns(rows).size());
+    for (const auto& [s, n] : count) std::printf(" %d %s", n, s.c_str());
+    std::printf("\n");
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"occnl-bench: the paper's tables as runnable rows, reports, the leaderboard",
+                 "occnl-bench"};
+    app.set_version_flag("--version", std::string("occnl-bench ") + occ::Version() + " (commit " +
+                                          occ::GitCommit() + ")");
+    app.require_subcommand(1);
+
+    std::vector<std::string> tables, rows;
+    std::string profile, pack, input, results;
+    RunnerOptions ro;
+
+    CLI::App* list = app.add_subcommand("list", "The rows of the tables, their run ids and state");
+    list->add_option("tables", tables, "Tables (I .. VII, table1 .. table7, all; default all)");
+    list->add_option("--profile", profile, "Profile (benchmark/profiles/NAME.yaml or a path)");
+    list->add_option("--pack", pack, "The OccNL pack the rows train on")->required();
+    list->add_option("--results", results, "Results directory (shows each row's state)");
+    list->add_option("--rows", rows, "Only these rows (II/asym-90/dpr-occ, II/asym-90/*, ...)")
+        ->delimiter(',');
+
+    CLI::App* run = app.add_subcommand("run", "Train and score what is missing");
+    run->add_option("tables", tables, "Tables (I .. VII, table1 .. table7, all)")->required();
+    run->add_option("--profile", profile, "Profile (benchmark/profiles/NAME.yaml or a path)")
+        ->required();
+    run->add_option("--pack", pack, "The OccNL pack")->required();
+    run->add_option("--input", input, "SemanticKITTI root (input occupancy)")->required();
+    run->add_option("--results", results, "Results directory")->required();
+    run->add_option("--jobs", ro.jobs, "Runs at a time (the cores are shared out)")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    run->add_option("--rows", rows, "Only these rows (II/asym-90/dpr-occ, II/asym-90/*, ...)")
+        ->delimiter(',');
+    run->add_flag("--keep-predictions", ro.keep_predictions,
+                  "Keep each run's predictions (4 MiB per valid frame) after scoring");
+    bool dry_run = false;
+    run->add_flag("--dry-run", dry_run, "Say what would run, run nothing");
+
+    std::string report_out;
+    bool force = false;
+    CLI::App* report = app.add_subcommand("report", "Tables beside the paper's, plots, findings");
+    report->add_option("results", results, "Results directory")->required();
+    report->add_option("--out", report_out, "Report directory (written all at once)")->required();
+    report->add_flag("--force", force, "Replace an earlier report of occnl-bench at --out");
+
+    SubmitOptions so;
+    CLI::App* submit =
+        app.add_subcommand("submit", "Add a method or predictions to the leaderboard");
+    submit->add_option("--name", so.name, "Entry name (letters, digits, - and _)")->required();
+    submit->add_option("--method", so.method_yaml, "A method YAML composed from registered parts");
+    submit->add_option("--plugin", so.plugin,
+                       "A method plugin (shared library) with --method-name");
+    submit->add_option("--method-name", so.plugin_method, "The plugin's method to train");
+    submit->add_option("--predictions", so.predictions,
+                       "Predictions: a folder with one SemanticKITTI-layout folder per setting");
+    submit->add_flag("--sandbox", so.sandbox,
+                     "Run the plugin's training under bubblewrap (untrusted code)");
+    submit->add_option("--sandbox-minutes", so.sandbox_minutes, "Wall-time limit per run")
+        ->capture_default_str();
+    submit->add_option("--author", so.author, "Who submits it");
+    submit->add_option("--profile", profile, "Profile")->required();
+    submit->add_option("--pack", pack, "The OccNL pack")->required();
+    submit->add_option("--input", input, "SemanticKITTI root");
+    submit->add_option("--results", results, "Results directory (holds the leaderboard)")
+        ->required();
+    submit->add_option("--jobs", ro.jobs, "Runs at a time")->check(CLI::PositiveNumber);
+    submit->add_flag("--yes", so.trust, "Accept that the plugin's code runs on this machine");
+
+    app.footer(
+        "Examples:\n"
+        "  occnl-bench list I II --profile cpu-small --pack out/demo/pack-occnl-v1\n"
+        "  occnl-bench run I II III --profile cpu-small --pack out/demo/pack-occnl-v1 --input "
+        "out/demo/kitti --results out/bench\n"
+        "  occnl-bench report out/bench --out out/bench-report\n"
+        "  scripts/reproduce.sh [KITTI_ROOT]");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        const int code = app.exit(e);
+        return code == 0 ? 0 : 2;
+    }
+    try {
+        if (*list) return List(tables, profile, pack, results, rows);
+        if (*run) {
+            const Profile p = LoadProfile(profile);
+            const std::vector<PlannedRow> planned =
+                Filter(PlanRows(p, SelectTables(tables), PackId(pack)), rows);
+            if (dry_run) return List(tables, profile, pack, results, rows);
+            ro.pack = pack;
+            ro.input = input;
+            ro.results = results;
+            const std::vector<std::string> failed = RunRows(p, planned, ro);
+            if (!failed.empty()) {
+                std::fprintf(stderr, "occnl-bench: error: %zu rows failed:", failed.size());
+                for (const std::string& k : failed) std::fprintf(stderr, " %s", k.c_str());
+                std::fprintf(stderr, " (RESULTS/runs/<run>/failed.json, train.log)\n");
+                return 1;
+            }
+            return 0;
+        }
+        if (*report) {
+            WriteReport(results, report_out, force);
+            return 0;
+        }
+        if (*submit) {
+            so.profile = profile;
+            so.pack = pack;
+            so.input = input;
+            so.results = results;
+            so.jobs = ro.jobs;
+            return Submit(so);
+        }
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "occnl-bench: error: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}
