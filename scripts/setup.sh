@@ -24,6 +24,8 @@ packages=(
     python3-torch                                              # independent loss oracles (tests)
     libopenblas0-pthread                                       # fast BLAS for LibTorch on CPU (4x)
     libgoogle-perftools-dev                                    # tcmalloc for the trainer (1.2-2x)
+    bubblewrap                                                 # occnl-bench submit --sandbox
+    chromium-headless-shell                                    # the leaderboard page's browser test
 )
 
 missing=()

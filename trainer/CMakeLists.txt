@@ -15,11 +15,11 @@ add_library(occnl_trainer STATIC
     src/Downsample.cpp src/Model.cpp src/Losses.cpp src/Data.cpp src/Trainer.cpp
     src/methods/Method.cpp src/methods/RobustLosses.cpp src/methods/Sntd.cpp
     src/methods/dpr_occ/Prototypes.cpp src/methods/dpr_occ/CandidateSets.cpp
-    src/methods/dpr_occ/DprOcc.cpp)
-target_include_directories(occnl_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+    src/methods/dpr_occ/DprOcc.cpp src/methods/Plugin.cpp)
+target_include_directories(occnl_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${OCCNL_GENERATED_INCLUDE_DIR})
 target_link_libraries(occnl_trainer
     PUBLIC occnl_train_config occ::pack occ::eval occ::fusion ${TORCH_LIBRARIES}
-    PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
+    PRIVATE yaml-cpp nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 occnl_target_options(occnl_trainer)
 # at::parallel_for is a header template over OpenMP (Debian's LibTorch backend): without -fopenmp
 # the CPU kernels of the methods would run on one thread.
@@ -31,5 +31,26 @@ target_compile_options(occnl_trainer PRIVATE -Wno-conversion -Wno-sign-conversio
 add_executable(occnl-train main.cpp)
 target_link_libraries(occnl-train PRIVATE occnl_trainer CLI11::CLI11 occnl_allocator)
 occnl_target_options(occnl-train)
+# Method plugins (methods/Plugin.hpp) resolve the trainer's symbols (Method, LossMethod, the
+# losses) from the executable: export them, and keep every object of the trainer library in it.
+set_target_properties(occnl-train PROPERTIES ENABLE_EXPORTS ON)
+target_link_options(occnl-train PRIVATE
+    "LINKER:--whole-archive" $<TARGET_FILE:occnl_trainer> $<TARGET_FILE:occnl_train_config> "LINKER:--no-whole-archive")
 install(TARGETS occnl-train)
 install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl/trainer-configs)
+
+# The method plugin package: the trainer's headers and find_package(OccNL) with
+# occnl_add_method_plugin() (docs/benchmark.md "Plugins").
+install(DIRECTORY src/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/occnl/trainer FILES_MATCHING PATTERN "*.hpp")
+install(FILES ${OCCNL_GENERATED_INCLUDE_DIR}/occ/core/VersionMacros.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/occ/core)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/OccNLConfig.cmake.in
+    ${PROJECT_BINARY_DIR}/generated/OccNLConfig.cmake
+    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/OccNL
+    PATH_VARS CMAKE_INSTALL_INCLUDEDIR)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/generated/OccNLConfigVersion.cmake
+    VERSION ${PROJECT_VERSION} COMPATIBILITY ExactVersion)
+install(FILES ${PROJECT_BINARY_DIR}/generated/OccNLConfig.cmake
+              ${PROJECT_BINARY_DIR}/generated/OccNLConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/OccNL)

@@ -5,6 +5,8 @@
 #include <exception>
 
 #include "Trainer.hpp"
+#include "methods/MethodConfig.hpp"
+#include "methods/Plugin.hpp"
 #include "occ/core/Version.hpp"
 
 int main(int argc, char** argv) {
@@ -18,6 +20,8 @@ int main(int argc, char** argv) {
     std::string pack, input, out;
     int epochs = 0;
     std::string method;
+    std::vector<std::string> plugins;
+    bool list_methods = false;
     app.add_flag("--devices", devices, "List the compute devices LibTorch sees and exit");
     app.add_option("--config", config, "Training configuration (trainer/configs/*.yaml)");
     app.add_option("--pack", pack, "OccNL pack with the training and validation targets");
@@ -36,6 +40,11 @@ int main(int argc, char** argv) {
     app.add_option("--method", method,
                    "Replace the configuration's method by this one with its defaults (base, agce, "
                    "anl, jal, vbl, sntd, dpr-occ)");
+    app.add_option("--plugin", plugins,
+                   "Load a method plugin (a shared library built with find_package(OccNL)); "
+                   "repeatable. A plugin is code: it runs with your rights");
+    app.add_flag("--list-methods", list_methods,
+                 "List the methods (built-in and from --plugin) and exit");
     app.add_option("--epochs", epochs,
                    "Override the configuration's number of epochs (with --resume: extend the run)")
         ->check(CLI::PositiveNumber);
@@ -48,6 +57,22 @@ int main(int argc, char** argv) {
     } catch (const CLI::ParseError& e) {
         const int code = app.exit(e);
         return code == 0 ? 0 : 2;
+    }
+    try {
+        for (const std::string& p : plugins) {
+            const occ::train::LoadedPlugin loaded = occ::train::LoadMethodPlugin(p);
+            std::printf("plugin %s: %s (methods:", p.c_str(), loaded.description.c_str());
+            for (const std::string& m : loaded.methods) std::printf(" %s", m.c_str());
+            std::printf(")\n");
+        }
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "occnl-train: error: %s\n", e.what());
+        return 1;
+    }
+    if (list_methods) {
+        for (const std::string& m : occ::train::MethodNames())
+            std::printf("method %s\n", m.c_str());
+        return 0;
     }
     std::printf("%s\n", occ::train::DeviceReport().c_str());
     if (devices) return 0;

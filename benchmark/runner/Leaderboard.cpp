@@ -1,6 +1,451 @@
 #include "Leaderboard.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "Plan.hpp"
+#include "Report.hpp"
+#include "Runs.hpp"
+#include "Spec.hpp"
+#include "YamlUtil.hpp"
 #include "occ/core/Error.hpp"
+#include "occ/core/Sha256.hpp"
+#include "occ/core/Version.hpp"
+#include "occ/eval/Evaluator.hpp"
+#include "occ/io/ClassTableIo.hpp"
+#include "occ/io/Files.hpp"
+#include "occ/pack/Pack.hpp"
+
 namespace occ::bench {
-int Submit(const SubmitOptions&) { Fail("TODO"); }
+
+using json = nlohmann::json;
+
+namespace {
+
+const std::vector<std::pair<std::string, std::string>> kInTree = {{"base", "base (L_base)"},
+                                                                  {"agce", "AGCE"},
+                                                                  {"anl", "ANL"},
+                                                                  {"jal", "JAL"},
+                                                                  {"vbl", "VBL"},
+                                                                  {"sntd", "SNTD"},
+                                                                  {"dpr-occ", "DPR-Occ"}};
+
+std::string UtcNow() {
+    const std::time_t t = std::time(nullptr);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+    return buf;
+}
+
+std::string FileSha256(const fs::path& path) {
+    const std::vector<std::uint8_t> bytes = io::ReadBytes(path);
+    Sha256 h;
+    h.Update(bytes.data(), bytes.size());
+    return h.HexDigest();
+}
+
+std::string TextSha256(const std::string& text) {
+    Sha256 h;
+    h.Update(text.data(), text.size());
+    return h.HexDigest();
+}
+
+json Numbers(double iou, double miou, const std::array<double, 20>& classes) {
+    json c = json::object();
+    for (int k = 1; k < 20; ++k)
+        if (std::isfinite(classes[static_cast<std::size_t>(k)]))
+            c[eval::OfficialClassName(io::DefaultClassTable(), k)] =
+                classes[static_cast<std::size_t>(k)];
+    return {{"iou", iou}, {"miou", miou}, {"classes", c}};
+}
+
+// The method section of a submission YAML: {method: {name: ..., keys...}, description: ...}.
+std::pair<std::string, train::MethodParams> ReadMethodYaml(const fs::path& path,
+                                                           std::string& description) {
+    const std::string what = path.string();
+    const YAML::Node root = yaml::LoadFile(path);
+    yaml::OnlyKeys(root, {"method", "description"}, what);
+    description = yaml::Optional<std::string>(root, "description", what, "");
+    const YAML::Node m = root["method"];
+    if (!m || !m.IsMap()) Fail(what, ": method must be a mapping with a name");
+    const std::string name = yaml::Required<std::string>(m, "name", what + ": method");
+    YAML::Node keys = YAML::Clone(m);
+    keys.remove("name");
+    return {name, ReadMethodParams(keys, what + ": method")};
+}
+
+// Scores one prediction folder against the pack's valid labels; throws with the problems listed.
+RunResult ScorePredictions(const fs::path& dir, const std::string& setting,
+                           const train::TrainConfig& config, const fs::path& pack) {
+    const auto gt = pack::OpenPackGroundTruth(pack, config.valid_sequences, config.valid_variant);
+    try {
+        const eval::EvalReport r = eval::Evaluate(*gt, dir, io::DefaultClassTable());
+        RunResult out;
+        out.iou = 100 * r.scores.iou_completion;
+        out.miou = 100 * r.scores.iou_mean;
+        for (std::size_t c = 0; c < 20; ++c) out.classes[c] = 100 * r.scores.classes[c].iou;
+        return out;
+    } catch (const eval::SubmissionError& e) {
+        std::string lines;
+        std::size_t shown = 0;
+        for (const eval::SubmissionProblem& p : e.problems()) {
+            if (shown++ == 5) {
+                lines += Str("; and ", e.problems().size() - 5, " more");
+                break;
+            }
+            lines += "; " + p.file + ": " + p.what;
+        }
+        Fail(setting, ": ", e.what(), lines);
+    } catch (const std::exception& e) {
+        Fail(setting, ": ", e.what());
+    }
+}
+
+}  // namespace
+
+int Submit(const SubmitOptions& o) {
+    if (!std::regex_match(o.name, std::regex("[A-Za-z0-9][A-Za-z0-9_-]{0,63}")))
+        Fail("--name '", o.name, "': use letters, digits, - and _ (at most 64)");
+    const int kinds = (!o.predictions.empty() ? 1 : 0) + (!o.plugin.empty() ? 1 : 0) +
+                      (o.plugin.empty() && !o.method_yaml.empty() ? 1 : 0);
+    if (kinds != 1)
+        Fail(
+            "a submission is one of: --method FILE, --plugin LIB --method-name NAME [--method "
+            "FILE], --predictions DIR");
+    if (!o.plugin.empty() && o.plugin_method.empty())
+        Fail("--plugin needs --method-name (the plugin's method to train)");
+    const Profile profile = LoadProfile(o.profile);
+    const LeaderboardSpec spec = LoadLeaderboardSpec();
+    const std::string pack_id = PackId(o.pack);
+    const fs::path entries = o.results / "leaderboard" / "entries";
+    std::error_code ec;
+    if (fs::exists(entries / (o.name + ".json"), ec))
+        Fail(o.name, ": the leaderboard has this entry already (",
+             (entries / (o.name + ".json")).string(), ")");
+    const train::TrainConfig base =
+        train::ParseTrainConfig(profile.base_yaml, profile.source.string());
+
+    json entry = {{"format", "occnl-leaderboard-entry"},
+                  {"name", o.name},
+                  {"author", o.author},
+                  {"profile", profile.name},
+                  {"pack_id", pack_id},
+                  {"tool", {{"version", Version()}, {"commit", GitCommit()}}},
+                  {"submitted", UtcNow()}};
+    json settings = json::object();
+
+    if (!o.predictions.empty()) {
+        // Data only: every setting's folder is checked exactly as occnl eval checks it, all
+        // before anything is written.
+        entry["kind"] = "predictions";
+        std::set<std::string> want(spec.settings.begin(), spec.settings.end());
+        if (!fs::is_directory(o.predictions, ec)) Fail(o.predictions.string(), ": not a directory");
+        for (const auto& e : fs::directory_iterator(o.predictions)) {
+            if (e.is_symlink()) Fail(e.path().string(), ": a link (refused in submissions)");
+            if (want.count(e.path().filename().string()) == 0)
+                Fail(
+                    e.path().string(), ": not a leaderboard setting (settings: ",
+                    [&] {
+                        std::string s;
+                        for (const std::string& v : spec.settings) s += (s.empty() ? "" : ", ") + v;
+                        return s;
+                    }(),
+                    ")");
+        }
+        for (const std::string& v : spec.settings) {
+            const fs::path dir = o.predictions / v;
+            if (!fs::is_directory(dir, ec))
+                Fail(dir.string(), ": missing (one SemanticKITTI-layout folder per setting)");
+            const RunResult r = ScorePredictions(dir, v, base, o.pack);
+            settings[v] = Numbers(r.iou, r.miou, r.classes);
+        }
+        entry["device"] = "n/a (predictions)";
+    } else {
+        std::string description;
+        std::string method;
+        train::MethodParams params;
+        params.where = "--method-name";
+        if (!o.method_yaml.empty())
+            std::tie(method, params) = ReadMethodYaml(o.method_yaml, description);
+        RunnerOptions ro;
+        ro.pack = o.pack;
+        ro.input = o.input;
+        ro.results = o.results;
+        ro.jobs = o.jobs;
+        std::string extra;
+        if (!o.plugin.empty()) {
+            if (!o.method_yaml.empty() && method != o.plugin_method)
+                Fail(o.method_yaml.string(), ": method.name '", method, "' is not --method-name '",
+                     o.plugin_method, "'");
+            method = o.plugin_method;
+            std::printf("occnl-bench: a plugin is code: %s runs %s on this machine%s\n",
+                        o.sandbox ? "the sandbox" : "occnl-train", o.plugin.c_str(),
+                        o.sandbox ? " under bubblewrap (no network, inputs read-only, only its run "
+                                    "directory writable, time and file-size limits)"
+                                  : " with your rights");
+            if (!o.sandbox && !o.trust)
+                Fail("refusing to run an unsandboxed plugin without --yes (or use --sandbox)");
+            const fs::path plugin = fs::absolute(o.plugin);
+            const std::string sha = FileSha256(plugin);
+            entry["plugin"] = {{"file", plugin.filename().string()}, {"sha256", sha}};
+            extra = "# plugin " + sha + "\n";
+            ro.train_args = {"--plugin", plugin.string()};
+            ro.sandbox = o.sandbox;
+            ro.sandbox_seconds = o.sandbox_minutes * 60;
+            ro.sandbox_file_bytes = 1LL << 30;
+            // The plugin must load and register the method before any run starts.
+            const CheckResult check = CheckPlugin(plugin, o.plugin_method, ro, o.results);
+            if (!check.ok) Fail(o.plugin.string(), ": ", check.message);
+            entry["kind"] = o.sandbox ? "plugin (sandboxed)" : "plugin";
+        } else {
+            entry["kind"] = "method";
+        }
+        if (!description.empty()) entry["description"] = description;
+        std::vector<PlannedRow> rows;
+        for (const std::string& v : spec.settings) {
+            PlannedRow r;
+            r.table = "leaderboard";
+            r.row = o.name + "/" + v;
+            r.key = "leaderboard/" + r.row;
+            r.variant = v;
+            r.method = method;
+            r.config_yaml = ResolveConfig(
+                profile, v, method, params,
+                (o.method_yaml.empty() ? o.plugin : o.method_yaml).string(), o.plugin.empty());
+            r.run_id = RunId(r.config_yaml, pack_id, profile.device, extra);
+            rows.push_back(std::move(r));
+        }
+        const std::vector<std::string> failed = RunRows(profile, rows, ro);
+        if (!failed.empty())
+            Fail(failed.size(), " of ", rows.size(),
+                 " settings failed (RESULTS/runs/<run>/failed.json); the entry was not added");
+        json configs = json::object();
+        for (const PlannedRow& r : rows) {
+            const auto res = LoadResult(o.results, r.run_id);
+            if (!res) Fail(r.key, ": no result");
+            json n = Numbers(res->iou, res->miou, res->classes);
+            n["run_id"] = r.run_id;
+            n["config_sha256"] = TextSha256(r.config_yaml);
+            settings[r.variant] = n;
+            entry["device"] = res->device;
+        }
+        entry["method"] = method;
+        entry["seed"] = base.seed;
+    }
+    entry["settings"] = settings;
+    OpenResults(o.results, profile.name, true);
+    io::MakeDirectories(entries);
+    io::WriteAtomic(entries / (o.name + ".json"), entry.dump(1) + "\n");
+    RenderLeaderboard(o.results);
+    std::printf("occnl-bench: %s added to %s/leaderboard (leaderboard.md, leaderboard.html)\n",
+                o.name.c_str(), o.results.c_str());
+    return 0;
+}
+
+void RenderLeaderboard(const fs::path& results) {
+    const LeaderboardSpec spec = LoadLeaderboardSpec();
+    const std::string profile = ResultsProfile(results);
+    json rows = json::array();
+    std::error_code ec;
+    // Submissions.
+    const fs::path entries = results / "leaderboard" / "entries";
+    if (fs::exists(entries, ec)) {
+        std::vector<fs::path> files;
+        for (const auto& e : fs::directory_iterator(entries))
+            if (e.path().extension() == ".json") files.push_back(e.path());
+        std::sort(files.begin(), files.end());
+        for (const fs::path& f : files) {
+            const json e = json::parse(io::ReadText(f));
+            rows.push_back(
+                {{"name", e.at("name")},
+                 {"group", "submission"},
+                 {"kind", e.at("kind")},
+                 {"provenance",
+                  Str("profile ", e.at("profile").get<std::string>(), ", pack ",
+                      e.at("pack_id").get<std::string>(), ", occnl ",
+                      e.at("tool").at("version").get<std::string>(), " (",
+                      e.at("tool").at("commit").get<std::string>(), "), ", e.value("device", ""),
+                      ", ", e.at("submitted").get<std::string>())},
+                 {"settings", e.at("settings")}});
+        }
+    }
+    // In-tree methods run under the same profile by the table rows.
+    if (fs::exists(results / "rows.json", ec)) {
+        const json index = json::parse(io::ReadText(results / "rows.json"));
+        for (const auto& [m, label] : kInTree) {
+            json s = json::object();
+            for (const std::string& v : spec.settings) {
+                const std::string table = spec.reference_rows.at(v).first;
+                const std::string key =
+                    m == "base" ? (table == "II" ? "I/" + v : "") : table + "/" + v + "/" + m;
+                if (key.empty() || !index.contains(key)) continue;
+                if (const auto r = LoadResult(results, index.at(key))) {
+                    s[v] = Numbers(r->iou, r->miou, r->classes);
+                    s[v]["run_id"] = r->run_id;
+                }
+            }
+            if (!s.empty())
+                rows.push_back({{"name", label},
+                                {"group", "in-tree"},
+                                {"kind", "in-tree method"},
+                                {"provenance", "profile " + profile + ", the tables' own runs"},
+                                {"settings", s}});
+        }
+    }
+    // The paper's rows: another backbone and data; shown for reference, never ranked with ours.
+    const Reference ref = LoadPaperReference();
+    const auto paper = PaperNumbers(ref);
+    for (const auto& [m, label] : kInTree) {
+        if (m == "base") continue;
+        json s = json::object();
+        for (const std::string& v : spec.settings) {
+            const auto& [table, prefix] = spec.reference_rows.at(v);
+            const auto t = paper.find(table);
+            if (t == paper.end()) continue;
+            const auto r = t->second.find(prefix + m);
+            if (r == t->second.end()) continue;
+            s[v] = Numbers(r->second.iou, r->second.miou, r->second.classes);
+        }
+        rows.push_back({{"name", label + " (paper)"},
+                        {"group", "paper"},
+                        {"kind", "paper (ProtoOcc, SemanticKITTI)"},
+                        {"provenance",
+                         "benchmark/reference/paper.yaml; not comparable with the "
+                         "profile's numbers"},
+                        {"settings", s}});
+    }
+    // The mean mIoU over the settings a row has.
+    for (json& r : rows) {
+        double sum = 0;
+        int n = 0;
+        for (const std::string& v : spec.settings)
+            if (r.at("settings").contains(v)) {
+                sum += r.at("settings").at(v).at("miou").get<double>();
+                ++n;
+            }
+        r["mean_miou"] = n > 0 ? sum / n : 0.0;
+        r["settings_done"] = n;
+    }
+
+    const fs::path dir = results / "leaderboard";
+    io::MakeDirectories(dir);
+    const auto F = [](const json& v) {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%.2f", v.get<double>());
+        return std::string(buf);
+    };
+    std::ostringstream md;
+    md << "# OccNL leaderboard: profile `" << profile << "`\n\n"
+       << "mIoU (IoU) in percent on the refined valid labels, per training setting; mean = mean "
+          "mIoU over the settings. Submissions and in-tree methods ran under the profile `"
+       << profile
+       << "`; the paper's rows (ProtoOcc on SemanticKITTI) are another setting, listed for "
+          "reference only.\n\n| # | name | kind | mean mIoU |";
+    for (const std::string& v : spec.settings) md << " " << v << " |";
+    md << " provenance |\n|---:|---|---|---:|";
+    for (std::size_t i = 0; i < spec.settings.size(); ++i) md << "---:|";
+    md << "---|\n";
+    std::vector<json> sorted(rows.begin(), rows.end());
+    std::stable_sort(sorted.begin(), sorted.end(), [](const json& a, const json& b) {
+        const bool pa = a.at("group") == "paper", pb = b.at("group") == "paper";
+        if (pa != pb) return pb;  // the paper's rows after ours
+        return a.at("mean_miou").get<double>() > b.at("mean_miou").get<double>();
+    });
+    int rank = 0;
+    for (const json& r : sorted) {
+        const bool paper_row = r.at("group") == "paper";
+        md << "| " << (paper_row ? std::string("-") : std::to_string(++rank)) << " | "
+           << r.at("name").get<std::string>() << " | " << r.at("kind").get<std::string>() << " | "
+           << F(r.at("mean_miou")) << " |";
+        for (const std::string& v : spec.settings) {
+            if (r.at("settings").contains(v))
+                md << " " << F(r.at("settings").at(v).at("miou")) << " ("
+                   << F(r.at("settings").at(v).at("iou")) << ") |";
+            else
+                md << " - |";
+        }
+        md << " " << r.at("provenance").get<std::string>() << " |\n";
+    }
+    io::WriteAtomic(dir / "leaderboard.md", md.str());
+
+    // A static page: the rows as JSON, the table built and sorted by the page's own script
+    // (no network, no external files).
+    json data = {{"profile", profile}, {"settings", spec.settings}, {"rows", rows}};
+    std::string payload = data.dump();
+    // Keep "</script>" out of the embedded JSON.
+    for (std::size_t p = 0; (p = payload.find("</", p)) != std::string::npos; p += 3)
+        payload.replace(p, 2, "<\\/");
+    std::ostringstream html;
+    html << R"(<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>OccNL leaderboard</title>
+<style>
+body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}
+th,td{border:1px solid #ccc;padding:3px 8px;text-align:right}th{cursor:pointer;background:#f4f4f4}
+td.l,th.l{text-align:left}tr.paper{color:#777}tr.submission{background:#eef6ff}
+</style></head><body>
+<h1>OccNL leaderboard</h1>
+<p id="about"></p>
+<table id="board"><thead><tr id="head"></tr></thead><tbody id="rows"></tbody></table>
+<p>Click a column to sort. mIoU (IoU) in percent. The paper's rows come from another backbone and
+data (ProtoOcc on SemanticKITTI) and are listed for reference only.</p>
+<script id="data" type="application/json">)"
+         << payload << R"(</script>
+<script>
+const data = JSON.parse(document.getElementById('data').textContent);
+document.getElementById('about').textContent =
+  'Profile ' + data.profile + ': submissions and in-tree methods trained and scored under it.';
+const cols = [
+  {key: 'name', label: 'name', text: r => r.name, cls: 'l'},
+  {key: 'kind', label: 'kind', text: r => r.kind, cls: 'l'},
+  {key: 'mean', label: 'mean mIoU', num: r => r.mean_miou, text: r => r.mean_miou.toFixed(2)}];
+for (const s of data.settings)
+  cols.push({key: s, label: s, num: r => r.settings[s] ? r.settings[s].miou : -1,
+             text: r => r.settings[s] ? r.settings[s].miou.toFixed(2) + ' (' +
+                                        r.settings[s].iou.toFixed(2) + ')' : '-'});
+cols.push({key: 'provenance', label: 'provenance', text: r => r.provenance, cls: 'l'});
+let sortKey = 'mean', descending = true;
+function render() {
+  const head = document.getElementById('head');
+  head.innerHTML = '';
+  for (const c of cols) {
+    const th = document.createElement('th');
+    th.textContent = c.label + (c.key === sortKey ? (descending ? ' \u25bc' : ' \u25b2') : '');
+    if (c.cls) th.className = c.cls;
+    th.onclick = () => { descending = c.key === sortKey ? !descending : true; sortKey = c.key; render(); };
+    head.appendChild(th);
+  }
+  const col = cols.find(c => c.key === sortKey);
+  const rows = data.rows.slice().sort((a, b) => {
+    const pa = a.group === 'paper', pb = b.group === 'paper';
+    if (pa !== pb) return pa ? 1 : -1;
+    const x = col.num ? col.num(a) : col.text(a), y = col.num ? col.num(b) : col.text(b);
+    return (x < y ? -1 : x > y ? 1 : 0) * (descending ? -1 : 1);
+  });
+  const body = document.getElementById('rows');
+  body.innerHTML = '';
+  for (const r of rows) {
+    const tr = document.createElement('tr');
+    tr.className = r.group;
+    tr.dataset.name = r.name;
+    for (const c of cols) {
+      const td = document.createElement('td');
+      td.textContent = c.text(r);
+      if (c.cls) td.className = c.cls;
+      tr.appendChild(td);
+    }
+    body.appendChild(tr);
+  }
+}
+render();
+</script></body></html>
+)";
+    io::WriteAtomic(dir / "leaderboard.html", html.str());
+}
+
 }  // namespace occ::bench

@@ -20,6 +20,7 @@
 #include <set>
 #include <thread>
 
+#include "YamlUtil.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Sha256.hpp"
 #include "occ/core/Version.hpp"
@@ -232,10 +233,77 @@ fs::path FindTrainer(const fs::path& configured) {
     Fail("cannot find occnl-train (beside occnl-bench, on PATH, or $OCCNL_TRAIN)");
 }
 
+std::vector<std::string> SandboxArgs(const fs::path& dir, int seconds) {
+    io::MakeDirectories(dir / "tmp");
+    std::vector<std::string> argv = {"bwrap",
+                                     "--ro-bind",
+                                     "/",
+                                     "/",
+                                     "--bind",
+                                     dir.string(),
+                                     dir.string(),
+                                     "--dev",
+                                     "/dev",
+                                     "--proc",
+                                     "/proc",
+                                     "--unshare-net",
+                                     "--unshare-pid",
+                                     "--unshare-ipc",
+                                     "--die-with-parent",
+                                     "--new-session",
+                                     "--setenv",
+                                     "TMPDIR",
+                                     (dir / "tmp").string(),
+                                     "--"};
+    if (seconds > 0)
+        for (const std::string& a : {std::string("timeout"), std::string("-s"), std::string("KILL"),
+                                     std::to_string(seconds)})
+            argv.push_back(a);
+    return argv;
+}
+
+CheckResult CheckPlugin(const fs::path& plugin, const std::string& method,
+                        const RunnerOptions& options, const fs::path& scratch) {
+    const fs::path dir = fs::absolute(scratch) / Str(".plugin-check-", ::getpid());
+    io::MakeDirectories(dir);
+    std::vector<std::string> argv;
+    if (options.sandbox) argv = SandboxArgs(dir, 120);
+    for (const std::string& a : {FindTrainer(options.trainer).string(), std::string("--plugin"),
+                                 fs::absolute(plugin).string(), std::string("--list-methods")})
+        argv.push_back(a);
+    std::string command;
+    for (const std::string& a : argv) command += "'" + a + "' ";
+    command += "2>&1";
+    std::string output;
+    int status = -1;
+    if (FILE* pipe = ::popen(command.c_str(), "r")) {
+        char buf[4096];
+        std::size_t n = 0;
+        while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) output.append(buf, n);
+        status = ::pclose(pipe);
+    }
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+    CheckResult r;
+    if (status != 0) {
+        r.message = ErrorLine(output);
+        if (r.message.empty()) r.message = Str("occnl-train --plugin failed (status ", status, ")");
+        return r;
+    }
+    if (output.find("method " + method + "\n") == std::string::npos) {
+        r.message = "registers no method '" + method + "'";
+        return r;
+    }
+    r.ok = true;
+    return r;
+}
+
 RunResult ScoreRun(const fs::path& run_dir, const PlannedRow& row, const Profile& profile,
                    const fs::path& pack, double seconds, int threads) {
-    const train::TrainConfig config =
-        train::ParseTrainConfig(io::ReadText(run_dir / "config.yaml"), row.key);
+    // The method section is left out: a plugin's method is known to occnl-train only.
+    YAML::Node recorded = yaml::LoadFile(run_dir / "config.yaml");
+    recorded.remove("method");
+    const train::TrainConfig config = train::ParseTrainConfig(yaml::Dump(recorded), row.key);
     const fs::path predictions = run_dir / "train" / "predictions";
     const auto gt = pack::OpenPackGroundTruth(pack, config.valid_sequences, config.valid_variant);
     const ClassTable& classes = io::DefaultClassTable();
@@ -363,35 +431,7 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
         double previous = 0.0;
         if (fs::exists(dir / "seconds", ec)) previous = std::stod(io::ReadText(dir / "seconds"));
         std::vector<std::string> argv;
-        if (options.sandbox) {
-            io::MakeDirectories(dir / "tmp");
-            argv = {"bwrap",
-                    "--ro-bind",
-                    "/",
-                    "/",
-                    "--bind",
-                    dir.string(),
-                    dir.string(),
-                    "--dev",
-                    "/dev",
-                    "--proc",
-                    "/proc",
-                    "--unshare-net",
-                    "--unshare-pid",
-                    "--unshare-ipc",
-                    "--die-with-parent",
-                    "--new-session",
-                    "--setenv",
-                    "TMPDIR",
-                    (dir / "tmp").string(),
-                    "--"};
-            if (options.sandbox_seconds > 0) {
-                for (const std::string& a :
-                     {std::string("timeout"), std::string("-s"), std::string("KILL"),
-                      std::to_string(options.sandbox_seconds)})
-                    argv.push_back(a);
-            }
-        }
+        if (options.sandbox) argv = SandboxArgs(dir, options.sandbox_seconds);
         for (const std::string& a :
              {trainer.string(), std::string("--config"), (dir / "config.yaml").string(),
               std::string("--pack"), pack.string(), std::string("--input"), input.string(),

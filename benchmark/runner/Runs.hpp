@@ -64,6 +64,21 @@ struct RunnerOptions {
 /// (bin/, or ../trainer/ in a build tree), or on PATH.
 fs::path FindTrainer(const fs::path& configured);
 
+/// bubblewrap's arguments for a sandboxed command: the whole file system read-only, `dir`
+/// writable, no network, its own pid and IPC namespaces, killed with its parent; and, with
+/// `seconds` > 0, coreutils' timeout around the command.
+std::vector<std::string> SandboxArgs(const fs::path& dir, int seconds);
+
+struct CheckResult {
+    bool ok = false;
+    std::string message;  ///< what went wrong (the trainer's error line)
+};
+
+/// Loads `plugin` in occnl-train (`--list-methods`; sandboxed when options.sandbox) and checks
+/// that it registers `method`.
+CheckResult CheckPlugin(const fs::path& plugin, const std::string& method,
+                        const RunnerOptions& options, const fs::path& scratch);
+
 /// Runs every missing, partial or failed run of `rows` (each distinct run once), `jobs` at a
 /// time, resuming partial ones from their checkpoints, scoring each with occ::eval against the
 /// pack's refined valid labels, and keeps going when one fails. Prints progress and an ETA.

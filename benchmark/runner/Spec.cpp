@@ -29,7 +29,9 @@ fs::path FirstExisting(const char* env, const std::vector<fs::path>& candidates,
     Fail("cannot find the ", what, " (", probe, "); tried ", tried, "; set ", env);
 }
 
-train::MethodParams ReadParams(const YAML::Node& node, const std::string& where) {
+}  // namespace
+
+train::MethodParams ReadMethodParams(const YAML::Node& node, const std::string& where) {
     train::MethodParams p;
     p.where = where;
     if (!node) return p;
@@ -52,6 +54,8 @@ train::MethodParams ReadParams(const YAML::Node& node, const std::string& where)
     }
     return p;
 }
+
+namespace {
 
 const std::vector<std::string>& TableOrder() {
     static const std::vector<std::string> order = {"I", "II", "III", "IV", "V", "VI", "VII"};
@@ -114,7 +118,7 @@ TableSpec LoadTable(const fs::path& path) {
             Fail(where, ": ", row.cells.size(), " cells for ", t.columns.size(), " columns");
         row.variant = yaml::Required<std::string>(r, "variant", where);
         row.method = yaml::Required<std::string>(r, "method", where);
-        row.overrides = ReadParams(r["overrides"], where + ".overrides");
+        row.overrides = ReadMethodParams(r["overrides"], where + ".overrides");
         t.rows.push_back(std::move(row));
     }
     return t;
@@ -206,7 +210,7 @@ Profile LoadProfile(const std::string& name_or_path) {
         if (!d.IsMap()) Fail(what, ": method_defaults must be a mapping of method -> keys");
         for (const auto& e : d) {
             const std::string m = e.first.as<std::string>();
-            p.method_defaults[m] = ReadParams(e.second, what + ": method_defaults." + m);
+            p.method_defaults[m] = ReadMethodParams(e.second, what + ": method_defaults." + m);
         }
     }
     return p;

@@ -13,6 +13,10 @@
 
 #include "methods/MethodConfig.hpp"
 
+namespace YAML {
+class Node;
+}
+
 namespace occ::bench {
 
 namespace fs = std::filesystem;
@@ -78,6 +82,9 @@ struct LeaderboardSpec {
     /// For each setting, the reference rows: table and the row-id prefix (e.g. II, asym-50/).
     std::map<std::string, std::pair<std::string, std::string>> reference_rows;
 };
+
+/// Method keys from a YAML mapping (scalars or lists of scalars); `where` names it in messages.
+train::MethodParams ReadMethodParams(const YAML::Node& node, const std::string& where);
 
 TableSpec LoadTable(const fs::path& path);
 /// Every table of BenchDir()/tables, in the paper's order.

@@ -53,6 +53,20 @@ torch::Tensor L1OfParameters(const SscBackbone& model) {
     return sum;
 }
 
+namespace {
+
+std::map<std::string, MethodFactory>& Registered() {
+    static std::map<std::string, MethodFactory> m;
+    return m;
+}
+
+}  // namespace
+
+void RegisterMethod(const std::string& name, MethodResolver resolve, MethodFactory make) {
+    RegisterMethodKeys(name, std::move(resolve));
+    Registered()[name] = std::move(make);
+}
+
 std::unique_ptr<Method> MakeMethod(const MethodConfig& config, const MethodSetup& setup,
                                    const SscBackbone& model) {
     const std::string& n = config.name;
@@ -66,6 +80,8 @@ std::unique_ptr<Method> MakeMethod(const MethodConfig& config, const MethodSetup
     if (n == "vbl") return MakeVbl(config.params, setup);
     if (n == "sntd") return MakeSntd(config.params, setup);
     if (n == "dpr-occ") return MakeDprOcc(config.params, setup, model);
+    const auto r = Registered().find(n);
+    if (r != Registered().end()) return r->second(config.params, setup, model);
     Fail("method '", n, "' is not a known method");
 }
 

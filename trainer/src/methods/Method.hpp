@@ -105,6 +105,14 @@ class LossMethod : public Method {
 /// L_base (class-weighted CE + the configured scal terms) for `setup`.
 BaseLoss MakeBaseLoss(std::shared_ptr<SemanticLoss> semantic, const MethodSetup& setup);
 
+/// Makes a registered method from its resolved parameters.
+using MethodFactory = std::function<std::unique_ptr<Method>(
+    const MethodParams& params, const MethodSetup& setup, const SscBackbone& model)>;
+
+/// Registers a method from outside the trainer (a plugin, methods/Plugin.hpp): its keys
+/// (`resolve`, with their defaults and ranges) and its factory. Throws if the name is taken.
+void RegisterMethod(const std::string& name, MethodResolver resolve, MethodFactory make);
+
 /// The method of a resolved configuration. Throws occ::Error for an unknown name.
 std::unique_ptr<Method> MakeMethod(const MethodConfig& config, const MethodSetup& setup,
                                    const SscBackbone& model);

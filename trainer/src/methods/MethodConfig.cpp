@@ -62,6 +62,15 @@ bool MethodParams::Flag(const std::string& key, bool def) {
     return v == "true";
 }
 
+std::string MethodParams::Text(const std::string& key, const std::string& def) {
+    used_.insert(key);
+    if (lists_.count(key) != 0) Fail(where, ".", key, ": expected a scalar, not a list");
+    const auto it = scalars_.find(key);
+    const std::string v = it == scalars_.end() ? def : it->second;
+    Set(key, v);
+    return v;
+}
+
 std::string MethodParams::Choice(const std::string& key, const std::string& def,
                                  const std::vector<std::string>& allowed) {
     used_.insert(key);
@@ -174,10 +183,8 @@ DprOccOptions ParseDprOcc(MethodParams& p) {
 
 namespace {
 
-using Resolver = std::function<void(MethodParams&)>;
-
-const std::vector<std::pair<std::string, Resolver>>& Resolvers() {
-    static const std::vector<std::pair<std::string, Resolver>> r = {
+std::vector<std::pair<std::string, MethodResolver>>& Resolvers() {
+    static std::vector<std::pair<std::string, MethodResolver>> r = {
         {"base", [](MethodParams&) {}},
         {"agce", [](MethodParams& p) { ParseAgce(p); }},
         {"anl", [](MethodParams& p) { ParseAnl(p); }},
@@ -190,6 +197,13 @@ const std::vector<std::pair<std::string, Resolver>>& Resolvers() {
 }
 
 }  // namespace
+
+void RegisterMethodKeys(const std::string& name, MethodResolver resolve) {
+    if (name.empty()) Fail("a method needs a name");
+    for (const auto& [n, r] : Resolvers())
+        if (n == name) Fail("method '", name, "' is registered already");
+    Resolvers().emplace_back(name, std::move(resolve));
+}
 
 std::vector<std::string> MethodNames() {
     std::vector<std::string> n;

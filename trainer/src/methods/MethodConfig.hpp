@@ -24,6 +24,8 @@ class MethodParams {
     double Number(const std::string& key, double def, double lo, double hi, bool integer = false);
     int Integer(const std::string& key, int def, int lo, int hi);
     bool Flag(const std::string& key, bool def);
+    /// Any scalar text (a path, a name). Missing: `def`.
+    std::string Text(const std::string& key, const std::string& def);
     /// One of `allowed`.
     std::string Choice(const std::string& key, const std::string& def,
                        const std::vector<std::string>& allowed);
@@ -105,7 +107,13 @@ VblOptions ParseVbl(MethodParams& p);
 SntdOptions ParseSntd(MethodParams& p);
 DprOccOptions ParseDprOcc(MethodParams& p);
 
-/// Method names the trainer knows, in a stable order.
+/// Checks a method's keys and fills in their defaults (through MethodParams' getters).
+using MethodResolver = std::function<void(MethodParams&)>;
+
+/// Adds a method's keys (a plugin's method; methods/Plugin.hpp). Throws if the name is taken.
+void RegisterMethodKeys(const std::string& name, MethodResolver resolve);
+
+/// Method names the trainer knows (built-in, then registered), in a stable order.
 std::vector<std::string> MethodNames();
 
 /// Checks the method's name and keys and fills in every default (so that the recorded
