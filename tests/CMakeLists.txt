@@ -2,7 +2,7 @@
 include(GoogleTest)
 
 function(occnl_add_test module)
-    cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+    cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PROPERTIES" ${ARGN})
     set(target occnl_${module}_tests)
     add_executable(${target} ${ARG_SOURCES})
     target_link_libraries(${target} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
@@ -14,7 +14,7 @@ function(occnl_add_test module)
         OCCNL_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
         OCCNL_SOURCE_DIR_FOR_TESTS="${PROJECT_SOURCE_DIR}")
     occnl_target_options(${target})
-    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module} ${ARG_PROPERTIES})
 endfunction()
 
 occnl_add_test(core
@@ -54,4 +54,30 @@ if(TARGET occnl_trainer)
     add_dependencies(occnl_trainer_tests occnl-train occnl)
     target_link_libraries(occnl_trainer_tests PRIVATE occnl_allocator)
     target_compile_options(occnl_trainer_tests PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
+endif()
+
+if(TARGET occnl_bench)
+    # The benchmark runner. Its end-to-end tests train with the smoke profile through occnl-train,
+    # and the plugin tests use method plugins built against an installed OccNL by the fixture
+    # below (benchmark/leaderboard/plugin-example and tests/benchmark/escape-plugin).
+    occnl_add_test(benchmark
+        SOURCES benchmark/ReferenceTest.cpp benchmark/PlanTest.cpp benchmark/RunnerTest.cpp
+                benchmark/LeaderboardTest.cpp
+        DEPS occnl_bench occ::synth occ::pack)
+    occnl_add_test(benchmark_plugins
+        SOURCES benchmark/PluginTest.cpp
+        DEPS occnl_bench occ::synth occ::pack
+        PROPERTIES FIXTURES_REQUIRED benchmark_plugins)
+    foreach(t occnl_benchmark_tests occnl_benchmark_plugins_tests)
+        target_compile_definitions(${t} PRIVATE
+            OCCNL_BENCH_PATH="$<TARGET_FILE:occnl-bench>"
+            OCCNL_TRAIN_PATH="$<TARGET_FILE:occnl-train>"
+            OCCNL_PLUGIN_DIR="${CMAKE_CURRENT_BINARY_DIR}/plugins")
+        add_dependencies(${t} occnl-bench occnl-train occnl)
+    endforeach()
+    add_test(NAME benchmark_plugins_build
+        COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/build_plugins.sh ${PROJECT_BINARY_DIR}
+                ${CMAKE_CURRENT_BINARY_DIR}/plugins ${PROJECT_SOURCE_DIR})
+    set_tests_properties(benchmark_plugins_build PROPERTIES FIXTURES_SETUP benchmark_plugins
+        LABELS benchmark TIMEOUT 600)
 endif()

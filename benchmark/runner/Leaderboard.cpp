@@ -239,7 +239,7 @@ int Submit(const SubmitOptions& o) {
         entry["seed"] = base.seed;
     }
     entry["settings"] = settings;
-    OpenResults(o.results, profile.name, true);
+    OpenResults(o.results, profile, true);
     io::MakeDirectories(entries);
     io::WriteAtomic(entries / (o.name + ".json"), entry.dump(1) + "\n");
     RenderLeaderboard(o.results);

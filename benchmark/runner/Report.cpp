@@ -419,7 +419,7 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
     const std::string profile_name = ResultsProfile(results);
     if (profile_name.empty())
         Fail(results.string(), ": not an occnl-bench results directory (no occnl-bench.json)");
-    const Profile profile = LoadProfile(profile_name);
+    const std::map<std::string, std::string> info = ResultsProfileInfo(results);
     std::error_code ec;
     if (!fs::exists(results / "rows.json", ec)) Fail(results.string(), ": no rows have run yet");
     const json index = json::parse(io::ReadText(results / "rows.json"));
@@ -432,9 +432,9 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
     std::map<std::string, std::map<std::string, RowNumbers>> ours;
     std::vector<ReportTable> tables;
     Provenance p;
-    p.profile = profile.name;
-    p.description = profile.description;
-    p.data_note = profile.data_note;
+    p.profile = info.at("profile");
+    p.description = info.at("description");
+    p.data_note = info.at("data_note");
     std::set<std::string> models, grids, frames, devices, tools, packs, runs_seen, runs_done;
     json jtables = json::object();
     for (const TableSpec& t : specs) {

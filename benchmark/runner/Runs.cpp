@@ -136,15 +136,23 @@ std::string ResultsProfile(const fs::path& root) {
     return m.at("profile").get<std::string>();
 }
 
-void OpenResults(const fs::path& root, const std::string& profile, bool create) {
+std::map<std::string, std::string> ResultsProfileInfo(const fs::path& root) {
+    const json m = json::parse(io::ReadText(root / kMarker));
+    std::map<std::string, std::string> info;
+    for (const char* k : {"profile", "description", "data_note", "profile_file"})
+        info[k] = m.value(k, "");
+    return info;
+}
+
+void OpenResults(const fs::path& root, const Profile& profile, bool create) {
     std::error_code ec;
     if (fs::exists(root / kMarker, ec)) {
         const json m = json::parse(io::ReadText(root / kMarker));
         if (m.value("format", "") != "occnl-bench-results")
             Fail((root / kMarker).string(), ": not an occnl-bench results marker");
         const std::string p = m.at("profile").get<std::string>();
-        if (p != profile)
-            Fail(root.string(), ": holds results of profile '", p, "', not '", profile,
+        if (p != profile.name)
+            Fail(root.string(), ": holds results of profile '", p, "', not '", profile.name,
                  "' (use another --results directory)");
         return;
     }
@@ -159,7 +167,10 @@ void OpenResults(const fs::path& root, const std::string& profile, bool create) 
     io::MakeDirectories(root / "runs");
     WriteJson(root / kMarker, {{"format", "occnl-bench-results"},
                                {"version", 1},
-                               {"profile", profile},
+                               {"profile", profile.name},
+                               {"description", profile.description},
+                               {"data_note", profile.data_note},
+                               {"profile_file", fs::absolute(profile.source).string()},
                                {"created", UtcNow()},
                                {"tool", Str("occnl-bench ", Version(), " (", GitCommit(), ")")}});
 }
@@ -363,7 +374,7 @@ RunResult ScoreRun(const fs::path& run_dir, const PlannedRow& row, const Profile
 std::vector<std::string> RunRows(const Profile& profile, const std::vector<PlannedRow>& rows,
                                  const RunnerOptions& options) {
     const fs::path root = options.results;
-    OpenResults(root, profile.name, true);
+    OpenResults(root, profile, true);
     // One runner per results directory at a time.
     const int lock = ::open((root / ".lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
     if (lock < 0 || ::flock(lock, LOCK_EX | LOCK_NB) != 0)

@@ -39,9 +39,11 @@ struct RunResult {
 
 /// Opens (or, with `create`, makes) a results directory for `profile`. Refuses a directory that
 /// holds files occnl-bench did not write, or results of another profile.
-void OpenResults(const fs::path& root, const std::string& profile, bool create);
+void OpenResults(const fs::path& root, const Profile& profile, bool create);
 /// The profile a results directory was made for (empty if it is none).
 std::string ResultsProfile(const fs::path& root);
+/// What the results directory records of its profile: name, description, data_note, file.
+std::map<std::string, std::string> ResultsProfileInfo(const fs::path& root);
 
 fs::path RunDir(const fs::path& root, const std::string& run_id);
 std::optional<RunResult> LoadResult(const fs::path& root, const std::string& run_id);

@@ -171,10 +171,12 @@ Profile LoadProfile(const std::string& name_or_path) {
     const fs::path path =
         is_path ? fs::path(name_or_path) : BenchDir() / "profiles" / (name_or_path + ".yaml");
     if (!is_path && !fs::exists(path)) {
-        std::string names;
+        std::vector<std::string> found;
         for (const auto& e : fs::directory_iterator(BenchDir() / "profiles"))
-            if (e.path().extension() == ".yaml")
-                names += (names.empty() ? "" : ", ") + e.path().stem().string();
+            if (e.path().extension() == ".yaml") found.push_back(e.path().stem().string());
+        std::sort(found.begin(), found.end());
+        std::string names;
+        for (const std::string& n : found) names += (names.empty() ? "" : ", ") + n;
         Fail("no profile '", name_or_path, "' (profiles: ", names, ")");
     }
     const std::string what = path.string();

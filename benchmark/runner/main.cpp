@@ -91,6 +91,7 @@ int main(int argc, char** argv) {
     list->add_option("--profile", profile, "Profile (benchmark/profiles/NAME.yaml or a path)");
     list->add_option("--pack", pack, "The OccNL pack the rows train on")->required();
     list->add_option("--results", results, "Results directory (shows each row's state)");
+    list->add_option("--input", input, "Accepted (and unused) so that list takes run's arguments");
     list->add_option("--rows", rows, "Only these rows (II/asym-90/dpr-occ, II/asym-90/*, ...)")
         ->delimiter(',');
 

@@ -1,0 +1,68 @@
+#pragma once
+
+// The benchmark tests' data: the pack tests' synthetic tree (tests/pack/PackFixture.hpp) with a
+// pack of every variant the tables and the leaderboard train on, built once per test program;
+// and helpers to run occnl-bench.
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "ToolRunner.hpp"
+#include "occ/io/Files.hpp"
+#include "occ/pack/Builder.hpp"
+#include "pack/PackFixture.hpp"
+
+namespace occ::test {
+
+class BenchData {
+  public:
+    static const BenchData& Get() {
+        static const std::unique_ptr<BenchData> data(new BenchData());
+        return *data;
+    }
+    fs::path Kitti() const { return PackData::Get().Root(); }
+    fs::path Pack() const { return dir_.path() / "pack"; }
+    /// " --pack P --input K"
+    std::string Data() const {
+        return " --pack " + Pack().string() + " --input " + Kitti().string();
+    }
+
+  private:
+    BenchData() {
+        pack::BuildOptions o;
+        o.variants = {"refined",    "asym-50",        "asym-70",     "asym-90",
+                      "trail-mild", "trail-moderate", "trail-severe"};
+        pack::BuildPack(PackData::Get().Root(), Pack(), PackData::Get().MakeRecipe(),
+                        io::DefaultClassTable(), o);
+    }
+    TempDir dir_;
+};
+
+inline RunResult RunBench(const std::string& args) { return RunProgram(OCCNL_BENCH_PATH, args); }
+
+inline nlohmann::json ReadJson(const fs::path& p) { return nlohmann::json::parse(io::ReadText(p)); }
+
+/// A copy of the smoke profile with `extra` YAML lines appended under `overrides` (written into
+/// `dir`), e.g. "  train: {epochs: 4}".
+inline fs::path SmokeProfile(const fs::path& dir, const std::string& name,
+                             const std::string& train =
+                                 "{epochs: 2, lr_steps: [2], "
+                                 "validate_every: 0, batch_size: 2}") {
+    const fs::path p = dir / (name + ".yaml");
+    WriteText(p, "name: " + name +
+                     "\n"
+                     "description: a test profile\n"
+                     "trainer_config: tiny-cpu.yaml\n"
+                     "overrides:\n"
+                     "  data: {train_sequences: [0], valid_sequences: [8], downsample: 2, "
+                     "max_train_frames: 2}\n"
+                     "  train: " +
+                     train +
+                     "\n"
+                     "epoch_scale: 0.1\n"
+                     "method_defaults:\n"
+                     "  dpr-occ: {warmup_epochs: 12}\n"
+                     "data_note: a test\n");
+    return p;
+}
+
+}  // namespace occ::test

@@ -1,0 +1,177 @@
+// occnl-bench submit without plugins: a method YAML and a prediction set are scored on the six
+// leaderboard settings and rendered (the HTML page read back from a real headless Chromium);
+// broken submissions are refused with clear errors and leave no entry.
+#include <gtest/gtest.h>
+
+#include "BenchFixture.hpp"
+#include "Plan.hpp"
+
+namespace occ::test {
+namespace {
+
+// The rendered DOM of a local page in headless Chromium (its own script builds the rows).
+std::string DumpDom(const fs::path& html) {
+    for (const char* browser : {"chromium-headless-shell", "chromium"}) {
+        const RunResult which = RunProgram("command -v", browser);
+        if (which.code != 0) continue;
+        const RunResult r = RunProgram(browser, "--no-sandbox --disable-gpu --dump-dom file://" +
+                                                    fs::absolute(html).string() + " 2>/dev/null");
+        return r.output;
+    }
+    ADD_FAILURE() << "no headless Chromium: install chromium-headless-shell (scripts/setup.sh)";
+    return "";
+}
+
+std::string Submit(const fs::path& profile, const fs::path& results, const std::string& what) {
+    return " --profile " + profile.string() + BenchData::Get().Data() + " --results " +
+           results.string() + " " + what;
+}
+
+std::size_t Entries(const fs::path& results) {
+    std::size_t n = 0;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(results / "leaderboard" / "entries", ec)) {
+        (void)e;
+        ++n;
+    }
+    return n;
+}
+
+TEST(Leaderboard, AMethodYamlAndAPredictionSetAreScoredAndRendered) {
+    TempDir d;
+    const fs::path profile = SmokeProfile(d.path(), "lb");
+    const fs::path results = d / "results";
+    WriteText(d / "m.yaml", "description: AGCE with q = 1.2\nmethod: {name: agce, q: 1.2}\n");
+    const RunResult m = RunBench("submit --name agce-q12 --author test --method " +
+                                 (d / "m.yaml").string() + Submit(profile, results, ""));
+    ASSERT_EQ(m.code, 0) << m.output;
+    const nlohmann::json e = ReadJson(results / "leaderboard/entries/agce-q12.json");
+    EXPECT_EQ(e.at("kind"), "method");
+    EXPECT_EQ(e.at("profile"), "lb");
+    EXPECT_EQ(e.at("pack_id"), bench::PackId(BenchData::Get().Pack()));
+    EXPECT_EQ(e.at("settings").size(), 6u);
+    for (const char* s :
+         {"asym-50", "asym-70", "asym-90", "trail-mild", "trail-moderate", "trail-severe"}) {
+        ASSERT_TRUE(e.at("settings").contains(s)) << s;
+        EXPECT_EQ(e.at("settings").at(s).at("config_sha256").get<std::string>().size(), 64u);
+    }
+    // The resolved configuration of a run has the submitted key.
+    const std::string run = e.at("settings").at("asym-90").at("run_id");
+    EXPECT_NE(io::ReadText(results / "runs" / run / "config.yaml").find("q: 1.2"),
+              std::string::npos);
+
+    // Predictions: the pack's own refined labels of 08, as raw ids, for every setting.
+    const RunResult exported =
+        RunTool("pack export " + BenchData::Get().Pack().string() + " " + (d / "export").string() +
+                " --variant refined --sequences 08");
+    ASSERT_EQ(exported.code, 0) << exported.output;
+    for (const char* s :
+         {"asym-50", "asym-70", "asym-90", "trail-mild", "trail-moderate", "trail-severe"}) {
+        fs::create_directories(d / "pred" / s / "sequences" / "08");
+        fs::copy(d / "export/sequences/08/voxels", d / "pred" / s / "sequences/08/predictions");
+    }
+    const RunResult p = RunBench("submit --name oracle --predictions " + (d / "pred").string() +
+                                 Submit(profile, results, ""));
+    ASSERT_EQ(p.code, 0) << p.output;
+    const nlohmann::json o = ReadJson(results / "leaderboard/entries/oracle.json");
+    EXPECT_EQ(o.at("kind"), "predictions");
+    EXPECT_DOUBLE_EQ(o.at("settings").at("asym-90").at("iou").get<double>(), 100.0);
+
+    const std::string md = io::ReadText(results / "leaderboard/leaderboard.md");
+    EXPECT_NE(md.find("| 1 | oracle | predictions | "), std::string::npos) << md;
+    EXPECT_NE(md.find("| 2 | agce-q12 | method | "), std::string::npos) << md;
+    EXPECT_NE(md.find("DPR-Occ (paper)"), std::string::npos);
+    const std::string dom = DumpDom(results / "leaderboard/leaderboard.html");
+    EXPECT_NE(dom.find("<tr class=\"submission\" data-name=\"oracle\">"), std::string::npos) << dom;
+    EXPECT_NE(dom.find("<tr class=\"submission\" data-name=\"agce-q12\">"), std::string::npos);
+    EXPECT_NE(dom.find("data-name=\"DPR-Occ (paper)\""), std::string::npos);
+    // Sorted by mean mIoU: the oracle's row comes first.
+    EXPECT_LT(dom.find("data-name=\"oracle\""), dom.find("data-name=\"agce-q12\""));
+    // An entry is never replaced.
+    const RunResult again = RunBench("submit --name oracle --predictions " + (d / "pred").string() +
+                                     Submit(profile, results, ""));
+    EXPECT_EQ(again.code, 1);
+    EXPECT_NE(again.output.find("has this entry already"), std::string::npos) << again.output;
+}
+
+TEST(Leaderboard, BrokenSubmissionsAreRefusedAndLeaveNoEntry) {
+    TempDir d;
+    const fs::path profile = SmokeProfile(d.path(), "lb");
+    const fs::path results = d / "results";
+    // 1. A method key the method does not have.
+    WriteText(d / "bad.yaml", "method: {name: agce, qq: 1.2}\n");
+    const RunResult key = RunBench("submit --name bad --method " + (d / "bad.yaml").string() +
+                                   Submit(profile, results, ""));
+    EXPECT_EQ(key.code, 1);
+    EXPECT_NE(key.output.find("bad.yaml"), std::string::npos) << key.output;
+    EXPECT_NE(key.output.find("qq"), std::string::npos) << key.output;
+    // 2. An unknown method.
+    WriteText(d / "unknown.yaml", "method: {name: gce}\n");
+    const RunResult unknown =
+        RunBench("submit --name unknown --method " + (d / "unknown.yaml").string() +
+                 Submit(profile, results, ""));
+    EXPECT_EQ(unknown.code, 1);
+    EXPECT_NE(unknown.output.find("'gce' is not a known method"), std::string::npos)
+        << unknown.output;
+    // 3. Predictions with a frame missing in one setting and a folder that is no setting.
+    const RunResult exported =
+        RunTool("pack export " + BenchData::Get().Pack().string() + " " + (d / "export").string() +
+                " --variant refined --sequences 08");
+    ASSERT_EQ(exported.code, 0) << exported.output;
+    for (const char* s :
+         {"asym-50", "asym-70", "asym-90", "trail-mild", "trail-moderate", "trail-severe"}) {
+        fs::create_directories(d / "pred" / s / "sequences" / "08");
+        fs::copy(d / "export/sequences/08/voxels", d / "pred" / s / "sequences/08/predictions");
+    }
+    fs::remove(d / "pred/asym-70/sequences/08/predictions/000010.label");
+    const RunResult missing = RunBench("submit --name holes --predictions " +
+                                       (d / "pred").string() + Submit(profile, results, ""));
+    EXPECT_EQ(missing.code, 1);
+    EXPECT_NE(missing.output.find("asym-70: "), std::string::npos) << missing.output;
+    EXPECT_NE(missing.output.find("08/predictions/000010.label: missing"), std::string::npos)
+        << missing.output;
+    fs::create_directories(d / "pred" / "asym-60");
+    const RunResult extra = RunBench("submit --name extra --predictions " + (d / "pred").string() +
+                                     Submit(profile, results, ""));
+    EXPECT_EQ(extra.code, 1);
+    EXPECT_NE(extra.output.find("asym-60: not a leaderboard setting"), std::string::npos)
+        << extra.output;
+    // 4. Not a plugin; a plugin without --sandbox or --yes; plugins built for another ABI or
+    // OccNL version (plain C: the check happens before any method code runs).
+    WriteText(d / "fake.so", "not a library");
+    const RunResult fake = RunBench("submit --name fake --plugin " + (d / "fake.so").string() +
+                                    " --method-name gce --yes" + Submit(profile, results, ""));
+    EXPECT_EQ(fake.code, 1);
+    EXPECT_NE(fake.output.find("cannot load the plugin"), std::string::npos) << fake.output;
+    const RunResult unsafe = RunBench("submit --name unsafe --plugin " + (d / "fake.so").string() +
+                                      " --method-name gce" + Submit(profile, results, ""));
+    EXPECT_EQ(unsafe.code, 1);
+    EXPECT_NE(unsafe.output.find("a plugin is code"), std::string::npos) << unsafe.output;
+    EXPECT_NE(unsafe.output.find("without --yes"), std::string::npos) << unsafe.output;
+    for (const auto& [name, info] :
+         {std::pair<std::string, std::string>{"abi", "99, \"0.1.0\", \"1.13.0\""},
+          {"version", "1, \"0.0.1\", \"1.13.0\""}}) {
+        WriteText(d / (name + ".c"),
+                  "struct Info { int abi; const char* occnl; const char* torch; const char* d; "
+                  "void (*r)(void); };\nstatic void r(void) {}\n"
+                  "static const struct Info info = {" +
+                      info +
+                      ", \"x\", r};\n"
+                      "const struct Info* occnl_method_plugin_v1(void) { return &info; }\n");
+        const RunResult cc = RunProgram("cc", "-shared -fPIC -o " + (d / (name + ".so")).string() +
+                                                  " " + (d / (name + ".c")).string());
+        ASSERT_EQ(cc.code, 0) << cc.output;
+        const RunResult r =
+            RunBench("submit --name " + name + " --plugin " + (d / (name + ".so")).string() +
+                     " --method-name gce --yes" + Submit(profile, results, ""));
+        EXPECT_EQ(r.code, 1);
+        EXPECT_NE(r.output.find(name == "abi" ? "built for the method plugin ABI 99"
+                                              : "built against OccNL 0.0.1"),
+                  std::string::npos)
+            << r.output;
+    }
+    EXPECT_EQ(Entries(results), 0u);
+}
+
+}  // namespace
+}  // namespace occ::test

@@ -1,0 +1,123 @@
+// Rows -> runs: resolution, epoch scaling, run-id dedup and change detection, and strict table and
+// profile files.
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "Plan.hpp"
+#include "Spec.hpp"
+#include "TestUtil.hpp"
+#include "YamlUtil.hpp"
+
+namespace occ::bench {
+namespace {
+
+std::map<std::string, PlannedRow> ByKey(const std::vector<PlannedRow>& rows) {
+    std::map<std::string, PlannedRow> m;
+    for (const PlannedRow& r : rows) m[r.key] = r;
+    return m;
+}
+
+YAML::Node MethodOf(const PlannedRow& r) { return yaml::LoadText(r.config_yaml, r.key)["method"]; }
+
+TEST(Plan, IdenticalRowsAcrossTablesShareOneRun) {
+    const auto rows = PlanRows(LoadProfile("cpu-small"), LoadTables(), "occnl-v1-test");
+    EXPECT_EQ(rows.size(), 62u);
+    EXPECT_EQ(DistinctRuns(rows).size(), 56u);
+    const auto k = ByKey(rows);
+    // The paper's "Ours at 70 %" is in five tables.
+    const std::string ours70 = k.at("II/asym-70/dpr-occ").run_id;
+    for (const char* key : {"IV/ew-12", "V/asym-70/linear", "VI/both", "VII/pll-nl-sntd"})
+        EXPECT_EQ(k.at(key).run_id, ours70) << key;
+    EXPECT_EQ(k.at("V/asym-50/linear").run_id, k.at("II/asym-50/dpr-occ").run_id);
+    EXPECT_EQ(k.at("VII/standard").run_id, k.at("I/asym-70").run_id);
+    // Different rows differ.
+    EXPECT_NE(k.at("IV/ew-14").run_id, ours70);
+    EXPECT_NE(k.at("II/asym-50/agce").run_id, k.at("II/asym-70/agce").run_id);
+    EXPECT_NE(k.at("VI/pred").run_id, ours70);
+}
+
+TEST(Plan, RowsResolveToCompleteConfigurationsWithEpochsScaled) {
+    const auto k = ByKey(PlanRows(LoadProfile("cpu-small"), LoadTables(), "p"));
+    const PlannedRow& ew6 = k.at("IV/ew-6");
+    EXPECT_EQ(MethodOf(ew6)["name"].as<std::string>(), "dpr-occ");
+    EXPECT_EQ(MethodOf(ew6)["warmup_epochs"].as<int>(), 12);  // 6 paper epochs x 2
+    EXPECT_EQ(MethodOf(k.at("II/asym-90/dpr-occ"))["warmup_epochs"].as<int>(), 24);
+    // Every default of the method is written out, and the variant is the row's.
+    EXPECT_EQ(MethodOf(ew6)["k_start"].as<int>(), 9);
+    EXPECT_EQ(yaml::LoadText(ew6.config_yaml, "")["data"]["train_variant"].as<std::string>(),
+              "asym-70");
+    EXPECT_EQ(MethodOf(k.at("V/asym-70/fixed-2"))["k_fixed"].as<int>(), 2);
+    EXPECT_EQ(MethodOf(k.at("V/asym-70/fixed-2"))["k_schedule"].as<std::string>(), "fixed");
+    EXPECT_EQ(MethodOf(k.at("II/asym-50/agce"))["q"].as<double>(), 1.5);
+    // The profile's overrides reach the configuration.
+    EXPECT_EQ(yaml::LoadText(ew6.config_yaml, "")["train"]["validate_every"].as<int>(), 0);
+    EXPECT_EQ(yaml::LoadText(ew6.config_yaml, "")["train"]["epochs"].as<int>(), 40);
+    // The smoke profile's scale 0.1 rounds 12 to 1 (never below 1).
+    const auto s = ByKey(PlanRows(LoadProfile("smoke"), SelectTables({"IV"}), "p"));
+    EXPECT_EQ(MethodOf(s.at("IV/ew-12"))["warmup_epochs"].as<int>(), 1);
+    EXPECT_EQ(MethodOf(s.at("IV/ew-6"))["warmup_epochs"].as<int>(), 1);
+    EXPECT_EQ(MethodOf(s.at("IV/ew-18"))["warmup_epochs"].as<int>(), 2);
+}
+
+TEST(Plan, TheRunIdFollowsTheConfigurationThePackAndTheDevice) {
+    const std::string cfg = "a: 1\n";
+    const std::string id = RunId(cfg, "pack-a", "cpu");
+    EXPECT_EQ(id.size(), 16u);
+    EXPECT_EQ(RunId(cfg, "pack-a", "cpu"), id);
+    EXPECT_NE(RunId("a: 2\n", "pack-a", "cpu"), id);
+    EXPECT_NE(RunId(cfg, "pack-b", "cpu"), id);
+    EXPECT_NE(RunId(cfg, "pack-a", "cuda"), id);
+    EXPECT_NE(RunId(cfg, "pack-a", "cpu", "# plugin 00\n"), id);
+    const auto a = PlanRows(LoadProfile("cpu-small"), SelectTables({"I"}), "pack-a");
+    const auto b = PlanRows(LoadProfile("cpu-small"), SelectTables({"I"}), "pack-b");
+    EXPECT_NE(a[0].run_id, b[0].run_id);
+}
+
+TEST(Plan, SelectingTablesByNumeralOrName) {
+    EXPECT_EQ(SelectTables({"all"}).size(), 7u);
+    const auto t = SelectTables({"table3", "I"});
+    ASSERT_EQ(t.size(), 2u);
+    EXPECT_EQ(t[0].table, "I");
+    EXPECT_EQ(t[1].table, "III");
+    EXPECT_NE(test::ErrorOf([] { SelectTables({"VIII"}); }).find("no table 'VIII'"),
+              std::string::npos);
+}
+
+TEST(Plan, BadTablesAndProfilesAreErrorsNamingTheFileAndKey) {
+    test::TempDir d;
+    test::WriteText(
+        d / "t.yaml",
+        "table: II\ntitle: t\nlayout: summary\ncolumns: [m]\nrows:\n"
+        "  - {id: a, cells: [x], variant: asym-50, method: agce, overrides: {qq: 1}}\n");
+    const TableSpec t = LoadTable(d / "t.yaml");
+    const std::string e = test::ErrorOf([&] { PlanRows(LoadProfile("smoke"), {t}, "p"); });
+    EXPECT_NE(e.find("t.yaml: row a"), std::string::npos) << e;
+    EXPECT_NE(e.find("qq"), std::string::npos) << e;
+    test::WriteText(d / "u.yaml", "table: II\ntitle: t\nlayout: wide\ncolumns: [m]\nrows: []\n");
+    EXPECT_NE(test::ErrorOf([&] { LoadTable(d / "u.yaml"); }).find("layout: 'wide'"),
+              std::string::npos);
+    test::WriteText(d / "v.yaml",
+                    "table: II\ntitle: t\nlayout: summary\ncolumns: [m]\nrows:\n"
+                    "  - {id: a, cells: [x], variant: asym-50, method: agce, colour: red}\n");
+    EXPECT_NE(test::ErrorOf([&] { LoadTable(d / "v.yaml"); }).find("unknown key 'colour'"),
+              std::string::npos);
+    test::WriteText(d / "p.yaml", "name: p\ntrainer_config: tiny-cpu.yaml\nepochscale: 2\n");
+    EXPECT_NE(test::ErrorOf([&] {
+                  LoadProfile((d / "p.yaml").string());
+              }).find("unknown key 'epochscale'"),
+              std::string::npos);
+    test::WriteText(d / "q.yaml",
+                    "name: q\ntrainer_config: tiny-cpu.yaml\noverrides: {data: "
+                    "{max_valid_frames: 2}}\n");
+    EXPECT_NE(test::ErrorOf([&] {
+                  LoadProfile((d / "q.yaml").string());
+              }).find("every valid frame is scored"),
+              std::string::npos);
+    EXPECT_NE(
+        test::ErrorOf([] { LoadProfile("nonesuch"); }).find("profiles: cpu-small, paper, smoke"),
+        std::string::npos);
+}
+
+}  // namespace
+}  // namespace occ::bench

@@ -1,0 +1,188 @@
+// occnl-bench end to end with a smoke-sized profile on the pack tests' synthetic data: run, kill
+// mid-row and resume (to the same numbers as an uninterrupted run), keep going past a failing
+// row, dedup, stale rows, reports, and a results directory that is not ours.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+#include "BenchFixture.hpp"
+#include "Plan.hpp"
+#include "Spec.hpp"
+
+namespace occ::test {
+namespace {
+
+// A benchmark data directory with one small table (and the real reference and leaderboard).
+fs::path BenchDirWith(const fs::path& dir, const std::string& rows) {
+    const fs::path b = dir / "bench";
+    fs::create_directories(b / "tables");
+    fs::create_directories(b / "profiles");
+    fs::create_directories(b / "reference");
+    fs::create_directories(b / "leaderboard");
+    const fs::path src = bench::BenchDir();
+    fs::copy_file(src / "reference" / "paper.yaml", b / "reference" / "paper.yaml");
+    fs::copy_file(src / "leaderboard" / "leaderboard.yaml", b / "leaderboard" / "leaderboard.yaml");
+    WriteText(b / "tables" / "table2.yaml",
+              "table: II\ntitle: a test table\nlayout: classes\ncolumns: [noise rate, method]\n"
+              "rows:\n" +
+                  rows);
+    return b;
+}
+
+std::string Env(const fs::path& bench_dir) { return "OCCNL_BENCH_DIR=" + bench_dir.string() + " "; }
+
+RunResult Bench(const fs::path& bench_dir, const std::string& args) {
+    return RunProgram(Env(bench_dir) + OCCNL_BENCH_PATH, args);
+}
+
+TEST(Runner, AKilledRowResumesToTheNumbersOfAnUninterruptedRun) {
+    TempDir d;
+    const fs::path b = BenchDirWith(
+        d.path(),
+        "  - {id: asym-90/sntd, cells: [\"90 %\", SNTD], variant: asym-90, method: sntd}\n");
+    const fs::path profile =
+        SmokeProfile(d.path(), "long", "{epochs: 30, lr_steps: [25], validate_every: 0}");
+    const std::string common = " II --profile " + profile.string() + BenchData::Get().Data();
+    const fs::path results = d / "killed";
+    // Start the runner, wait for the row's second checkpoint, then SIGKILL the runner (its
+    // occnl-train child dies with it).
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+        const std::string cmd = "exec env " + Env(b) + OCCNL_BENCH_PATH + " run" + common +
+                                " --results " + results.string() + " > " +
+                                (d / "first.log").string() + " 2>&1";
+        ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+        ::_exit(127);
+    }
+    bool checkpointed = false;
+    for (int i = 0; i < 3000 && !checkpointed; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        std::error_code ec;
+        if (fs::exists(results / "runs", ec))
+            for (const auto& e : fs::directory_iterator(results / "runs", ec))
+                if (fs::exists(e.path() / "train" / "checkpoints" / "epoch-2.pt", ec))
+                    checkpointed = true;
+    }
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    ASSERT_TRUE(checkpointed) << io::ReadText(d / "first.log");
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    const RunResult listed = Bench(b, "list" + common + " --results " + results.string());
+    EXPECT_NE(listed.output.find("partial"), std::string::npos) << listed.output;
+
+    const RunResult resumed = Bench(b, "run" + common + " --results " + results.string());
+    ASSERT_EQ(resumed.code, 0) << resumed.output;
+    EXPECT_NE(resumed.output.find("resuming II/asym-90/sntd"), std::string::npos) << resumed.output;
+    const RunResult whole = Bench(b, "run" + common + " --results " + (d / "whole").string());
+    ASSERT_EQ(whole.code, 0) << whole.output;
+    const auto one = [](const fs::path& r) {
+        for (const auto& e : fs::directory_iterator(r / "runs"))
+            return ReadJson(e.path() / "result.json");
+        return nlohmann::json();
+    };
+    const nlohmann::json a = one(results), c = one(d / "whole");
+    EXPECT_EQ(a.at("run_id"), c.at("run_id"));
+    EXPECT_EQ(a.at("epochs").get<int>(), 30);
+    EXPECT_EQ(a.at("iou").get<double>(), c.at("iou").get<double>());
+    EXPECT_EQ(a.at("miou").get<double>(), c.at("miou").get<double>());
+    EXPECT_EQ(a.at("class_iou"), c.at("class_iou"));
+    // Done rows are not run again.
+    const RunResult again = Bench(b, "run" + common + " --results " + results.string());
+    EXPECT_NE(again.output.find("1 done, 0 to run"), std::string::npos) << again.output;
+}
+
+TEST(Runner, KeepsGoingPastAFailedRowDedupsAndReports) {
+    TempDir d;
+    const fs::path b = BenchDirWith(
+        d.path(),
+        "  - {id: asym-90/agce, cells: [\"90 %\", AGCE], variant: asym-90, method: agce}\n"
+        "  - {id: asym-33/agce, cells: [\"33 %\", AGCE], variant: asym-33, method: agce}\n"
+        "  - {id: asym-90/again, cells: [\"90 %\", AGCE again], variant: asym-90, method: agce, "
+        "overrides: {q: 1.5}}\n");
+    const fs::path profile = SmokeProfile(d.path(), "t");
+    const fs::path results = d / "results";
+    const std::string common = " II --profile " + profile.string() + BenchData::Get().Data();
+    const RunResult run = Bench(b, "run" + common + " --results " + results.string());
+    EXPECT_EQ(run.code, 1) << run.output;
+    EXPECT_NE(run.output.find("3 rows, 2 distinct runs"), std::string::npos) << run.output;
+    EXPECT_NE(run.output.find("error: 1 rows failed: II/asym-33/agce"), std::string::npos)
+        << run.output;
+    const RunResult listed = Bench(b, "list" + common + " --results " + results.string());
+    EXPECT_NE(listed.output.find("2 done 1 failed"), std::string::npos) << listed.output;
+    EXPECT_NE(listed.output.find("(shared by 2 rows)"), std::string::npos) << listed.output;
+    bool failed_named = false;
+    for (const auto& e : fs::directory_iterator(results / "runs"))
+        if (fs::exists(e.path() / "failed.json"))
+            failed_named =
+                ReadJson(e.path() / "failed.json").at("error").get<std::string>().find("asym-33") !=
+                std::string::npos;
+    EXPECT_TRUE(failed_named);
+
+    // The report: every format, provenance, the failed row shown as such; then --force.
+    const fs::path report = d / "report";
+    const RunResult rep = Bench(b, "report " + results.string() + " --out " + report.string());
+    ASSERT_EQ(rep.code, 0) << rep.output;
+    const std::string md = io::ReadText(report / "report.md");
+    EXPECT_NE(md.find("These are not the paper's numbers"), std::string::npos);
+    EXPECT_NE(md.find("profile `t`"), std::string::npos);
+    EXPECT_NE(md.find(bench::PackId(BenchData::Get().Pack())), std::string::npos);
+    EXPECT_NE(md.find("| 33 % | AGCE | failed |"), std::string::npos) << md;
+    EXPECT_NE(md.find("| 90 % | AGCE | "), std::string::npos);
+    EXPECT_NE(io::ReadText(report / "report.tex").find("\\begin{tabular}"), std::string::npos);
+    EXPECT_NE(io::ReadText(report / "report.html").find("data-row=\"asym-90/agce\""),
+              std::string::npos);
+    EXPECT_TRUE(fs::exists(report / "plots" / "classes-at-90.png"));
+    EXPECT_EQ(ReadJson(report / "report.json").at("findings").size(), 15u);
+    const RunResult twice = Bench(b, "report " + results.string() + " --out " + report.string());
+    EXPECT_EQ(twice.code, 1);
+    EXPECT_NE(twice.output.find("--force"), std::string::npos) << twice.output;
+    EXPECT_EQ(
+        Bench(b, "report " + results.string() + " --out " + report.string() + " --force").code, 0);
+    for (const auto& e : fs::directory_iterator(d.path()))
+        EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+    // A directory that is not a report is never replaced.
+    fs::create_directories(d / "mine");
+    WriteText(d / "mine" / "notes.txt", "mine");
+    EXPECT_EQ(
+        Bench(b, "report " + results.string() + " --out " + (d / "mine").string() + " --force")
+            .code,
+        1);
+    EXPECT_EQ(io::ReadText(d / "mine" / "notes.txt"), "mine");
+
+    // A changed profile makes the done rows stale.
+    SmokeProfile(d.path(), "t", "{epochs: 2, lr_steps: [2], validate_every: 0, lr: 0.002}");
+    const RunResult stale = Bench(b, "list" + common + " --results " + results.string());
+    EXPECT_NE(stale.output.find("stale"), std::string::npos) << stale.output;
+}
+
+TEST(Runner, RefusesAResultsDirectoryItDidNotMake) {
+    TempDir d;
+    fs::create_directories(d / "data");
+    WriteText(d / "data" / "scan.bin", "precious");
+    const RunResult r = RunBench("run I --rows I/asym-0 --profile smoke" + BenchData::Get().Data() +
+                                 " --results " + (d / "data").string());
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.output.find("was not made by occnl-bench"), std::string::npos) << r.output;
+    std::size_t files = 0;
+    for (const auto& e : fs::directory_iterator(d / "data")) {
+        (void)e;
+        ++files;
+    }
+    EXPECT_EQ(files, 1u);
+    EXPECT_EQ(io::ReadText(d / "data" / "scan.bin"), "precious");
+    // Usage errors.
+    EXPECT_EQ(RunBench("").code, 2);
+    EXPECT_EQ(RunBench("run").code, 2);
+    const RunResult bad_table = RunBench("list IX --profile smoke" + BenchData::Get().Data());
+    EXPECT_EQ(bad_table.code, 1);
+    EXPECT_NE(bad_table.output.find("no table 'IX'"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace occ::test
