@@ -355,6 +355,10 @@ void RenderLeaderboard(const fs::path& results) {
     std::stable_sort(sorted.begin(), sorted.end(), [](const json& a, const json& b) {
         const bool pa = a.at("group") == "paper", pb = b.at("group") == "paper";
         if (pa != pb) return pb;  // the paper's rows after ours
+        // Rows with every setting before those with some (a mean over fewer settings is not
+        // comparable), then by the mean.
+        const int na = a.at("settings_done"), nb = b.at("settings_done");
+        if (na != nb) return na > nb;
         return a.at("mean_miou").get<double>() > b.at("mean_miou").get<double>();
     });
     int rank = 0;
@@ -362,7 +366,12 @@ void RenderLeaderboard(const fs::path& results) {
         const bool paper_row = r.at("group") == "paper";
         md << "| " << (paper_row ? std::string("-") : std::to_string(++rank)) << " | "
            << r.at("name").get<std::string>() << " | " << r.at("kind").get<std::string>() << " | "
-           << F(r.at("mean_miou")) << " |";
+           << F(r.at("mean_miou"))
+           << (r.at("settings_done").get<std::size_t>() < spec.settings.size()
+                   ? Str(" (", r.at("settings_done").get<int>(), " of ", spec.settings.size(),
+                         " settings)")
+                   : "")
+           << " |";
         for (const std::string& v : spec.settings) {
             if (r.at("settings").contains(v))
                 md << " " << F(r.at("settings").at(v).at("miou")) << " ("
@@ -403,7 +412,9 @@ document.getElementById('about').textContent =
 const cols = [
   {key: 'name', label: 'name', text: r => r.name, cls: 'l'},
   {key: 'kind', label: 'kind', text: r => r.kind, cls: 'l'},
-  {key: 'mean', label: 'mean mIoU', num: r => r.mean_miou, text: r => r.mean_miou.toFixed(2)}];
+  {key: 'mean', label: 'mean mIoU', num: r => r.mean_miou,
+   text: r => r.mean_miou.toFixed(2) + (r.settings_done < data.settings.length ?
+     ' (' + r.settings_done + ' of ' + data.settings.length + ')' : '')}];
 for (const s of data.settings)
   cols.push({key: s, label: s, num: r => r.settings[s] ? r.settings[s].miou : -1,
              text: r => r.settings[s] ? r.settings[s].miou.toFixed(2) + ' (' +
@@ -424,6 +435,8 @@ function render() {
   const rows = data.rows.slice().sort((a, b) => {
     const pa = a.group === 'paper', pb = b.group === 'paper';
     if (pa !== pb) return pa ? 1 : -1;
+    if (sortKey === 'mean' && a.settings_done !== b.settings_done)
+      return b.settings_done - a.settings_done;
     const x = col.num ? col.num(a) : col.text(a), y = col.num ? col.num(b) : col.text(b);
     return (x < y ? -1 : x > y ? 1 : 0) * (descending ? -1 : 1);
   });
