@@ -104,4 +104,5 @@ echo
 echo "demo: done. The dataset is in $kitti (SemanticKITTI layout; truth/ holds the true object boxes),"
 echo "demo: the packs in $pack, figures and scores in $demo_dir, the training run in $run"
 echo "demo: (config.yaml, log.json, checkpoints/, predictions/, scores/), the asym-90 runs in $demo_dir/run-asym90-*."
-echo "demo: not built yet: the benchmark runner (every table row of the paper, one command)."
+echo "demo: every table row of the paper, with a report beside the paper's numbers: scripts/reproduce.sh"
+echo "demo: (the cpu-small profile on this synthetic default, or the paper profile on a SemanticKITTI root)."
