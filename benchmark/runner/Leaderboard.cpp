@@ -130,6 +130,8 @@ int Submit(const SubmitOptions& o) {
              (entries / (o.name + ".json")).string(), ")");
     const train::TrainConfig base =
         train::ParseTrainConfig(profile.base_yaml, profile.source.string());
+    // The results directory must be ours (or new) before anything is written into it.
+    OpenResults(o.results, profile, true);
 
     json entry = {{"format", "occnl-leaderboard-entry"},
                   {"name", o.name},
@@ -239,7 +241,6 @@ int Submit(const SubmitOptions& o) {
         entry["seed"] = base.seed;
     }
     entry["settings"] = settings;
-    OpenResults(o.results, profile, true);
     io::MakeDirectories(entries);
     io::WriteAtomic(entries / (o.name + ".json"), entry.dump(1) + "\n");
     RenderLeaderboard(o.results);
