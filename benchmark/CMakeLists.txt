@@ -29,7 +29,7 @@ endif()
 # row. Its plots go through occ::viz_render (the OpenCV target).
 if(TARGET occnl_train_config)
     add_library(occnl_bench STATIC
-        runner/YamlUtil.cpp runner/Spec.cpp runner/Plan.cpp runner/Runs.cpp runner/Report.cpp
+        runner/Util.cpp runner/YamlUtil.cpp runner/Spec.cpp runner/Plan.cpp runner/Runs.cpp runner/Report.cpp
         runner/Findings.cpp runner/Leaderboard.cpp)
     target_include_directories(occnl_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runner)
     target_link_libraries(occnl_bench

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "Report.hpp"
+#include "Util.hpp"
 #include "occ/core/Error.hpp"
 
 namespace occ::bench {
@@ -15,12 +16,6 @@ namespace {
 const std::vector<std::string> kBaselines = {"agce", "anl", "jal", "vbl"};
 const std::vector<std::string> kMethods = {"agce", "anl", "jal", "vbl", "sntd", "dpr-occ"};
 constexpr double kAlive = 0.5;  // a class "survives" with an IoU of at least 0.5 %
-
-std::string F(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.2f", v);
-    return buf;
-}
 
 int Alive(const RowNumbers& n) {
     int k = 0;
@@ -65,7 +60,7 @@ std::string Best(Need& need, const std::string& table, const std::string& prefix
         const RowNumbers* n = need(table, prefix + m);
         if (n == nullptr) continue;
         const double v = by_miou ? n->miou : n->iou;
-        evidence += (evidence.empty() ? "" : ", ") + m + " " + F(v);
+        evidence += (evidence.empty() ? "" : ", ") + m + " " + Fixed2(v);
         if (v > best_v) {
             best_v = v;
             best = m;
@@ -86,8 +81,8 @@ std::vector<Finding> CheckFindings(const NumbersOf& numbers) {
         std::string ev;
         if (a0 != nullptr && a50 != nullptr) {
             holds = a50->iou >= 0.9 * a0->iou && a50->miou < a0->miou;
-            ev = "IoU " + F(a50->iou) + " at 50 % vs " + F(a0->iou) + " at 0 %; mIoU " +
-                 F(a50->miou) + " vs " + F(a0->miou);
+            ev = "IoU " + Fixed2(a50->iou) + " at 50 % vs " + Fixed2(a0->iou) + " at 0 %; mIoU " +
+                 Fixed2(a50->miou) + " vs " + Fixed2(a0->miou);
         }
         out.push_back(Verdict(
             "Table I: geometry survives 50 % noise (IoU keeps at least 90 % of its clean value) "
@@ -103,8 +98,8 @@ std::vector<Finding> CheckFindings(const NumbersOf& numbers) {
         if (a0 != nullptr && a90 != nullptr && a0->iou > 0 && a0->miou > 0) {
             const double ki = a90->iou / a0->iou, km = a90->miou / a0->miou;
             holds = km < ki;
-            ev = "at 90 % IoU keeps " + F(100 * ki) + " % of its clean value, mIoU " + F(100 * km) +
-                 " %";
+            ev = "at 90 % IoU keeps " + Fixed2(100 * ki) + " % of its clean value, mIoU " +
+                 Fixed2(100 * km) + " %";
         }
         out.push_back(
             Verdict("Table I: semantics degrade before structure: at 90 % noise mIoU loses a "
@@ -140,7 +135,7 @@ std::vector<Finding> CheckFindings(const NumbersOf& numbers) {
         if (sntd != nullptr && others.size() == 5) {
             std::sort(others.begin(), others.end());
             holds = sntd->iou < 0.5 * others[2];
-            ev = "SNTD IoU " + F(sntd->iou) + " vs the others' median " + F(others[2]);
+            ev = "SNTD IoU " + Fixed2(sntd->iou) + " vs the others' median " + Fixed2(others[2]);
         }
         out.push_back(Verdict(
             "Table II: SNTD collapses at 90 %: its IoU is below half the other methods' median",
@@ -174,8 +169,8 @@ std::vector<Finding> CheckFindings(const NumbersOf& numbers) {
         for (int e = 6; e <= 18; e += 2) {
             rows.push_back(need("IV", "ew-" + std::to_string(e)));
             if (rows.back() != nullptr)
-                ev += (ev.empty() ? "" : ", ") + std::to_string(e) + ": " + F(rows.back()->iou) +
-                      " / " + F(rows.back()->miou);
+                ev += (ev.empty() ? "" : ", ") + std::to_string(e) + ": " +
+                      Fixed2(rows.back()->iou) + " / " + Fixed2(rows.back()->miou);
         }
         bool holds = need.missing.empty();
         if (holds) {
@@ -197,8 +192,8 @@ std::vector<Finding> CheckFindings(const NumbersOf& numbers) {
         std::string ev;
         if (need.missing.empty()) {
             holds = lin70->miou > fix2->miou && lin50->miou > fix9->miou;
-            ev = "mIoU at 70 %: linear " + F(lin70->miou) + ", fixed 2 " + F(fix2->miou) +
-                 "; at 50 %: linear " + F(lin50->miou) + ", fixed 9 " + F(fix9->miou);
+            ev = "mIoU at 70 %: linear " + Fixed2(lin70->miou) + ", fixed 2 " + Fixed2(fix2->miou) +
+                 "; at 50 %: linear " + Fixed2(lin50->miou) + ", fixed 9 " + Fixed2(fix9->miou);
         }
         out.push_back(Verdict(
             "Table V: the linear K schedule beats a fixed small K at 70 % and a fixed large K at "
@@ -214,8 +209,8 @@ std::vector<Finding> CheckFindings(const NumbersOf& numbers) {
         std::string ev;
         if (need.missing.empty()) {
             holds = both->miou > pred->miou && both->miou > proto->miou;
-            ev = "mIoU: pred " + F(pred->miou) + ", proto " + F(proto->miou) + ", both " +
-                 F(both->miou);
+            ev = "mIoU: pred " + Fixed2(pred->miou) + ", proto " + Fixed2(proto->miou) + ", both " +
+                 Fixed2(both->miou);
         }
         out.push_back(Verdict("Table VI: both evidence sources together beat either alone (mIoU)",
                               need, holds, ev));
@@ -231,8 +226,8 @@ std::vector<Finding> CheckFindings(const NumbersOf& numbers) {
         if (need.missing.empty()) {
             holds = pll->miou > standard->miou && full->miou > standard->miou &&
                     full->miou >= std::max(pll->miou, pn->miou);
-            ev = "mIoU: standard " + F(standard->miou) + ", +PLL " + F(pll->miou) + ", +NL " +
-                 F(pn->miou) + ", +SNTD " + F(full->miou);
+            ev = "mIoU: standard " + Fixed2(standard->miou) + ", +PLL " + Fixed2(pll->miou) +
+                 ", +NL " + Fixed2(pn->miou) + ", +SNTD " + Fixed2(full->miou);
         }
         out.push_back(Verdict(
             "Table VII: PLL alone improves on standard training, and the full method is the best",

@@ -13,6 +13,7 @@
 #include "Report.hpp"
 #include "Runs.hpp"
 #include "Spec.hpp"
+#include "Util.hpp"
 #include "YamlUtil.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Sha256.hpp"
@@ -36,23 +37,10 @@ const std::vector<std::pair<std::string, std::string>> kInTree = {{"base", "base
                                                                   {"sntd", "SNTD"},
                                                                   {"dpr-occ", "DPR-Occ"}};
 
-std::string UtcNow() {
-    const std::time_t t = std::time(nullptr);
-    char buf[32];
-    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-    return buf;
-}
-
 std::string FileSha256(const fs::path& path) {
     const std::vector<std::uint8_t> bytes = io::ReadBytes(path);
     Sha256 h;
     h.Update(bytes.data(), bytes.size());
-    return h.HexDigest();
-}
-
-std::string TextSha256(const std::string& text) {
-    Sha256 h;
-    h.Update(text.data(), text.size());
     return h.HexDigest();
 }
 
@@ -233,7 +221,7 @@ int Submit(const SubmitOptions& o) {
             if (!res) Fail(r.key, ": no result");
             json n = Numbers(res->iou, res->miou, res->classes);
             n["run_id"] = r.run_id;
-            n["config_sha256"] = TextSha256(r.config_yaml);
+            n["config_sha256"] = HashText(r.config_yaml);
             settings[r.variant] = n;
             entry["device"] = res->device;
         }
@@ -336,11 +324,7 @@ void RenderLeaderboard(const fs::path& results) {
 
     const fs::path dir = results / "leaderboard";
     io::MakeDirectories(dir);
-    const auto F = [](const json& v) {
-        char buf[32];
-        std::snprintf(buf, sizeof buf, "%.2f", v.get<double>());
-        return std::string(buf);
-    };
+    const auto F = [](const json& v) { return Fixed2(v.get<double>()); };
     std::ostringstream md;
     md << "# OccNL leaderboard: profile `" << profile << "`\n\n"
        << "mIoU (IoU) in percent on the refined valid labels, per training setting; mean = mean "

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "Util.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/eval/Scores.hpp"
@@ -37,13 +38,6 @@ std::vector<int> PaperOrder(const Reference& ref) {
         ids.push_back(id);
     }
     return ids;
-}
-
-std::string F(double v) {
-    if (!std::isfinite(v)) return "n/a";
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.2f", v);
-    return buf;
 }
 
 std::string Delta(double ours, double paper) {
@@ -137,7 +131,7 @@ std::string Markdown(const std::vector<ReportTable>& tables, const std::vector<F
     o << "| pack | " << p.packs << " |\n";
     o << "| device | " << p.devices << " |\n";
     o << "| tool | " << p.tools << " |\n";
-    o << "| runs | " << p.runs_done << " of " << p.runs_total << " done, " << F(p.seconds / 60)
+    o << "| runs | " << p.runs_done << " of " << p.runs_total << " done, " << Fixed2(p.seconds / 60)
       << " min of training |\n\n";
     o << "## Findings\n\nEach qualitative claim of the paper, tested on our numbers and, as a "
          "check of the test, on the paper's (docs/benchmark.md gives each test).\n\n";
@@ -159,15 +153,16 @@ std::string Markdown(const std::vector<ReportTable>& tables, const std::vector<F
             o << "|";
             for (const std::string& c : r.spec->cells) o << " " << c << " |";
             if (r.ours) {
-                o << " " << F(r.ours->iou) << " |";
+                o << " " << Fixed2(r.ours->iou) << " |";
             } else {
                 o << " " << r.state << " |";
             }
-            o << " " << (r.paper ? F(r.paper->iou) : "") << " | "
+            o << " " << (r.paper ? Fixed2(r.paper->iou) : "") << " | "
               << (r.ours && r.paper ? Delta(r.ours->iou, r.paper->iou) : "") << " | "
-              << (r.ours ? F(r.ours->miou) : "") << " | " << (r.paper ? F(r.paper->miou) : "")
-              << " | " << (r.ours && r.paper ? Delta(r.ours->miou, r.paper->miou) : "") << " | `"
-              << r.run_id << "` |\n";
+              << (r.ours ? Fixed2(r.ours->miou) : "") << " | "
+              << (r.paper ? Fixed2(r.paper->miou) : "") << " | "
+              << (r.ours && r.paper ? Delta(r.ours->miou, r.paper->miou) : "") << " | `" << r.run_id
+              << "` |\n";
         }
         o << "\n";
         if (t.spec->layout == "classes") {
@@ -182,8 +177,9 @@ std::string Markdown(const std::vector<ReportTable>& tables, const std::vector<F
                 for (const std::string& c : r.spec->cells) o << " " << c << " |";
                 for (const int c : order) {
                     const std::size_t k = static_cast<std::size_t>(c);
-                    o << " " << (r.ours ? F(r.ours->classes[k]) : "-");
-                    if (r.paper && r.paper->has_classes) o << " (" << F(r.paper->classes[k]) << ")";
+                    o << " " << (r.ours ? Fixed2(r.ours->classes[k]) : "-");
+                    if (r.paper && r.paper->has_classes)
+                        o << " (" << Fixed2(r.paper->classes[k]) << ")";
                     o << " |";
                 }
                 o << "\n";
@@ -229,8 +225,8 @@ std::string Html(const std::vector<ReportTable>& tables, const std::vector<Findi
     kv("pack", p.packs);
     kv("device", p.devices);
     kv("tool", p.tools);
-    kv("runs",
-       Str(p.runs_done, " of ", p.runs_total, " done, ", F(p.seconds / 60), " min of training"));
+    kv("runs", Str(p.runs_done, " of ", p.runs_total, " done, ", Fixed2(p.seconds / 60),
+                   " min of training"));
     o << "</table>\n<h2>Findings</h2>\n<table>\n<tr><th class=\"l\">claim</th><th>ours</th>"
          "<th class=\"l\">evidence</th><th>paper</th></tr>\n";
     for (std::size_t i = 0; i < ours.size(); ++i) {
@@ -254,8 +250,8 @@ std::string Html(const std::vector<ReportTable>& tables, const std::vector<Findi
             for (const std::string& c : r.spec->cells)
                 o << "<td class=\"l\">" << HtmlEscape(c) << "</td>";
             const auto cell = [&](double ours_v, bool have, double paper_v, bool have_paper) {
-                o << "<td>" << (have ? F(ours_v) : r.state);
-                if (have_paper) o << "<br><span class=\"paper\">" << F(paper_v) << "</span>";
+                o << "<td>" << (have ? Fixed2(ours_v) : r.state);
+                if (have_paper) o << "<br><span class=\"paper\">" << Fixed2(paper_v) << "</span>";
                 o << "</td>";
             };
             cell(r.ours ? r.ours->iou : 0, r.ours.has_value(), r.paper ? r.paper->iou : 0,
@@ -304,8 +300,8 @@ std::string Latex(const std::vector<ReportTable>& tables, const Provenance& p,
         for (const ReportRow& r : t.rows) {
             for (const std::string& c : r.spec->cells) o << TexEscape(c) << " & ";
             const auto cell = [&](double v, bool have, double pv, bool have_p) {
-                o << (have ? F(v) : "--");
-                if (have_p) o << " {\\color{gray}" << F(pv) << "}";
+                o << (have ? Fixed2(v) : "--");
+                if (have_p) o << " {\\color{gray}" << Fixed2(pv) << "}";
             };
             cell(r.ours ? r.ours->iou : 0, r.ours.has_value(), r.paper ? r.paper->iou : 0,
                  r.paper != nullptr);
@@ -388,13 +384,6 @@ std::vector<std::string> Plots(const fs::path& dir, const NumbersOf& ours, const
     return made;
 }
 
-std::string UtcNow() {
-    const std::time_t t = std::time(nullptr);
-    char buf[32];
-    std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", std::gmtime(&t));
-    return buf;
-}
-
 }  // namespace
 
 std::map<std::string, std::map<std::string, RowNumbers>> PaperNumbers(const Reference& ref) {
@@ -463,7 +452,7 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
                                   log.at("parameters").get<long long>(), " parameters"));
                 grids.insert(Str(g.at("dims")[0].get<int>(), " x ", g.at("dims")[1].get<int>(),
                                  " x ", g.at("dims")[2].get<int>(), " at ",
-                                 F(g.at("voxel_size").get<double>()), " m (pack grid / ",
+                                 Fixed2(g.at("voxel_size").get<double>()), " m (pack grid / ",
                                  g.at("downsample").get<int>(), ", labels coarsened by ",
                                  g.at("label_downscale").get<std::string>(),
                                  "'s rule); scored at the pack grid"));

@@ -20,6 +20,7 @@
 #include <set>
 #include <thread>
 
+#include "Util.hpp"
 #include "YamlUtil.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Sha256.hpp"
@@ -36,13 +37,6 @@ using json = nlohmann::json;
 namespace {
 
 constexpr const char* kMarker = "occnl-bench.json";
-
-std::string UtcNow() {
-    const std::time_t t = std::time(nullptr);
-    char buf[32];
-    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-    return buf;
-}
 
 void WriteJson(const fs::path& path, const json& j) { io::WriteAtomic(path, j.dump(1) + "\n"); }
 
@@ -72,12 +66,6 @@ std::string ErrorLine(const std::string& tail) {
         pos = end + 1;
     }
     return best.empty() ? last : best;
-}
-
-std::string HashText(const std::string& text) {
-    Sha256 h;
-    h.Update(text.data(), text.size());
-    return h.HexDigest();
 }
 
 volatile sig_atomic_t g_interrupted = 0;

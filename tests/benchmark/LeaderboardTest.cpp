@@ -22,6 +22,21 @@ std::string DumpDom(const fs::path& html) {
     return "";
 }
 
+// A prediction set of the pack's own refined labels of 08 (raw ids), one folder per setting.
+bool OraclePredictions(const fs::path& scratch, const fs::path& out) {
+    const RunResult exported =
+        RunTool("pack export " + BenchData::Get().Pack().string() + " " +
+                (scratch / "export").string() + " --variant refined --sequences 08");
+    EXPECT_EQ(exported.code, 0) << exported.output;
+    if (exported.code != 0) return false;
+    for (const char* s :
+         {"asym-50", "asym-70", "asym-90", "trail-mild", "trail-moderate", "trail-severe"}) {
+        fs::create_directories(out / s / "sequences" / "08");
+        fs::copy(scratch / "export/sequences/08/voxels", out / s / "sequences/08/predictions");
+    }
+    return true;
+}
+
 std::string Submit(const fs::path& profile, const fs::path& results, const std::string& what) {
     return " --profile " + profile.string() + BenchData::Get().Data() + " --results " +
            results.string() + " " + what;
@@ -61,15 +76,7 @@ TEST(Leaderboard, AMethodYamlAndAPredictionSetAreScoredAndRendered) {
               std::string::npos);
 
     // Predictions: the pack's own refined labels of 08, as raw ids, for every setting.
-    const RunResult exported =
-        RunTool("pack export " + BenchData::Get().Pack().string() + " " + (d / "export").string() +
-                " --variant refined --sequences 08");
-    ASSERT_EQ(exported.code, 0) << exported.output;
-    for (const char* s :
-         {"asym-50", "asym-70", "asym-90", "trail-mild", "trail-moderate", "trail-severe"}) {
-        fs::create_directories(d / "pred" / s / "sequences" / "08");
-        fs::copy(d / "export/sequences/08/voxels", d / "pred" / s / "sequences/08/predictions");
-    }
+    ASSERT_TRUE(OraclePredictions(d.path(), d / "pred"));
     const RunResult p = RunBench("submit --name oracle --predictions " + (d / "pred").string() +
                                  Submit(profile, results, ""));
     ASSERT_EQ(p.code, 0) << p.output;
@@ -114,15 +121,7 @@ TEST(Leaderboard, BrokenSubmissionsAreRefusedAndLeaveNoEntry) {
     EXPECT_NE(unknown.output.find("'gce' is not a known method"), std::string::npos)
         << unknown.output;
     // 3. Predictions with a frame missing in one setting and a folder that is no setting.
-    const RunResult exported =
-        RunTool("pack export " + BenchData::Get().Pack().string() + " " + (d / "export").string() +
-                " --variant refined --sequences 08");
-    ASSERT_EQ(exported.code, 0) << exported.output;
-    for (const char* s :
-         {"asym-50", "asym-70", "asym-90", "trail-mild", "trail-moderate", "trail-severe"}) {
-        fs::create_directories(d / "pred" / s / "sequences" / "08");
-        fs::copy(d / "export/sequences/08/voxels", d / "pred" / s / "sequences/08/predictions");
-    }
+    ASSERT_TRUE(OraclePredictions(d.path(), d / "pred"));
     fs::remove(d / "pred/asym-70/sequences/08/predictions/000010.label");
     const RunResult missing = RunBench("submit --name holes --predictions " +
                                        (d / "pred").string() + Submit(profile, results, ""));

@@ -161,6 +161,16 @@ std::pair<double, double> NiceAxis(double hi) {
     return {10 * p, 2 * p};
 }
 
+// Horizontal grid lines and their labels from 0 to y_max every y_step; py maps a value to a row.
+template <typename Py>
+void YGrid(cv::Mat& img, int left, int width, double y_max, double y_step, const Py& py) {
+    const cv::Scalar grey(220, 220, 220);
+    for (double y = 0; y <= y_max + 1e-9; y += y_step) {
+        cv::line(img, {left, py(y)}, {left + width, py(y)}, grey, 1);
+        Text(img, Tick(y), {left - 40, py(y) + 5});
+    }
+}
+
 void Legend(cv::Mat& img, const std::vector<std::string>& names,
             const std::vector<cv::Scalar>& colours, int x, int y) {
     for (std::size_t s = 0; s < names.size(); ++s) {
@@ -199,11 +209,8 @@ void PlotLines(const std::vector<LineSeries>& series, const std::string& x_label
     const auto py = [&, y_max = y_max](double y) {
         return top + ph - static_cast<int>(std::lround(y / y_max * ph));
     };
-    const cv::Scalar black(0, 0, 0), grey(220, 220, 220);
-    for (double y = 0; y <= y_max + 1e-9; y += y_step) {
-        cv::line(img, {left, py(y)}, {left + pw, py(y)}, grey, 1);
-        Text(img, Tick(y), {left - 40, py(y) + 5});
-    }
+    const cv::Scalar black(0, 0, 0);
+    YGrid(img, left, pw, y_max, y_step, py);
     std::vector<double> xs;
     for (const LineSeries& s : series)
         for (const double x : s.x) xs.push_back(x);
@@ -271,11 +278,8 @@ void PlotGroupedBars(const std::vector<std::string>& groups, const std::vector<s
     const auto py = [&, y_max = y_max](double y) {
         return top + ph - static_cast<int>(std::lround(y / y_max * ph));
     };
-    const cv::Scalar black(0, 0, 0), grey(220, 220, 220);
-    for (double y = 0; y <= y_max + 1e-9; y += y_step) {
-        cv::line(img, {left, py(y)}, {left + pw, py(y)}, grey, 1);
-        Text(img, Tick(y), {left - 40, py(y) + 5});
-    }
+    const cv::Scalar black(0, 0, 0);
+    YGrid(img, left, pw, y_max, y_step, py);
     const int bar = std::max(2, (group_w - 8) / static_cast<int>(series.size()));
     for (std::size_t g = 0; g < groups.size(); ++g) {
         const int x0 = left + static_cast<int>(g) * group_w + 4;

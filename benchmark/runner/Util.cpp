@@ -1,0 +1,33 @@
+#include "Util.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+
+#include "occ/core/Sha256.hpp"
+
+namespace occ::bench {
+
+std::string UtcNow() {
+    const std::time_t t = std::time(nullptr);
+    std::tm tm{};
+    ::gmtime_r(&t, &tm);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    return buf;
+}
+
+std::string HashText(const std::string& text) {
+    Sha256 h;
+    h.Update(text.data(), text.size());
+    return h.HexDigest();
+}
+
+std::string Fixed2(double v) {
+    if (!std::isfinite(v)) return "n/a";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f", v);
+    return buf;
+}
+
+}  // namespace occ::bench
