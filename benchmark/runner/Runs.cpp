@@ -412,6 +412,7 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
     g_interrupted = 0;
 
     std::vector<std::string> failed;
+    bool cannot_start = false;
     std::vector<Child> running;
     std::size_t next = 0;
     int finished = 0;
@@ -512,6 +513,9 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
             problem = Str("occnl-train killed by signal ", WTERMSIG(status));
         } else {
             problem = Str("occnl-train exited with status ", WEXITSTATUS(status));
+            // 127: the program could not be started (see the child above): every other run
+            // would fail the same way, so none is started.
+            if (WEXITSTATUS(status) == 127) cannot_start = true;
         }
         ++finished;
         if (!problem.empty()) {
@@ -543,8 +547,10 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
     };
 
     while ((next < todo.size() || !running.empty()) && g_interrupted == 0) {
-        while (next < todo.size() && static_cast<int>(running.size()) < jobs && g_interrupted == 0)
+        while (next < todo.size() && static_cast<int>(running.size()) < jobs &&
+               g_interrupted == 0 && !cannot_start)
             launch(*todo[next++]);
+        if (running.empty()) break;
         int status = 0;
         const pid_t pid = ::waitpid(-1, &status, 0);
         if (pid < 0) {
@@ -585,6 +591,9 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
     sigaction(SIGINT, &old_int, nullptr);
     sigaction(SIGTERM, &old_term, nullptr);
     ::close(lock);
+    if (cannot_start)
+        Fail("cannot run ", trainer.string(), " (see the failed run's train.log); ",
+             todo.size() - next, " runs were not started");
     if (!options.quiet)
         std::printf("occnl-bench: %d runs in %s, %zu rows failed\n", finished,
                     Minutes(Seconds(std::chrono::steady_clock::now() - t_start)).c_str(),

@@ -161,6 +161,19 @@ TEST(Runner, KeepsGoingPastAFailedRowDedupsAndReports) {
     EXPECT_NE(stale.output.find("stale"), std::string::npos) << stale.output;
 }
 
+TEST(Runner, StopsWhenTheTrainerCannotBeStarted) {
+    TempDir d;
+    const RunResult r =
+        RunProgram("OCCNL_TRAIN=" + (d / "no-such-occnl-train").string() + " " + OCCNL_BENCH_PATH,
+                   "run I --profile smoke" + BenchData::Get().Data() + " --results " +
+                       (d / "results").string());
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.output.find("cannot run " + (d / "no-such-occnl-train").string()),
+              std::string::npos)
+        << r.output;
+    EXPECT_NE(r.output.find("4 runs were not started"), std::string::npos) << r.output;
+}
+
 TEST(Runner, RefusesAResultsDirectoryItDidNotMake) {
     TempDir d;
     fs::create_directories(d / "data");
