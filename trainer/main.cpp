@@ -6,7 +6,7 @@
 
 #include "Trainer.hpp"
 #include "methods/MethodConfig.hpp"
-#include "methods/Plugin.hpp"
+#include "methods/PluginLoader.hpp"
 #include "occ/core/Version.hpp"
 
 int main(int argc, char** argv) {

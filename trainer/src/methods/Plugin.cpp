@@ -1,9 +1,12 @@
-#include "methods/Plugin.hpp"
-
+// The plugin loader. It needs LibTorch's version only, not its headers (methods/Plugin.hpp, for
+// plugin authors, has the rest).
 #include <dlfcn.h>
+#include <torch/version.h>
 
 #include <algorithm>
 
+#include "methods/MethodConfig.hpp"
+#include "methods/PluginLoader.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Version.hpp"
 
