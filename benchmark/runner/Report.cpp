@@ -408,7 +408,18 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
     const std::string profile_name = ResultsProfile(results);
     if (profile_name.empty())
         Fail(results.string(), ": not an occnl-bench results directory (no occnl-bench.json)");
-    const std::map<std::string, std::string> info = ResultsProfileInfo(results);
+    std::map<std::string, std::string> info = ResultsProfileInfo(results);
+    if (info["description"].empty() && info["data_note"].empty()) {
+        // Results made before the marker recorded them: the profile file, when it is still there.
+        try {
+            const Profile p =
+                LoadProfile(info["profile_file"].empty() ? info["profile"] : info["profile_file"]);
+            info["description"] = p.description;
+            info["data_note"] = p.data_note;
+        } catch (const Error&) {
+            info["data_note"] = "(the profile's data note was not recorded)";
+        }
+    }
     std::error_code ec;
     if (!fs::exists(results / "rows.json", ec)) Fail(results.string(), ": no rows have run yet");
     const json index = json::parse(io::ReadText(results / "rows.json"));

@@ -131,6 +131,7 @@ TEST(Runner, KeepsGoingPastAFailedRowDedupsAndReports) {
     const std::string md = io::ReadText(report / "report.md");
     EXPECT_NE(md.find("These are not the paper's numbers"), std::string::npos);
     EXPECT_NE(md.find("profile `t`"), std::string::npos);
+    EXPECT_NE(md.find("(a test profile): a test."), std::string::npos) << md;
     EXPECT_NE(md.find(bench::PackId(BenchData::Get().Pack())), std::string::npos);
     EXPECT_NE(md.find("| 33 % | AGCE | failed |"), std::string::npos) << md;
     EXPECT_NE(md.find("| 90 % | AGCE | "), std::string::npos);
