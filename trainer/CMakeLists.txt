@@ -6,7 +6,7 @@
 # The method configuration (methods/MethodConfig, dpr_occ/KSchedule) is LibTorch-free so that the
 # benchmark runner can resolve and hash configurations without it.
 add_library(occnl_train_config STATIC
-    src/Config.cpp src/methods/MethodConfig.cpp src/methods/dpr_occ/KSchedule.cpp)
+    src/Config.cpp src/methods/MethodConfig.cpp src/methods/MethodYaml.cpp src/methods/dpr_occ/KSchedule.cpp)
 target_include_directories(occnl_train_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(occnl_train_config PUBLIC occ::core PRIVATE occ::eval yaml-cpp)
 occnl_target_options(occnl_train_config)

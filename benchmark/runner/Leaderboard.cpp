@@ -15,6 +15,7 @@
 #include "Spec.hpp"
 #include "Util.hpp"
 #include "YamlUtil.hpp"
+#include "methods/MethodYaml.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Sha256.hpp"
 #include "occ/core/Version.hpp"
@@ -60,12 +61,10 @@ std::pair<std::string, train::MethodParams> ReadMethodYaml(const fs::path& path,
     const YAML::Node root = yaml::LoadFile(path);
     yaml::OnlyKeys(root, {"method", "description"}, what);
     description = yaml::Optional<std::string>(root, "description", what, "");
-    const YAML::Node m = root["method"];
-    if (!m || !m.IsMap()) Fail(what, ": method must be a mapping with a name");
-    const std::string name = yaml::Required<std::string>(m, "name", what + ": method");
-    YAML::Node keys = YAML::Clone(m);
-    keys.remove("name");
-    return {name, ReadMethodParams(keys, what + ": method")};
+    if (!root["method"]) Fail(what, ": missing key 'method'");
+    train::MethodConfig m = train::ReadMethodSection(root["method"], what + ": method");
+    if (m.name.empty()) Fail(what, ": method needs a name");
+    return {m.name, std::move(m.params)};
 }
 
 // Scores one prediction folder against the pack's valid labels; throws with the problems listed.

@@ -5,8 +5,8 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "Util.hpp"
 #include "YamlUtil.hpp"
-#include "occ/core/Sha256.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/pack/Pack.hpp"
@@ -71,11 +71,9 @@ std::string ResolveConfig(const Profile& profile, const std::string& variant,
 
 std::string RunId(const std::string& config_yaml, const std::string& pack_id,
                   const std::string& device, const std::string& extra) {
-    Sha256 h;
-    const std::string text = config_yaml + "\n# pack " + pack_id + "\n# device " + device +
-                             "\n# occnl " + Version() + "\n" + extra;
-    h.Update(text.data(), text.size());
-    return h.HexDigest().substr(0, 16);
+    return HashText(config_yaml + "\n# pack " + pack_id + "\n# device " + device + "\n# occnl " +
+                    Version() + "\n" + extra)
+        .substr(0, 16);
 }
 
 std::vector<PlannedRow> PlanRows(const Profile& profile, const std::vector<TableSpec>& tables,

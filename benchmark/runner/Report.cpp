@@ -470,12 +470,11 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
                 frames.insert(Str(log.at("train_frames").get<int>(), " training frames, ",
                                   log.at("valid_frames").get<int>(),
                                   " valid frames (refined labels)"));
-            } else if (fs::exists(dir / "failed.json", ec)) {
-                row.state = "failed";
-            } else if (fs::exists(dir / "train" / "checkpoints" / "last.pt", ec)) {
-                row.state = "partial";
             } else {
-                row.state = "missing";
+                PlannedRow planned;
+                planned.key = key;
+                planned.run_id = row.run_id;
+                row.state = StateName(StateOf(results, planned));
             }
             const auto pt = paper.find(t.table);
             if (pt != paper.end()) {

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "YamlUtil.hpp"
+#include "methods/MethodYaml.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/io/Files.hpp"
 
@@ -32,27 +33,14 @@ fs::path FirstExisting(const char* env, const std::vector<fs::path>& candidates,
 }  // namespace
 
 train::MethodParams ReadMethodParams(const YAML::Node& node, const std::string& where) {
-    train::MethodParams p;
-    p.where = where;
-    if (!node) return p;
-    if (!node.IsMap()) Fail(where, ": must be a mapping");
-    for (const auto& e : node) {
-        const std::string key = e.first.as<std::string>();
-        if (key == "name") Fail(where, ": 'name' is not a method key here");
-        if (e.second.IsScalar()) {
-            p.Set(key, e.second.as<std::string>());
-        } else if (e.second.IsSequence()) {
-            std::vector<std::string> items;
-            for (const auto& i : e.second) {
-                if (!i.IsScalar()) Fail(where, ".", key, ": expected a list of scalars");
-                items.push_back(i.as<std::string>());
-            }
-            p.SetList(key, items);
-        } else {
-            Fail(where, ".", key, ": expected a scalar or a list");
-        }
+    if (!node) {
+        train::MethodParams p;
+        p.where = where;
+        return p;
     }
-    return p;
+    const train::MethodConfig m = train::ReadMethodSection(node, where);
+    if (!m.name.empty()) Fail(where, ": 'name' is not a method key here");
+    return m.params;
 }
 
 namespace {

@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "methods/MethodYaml.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/eval/GroundTruth.hpp"
 
@@ -90,32 +91,13 @@ void Validate(const TrainConfig& c, const std::string& what) {
          "pack or none");
 }
 
-// The method section: `name` plus the method's own keys (scalars or lists of scalars).
+// The method section: `name` (base when absent) plus the method's own keys, resolved.
 void ReadMethod(const YAML::Node& node, const std::string& what, MethodConfig& m) {
     m.params.where = what + ": method";
-    if (!node) {
-        ResolveMethod(m);
-        return;
-    }
-    if (!node.IsMap()) Fail(what, ": method must be a mapping");
-    for (const auto& e : node) {
-        const std::string key = e.first.as<std::string>();
-        const YAML::Node& v = e.second;
-        if (key == "name") {
-            if (!v.IsScalar()) Fail(what, ": method.name must be a string");
-            m.name = v.as<std::string>();
-        } else if (v.IsScalar()) {
-            m.params.Set(key, v.as<std::string>());
-        } else if (v.IsSequence()) {
-            std::vector<std::string> items;
-            for (const auto& i : v) {
-                if (!i.IsScalar()) Fail(what, ": method.", key, ": expected a list of scalars");
-                items.push_back(i.as<std::string>());
-            }
-            m.params.SetList(key, items);
-        } else {
-            Fail(what, ": method.", key, ": expected a scalar or a list");
-        }
+    if (node) {
+        MethodConfig read = ReadMethodSection(node, m.params.where);
+        if (!read.name.empty()) m.name = read.name;
+        m.params = std::move(read.params);
     }
     ResolveMethod(m);
 }
