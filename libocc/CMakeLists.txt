@@ -29,6 +29,7 @@ target_compile_definitions(occ_core PRIVATE
 occ_add_module(io
     SOURCES src/io/Files.cpp src/io/TextParse.cpp src/io/PointCloudIo.cpp src/io/PoseIo.cpp
             src/io/VoxelIo.cpp src/io/ClassTableIo.cpp src/io/KittiSequence.cpp
+            src/io/OutputDir.cpp
     PUBLIC_DEPS occ::core
     PRIVATE_DEPS yaml-cpp nlohmann_json::nlohmann_json)
 

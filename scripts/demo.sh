@@ -23,11 +23,18 @@ score() {
     grep -E '^(completion IoU|mIoU)' "$3.log" | sed 's/^/demo:   /'
 }
 pack="$demo_dir/pack-occnl-v1"
+# The demo writes only into its own directory: one it made (marked), or a new or empty one.
+if [[ -d $demo_dir && -n $(ls -A "$demo_dir") && ! -f $demo_dir/.occnl-demo ]]; then
+    echo "demo: error: $demo_dir is not empty and not a demo directory (no .occnl-demo); set OCCNL_DEMO_DIR" >&2
+    exit 1
+fi
+mkdir -p "$demo_dir"
+touch "$demo_dir/.occnl-demo"
 echo
 echo "demo: [1/8] synthetic SemanticKITTI: sequences 00 (train) and 08 (valid), $scans scans each ($preset preset)"
-mkdir -p "$demo_dir"
-"$occnl" synth "$kitti" --sequence 00 --scans "$scans" --seed 1 --preset "$preset" --force > "$demo_dir/synth-00.log"
-"$occnl" synth "$kitti" --sequence 08 --scans "$scans" --seed 8 --preset "$preset" --force > "$demo_dir/synth-08.log"
+rm -rf "$kitti"   # the demo's own, made again
+"$occnl" synth "$kitti" --sequence 00 --scans "$scans" --seed 1 --preset "$preset" > "$demo_dir/synth-00.log"
+"$occnl" synth "$kitti" --sequence 08 --scans "$scans" --seed 8 --preset "$preset" > "$demo_dir/synth-08.log"
 head -n 2 "$demo_dir/synth-08.log" | sed 's/^/demo:   /'
 
 echo
@@ -39,8 +46,11 @@ echo
 echo "demo: [3/8] voxelizing frames $frames of both sequences with the official rules into their voxels/"
 echo "demo:       (what SemanticKITTI released: the mild trailing of 70 future scans)"
 for seq in 00 08; do
-    "$occnl" voxelize "$kitti/sequences/$seq" "$kitti/sequences/$seq/voxels" --preset mild --frames "$frames" \
+    # occnl never writes into its input: the frames are made beside it, then moved into place.
+    rm -rf "$demo_dir/voxels-$seq"
+    "$occnl" voxelize "$kitti/sequences/$seq" "$demo_dir/voxels-$seq" --preset mild --frames "$frames" \
         > "$demo_dir/voxelize-$seq.log"
+    mv "$demo_dir/voxels-$seq" "$kitti/sequences/$seq/voxels"
     head -n 1 "$demo_dir/voxelize-$seq.log" | sed 's/^/demo:   /'
 done
 

@@ -50,8 +50,10 @@ if [[ -z $kitti ]]; then
         "$occnl" synth "$kitti" --sequence 00 --scans 100 --seed 1 --preset standard > "$out/synth-00.log"
         "$occnl" synth "$kitti" --sequence 08 --scans 100 --seed 8 --preset standard > "$out/synth-08.log"
         for seq in 00 08; do
-            "$occnl" voxelize "$kitti/sequences/$seq" "$kitti/sequences/$seq/voxels" --preset mild \
+            # occnl never writes into its input: made beside it, then moved into place.
+            "$occnl" voxelize "$kitti/sequences/$seq" "$out/voxels-$seq" --preset mild \
                 --frames 0:45 > "$out/voxelize-$seq.log"
+            mv "$out/voxels-$seq" "$kitti/sequences/$seq/voxels"
         done
         touch "$kitti/.occnl-reproduce-done"
     fi

@@ -23,6 +23,7 @@ occnl_add_test(core
 occnl_add_test(io
     SOURCES io/FilesTest.cpp io/TextParseTest.cpp io/PointCloudIoTest.cpp io/PoseIoTest.cpp
             io/VoxelIoTest.cpp io/ClassTableIoTest.cpp io/KittiSequenceTest.cpp io/ToolTest.cpp
+            io/OutputDirTest.cpp
     DEPS occ::io)
 add_dependencies(occnl_io_tests occnl)
 occnl_add_test(synth
@@ -41,7 +42,7 @@ occnl_add_test(eval
     DEPS occ::eval)
 add_dependencies(occnl_eval_tests occnl)
 occnl_add_test(pack
-    SOURCES pack/PackTest.cpp pack/PackToolTest.cpp
+    SOURCES pack/PackTest.cpp pack/PackToolTest.cpp pack/SafetyToolTest.cpp
     DEPS occ::pack occ::synth)
 add_dependencies(occnl_pack_tests occnl)
 

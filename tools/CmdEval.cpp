@@ -44,6 +44,7 @@ void RunEval(EvalCliOptions& opt) {
     if (opt.labels == "voxels") {
         gt = eval::OpenDatasetVoxels(opt.dataset, opt.sequences, classes);
     } else if (pack::IsPack(opt.labels)) {
+        pack::CheckClassTable(pack::Pack::Open(opt.labels), classes);
         gt = pack::OpenPackGroundTruth(opt.labels, opt.sequences, opt.pack_variant);
     } else {
         gt = eval::OpenLabelsDir(opt.labels, opt.sequences, opt.dataset, classes);
@@ -107,7 +108,9 @@ void RegisterEval(CLI::App& app) {
     cmd->add_option("--output", opt->output,
                     "scores.json path (or a directory); scores.txt, the official file, goes beside "
                     "it");
-    cmd->add_option("--threads", opt->threads, "Threads (0 = all cores)")->capture_default_str();
+    cmd->add_option("--threads", opt->threads, "Threads (0 = all cores)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     cmd->add_flag("--allow-partial", opt->allow_partial,
                   "Score the good frames of a broken submission and list the skipped ones");
     opt->classes.AddTo(cmd);

@@ -1,14 +1,17 @@
 // occnl info: what a SemanticKITTI sequence directory holds, and (with --check) a full validation
 // of every scan and label file.
 #include <cstdio>
+#include <map>
 #include <memory>
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
 #include "Progress.hpp"
+#include "occ/core/Error.hpp"
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/KittiSequence.hpp"
+#include "occ/io/VoxelIo.hpp"
 
 namespace occ::cli {
 
@@ -18,6 +21,29 @@ struct InfoOptions {
     std::string sequence_dir;
     bool check = false;
     ClassesOption classes;
+};
+
+// Label ids not in the class table: how many of each, and where each was first seen.
+struct UnknownIds {
+    struct Seen {
+        long long count = 0;
+        std::string first;
+    };
+    std::map<std::uint16_t, Seen> ids;
+    void Add(std::uint16_t raw, const std::filesystem::path& file, std::size_t index) {
+        Seen& s = ids[raw];
+        if (s.count++ == 0) s.first = io::ShortPath(file) + " #" + std::to_string(index);
+    }
+    void Throw(const std::string& where, const char* what) const {
+        if (ids.empty()) return;
+        std::string list;
+        for (const auto& [raw, s] : ids) {
+            list += Str(list.empty() ? "" : ", ", raw, " (", s.count, " ", what,
+                        s.count == 1 ? "" : "s", ", first ", s.first, ")");
+        }
+        Fail(where, ": ", ids.size(), " semantic id", ids.size() == 1 ? "" : "s",
+             " not in the class table: ", list);
+    }
 };
 
 void RunInfo(InfoOptions& opt) {
@@ -40,19 +66,43 @@ void RunInfo(InfoOptions& opt) {
 
     long long points = 0;
     std::vector<long long> per_class(65536, 0);
-    Progress bar("checking", seq.NumScans());
+    // Ids not in the class table are counted over the whole sequence, so one run lists them all.
+    UnknownIds unknown_points, unknown_voxels;
+    const std::filesystem::path voxels = seq.Dir() / "voxels";
+    std::vector<int> voxel_frames;
+    if (std::filesystem::is_directory(voxels, ec)) voxel_frames = io::ListFrames(voxels, ".label");
+    Progress bar("checking", seq.NumScans() + static_cast<int>(voxel_frames.size()));
     for (int s = 0; s < seq.NumScans(); ++s) {
         const io::LabeledScan scan = seq.Load(s);
         points += scan.points.rows();
         if (seq.HasLabels()) {
-            io::CheckPointLabels(scan.labels, classes, seq.LabelPath(s));
-            for (std::uint32_t l : scan.labels) ++per_class[SemanticOf(l)];
+            for (std::size_t n = 0; n < scan.labels.size(); ++n) {
+                const std::uint16_t raw = SemanticOf(scan.labels[n]);
+                ++per_class[raw];
+                if (!classes.IsKnown(raw)) unknown_points.Add(raw, seq.LabelPath(s), n);
+            }
         }
         bar.Update(s + 1);
     }
+    // voxels/: every frame's four files, with their sizes, and its labels.
+    const GridSpec grid = voxel_frames.empty() ? GridSpec::SemanticKitti() : io::GridOfVoxelDir(voxels);
+    for (std::size_t i = 0; i < voxel_frames.size(); ++i) {
+        const std::string name = io::FrameName(voxel_frames[i]);
+        const VoxelFrame f = io::ReadVoxelFrame(voxels, name, grid);
+        for (std::size_t v = 0; v < f.labels.size(); ++v) {
+            if (!classes.IsKnown(f.labels[v]))
+                unknown_voxels.Add(f.labels[v], voxels / (name + ".label"), v);
+        }
+        bar.Update(seq.NumScans() + static_cast<int>(i) + 1);
+    }
     bar.Finish();
+    unknown_points.Throw(seq.Name() + "/labels", "point");
+    unknown_voxels.Throw(seq.Name() + "/voxels", "voxel");
     std::printf("points        %lld (%.0f per scan)\n", points,
                 static_cast<double>(points) / seq.NumScans());
+    if (!voxel_frames.empty())
+        std::printf("voxel files   %zu frames, each with .bin .label .invalid .occluded of the right size\n",
+                    voxel_frames.size());
     if (seq.HasLabels()) {
         std::printf("labels by raw class:\n");
         for (const RawClass& c : classes.RawClasses()) {
@@ -62,7 +112,7 @@ void RunInfo(InfoOptions& opt) {
                 100.0 * static_cast<double>(per_class[c.raw]) / static_cast<double>(points));
         }
     }
-    std::printf("check         ok: every scan and label file is valid\n");
+    std::printf("check         ok: every scan, label and voxel file is valid\n");
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
+#include "OutputOption.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/eval/GroundTruth.hpp"
 #include "occ/labels/Noise.hpp"
@@ -16,6 +17,7 @@ struct NoiseCli {
     std::string voxel_dir, out_dir, sequence;
     double rate = 0.5;
     std::uint64_t seed = 20250101;
+    bool force = false;
     ClassesOption classes;
 };
 
@@ -33,8 +35,12 @@ void RunNoise(NoiseCli& o) {
         }
     }
     const int number = std::stoi(eval::NormalizeSequence(seq));
-    const labels::NoiseRun run = labels::NoiseVoxelDirectory(o.voxel_dir, o.out_dir, o.rate, o.seed,
-                                                             number, o.classes.Get());
+    labels::NoiseRun run;
+    WriteStaged(o.out_dir, io::NoiseOutput(), {o.voxel_dir}, o.force,
+                [&](const std::filesystem::path& dir) {
+                    run = labels::NoiseVoxelDirectory(o.voxel_dir, dir, o.rate, o.seed, number,
+                                                      o.classes.Get());
+                });
     std::printf("noise eta %.3f (seed %llu, sequence %02d) on %zu frames -> %s\n", o.rate,
                 static_cast<unsigned long long>(o.seed), number, run.frames.size(),
                 o.out_dir.c_str());
@@ -57,10 +63,12 @@ void RegisterNoise(CLI::App& app) {
     cmd->add_option("OUT_DIR", o->out_dir, "Where the noisy frames and noise.json go")->required();
     cmd->add_option("--rate", o->rate,
                     "eta: occupied voxels flip with eta, empty ones with 1e-3 eta")
+        ->check(CLI::Range(0.0, 1.0))
         ->capture_default_str();
     cmd->add_option("--seed", o->seed, "Seed of the counter-based RNG")->capture_default_str();
     cmd->add_option("--sequence", o->sequence,
                     "Sequence number keying the randomness (default: from the path)");
+    AddForce(cmd, o->force, "noise.json");
     o->classes.AddTo(cmd);
     cmd->footer(
         "An occupied voxel (class 1..19) becomes, with probability eta, a uniform draw from the "

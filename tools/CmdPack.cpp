@@ -5,6 +5,7 @@
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
+#include "OutputOption.hpp"
 #include "Progress.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/pack/Builder.hpp"
@@ -31,16 +32,24 @@ struct BuildCli {
     std::string root, out, recipe = DefaultRecipe(), shard;
     std::vector<std::string> variants, sequences;
     int threads = 0;
+    bool force = false;
     ClassesOption classes;
 };
 
 void RunBuild(BuildCli& o) {
-    const pack::Recipe recipe = pack::LoadRecipe(o.recipe);
     pack::BuildOptions opt;
+    if (!o.shard.empty()) {
+        try {
+            std::tie(opt.shard_index, opt.shard_count) = pack::ParseShard(o.shard);
+        } catch (const Error& e) {
+            throw CLI::ValidationError(e.what());
+        }
+    }
+    const pack::Recipe recipe = pack::LoadRecipe(o.recipe);
     opt.variants = o.variants;
     opt.sequences = o.sequences;
     opt.threads = o.threads;
-    if (!o.shard.empty()) std::tie(opt.shard_index, opt.shard_count) = pack::ParseShard(o.shard);
+    opt.force = o.force;
     std::unique_ptr<Progress> bar;
     opt.on_progress = [&](int done, int total, const std::string& what) {
         if (!bar) bar = std::make_unique<Progress>("pack " + recipe.Label(), total);
@@ -85,6 +94,7 @@ std::string Percent(std::int64_t part, std::int64_t whole) {
 
 void RunInfo(const std::string& dir, const ClassTable& classes) {
     const pack::Pack p = pack::Pack::Open(dir);
+    pack::CheckClassTable(p, classes);
     const pack::Manifest& m = p.GetManifest();
     std::printf("pack        %s\nrecipe      %s (%s), seed %llu, rng %s\ngrid        %s\n",
                 m.pack_id.c_str(), m.recipe.Label().c_str(), m.recipe.source.c_str(),
@@ -128,6 +138,8 @@ void RunDiff(const std::string& a, const std::string& b, int threads, const Clas
     const auto [pb, vb] = pack::ParseVariantRef(b);
     const pack::Pack A = pack::Pack::Open(pa);
     const pack::Pack B = pack::Pack::Open(pb);
+    pack::CheckClassTable(A, classes);
+    pack::CheckClassTable(B, classes);
     const pack::Transition t = pack::DiffVariants(A, va, B, vb, threads);
     std::printf("%s (rows) -> %s (columns): %d common frames", va.c_str(), vb.c_str(), t.frames);
     if (t.only_a + t.only_b > 0)
@@ -168,6 +180,7 @@ void RunDiff(const std::string& a, const std::string& b, int threads, const Clas
 void RunStats(const std::string& dir, std::vector<std::string> variants, const std::string& plot,
               const ClassTable& classes) {
     const pack::Pack p = pack::Pack::Open(dir);
+    pack::CheckClassTable(p, classes);
     const pack::Manifest& m = p.GetManifest();
     if (variants.empty()) {
         // The paper's figure: one series per noise rate.
@@ -233,7 +246,9 @@ void RegisterPack(CLI::App& app) {
     build
         ->add_option("--threads", b->threads,
                      "Threads (0 = all cores); the bytes do not depend on it")
+        ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    AddForce(build, b->force, "build.json; a build of the same recipe and source always resumes");
     b->classes.AddTo(build);
     build->footer(
         "Example:\n  occnl pack build /data/kitti /data/occnl-v1 --recipe "
@@ -245,7 +260,8 @@ void RegisterPack(CLI::App& app) {
     CLI::App* verify =
         pack->add_subcommand("verify", "Check every file of a pack against its manifest");
     verify->add_option("DIR", *verify_dir, "Pack directory")->required();
-    verify->add_option("--threads", *verify_threads, "Threads (0 = all cores)");
+    verify->add_option("--threads", *verify_threads, "Threads (0 = all cores)")
+        ->check(CLI::NonNegativeNumber);
     verify->callback([verify_dir, verify_threads] { RunVerify(*verify_dir, *verify_threads); });
 
     auto info_dir = std::make_shared<std::string>();
@@ -264,7 +280,8 @@ void RegisterPack(CLI::App& app) {
         "diff", "Transition matrix between two variants (e.g. clean vs noisy)");
     diff->add_option("A", *diff_a, "PACK:VARIANT or PACK/VARIANT")->required();
     diff->add_option("B", *diff_b, "PACK:VARIANT or PACK/VARIANT")->required();
-    diff->add_option("--threads", *diff_threads, "Threads (0 = all cores)");
+    diff->add_option("--threads", *diff_threads, "Threads (0 = all cores)")
+        ->check(CLI::NonNegativeNumber);
     diff_classes->AddTo(diff);
     diff->footer("Example:\n  occnl pack diff /data/occnl-v1/refined /data/occnl-v1/asym-50");
     diff->callback([=] { RunDiff(*diff_a, *diff_b, *diff_threads, diff_classes->Get()); });
@@ -290,6 +307,7 @@ void RegisterPack(CLI::App& app) {
     struct ExportCli {
         std::string dir, out, layout = "semantickitti", variant = "refined", dataset;
         std::vector<std::string> sequences;
+        bool force = false;
         ClassesOption classes;
     };
     auto e = std::make_shared<ExportCli>();
@@ -302,13 +320,15 @@ void RegisterPack(CLI::App& app) {
     exp->add_option("--dataset", e->dataset,
                     "Also copy each frame's .bin input and .occluded from this dataset");
     exp->add_option("--sequences", e->sequences, "Only these sequences")->delimiter(',');
+    AddForce(exp, e->force, "export.json, in each sequence's voxels/");
     e->classes.AddTo(exp);
     exp->callback([e] {
         if (e->layout != "semantickitti")
             Fail("--layout ", e->layout, ": only semantickitti is supported");
         const pack::Pack p = pack::Pack::Open(e->dir);
+        pack::CheckClassTable(p, e->classes.Get());
         const int n = pack::ExportSemanticKitti(p, e->variant, e->out, e->classes.Get(), e->dataset,
-                                                e->sequences);
+                                                e->sequences, e->force);
         std::printf("exported %d frames of %s (%s) to %s/sequences/XX/voxels\n", n,
                     e->variant.c_str(), p.GetManifest().pack_id.c_str(), e->out.c_str());
     });

@@ -4,6 +4,7 @@
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
+#include "OutputOption.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/labels/Refiner.hpp"
@@ -20,21 +21,25 @@ struct RefineCliOptions {
     int fill = -1;
     int margin = 0;
     int mask_scans = 0;
+    bool force = false;
     ClassesOption classes;
 };
 
 void RunRefine(RefineCliOptions& opt) {
+    if (opt.fill != -1 && opt.fill != 0 && opt.fill != 255)
+        throw CLI::ValidationError("--fill", "must be 0 or 255, got " + std::to_string(opt.fill));
     const io::KittiSequence seq = io::KittiSequence::Open(opt.sequence_dir);
     const ClassTable& classes = opt.classes.Get();
     labels::RefineConfig config = labels::RefineConfig::Defaults(labels::ParseRefineMode(opt.mode));
     if (opt.fill == 0) config.fill_ignore = false;
     if (opt.fill == 255) config.fill_ignore = true;
-    if (opt.fill != -1 && opt.fill != 0 && opt.fill != 255)
-        Fail("--fill must be 0 or 255, got ", opt.fill);
     config.margin = opt.margin;
     config.mask_scans = opt.mask_scans;
-    const labels::RefineRun run =
-        labels::RefineDirectory(opt.voxel_dir, seq, opt.out_dir, config, classes);
+    labels::RefineRun run;
+    WriteStaged(opt.out_dir, io::RefineOutput(), {opt.voxel_dir, opt.sequence_dir}, opt.force,
+                [&](const std::filesystem::path& dir) {
+                    run = labels::RefineDirectory(opt.voxel_dir, seq, dir, config, classes);
+                });
     std::printf("refined %zu frames (%s, fill %s, margin %d, mask scans %d): %lld voxels removed\n",
                 run.frames.size(), labels::ToString(config.mode),
                 config.fill_ignore ? "255 (ignore)" : "0 (empty)", config.margin, config.mask_scans,
@@ -63,10 +68,13 @@ void RegisterRefine(CLI::App& app) {
     cmd->add_option("--fill", opt->fill,
                     "0: removed voxels become empty; 255: ignored (default: 0 moving, 255 scpnet)");
     cmd->add_option("--margin", opt->margin, "Voxels added around each instance box")
+        ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     cmd->add_option("--mask-scans", opt->mask_scans,
                     "Following scans that also build the instance mask")
+        ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    AddForce(cmd, opt->force, "refine.json");
     opt->classes.AddTo(cmd);
     cmd->footer(
         "A voxel with a dynamic label outside every box of the current scan's instances is "

@@ -30,6 +30,7 @@ void RunRender(RenderCli& o) {
     std::string what;
     if (pack::IsPack(o.source)) {
         const pack::Pack p = pack::Pack::Open(o.source);
+        pack::CheckClassTable(p, classes);
         const std::string seq = eval::NormalizeSequence(o.sequence);
         labels = p.ReadFrame(o.variant, seq, o.frame).labels;
         grid = p.Grid();
@@ -65,14 +66,15 @@ void RegisterRender(CLI::App& app) {
     cmd->add_option("SOURCE", o->source,
                     "An OccNL pack, or a directory of SemanticKITTI voxel frames")
         ->required();
-    cmd->add_option("--frame", o->frame, "Frame number")->capture_default_str();
+    cmd->add_option("--frame", o->frame, "Frame number")->check(CLI::NonNegativeNumber)->capture_default_str();
     cmd->add_option("--sequence", o->sequence, "Sequence (packs)")->capture_default_str();
     cmd->add_option("--variant", o->variant, "Variant (packs)")->capture_default_str();
     cmd->add_option("--bev", o->bev,
                     "Write a bird's-eye PNG (class colours of the top voxel of each column)");
     cmd->add_option("--mesh", o->mesh,
                     "Write the occupied voxels as a mesh: .ply, .glb or .gltf (MeshLab, Blender)");
-    cmd->add_option("--scale", o->scale, "Pixels per voxel in the PNG")->capture_default_str();
+    cmd->add_option("--scale", o->scale, "Pixels per voxel in the PNG")
+        ->check(CLI::PositiveNumber)->capture_default_str();
     o->classes.AddTo(cmd);
     cmd->footer(
         "Example:\n  occnl render /data/occnl-v1 --variant asym-50 --sequence 00 --frame 0 --bev "

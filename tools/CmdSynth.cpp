@@ -64,8 +64,11 @@ void RegisterSynth(CLI::App& app) {
     cmd->add_option("--preset", opt->preset, "tiny | standard | PATH.yaml")->capture_default_str();
     cmd->add_option("--threads", opt->threads,
                     "Worker threads (0 = all cores; output is identical)")
+        ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
-    cmd->add_flag("--force", opt->force, "Replace an existing sequence directory");
+    cmd->add_flag("--force", opt->force,
+                  "Replace the sequence directory when it is an earlier occnl synth output "
+                  "(truth/scenario.yaml, only synth's own files); nothing else is replaced");
     cmd->footer(
         "Writes velodyne/, labels/, poses.txt, calib.txt, times.txt and truth/ (true object boxes "
         "per scan).\n"

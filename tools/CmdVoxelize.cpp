@@ -5,11 +5,13 @@
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
+#include "OutputOption.hpp"
 #include "Progress.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/fusion/Voxelizer.hpp"
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/viz/PcdExport.hpp"
 
 namespace occ::cli {
@@ -26,6 +28,7 @@ struct VoxelizeCliOptions {
     std::string masks = "official";
     int threads = 0;
     std::string save_cloud;
+    bool force = false;
     ClassesOption classes;
 };
 
@@ -33,14 +36,16 @@ struct VoxelizeCliOptions {
 std::pair<int, int> ParseFrames(const std::string& text) {
     if (text.empty()) return {0, -1};
     const auto colon = text.find(':');
-    if (colon == std::string::npos) Fail("--frames: expected FIRST:LAST, got '", text, "'");
+    if (colon == std::string::npos)
+        throw CLI::ValidationError("--frames", "expected FIRST:LAST, got '" + text + "'");
     try {
         const int first = colon == 0 ? 0 : std::stoi(text.substr(0, colon));
         const int last = colon + 1 == text.size() ? -1 : std::stoi(text.substr(colon + 1));
-        if (first < 0 || (last >= 0 && last < first)) Fail("--frames: empty range '", text, "'");
+        if (first < 0 || (last >= 0 && last < first))
+            throw CLI::ValidationError("--frames", "empty range '" + text + "'");
         return {first, last};
     } catch (const std::logic_error&) {
-        Fail("--frames: expected FIRST:LAST, got '", text, "'");
+        throw CLI::ValidationError("--frames", "expected FIRST:LAST, got '" + text + "'");
     }
 }
 
@@ -55,9 +60,14 @@ void RunVoxelize(VoxelizeCliOptions& opt) {
     fusion::VoxelizeOptions vo;
     std::tie(vo.first_frame, vo.last_frame) = ParseFrames(opt.frames);
     vo.threads = opt.threads;
+    std::unique_ptr<io::StagedOutput> clouds;
     if (!opt.save_cloud.empty()) {
-        std::filesystem::create_directories(opt.save_cloud);
-        const std::filesystem::path dir = opt.save_cloud;
+        io::CheckOutsideInputs(opt.save_cloud, {opt.out_dir});
+        clouds = std::make_unique<io::StagedOutput>(opt.save_cloud, io::CloudOutput(),
+                                                    std::vector<std::filesystem::path>{
+                                                        opt.sequence_dir},
+                                                    opt.force);
+        const std::filesystem::path dir = clouds->Dir();
         vo.on_cloud = [dir](int frame, const std::vector<fusion::FusedPoint>& cloud) {
             viz::WriteLabelledPcd(dir / (io::FrameName(frame) + ".pcd"), cloud);
         };
@@ -67,8 +77,17 @@ void RunVoxelize(VoxelizeCliOptions& opt) {
         if (!bar) bar = std::make_unique<Progress>("voxelize " + seq.Name(), total);
         bar->Update(done);
     };
-    const fusion::VoxelizeSummary s =
-        fusion::VoxelizeSequence(seq, opt.out_dir, config, classes, vo);
+    fusion::VoxelizeSummary s;
+    WriteStaged(opt.out_dir, io::VoxelizeOutput(), {opt.sequence_dir}, opt.force,
+                [&](const std::filesystem::path& dir) {
+                    s = fusion::VoxelizeSequence(seq, dir, config, classes, vo);
+                    if (clouds) {
+                        io::WriteAtomic(clouds->Dir() / io::CloudOutput().record,
+                                        "{\"sequence_id\": \"" + seq.Identity() + "\", \"frames\": " +
+                                            std::to_string(s.written.size()) + "}\n");
+                        clouds->Commit();
+                    }
+                });
     if (bar) bar->Finish();
     const double n = static_cast<double>(std::max<std::size_t>(1, s.written.size()));
     std::printf("voxelized %s -> %s: %zu frames written, %zu skipped (no labelled future point)\n",
@@ -95,15 +114,19 @@ void RegisterVoxelize(CLI::App& app) {
     cmd->add_option("OUT_DIR", opt->out_dir, "Where NNNNNN.{bin,label,invalid,occluded} go")
         ->required();
     cmd->add_option("--preset", opt->preset, "mild | moderate | severe")->capture_default_str();
-    cmd->add_option("--past", opt->past, "Scans before the anchor (default: the preset's)");
-    cmd->add_option("--future", opt->future, "Scans after the anchor (default: the preset's)");
+    cmd->add_option("--past", opt->past, "Scans before the anchor (default: the preset's)")
+        ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--future", opt->future, "Scans after the anchor (default: the preset's)")
+        ->check(CLI::NonNegativeNumber);
     cmd->add_option("--frames", opt->frames, "Anchor scans FIRST:LAST (inclusive; default all)");
     cmd->add_option("--masks", opt->masks, "official (bit-exact) | geometric")
         ->capture_default_str();
     cmd->add_option("--threads", opt->threads,
-                    "Worker threads (0 = all cores; output is identical)");
+                    "Worker threads (0 = all cores; output is identical)")
+        ->check(CLI::NonNegativeNumber);
     cmd->add_option("--save-cloud", opt->save_cloud,
                     "Also write each frame's fused labelled cloud as PCD here");
+    AddForce(cmd, opt->force, "voxelize.json");
     opt->classes.AddTo(cmd);
     cmd->footer(
         "mild reproduces SemanticKITTI's released voxels/ (current + 70 future scans, official "

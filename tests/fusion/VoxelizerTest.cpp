@@ -266,7 +266,7 @@ TEST_F(SynthSequence, VoxelizeAndRefineCommands) {
               1);
     EXPECT_EQ(Shell(tool + " refine " + (out / "vox").string() + " " + Dir().string() + " " +
                     (out / "r3").string() + " --fill 7 2>/dev/null"),
-              1);
+              2);  // a usage error
 }
 
 }  // namespace

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+
 #include "TestUtil.hpp"
 #include "occ/io/PoseIo.hpp"
 
@@ -66,12 +69,12 @@ TEST(Poses, RoundTripIsExactInFloat32) {
     test::TempDir dir;
     std::vector<Eigen::Matrix4d> poses(3, Eigen::Matrix4d::Identity());
     poses[1](0, 3) = 0.1;
-    poses[2](1, 2) = -123.456789012345;
+    poses[2](1, 3) = -123.456789012345;
     WritePoses(dir / "poses.txt", poses);
     const auto back = ReadPoses(dir / "poses.txt");
     ASSERT_EQ(back.size(), 3u);
     EXPECT_EQ(back[1](0, 3), 0.1f);
-    EXPECT_EQ(back[2](1, 2), static_cast<float>(-123.456789012345));
+    EXPECT_EQ(back[2](1, 3), static_cast<float>(-123.456789012345));
 }
 
 TEST(Poses, ErrorsNameTheLine) {
@@ -85,6 +88,33 @@ TEST(Poses, ErrorsNameTheLine) {
               "08/poses.txt line 1: 'zero' is not a number");
     EXPECT_NE(test::ErrorOf([&] { ReadPoses(dir / "08/none.txt"); }).find("cannot open"),
               std::string::npos);
+}
+
+TEST(Poses, NonRigidRotationsAreErrors) {
+    test::TempDir dir;
+    fs::create_directories(dir / "08");
+    // A rotation about z by 30 degrees, exact to the printed digits: accepted.
+    const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
+    char rigid[256];
+    std::snprintf(rigid, sizeof rigid, "%.9e %.9e 0 1 %.9e %.9e 0 2 0 0 1 3\n", c, -s, s, c);
+    test::WriteText(dir / "08/poses.txt", std::string("1 0 0 0 0 1 0 0 0 0 1 0\n") + rigid);
+    EXPECT_EQ(ReadPoses(dir / "08/poses.txt").size(), 2u);
+    // The same with its rotation doubled (2R: R^T R = 4 I), a shear, and a mirror: errors naming
+    // the line.
+    char doubled[256];
+    std::snprintf(doubled, sizeof doubled, "%.9e %.9e 0 1 %.9e %.9e 0 2 0 0 2 3\n", 2 * c, -2 * s,
+                  2 * s, 2 * c);
+    for (const std::string& line :
+         {std::string(doubled), std::string("1 0.01 0 0 0 1 0 0 0 0 1 0\n"),
+          std::string("-1 0 0 0 0 1 0 0 0 0 1 0\n")}) {
+        test::WriteText(dir / "08/poses.txt", std::string("1 0 0 0 0 1 0 0 0 0 1 0\n") + line);
+        const std::string e = test::ErrorOf([&] { ReadPoses(dir / "08/poses.txt"); });
+        EXPECT_NE(e.find("08/poses.txt line 2: the rotation is not orthonormal"), std::string::npos)
+            << line << " -> " << e;
+    }
+    // 1e-4 off (within the stated tolerance of 1e-3) is accepted: printed digits are not exact.
+    test::WriteText(dir / "08/poses.txt", "1.0001 0 0 0 0 1 0 0 0 0 1 0\n");
+    EXPECT_EQ(ReadPoses(dir / "08/poses.txt").size(), 1u);
 }
 
 TEST(Calib, ReadKittiCalib) {
@@ -116,7 +146,7 @@ TEST(Calib, Errors) {
               }).find("line 1: expected 'KEY: 12 numbers'"),
               std::string::npos);
     test::WriteText(dir / "calib.txt", "Tr: 0 0 0 0 0 0 0 0 0 0 0 0\n");
-    EXPECT_NE(test::ErrorOf([&] { ReadCalib(dir / "calib.txt"); }).find("Tr is singular"),
+    EXPECT_NE(test::ErrorOf([&] { ReadCalib(dir / "calib.txt"); }).find("calib.txt line 1: the rotation is not orthonormal"),
               std::string::npos);
 }
 

@@ -40,7 +40,8 @@ TEST(Tool, BadInputIsOneLineAndExitsOne) {
     const RunResult r = RunTool("info " + (root / "08").string() + " --check");
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(
-        r.output.find("occnl: error: 08/labels/000002.label: point 4 has unknown semantic id 1234"),
+        r.output.find("occnl: error: 08/labels: 1 semantic id not in the class table: 1234 (1 "
+                      "point, first 08/labels/000002.label #4)"),
         std::string::npos)
         << r.output;
 }

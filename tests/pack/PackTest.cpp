@@ -5,6 +5,7 @@
 #include <map>
 
 #include "PackFixture.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/core/BitPack.hpp"
 #include "occ/eval/Evaluator.hpp"
 #include "occ/io/Files.hpp"
@@ -119,7 +120,9 @@ TEST(PackBuild, ByteIdenticalAcrossThreadsShardsAndResumption) {
         BuildOptions half;
         half.shard_count = 2;
         BuildPack(root, dir / "resumed", recipe, Classes(), half);
-        test::WriteRaw(dir / "resumed/refined/00/000005.occ.tmp.999999999", {1, 2, 3});
+        // The leftover of a process that no longer runs, in OccNL's one temporary pattern.
+        const std::string tmp = io::TempPathFor(dir / "resumed/refined/00/000005.occ").string();
+        test::WriteRaw(tmp.substr(0, tmp.rfind('.') + 1) + "999999999", {1, 2, 3});
         const BuildSummary s = BuildPack(root, dir / "resumed", recipe, Classes());
         EXPECT_TRUE(s.complete);
         EXPECT_GT(s.reused, 0);

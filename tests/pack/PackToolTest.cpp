@@ -22,23 +22,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The occnl-v1 recipe on the test grid and sequences, as a file for the command line.
-std::string RecipeFile(const test::TempDir& dir) {
-    std::string text =
-        io::ReadText(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/benchmark/packs/occnl-v1.yaml");
-    const auto replace = [&](const std::string& from, const std::string& to) {
-        const auto at = text.find(from);
-        EXPECT_NE(at, std::string::npos) << from;
-        text.replace(at, from.size(), to);
-    };
-    replace("voxel_size: 0.2", "voxel_size: 0.4");
-    replace("dims: [256, 256, 32]", "dims: [128, 128, 16]");
-    replace("train: [0, 1, 2, 3, 4, 5, 6, 7, 9, 10]", "train: [0]");
-    const fs::path path = dir / "recipe.yaml";
-    test::WriteText(path, text);
-    return path.string();
-}
-
 std::size_t CountFrames(const fs::path& dir) {
     std::size_t n = 0;
     std::error_code ec;
@@ -51,7 +34,7 @@ std::size_t CountFrames(const fs::path& dir) {
 TEST(PackTool, KilledBuildResumesToTheSameBytes) {
     test::TempDir d;
     const std::string root = test::PackData::Get().Root().string();
-    const std::string recipe = RecipeFile(d);
+    const std::string recipe = test::RecipeFile(d.path());
     const test::RunResult straight =
         test::RunTool("pack build " + root + " " + (d / "a").string() + " --recipe " + recipe);
     ASSERT_EQ(straight.code, 0) << straight.output;
@@ -103,7 +86,7 @@ TEST(PackTool, InfoDiffExportStatsRenderAndEval) {
     const fs::path root = test::PackData::Get().Root();
     const std::string p = (d / "p").string();
     ASSERT_EQ(
-        test::RunTool("pack build " + root.string() + " " + p + " --recipe " + RecipeFile(d)).code,
+        test::RunTool("pack build " + root.string() + " " + p + " --recipe " + test::RecipeFile(d.path())).code,
         0);
     const test::RunResult info = test::RunTool("pack info " + p);
     EXPECT_EQ(info.code, 0) << info.output;
@@ -149,7 +132,7 @@ TEST(PackTool, PythonReaderAgreesWithTheCppReader) {
     test::TempDir d;
     const std::string p = (d / "p").string();
     ASSERT_EQ(test::RunTool("pack build " + test::PackData::Get().Root().string() + " " + p +
-                            " --recipe " + RecipeFile(d) + " --variants asym-50")
+                            " --recipe " + test::RecipeFile(d.path()) + " --variants asym-50")
                   .code,
               0);
     const Pack pack = Pack::Open(p);
@@ -201,7 +184,7 @@ TEST(NoiseTool, NoisesAVoxelDirectoryAsTheLibraryDoes) {
     labels::ApplyAsymmetricNoise(want.data(), want.size(), 0.7, 5, 0, 10);
     EXPECT_EQ(got, want);
     EXPECT_EQ(
-        test::RunTool("noise " + voxels.string() + " " + (d / "m").string() + " --rate 2").code, 1);
+        test::RunTool("noise " + voxels.string() + " " + (d / "m").string() + " --rate 2").code, 2);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "Data.hpp"
@@ -15,11 +16,13 @@
 #include "Model.hpp"
 #include "methods/Method.hpp"
 #include "occ/core/Error.hpp"
+#include "occ/core/Sha256.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/eval/Confusion.hpp"
 #include "occ/eval/Scores.hpp"
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/io/VoxelIo.hpp"
 
 namespace occ::train {
@@ -139,6 +142,34 @@ void Progress(bool quiet, int epoch, int epochs, std::size_t done, std::size_t t
     std::fflush(stderr);
 }
 
+// A checkpoint file: the line "OCCNL-CHECKPOINT 1 sha256 <hex> bytes <n>", then the LibTorch
+// archive. The hash is checked before a byte of it is loaded, so a damaged or altered checkpoint
+// is refused instead of resuming into different numbers.
+constexpr const char* kCheckpointMagic = "OCCNL-CHECKPOINT 1";
+
+std::string SealCheckpoint(const std::string& archive) {
+    return Str(kCheckpointMagic, " sha256 ", Sha256::Hex(archive.data(), archive.size()), " bytes ",
+               archive.size(), "\n", archive);
+}
+
+std::string OpenCheckpoint(const fs::path& path) {
+    const std::string file = io::ReadText(path);
+    const auto eol = file.find('\n');
+    const std::string head = file.substr(0, eol == std::string::npos ? 0 : eol);
+    char hex[65] = {};
+    unsigned long long size = 0;
+    const std::string format = std::string(kCheckpointMagic) + " sha256 %64[0-9a-f] bytes %llu";
+    if (eol == std::string::npos || std::sscanf(head.c_str(), format.c_str(), hex, &size) != 2)
+        Fail(path.string(), ": not an OccNL checkpoint (no \"", kCheckpointMagic, "\" header)");
+    const std::string archive = file.substr(eol + 1);
+    if (archive.size() != size)
+        Fail(path.string(), ": ", archive.size(), " bytes of archive, the header says ", size,
+             " (truncated?)");
+    if (Sha256::Hex(archive.data(), archive.size()) != hex)
+        Fail(path.string(), ": its SHA-256 does not match its header; the checkpoint is damaged");
+    return archive;
+}
+
 // One training run: set-up, resume, the epoch loop, validation, checkpoints and predictions, each
 // a member; the method (methods/) turns every batch into the loss.
 class Trainer {
@@ -223,15 +254,18 @@ class Trainer {
     // The first epoch to train: 1, or the one after the checkpoint with --resume.
     int Start() {
         std::error_code ec;
+        io::CheckOutsideInputs(paths_.out, {paths_.pack, paths_.input});
+        if (fs::is_directory(paths_.out, ec) &&
+            fs::directory_iterator(paths_.out, ec) != fs::directory_iterator() &&
+            !fs::exists(paths_.out / "config.yaml", ec))
+            Fail(paths_.out.string(),
+                 ": not empty and not an occnl-train run directory (no config.yaml); choose a new "
+                 "or empty directory");
         const bool exists = fs::exists(LastCheckpoint(), ec);
         int start = 1;
         if (options_.resume) {
             if (!exists) Fail(LastCheckpoint().string(), ": no checkpoint to resume from");
             start = LoadCheckpoint(LastCheckpoint()) + 1;
-            const json log = json::parse(io::ReadText(paths_.out / "log.json"));
-            for (const json& e : log.at("epochs")) {
-                if (e.at("epoch").get<int>() < start) result_.epochs.push_back(RecordFromJson(e));
-            }
         } else if (exists) {
             Fail(paths_.out.string(), ": holds a run already (use --resume, or a fresh directory)");
         }
@@ -338,26 +372,39 @@ class Trainer {
         archive.write("step", torch::tensor(step_));
         archive.write("config", c10::IValue(config_yaml_));
         archive.write("torch_rng", at::detail::getDefaultCPUGenerator().get_state());
-        const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
-        archive.save_to(tmp.string());
-        fs::rename(tmp, path);
+        // The epoch's log and the run's provenance travel in the checkpoint: the checkpoint is the
+        // epoch's one record, and log.json is rewritten from it on resume.
+        archive.write("log", c10::IValue(EpochsJson().dump()));
+        archive.write("pack_id", c10::IValue(pack_->GetManifest().pack_id));
+        archive.write("input", c10::IValue(InputIdentity()));
+        std::ostringstream bytes;
+        archive.save_to(bytes);
+        io::WriteAtomic(path, SealCheckpoint(bytes.str()));
     }
 
     // Restores everything of the checkpoint; returns its epoch.
     int LoadCheckpoint(const fs::path& path) {
+        std::istringstream payload(OpenCheckpoint(path));
         torch::serialize::InputArchive archive;
         try {
-            archive.load_from(path.string(), device_);
+            archive.load_from(payload, device_);
         } catch (const c10::Error& e) {
             Fail(path.string(), ": not a readable checkpoint (", e.what_without_backtrace(), ")");
         }
-        c10::IValue config;
+        c10::IValue config, log, pack_id, input;
         archive.read("config", config);
+        archive.read("log", log);
+        archive.read("pack_id", pack_id);
+        archive.read("input", input);
         torch::Tensor epoch, step, rng;
         archive.read("epoch", epoch);
         archive.read("step", step);
         const int done = static_cast<int>(epoch.item<std::int64_t>());
         CheckResumable(path, config.toStringRef(), done);
+        CheckSameData(path, pack_id.toStringRef(), input.toStringRef());
+        for (const json& e : json::parse(log.toStringRef())) {
+            if (e.at("epoch").get<int>() <= done) result_.epochs.push_back(RecordFromJson(e));
+        }
         torch::serialize::InputArchive m, e, o, method;
         archive.read("model", m);
         archive.read("ema", e);
@@ -387,9 +434,36 @@ class Trainer {
              path.parent_path().parent_path().string(), "/config.yaml); use a fresh run directory");
     }
 
-    void WriteLog() const {
+    // The run's data must be the data it was started on: the pack (by id) and the input root.
+    void CheckSameData(const fs::path& path, const std::string& pack_id,
+                       const std::string& input) const {
+        std::string diff;
+        if (pack_id != pack_->GetManifest().pack_id)
+            diff += Str("--pack (the run's pack is ", pack_id, ", this one is ",
+                        pack_->GetManifest().pack_id, ")");
+        if (input != InputIdentity())
+            diff += Str(diff.empty() ? "" : "; ", "--input (the run's is ", input, ", this one ",
+                        InputIdentity(), ")");
+        if (!diff.empty())
+            Fail(path.string(), ": the run was started on other data: ", diff,
+                 "; resume with the same --pack and --input, or use a fresh run directory");
+    }
+
+    // The input root as the run records it: its resolved path.
+    std::string InputIdentity() const {
+        std::error_code ec;
+        const fs::path p = fs::weakly_canonical(fs::absolute(paths_.input), ec);
+        return (ec ? paths_.input : p).string();
+    }
+
+    json EpochsJson() const {
         json epochs = json::array();
         for (const EpochRecord& r : result_.epochs) epochs.push_back(RecordJson(r));
+        return epochs;
+    }
+
+    void WriteLog() const {
+        const json epochs = EpochsJson();
         const json log = {
             {"tool", std::string("occnl-train ") + Version() + " (commit " + GitCommit() + ")"},
             {"torch", TORCH_VERSION},
@@ -457,8 +531,15 @@ class Trainer {
 }  // namespace
 
 RunResult RunTraining(const TrainConfig& config, const RunPaths& paths, const RunOptions& options) {
-    Trainer trainer(config, paths, options);
-    return trainer.Run();
+    try {
+        Trainer trainer(config, paths, options);
+        return trainer.Run();
+    } catch (const c10::Error& e) {
+        // LibTorch's messages carry a C++ backtrace: the user gets the first line of the reason.
+        std::string what = e.what_without_backtrace();
+        what = what.substr(0, what.find('\n'));
+        Fail("LibTorch: ", what, " (run ", paths.out.string(), ")");
+    }
 }
 
 }  // namespace occ::train

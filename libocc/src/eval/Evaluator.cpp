@@ -185,10 +185,9 @@ EvalReport Evaluate(const GroundTruth& gt, const fs::path& pred_root, const Clas
     const auto t0 = std::chrono::steady_clock::now();
     EvalReport report;
     report.frames_total = static_cast<int>(gt.Frames().size());
+    // Layout problems do not stop the value checks of the other frames: one run lists every
+    // problem of the submission, both kinds together.
     std::vector<SubmissionProblem> problems = CheckSubmissionLayout(gt, pred_root, report.notes);
-    if (!problems.empty() && !options.allow_partial) {
-        throw SubmissionError(Summary(problems, report.frames_total, pred_root), problems);
-    }
     std::set<FrameKey> broken;
     for (const SubmissionProblem& p : problems) broken.insert(p.key);
     std::vector<FrameKey> todo;

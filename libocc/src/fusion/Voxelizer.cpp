@@ -159,6 +159,7 @@ VoxelizeSummary VoxelizeSequence(const io::KittiSequence& seq, const fs::path& o
     manifest["tool"] = std::string("occnl ") + Version() + " (commit " + GitCommit() + ")";
     manifest["sequence"] = seq.Dir().string();
     manifest["scans"] = seq.NumScans();
+    manifest["sequence_id"] = seq.Identity();
     manifest["config"] = {{"past", config.past},
                           {"future", config.future},
                           {"dilate", config.dilate},

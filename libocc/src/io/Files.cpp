@@ -12,6 +12,7 @@
 #include <fstream>
 
 #include "occ/core/Error.hpp"
+#include "occ/io/OutputDir.hpp"
 
 static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
               "SemanticKITTI files are little-endian; OccNL reads them without swapping");
@@ -66,7 +67,7 @@ std::string ReadText(const fs::path& path) {
 }
 
 void WriteAtomic(const fs::path& path, const void* data, std::size_t size) {
-    const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
+    const fs::path tmp = TempPathFor(path);
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
     if (f == nullptr) Fail(path.string(), ": cannot write (", std::strerror(errno), ")");
     const bool ok = (size == 0 || std::fwrite(data, 1, size, f) == size) && std::fflush(f) == 0;

@@ -4,6 +4,7 @@
 #include <cctype>
 
 #include "occ/core/Error.hpp"
+#include "occ/core/Sha256.hpp"
 #include "occ/io/Files.hpp"
 
 namespace occ::io {
@@ -50,6 +51,11 @@ KittiSequence KittiSequence::Open(const fs::path& dir) {
     if (!fs::is_regular_file(poses, ec))
         Fail(ShortPath(poses), ": missing (one pose per scan is needed)");
     seq.camera_poses_ = ReadPoses(poses);
+    {
+        const std::vector<std::uint8_t> bytes = ReadBytes(poses);
+        seq.identity_ = std::to_string(seq.num_scans_) + " scans, poses.txt sha256 " +
+                        Sha256::Hex(bytes.data(), bytes.size()).substr(0, 16);
+    }
     if (static_cast<int>(seq.camera_poses_.size()) != seq.num_scans_) {
         Fail(ShortPath(poses), ": ", seq.camera_poses_.size(), " poses but velodyne/ has ",
              seq.num_scans_, " scans");

@@ -1,6 +1,8 @@
 #include "occ/io/PoseIo.hpp"
 
 #include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "occ/core/Error.hpp"
@@ -58,12 +60,25 @@ std::string FormatRow12(const double* v) {
 
 }  // namespace
 
+void CheckRigid(const Eigen::Matrix3f& rotation, const std::string& what, int line) {
+    const Eigen::Matrix3d r = rotation.cast<double>();
+    const double off = (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+    const double det = r.determinant();
+    if (!(off <= kRigidTolerance) || !(std::abs(det - 1.0) <= kRigidTolerance)) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "max |R^T R - I| = %.3g, det R = %.4g", off, det);
+        Fail(what, " line ", line, ": the rotation is not orthonormal (", buf, ", tolerance ",
+             kRigidTolerance, "); poses must be rigid transforms");
+    }
+}
+
 std::vector<Eigen::Matrix4f> ReadPoses(const fs::path& path) {
     const std::string what = ShortPath(path, 2);
     std::vector<Eigen::Matrix4f> poses;
     const std::string text = ReadText(path);  // owns the lines' characters
     for (const TextLine& line : SplitLines(text, what)) {
         poses.push_back(Homogeneous(ParseMatrix34(line.text, what, line.number)));
+        CheckRigid(poses.back().topLeftCorner<3, 3>(), what, line.number);
     }
     return poses;
 }
@@ -98,7 +113,9 @@ Calib ReadCalib(const fs::path& path) {
     if (calib.matrices.count("Tr") == 0)
         Fail(what, ": no 'Tr:' line (velodyne -> camera calibration)");
     const Eigen::Matrix4f tr = calib.Tr();
-    if (std::abs(tr.topLeftCorner<3, 3>().determinant()) < 1e-6f) Fail(what, ": Tr is singular");
+    const int tr_line =
+        1 + static_cast<int>(std::find(calib.keys.begin(), calib.keys.end(), "Tr") - calib.keys.begin());
+    CheckRigid(tr.topLeftCorner<3, 3>(), what, tr_line);
     return calib;
 }
 

@@ -6,6 +6,8 @@
 #include "occ/core/BitPack.hpp"
 #include "occ/core/ClassTable.hpp"
 #include "occ/core/Error.hpp"
+#include "occ/io/KittiSequence.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/io/Files.hpp"
 
 namespace occ::io {
@@ -82,29 +84,105 @@ void WriteVoxelFrame(const fs::path& dir, const std::string& name, const VoxelFr
     WriteVoxelBits(dir / (name + ".occluded"), frame.occluded, grid);
 }
 
-GridSpec GridOfVoxelDir(const fs::path& dir) {
-    for (const char* name : {"voxelize.json", "refine.json", "export.json"}) {
-        const fs::path manifest = dir / name;
-        std::error_code ec;
-        if (!fs::exists(manifest, ec)) continue;
-        nlohmann::json j;
-        try {
-            j = nlohmann::json::parse(ReadText(manifest));
-        } catch (const nlohmann::json::exception& e) {
-            Fail(ShortPath(manifest), ": not valid JSON (", e.what(), ")");
-        }
-        if (!j.contains("grid")) Fail(ShortPath(manifest), ": no \"grid\" entry");
-        return detail::GridFromJson(j.at("grid"), ShortPath(manifest));
+namespace {
+
+// The record of an OccNL output in `dir`, parsed; null when there is none.
+std::pair<fs::path, nlohmann::json> ReadRecord(const fs::path& dir) {
+    const OutputKind* kind = RecordedKind(dir);
+    if (kind == nullptr) return {};
+    const fs::path manifest = dir / kind->record;
+    try {
+        return {manifest, nlohmann::json::parse(ReadText(manifest))};
+    } catch (const nlohmann::json::exception& e) {
+        Fail(ShortPath(manifest), ": not valid JSON (", e.what(), ")");
     }
-    return GridSpec::SemanticKitti();
+}
+
+}  // namespace
+
+GridSpec GridOfVoxelDir(const fs::path& dir) {
+    const auto [manifest, j] = ReadRecord(dir);
+    if (j.is_null()) return GridSpec::SemanticKitti();
+    if (!j.contains("grid")) Fail(ShortPath(manifest), ": no \"grid\" entry");
+    return detail::GridFromJson(j.at("grid"), ShortPath(manifest));
+}
+
+std::optional<VoxelDirRecord> ReadVoxelDirRecord(const fs::path& dir) {
+    const auto [manifest, j] = ReadRecord(dir);
+    if (j.is_null()) return std::nullopt;
+    VoxelDirRecord r;
+    r.file = manifest;
+    try {
+        r.sequence_id = j.value("sequence_id", std::string());
+        if (j.contains("frames_written")) {
+            r.frames = j.at("frames_written").get<std::vector<int>>();
+            r.lists_frames = true;
+        } else if (j.contains("frames") && j.at("frames").is_array()) {
+            for (const nlohmann::json& f : j.at("frames"))
+                r.frames.push_back(f.is_object() ? f.at("frame").get<int>() : f.get<int>());
+            r.lists_frames = true;
+        }
+    } catch (const nlohmann::json::exception& e) {
+        Fail(ShortPath(manifest), ": malformed (", e.what(), ")");
+    }
+    return r;
 }
 
 VoxelDir ListVoxelDir(const fs::path& dir) {
     std::error_code ec;
     if (!fs::is_directory(dir, ec)) Fail(dir.string(), ": not a directory");
+    const fs::path named = dir.filename().empty() ? dir.parent_path() : dir;
+    if (const std::optional<TempOwner> owner = ParseTempName(named.filename().string())) {
+        Fail(dir.string(), ": unfinished output of an interrupted occnl run (process ", owner->pid,
+             "); run that command again");
+    }
     VoxelDir d{GridOfVoxelDir(dir), ListFrames(dir, ".label")};
     if (d.frames.empty()) Fail(dir.string(), ": no NNNNNN.label voxel files");
+    // An OccNL output is whole as its record lists it: a directory changed since (frames added or
+    // removed, a half-copied set) is refused instead of being read as a smaller or mixed set.
+    if (const std::optional<VoxelDirRecord> rec = ReadVoxelDirRecord(dir);
+        rec && rec->lists_frames) {
+        std::vector<int> recorded = rec->frames;
+        std::sort(recorded.begin(), recorded.end());
+        if (recorded != d.frames) {
+            std::vector<int> missing, extra;
+            std::set_difference(recorded.begin(), recorded.end(), d.frames.begin(), d.frames.end(),
+                                std::back_inserter(missing));
+            std::set_difference(d.frames.begin(), d.frames.end(), recorded.begin(), recorded.end(),
+                                std::back_inserter(extra));
+            Fail(ShortPath(rec->file), ": lists ", recorded.size(), " frames but the directory holds ",
+                 d.frames.size(), " (",
+                 missing.empty() ? Str("frame ", FrameName(extra.front()), " is not in the record")
+                                 : Str("frame ", FrameName(missing.front()), " is missing"),
+                 "); the directory was changed after it was written");
+        }
+        for (const int f : d.frames) {
+            const fs::path companion = dir / (FrameName(f) + ".invalid");
+            std::error_code missing_ec;
+            if (!fs::exists(companion, missing_ec))
+                Fail(ShortPath(companion), ": missing; frame ", FrameName(f),
+                     " of this directory is incomplete");
+        }
+    }
     return d;
+}
+
+void CheckVoxelsOfSequence(const fs::path& voxel_dir, const KittiSequence& seq) {
+    if (const std::optional<VoxelDirRecord> rec = ReadVoxelDirRecord(voxel_dir)) {
+        if (!rec->sequence_id.empty() && rec->sequence_id != seq.Identity())
+            Fail(voxel_dir.string(), ": made from another sequence (", rec->sequence_id, ", says ",
+                 ShortPath(rec->file, 1), "), not from ", seq.Dir().string(), " (", seq.Identity(),
+                 "); give the sequence the voxels were made from");
+        return;
+    }
+    // The dataset's own voxels/: the sequence directory it sits in.
+    const fs::path dir = voxel_dir.filename().empty() ? voxel_dir.parent_path() : voxel_dir;
+    std::error_code ec;
+    const fs::path owner = fs::weakly_canonical(fs::absolute(dir).parent_path(), ec);
+    const fs::path given = fs::weakly_canonical(fs::absolute(seq.Dir()), ec);
+    if (owner != given && fs::exists(owner / "poses.txt", ec) && fs::is_directory(owner / "velodyne", ec))
+        Fail(voxel_dir.string(), ": belongs to the sequence ", owner.string(), ", not to ",
+             seq.Dir().string(), "; give the sequence the voxels were made from");
 }
 
 }  // namespace occ::io

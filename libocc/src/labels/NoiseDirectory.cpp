@@ -14,6 +14,7 @@ namespace fs = std::filesystem;
 NoiseRun NoiseVoxelDirectory(const fs::path& voxel_dir, const fs::path& out_dir, double eta,
                              std::uint64_t seed, int sequence, const ClassTable& classes) {
     const auto [grid, frames] = io::ListVoxelDir(voxel_dir);
+    const std::optional<io::VoxelDirRecord> source = io::ReadVoxelDirRecord(voxel_dir);
     io::MakeDirectories(out_dir);
     NoiseRun run;
     nlohmann::json per_frame = nlohmann::json::array();
@@ -49,6 +50,7 @@ NoiseRun NoiseVoxelDirectory(const fs::path& voxel_dir, const fs::path& out_dir,
     const nlohmann::json report = {
         {"tool", std::string("occnl ") + Version() + " (commit " + GitCommit() + ")"},
         {"voxels", voxel_dir.string()},
+        {"sequence_id", source ? source->sequence_id : std::string()},
         {"rate", eta},
         {"seed", seed},
         {"sequence", sequence},

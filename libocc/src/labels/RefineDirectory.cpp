@@ -6,6 +6,7 @@
 #include "occ/core/Version.hpp"
 #include "occ/fusion/Fuser.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/VoxelIo.hpp"
 #include "occ/labels/Refiner.hpp"
 
 namespace occ::labels {
@@ -15,15 +16,21 @@ namespace fs = std::filesystem;
 RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& seq,
                           const fs::path& out_dir, const RefineConfig& config,
                           const ClassTable& classes, const fusion::FusionConfig& filters) {
+    if (!seq.HasLabels())
+        Fail(io::ShortPath(seq.Dir() / "labels", 2),
+             ": missing; refinement finds the moving objects by their point labels and instances");
     const auto [grid, frames] = io::ListVoxelDir(voxel_dir);
-    io::MakeDirectories(out_dir);
-    RefineRun run;
-    nlohmann::json report_frames = nlohmann::json::array();
+    io::CheckVoxelsOfSequence(voxel_dir, seq);
     for (const int f : frames) {
         if (f >= seq.NumScans()) {
             Fail(io::ShortPath(voxel_dir / (io::FrameName(f) + ".label")), ": frame ", f,
                  " but the sequence has ", seq.NumScans(), " scans");
         }
+    }
+    io::MakeDirectories(out_dir);
+    RefineRun run;
+    nlohmann::json report_frames = nlohmann::json::array();
+    for (const int f : frames) {
         const std::string name = io::FrameName(f);
         VoxelFrame frame = io::ReadVoxelFrame(voxel_dir, name, grid);
         io::CheckVoxelLabels(frame.labels, classes, voxel_dir / (name + ".label"), grid);
@@ -54,6 +61,7 @@ RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& se
         {"tool", std::string("occnl ") + Version() + " (commit " + GitCommit() + ")"},
         {"voxels", voxel_dir.string()},
         {"sequence", seq.Dir().string()},
+        {"sequence_id", seq.Identity()},
         {"config",
          {{"mode", ToString(config.mode)},
           {"fill", config.fill_ignore ? "ignore" : "empty"},

@@ -2,8 +2,12 @@
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <chrono>
 #include <map>
 #include <mutex>
@@ -16,6 +20,7 @@
 #include "occ/core/Version.hpp"
 #include "occ/fusion/Voxelizer.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/io/VoxelIo.hpp"
 #include "occ/labels/Noise.hpp"
 #include "occ/labels/Refiner.hpp"
@@ -57,6 +62,100 @@ std::string HashFile(const fs::path& path) {
 
 std::int64_t MtimeNs(const fs::path& p) {
     return static_cast<std::int64_t>(fs::last_write_time(p).time_since_epoch().count());
+}
+
+// The build journal: one line "FILE SHA256" per frame file, appended right after the file is
+// renamed into place, one journal per process (shards may share OUT). A reused file must have the
+// bytes its line records; a file without a line (a build killed between the two) is built again.
+class Journal {
+  public:
+    explicit Journal(const fs::path& out_dir) : dir_(out_dir / "journal") {
+        io::MakeDirectories(dir_);
+        const fs::path mine = io::TempPathFor(dir_ / "build").filename();
+        // "build.occnl-tmp.HOST.PID" names the process; the journal keeps that name with .log.
+        path_ = dir_ / (mine.string().substr(std::string("build.occnl-tmp.").size()) + ".log");
+    }
+    std::map<std::string, std::string> Load() const {
+        std::map<std::string, std::string> lines;
+        std::error_code ec;
+        for (const fs::directory_entry& e : fs::directory_iterator(dir_, ec)) {
+            if (e.path().extension() != ".log") continue;
+            const std::string text = io::ReadText(e.path());
+            std::size_t at = 0;
+            while (at < text.size()) {
+                const std::size_t end = text.find('\n', at);
+                if (end == std::string::npos) break;  // a line cut by a kill is not a record
+                const std::string line = text.substr(at, end - at);
+                at = end + 1;
+                const auto space = line.rfind(' ');
+                if (space == std::string::npos || line.size() - space - 1 != 64) continue;
+                lines[line.substr(0, space)] = line.substr(space + 1);
+            }
+        }
+        return lines;
+    }
+    void Append(const std::string& rel, const std::string& sha256) {
+        const std::string line = rel + " " + sha256 + "\n";
+        std::lock_guard<std::mutex> lock(mutex_);
+        const int fd = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+        if (fd < 0) Fail(path_.string(), ": cannot write (", std::strerror(errno), ")");
+        const ::ssize_t n = ::write(fd, line.data(), line.size());
+        ::close(fd);
+        if (n != static_cast<::ssize_t>(line.size()))
+            Fail(path_.string(), ": write failed (disk full?)");
+    }
+
+  private:
+    fs::path dir_, path_;
+    std::mutex mutex_;
+};
+
+// The names `pack build` writes at the top of OUT: its records and the variants' directories.
+bool IsBuildOwned(const fs::path& out_dir, const std::string& name) {
+    static const std::set<std::string> records = {"build.json", "manifest.json",
+                                                  "source-fingerprint.json", "journal"};
+    if (records.count(name) != 0 || io::ParseTempName(name)) return true;
+    std::error_code ec;
+    if (!fs::is_directory(out_dir / name, ec)) return false;
+    // A variant: SEQ/NNNNNN.occ only.
+    for (auto it = fs::recursive_directory_iterator(out_dir / name, ec);
+         it != fs::recursive_directory_iterator(); it.increment(ec)) {
+        const std::string n = it->path().filename().string();
+        const bool ok = it.depth() == 0 ? it->is_directory() && n.size() == 2
+                                        : io::ParseTempName(n) || (it->path().extension() == ".occ" &&
+                                                                   n.size() == 10);
+        if (!ok) return false;
+    }
+    return true;
+}
+
+// OUT before a build: not the dataset, and empty or a build's own (the same build resumes; another
+// one is replaced only with --force).
+void CheckBuildOutput(const fs::path& root, const fs::path& out_dir, const std::string& guard_text,
+                      bool force) {
+    io::CheckOutsideInputs(out_dir, {root});
+    std::error_code ec;
+    if (!fs::exists(out_dir, ec)) return;
+    if (!fs::is_directory(out_dir, ec)) Fail(out_dir.string(), ": exists and is not a directory");
+    if (fs::directory_iterator(out_dir, ec) == fs::directory_iterator()) return;
+    const fs::path guard = out_dir / "build.json";
+    if (!fs::exists(guard, ec))
+        Fail(out_dir.string(),
+             ": not empty and not written by occnl pack build (no build.json); choose a new or "
+             "empty directory");
+    for (const fs::directory_entry& e : fs::directory_iterator(out_dir)) {
+        if (!IsBuildOwned(out_dir, e.path().filename().string()))
+            Fail(io::ShortPath(e.path(), 2),
+                 ": not written by occnl pack build; a pack directory holds only the build's own "
+                 "files (move this one away)");
+    }
+    if (io::ReadText(guard) == guard_text) return;  // the same build: it resumes
+    if (!force)
+        Fail(out_dir.string(), ": holds a build of another recipe, source or class table (",
+             io::ReadText(guard).substr(0, 60),
+             "...); --force replaces it, or choose a new directory");
+    // --force: the earlier build's own files (checked above) give way.
+    for (const fs::directory_entry& e : fs::directory_iterator(out_dir)) fs::remove_all(e.path());
 }
 
 }  // namespace
@@ -258,7 +357,7 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
             Fail(d.voxels.string(),
                  ": missing; packs are built from the dataset's voxel labels "
                  "(make them with `occnl voxelize ",
-                 dir.string(), " ", d.voxels.string(), "`)");
+                 dir.string(), " OUT` and move OUT to ", d.voxels.string(), ")");
         }
         if (!d.seq.HasLabels())
             Fail(io::ShortPath(dir / "labels", 2),
@@ -278,11 +377,21 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
     }
 
     std::error_code ec;
+    io::CheckOutsideInputs(out_dir, {root});
+    {
+        // Before anything is written: an OUT that is not this command's own is refused.
+        bool foreign = false;
+        if (fs::is_directory(out_dir, ec) &&
+            fs::directory_iterator(out_dir, ec) != fs::directory_iterator())
+            foreign = !fs::exists(out_dir / "build.json", ec);
+        if (foreign) CheckBuildOutput(root, out_dir, "", opt.force);
+    }
     io::MakeDirectories(out_dir);
     const auto tf = Clock::now();
+    const fs::path cache_file = out_dir / "source-fingerprint.json";
     const SourceFingerprint fp =
         FingerprintSources(root, std::vector<std::string>(seq_names.begin(), seq_names.end()),
-                           out_dir / "source-fingerprint.json", opt.threads);
+                           cache_file, opt.threads);
     sum.fingerprint_seconds = Since(tf);
 
     Manifest manifest;
@@ -291,7 +400,7 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
     manifest.source_fingerprint = fp.sha256;
     manifest.source_files = fp.files;
     manifest.source_bytes = fp.bytes;
-    manifest.class_table = classes.Source() == "built-in" ? "built-in" : HashFile(classes.Source());
+    manifest.class_table = ClassTableId(classes);
     {
         // The pack id: the recipe as recorded, the source and the class table.
         const std::string key =
@@ -303,13 +412,13 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
     const std::string guard_text =
         json{{"pack_id", manifest.pack_id}, {"source", fp.sha256}}.dump() + "\n";
     if (fs::exists(guard, ec)) {
-        if (io::ReadText(guard) != guard_text) {
-            Fail(out_dir.string(), ": holds a build of another recipe, source or class table (",
-                 io::ReadText(guard).substr(0, 60), "...); use a fresh directory");
-        }
-    } else {
-        io::WriteAtomic(guard, guard_text);
+        const std::string cache = io::ReadText(cache_file);  // kept across a --force replace
+        CheckBuildOutput(root, out_dir, guard_text, opt.force);
+        if (!fs::exists(guard, ec)) io::WriteAtomic(cache_file, cache);
     }
+    if (!fs::exists(guard, ec)) io::WriteAtomic(guard, guard_text);
+    Journal journal(out_dir);
+    const std::map<std::string, std::string> journaled = journal.Load();
 
     // Work units: every frame of every sequence, this shard's share.
     std::vector<Unit> all_units;
@@ -327,18 +436,9 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
             fs::create_directories(out_dir / v.name / s);
     }
     // A killed build may leave the temporary files of its atomic writes: never finished, so gone.
-    // (Several shards may share OUT_DIR: only files of processes that no longer run are removed.)
-    for (const fs::directory_entry& e : fs::recursive_directory_iterator(out_dir)) {
-        const std::string name = e.path().filename().string();
-        const auto tmp = name.rfind(".tmp.");
-        if (!e.is_regular_file() || tmp == std::string::npos) continue;
-        const std::string pid = name.substr(tmp + 5);
-        if (pid.empty() ||
-            !std::all_of(pid.begin(), pid.end(), [](char c) { return c >= '0' && c <= '9'; }))
-            continue;
-        if (fs::exists(fs::path("/proc") / pid, ec)) continue;
-        fs::remove(e.path(), ec);
-    }
+    // (Several shards may share OUT_DIR: only files of processes that no longer run are removed,
+    // and only names of OccNL's temporary pattern.)
+    io::RemoveStaleTemps(out_dir, {}, true);
 
     // Fusion settings of the trailing presets other than mild (mild is the dataset's voxels/).
     std::map<std::string, fusion::FusionConfig> presets;
@@ -379,7 +479,9 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
                     const int frame = mine[m].frame;
                     std::vector<const VariantSpec*> todo;
                     for (const VariantSpec* v : variants) {
-                        if (!fs::exists(out_dir / RelFile(*v, seq_name, frame))) todo.push_back(v);
+                        const std::string rel = RelFile(*v, seq_name, frame);
+                        if (!fs::exists(out_dir / rel) || journaled.count(rel) == 0)
+                            todo.push_back(v);
                     }
                     std::map<std::string, FrameEntry> made;
                     if (!todo.empty()) {
@@ -396,6 +498,7 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
                                 EncodeFrame(f, recipe.grid, recipe.zstd_level);
                             io::WriteAtomic(out_dir / rel, bytes);
                             made[rel] = EntryOf(bytes, f, frame, rel);
+                            journal.Append(rel, made[rel].sha256);
                             if (v.kind == VariantKind::kAsymmetric)
                                 made[rel].noise = Flips(*refined, f);
                         };
@@ -467,11 +570,13 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
         }
     }
 
-    // The manifest, once every frame file of every variant exists.
+    // The manifest, once every frame file of every variant exists and is journaled.
+    const std::map<std::string, std::string> journal_now = journal.Load();
     for (const VariantSpec& v : recipe.variants) {
         for (const std::string& s : recipe.SequencesOf(v)) {
             for (const int f : data.at(s).frames) {
-                if (!fs::exists(out_dir / RelFile(v, s, f))) {
+                const std::string rel = RelFile(v, s, f);
+                if (!fs::exists(out_dir / rel) || journal_now.count(rel) == 0) {
                     sum.seconds = Since(t0);
                     return sum;  // another shard has work left
                 }
@@ -505,6 +610,11 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
                 return;
             }
             const std::vector<std::uint8_t> bytes = io::ReadBytes(out_dir / rel);
+            const std::string& recorded = journal_now.at(rel);
+            if (Sha256::Hex(bytes.data(), bytes.size()) != recorded)
+                Fail((out_dir / rel).string(),
+                     ": not the bytes this build wrote there (journal sha256 ", recorded.substr(0, 16),
+                     "...); the pack directory was changed: remove the file and build again");
             const PackFrame f = DecodeFrame(bytes, recipe.grid, rel);
             s.entry = EntryOf(bytes, f, s.frame, rel);
             if (s.variant->kind == VariantKind::kAsymmetric) {

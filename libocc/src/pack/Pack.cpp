@@ -297,4 +297,19 @@ std::unique_ptr<eval::GroundTruth> OpenPackGroundTruth(const fs::path& dir,
     return std::make_unique<PackGroundTruth>(Pack::Open(dir), sequences, variant);
 }
 
+std::string ClassTableId(const ClassTable& classes) {
+    if (classes.Source() == "built-in") return "built-in";
+    const std::vector<std::uint8_t> bytes = io::ReadBytes(classes.Source());
+    return Sha256::Hex(bytes.data(), bytes.size());
+}
+
+void CheckClassTable(const Pack& pack, const ClassTable& classes) {
+    const std::string have = ClassTableId(classes);
+    const std::string& built = pack.GetManifest().class_table;
+    if (have != built)
+        Fail(pack.Dir().string(), ": built with class table ", built.substr(0, 16),
+             ", but the class table given (", classes.Source(), ") is ", have.substr(0, 16),
+             "; pass the table the pack was built with (--classes)");
+}
+
 }  // namespace occ::pack

@@ -7,12 +7,14 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <memory>
 #include <set>
 
 #include "common/GridJson.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Sha256.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/io/VoxelIo.hpp"
 
 namespace occ::pack {
@@ -91,6 +93,7 @@ VerifyReport VerifyPack(const fs::path& dir, int threads) {
     for (const fs::directory_entry& e : fs::recursive_directory_iterator(dir)) {
         if (e.is_directory()) continue;
         const std::string rel = fs::relative(e.path(), dir).generic_string();
+        if (rel.rfind("journal/", 0) == 0) continue;  // the build's own record (Builder.cpp)
         if (listed.count(rel) == 0)
             report.problems.push_back({rel, "extra file: not in the manifest"});
     }
@@ -101,17 +104,27 @@ VerifyReport VerifyPack(const fs::path& dir, int threads) {
 
 int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::path& out,
                         const ClassTable& classes, const fs::path& dataset_root,
-                        const std::vector<std::string>& sequences) {
+                        const std::vector<std::string>& sequences, bool force) {
     const VariantEntry& v = pack.GetManifest().Variant(variant);
     const GridSpec& grid = pack.Grid();
     std::set<std::string> want;
     for (const std::string& s : sequences) want.insert(eval::NormalizeSequence(s));
-    int frames = 0;
-    for (const auto& [seq, list] : v.frames) {
+    // Every sequence's voxels/ is checked before the first file, and staged: the export appears
+    // when all of it is written (io/OutputDir).
+    io::CheckOutsideInputs(out, {pack.Dir(), dataset_root});
+    std::vector<std::pair<std::string, std::unique_ptr<io::StagedOutput>>> staged;
+    for (const auto& entry : v.frames) {
+        const std::string& seq = entry.first;
         if (!want.empty() && want.count(seq) == 0) continue;
-        const fs::path dir = out / "sequences" / seq / "voxels";
-        fs::create_directories(dir);
-        for (const FrameEntry& e : list) {
+        staged.emplace_back(seq, std::make_unique<io::StagedOutput>(
+                                     out / "sequences" / seq / "voxels", io::ExportOutput(),
+                                     std::vector<fs::path>{pack.Dir(), dataset_root}, force));
+    }
+    int frames = 0;
+    for (const auto& [seq, stage] : staged) {
+        const fs::path dir = stage->Dir();
+        std::vector<int> numbers;
+        for (const FrameEntry& e : v.frames.at(seq)) {
             const PackFrame f = pack.ReadFrame(variant, seq, e.frame);
             std::vector<std::uint16_t> raw(f.labels.size());
             std::vector<std::uint8_t> invalid(f.labels.size());
@@ -133,15 +146,18 @@ int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::
                     }
                 }
             }
+            numbers.push_back(e.frame);
             ++frames;
         }
         const nlohmann::json info = {{"exported_from", pack.GetManifest().pack_id},
                                      {"variant", variant},
+                                     {"frames", numbers},
                                      {"grid", detail::GridToJson(grid)}};
         io::WriteAtomic(dir / "export.json", info.dump(2) + "\n");
     }
     if (frames == 0)
         Fail("pack export: no frames of variant ", variant, " in the sequences asked for");
+    for (const auto& entry : staged) entry.second->Commit();
     return frames;
 }
 

@@ -12,6 +12,7 @@
 #include "occ/core/Error.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/OutputDir.hpp"
 
 namespace occ::synth {
 
@@ -59,14 +60,9 @@ SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc,
     const fs::path sequences = root / "sequences";
     const fs::path final_dir = sequences / opt.sequence;
     std::error_code ec;
-    if (fs::exists(final_dir, ec) && !opt.force) {
-        Fail(final_dir.string(), ": already exists (use --force to replace it)");
-    }
-    fs::create_directories(sequences, ec);
-    if (ec) Fail(sequences.string(), ": cannot create (", ec.message(), ")");
-    const fs::path tmp =
-        sequences / ("." + opt.sequence + ".partial-" + std::to_string(::getpid()));
-    fs::remove_all(tmp, ec);
+    // Staged beside the final directory and renamed into place: all or nothing (io/OutputDir).
+    io::StagedOutput staged(final_dir, io::SynthOutput(), {}, opt.force);
+    const fs::path tmp = staged.Dir();
     fs::create_directories(tmp / "velodyne");
     fs::create_directories(tmp / "labels");
     fs::create_directories(tmp / "truth");
@@ -109,11 +105,13 @@ SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc,
         for (const auto& t : truth) all.insert(all.end(), t.begin(), t.end());
         WriteTruthBoxes(tmp / "truth" / "boxes.txt", all);
         io::WriteAtomic(tmp / "truth" / "scenario.yaml", ScenarioYaml(sc, opt));
-        if (fs::exists(final_dir, ec)) fs::remove_all(final_dir);
-        fs::rename(tmp, final_dir);
-    } catch (...) {
-        fs::remove_all(tmp, ec);
-        throw;
+        staged.Commit();
+    } catch (const Error& e) {
+        std::string message = e.what();
+        for (auto at = message.find(tmp.string()); at != std::string::npos;
+             at = message.find(tmp.string()))
+            message.replace(at, tmp.string().size(), final_dir.string());
+        throw Error(message);
     }
     sum.sequence_dir = final_dir;
     sum.scans = sc.NumScans();

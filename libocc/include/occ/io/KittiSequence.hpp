@@ -33,6 +33,10 @@ class KittiSequence {
     /// The directory name, e.g. "08".
     std::string Name() const;
     int NumScans() const { return num_scans_; }
+    /// What tells this sequence from another, by content (a copy or a renamed directory is the
+    /// same sequence): "4071 scans, poses.txt sha256 0123456789abcdef". Outputs record it, and
+    /// commands that combine voxels with scans compare it.
+    const std::string& Identity() const { return identity_; }
     bool HasLabels() const { return has_labels_; }
     bool HasTimes() const { return !times_.empty(); }
     /// SSC voxel frames: 0, stride, 2*stride, ..., up to the last scan.
@@ -62,6 +66,7 @@ class KittiSequence {
     std::size_t CheckedIndex(int scan) const;
 
     fs::path dir_;
+    std::string identity_;
     int num_scans_ = 0;
     bool has_labels_ = false;
     Calib calib_;

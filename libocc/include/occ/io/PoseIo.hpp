@@ -32,13 +32,21 @@ namespace occ::io {
 
 namespace fs = std::filesystem;
 
+/// How far a rotation may be from orthonormal: max |R^T R - I| and |det R - 1|. SemanticKITTI's
+/// poses and calibrations are orthonormal to about 1e-6 (printed digits); a scaled, sheared or
+/// mirrored matrix is far beyond this.
+inline constexpr double kRigidTolerance = 1e-3;
+/// Throws occ::Error("WHAT line N: the rotation is not orthonormal (...)") beyond kRigidTolerance.
+void CheckRigid(const Eigen::Matrix3f& rotation, const std::string& what, int line);
+
 /// poses.txt: one line of 12 numbers (row-major 3x4) per scan, parsed as float32.
-/// Throws occ::Error naming the line on a wrong count or a token that is not a finite number.
+/// Throws occ::Error naming the line on a wrong count, a token that is not a finite number, or a
+/// rotation that is not rigid (CheckRigid).
 std::vector<Eigen::Matrix4f> ReadPoses(const fs::path& path);
 /// Writes poses (only the top 3x4 of each), 9 significant digits past float32 precision.
 void WritePoses(const fs::path& path, const std::vector<Eigen::Matrix4d>& poses);
 
-/// calib.txt: lines "KEY: 12 numbers". Tr is required.
+/// calib.txt: lines "KEY: 12 numbers". Tr is required and must be rigid (CheckRigid).
 Calib ReadCalib(const fs::path& path);
 void WriteCalib(const fs::path& path, const Calib& calib);
 

@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,17 +45,29 @@ void WriteVoxelLabels(const fs::path& path, const std::vector<std::uint16_t>& la
                       const GridSpec& grid);
 
 /// The grid of a directory of voxel frames: the one recorded in its `voxelize.json` (written by
-/// `occnl voxelize`), `refine.json` (`occnl refine`) or `export.json` (`occnl pack export`), else
-/// SemanticKITTI's 256 x 256 x 32. Throws
+/// `occnl voxelize`), `refine.json` (`occnl refine`), `noise.json` (`occnl noise`) or
+/// `export.json` (`occnl pack export`), else SemanticKITTI's 256 x 256 x 32. Throws
 /// occ::Error naming the manifest when it is malformed.
 GridSpec GridOfVoxelDir(const fs::path& dir);
+
+/// What the record of an OccNL voxel directory says about its content.
+struct VoxelDirRecord {
+    fs::path file;            // DIR/voxelize.json, ...
+    std::string sequence_id;  // KittiSequence::Identity() of the scans it came from ("" if unknown)
+    std::vector<int> frames;  // the frames it lists
+    bool lists_frames = false;
+};
+/// The record in `dir`, or nullopt for a directory no OccNL command wrote (the dataset's voxels/).
+std::optional<VoxelDirRecord> ReadVoxelDirRecord(const fs::path& dir);
 
 /// A directory of voxel frames: its grid (GridOfVoxelDir) and frame numbers (the NNNNNN.label files).
 struct VoxelDir {
     GridSpec grid;
     std::vector<int> frames;
 };
-/// Throws occ::Error when `dir` is not a directory or holds no frame.
+/// Throws occ::Error when `dir` is not a directory, holds no frame, is the staging directory of
+/// an interrupted command, or is an OccNL output whose frames are not those its record lists
+/// (with each frame's four files).
 VoxelDir ListVoxelDir(const fs::path& dir);
 
 /// Reads DIR/NAME.{bin,label,invalid,occluded}; files listed in `skip` (e.g. "occluded") stay
@@ -64,5 +77,10 @@ VoxelFrame ReadVoxelFrame(const fs::path& dir, const std::string& name, const Gr
 /// Writes the four files of a frame (each atomically).
 void WriteVoxelFrame(const fs::path& dir, const std::string& name, const VoxelFrame& frame,
                      const GridSpec& grid);
+
+class KittiSequence;
+/// Throws occ::Error when the voxels were not made from `seq`: their record names another
+/// sequence (KittiSequence::Identity), or they are another sequence directory's voxels/.
+void CheckVoxelsOfSequence(const fs::path& voxel_dir, const KittiSequence& seq);
 
 }  // namespace occ::io

@@ -85,4 +85,10 @@ std::unique_ptr<eval::GroundTruth> OpenPackGroundTruth(const fs::path& dir,
 /// True if DIR holds a pack (a manifest.json that says so).
 bool IsPack(const fs::path& dir);
 
+/// What a manifest records of a class table: "built-in", or the SHA-256 of its file.
+std::string ClassTableId(const ClassTable& classes);
+/// Throws occ::Error("PACK: built with class table X, --classes gives Y ...") when `classes` is not
+/// the table the pack was built with (train ids would be read under another mapping).
+void CheckClassTable(const Pack& pack, const ClassTable& classes);
+
 }  // namespace occ::pack

@@ -32,11 +32,13 @@ VerifyReport VerifyPack(const std::filesystem::path& dir, int threads = 0);
 /// MonoScene or ProtoOcc read it unchanged. Voxels with train id 255 are written as raw 0 with the
 /// invalid bit set (every loader ignores invalid voxels; raw 0 is empty). With `dataset_root`, the
 /// input occupancy (.bin) and .occluded of each frame are copied from the dataset's voxels/.
-/// Returns the frames written.
+/// Each OUT/sequences/XX/voxels/ is written all at once (io::StagedOutput, record export.json);
+/// one that exists is refused unless it is an earlier export and `force`. Returns the frames
+/// written.
 int ExportSemanticKitti(const Pack& pack, const std::string& variant,
                         const std::filesystem::path& out, const ClassTable& classes,
                         const std::filesystem::path& dataset_root = {},
-                        const std::vector<std::string>& sequences = {});
+                        const std::vector<std::string>& sequences = {}, bool force = false);
 
 /// Voxel transitions between two variants over their common frames: counts[a][b], slots 0..19 and
 /// 20 (= 255).
