@@ -25,6 +25,7 @@ packages=(
     libopenblas0-pthread                                       # fast BLAS for LibTorch on CPU (4x)
     libgoogle-perftools-dev                                    # tcmalloc for the trainer (1.2-2x)
     bubblewrap                                                 # occnl-bench submit --sandbox
+    strace                                                     # the kill tests (tests/pack/SafetyToolTest.cpp)
     chromium-headless-shell                                    # the leaderboard page's browser test
 )
 

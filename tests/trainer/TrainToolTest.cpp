@@ -2,6 +2,10 @@
 // `occnl eval` accepts as a submission.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+#include <tuple>
+
 #include "ToolRunner.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/pack/Builder.hpp"
@@ -103,6 +107,125 @@ TEST(TrainTool, EveryMethodTrainsAndItsPredictionsAreScored) {
         EXPECT_EQ(eval.code, 0) << method << "\n" << eval.output;
         EXPECT_NE(eval.output.find("frames scored  1 of 5"), std::string::npos) << eval.output;
     }
+}
+
+// The epochs of a run's log.json: (epoch, first loss, mean loss) of each.
+std::vector<std::tuple<int, double, double>> Epochs(const fs::path& run) {
+    const nlohmann::json log = nlohmann::json::parse(io::ReadText(run / "log.json"));
+    std::vector<std::tuple<int, double, double>> out;
+    for (const nlohmann::json& e : log.at("epochs"))
+        out.emplace_back(e.at("epoch").get<int>(), e.at("first_loss").get<double>(),
+                         e.at("loss").get<double>());
+    return out;
+}
+
+// Runs occnl-train under strace, killed (SIGKILL) at its N-th rename.
+int KillAtRename(const std::string& args, int n) {
+    const std::string calls = "rename,renameat,renameat2";
+    const std::string cmd = "strace -f -qq -o /dev/null -e trace=" + calls +
+                            " -e inject=" + calls + ":signal=SIGKILL:when=" + std::to_string(n) +
+                            " " + OCCNL_TRAIN_PATH + " " + args + " > /dev/null 2>&1";
+    return std::system(cmd.c_str());
+}
+
+class TrainSafety : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        pack::BuildOptions o;
+        o.variants = {"refined"};
+        pack::BuildPack(Root(), d_ / "pack", test::PackData::Get().MakeRecipe(),
+                        io::DefaultClassTable(), o);
+        test::WriteText(d_ / "c.yaml",
+                        "name: safety\n"
+                        "data: {train_variant: refined, train_sequences: [0], downsample: 2,\n"
+                        "       workers: 0, max_train_frames: 2}\n"
+                        "train: {epochs: 2, batch_size: 1, lr: 0.003, threads: 1}\n");
+    }
+    static fs::path Root() { return test::PackData::Get().Root(); }
+    std::string Args(const fs::path& run, const fs::path& pack = {}, const fs::path& input = {}) const {
+        return "--config " + (d_ / "c.yaml").string() + " --pack " +
+               (pack.empty() ? d_ / "pack" : pack).string() + " --input " +
+               (input.empty() ? Root() : input).string() + " --out " + run.string();
+    }
+    test::TempDir d_;
+};
+
+TEST_F(TrainSafety, AKillAtAnyRenameResumesToTheSameLog) {
+    ASSERT_EQ(std::system("strace -V > /dev/null 2>&1"), 0) << "strace is needed (scripts/setup.sh)";
+    const test::RunResult whole = RunTrain(Args(d_ / "whole"));
+    ASSERT_EQ(whole.code, 0) << whole.output;
+    const auto want = Epochs(d_ / "whole");
+    ASSERT_EQ(want.size(), 2u);
+    // config.yaml, then per epoch epoch-N.pt, last.pt, log.json, then the final log.json: 8.
+    int killed = 0;
+    for (int n = 1; n <= 9; ++n) {
+        const fs::path run = d_ / ("run-" + std::to_string(n));
+        const bool done = KillAtRename(Args(run), n) == 0;
+        killed += done ? 0 : 1;
+        if (!done) {
+            // Killed between last.pt and log.json (n = 4) the log lists epochs [] while the
+            // checkpoint holds epoch 1: the resume rewrites the log from the checkpoint.
+            const bool resumable = fs::exists(run / "checkpoints/last.pt");
+            const test::RunResult again = RunTrain(Args(run) + (resumable ? " --resume" : ""));
+            ASSERT_EQ(again.code, 0) << "rename " << n << "\n" << again.output;
+        }
+        EXPECT_EQ(Epochs(run), want) << "rename " << n;
+    }
+    EXPECT_EQ(killed, 8);
+}
+
+TEST_F(TrainSafety, ResumeRefusesOtherDataAndDamagedCheckpoints) {
+    const fs::path run = d_ / "run";
+    ASSERT_EQ(RunTrain(Args(run)).code, 0);
+    // Another pack (a build of other variants: another pack id) or another input root.
+    pack::BuildOptions o;
+    o.variants = {"refined", "asym-50"};
+    pack::BuildPack(Root(), d_ / "pack2", test::PackData::Get().MakeRecipe(), io::DefaultClassTable(),
+                    o);
+    const std::string log = io::ReadText(run / "log.json");
+    test::RunResult r = RunTrain(Args(run, d_ / "pack2") + " --resume --epochs 3");
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("the run was started on other data: --pack (the run's pack is"),
+              std::string::npos)
+        << r.output;
+    fs::copy(Root(), d_ / "kitti-copy", fs::copy_options::recursive);
+    r = RunTrain(Args(run, {}, d_ / "kitti-copy") + " --resume --epochs 3");
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("--input (the run's is "), std::string::npos) << r.output;
+    EXPECT_EQ(io::ReadText(run / "log.json"), log);  // the provenance is not rewritten
+    // One flipped byte in the checkpoint.
+    std::vector<std::uint8_t> bytes = test::ReadRaw(run / "checkpoints/last.pt");
+    bytes[bytes.size() / 2] ^= 0x10;
+    test::WriteRaw(run / "checkpoints/last.pt", bytes);
+    r = RunTrain(Args(run) + " --resume --epochs 3");
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("last.pt: its SHA-256 does not match its header; the checkpoint is damaged"),
+              std::string::npos)
+        << r.output;
+    EXPECT_EQ(io::ReadText(run / "log.json"), log);
+}
+
+TEST_F(TrainSafety, OutputsAreCheckedAndFailuresAreOneLine) {
+    // Not into a directory of the user's, nor into the pack or the dataset.
+    fs::create_directories(d_ / "mine");
+    test::WriteText(d_ / "mine/notes.txt", "mine");
+    test::RunResult r = RunTrain(Args(d_ / "mine"));
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.output.find("mine: not empty and not an occnl-train run directory"), std::string::npos)
+        << r.output;
+    r = RunTrain(Args(d_ / "pack" / "run"));
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.output.find("is inside the input"), std::string::npos) << r.output;
+    // A full disk (here: a file size limit, writes beyond it fail with EFBIG) ends in one line.
+    const std::string cmd = "bash -c \"trap '' XFSZ; ulimit -f 64; " + std::string(OCCNL_TRAIN_PATH) +
+                            " " + Args(d_ / "full") + "\" 2>&1";
+    const test::RunResult full = test::RunProgram(cmd, "");
+    EXPECT_EQ(full.code, 1) << full.output;
+    EXPECT_NE(full.output.find("occnl-train: error: "), std::string::npos) << full.output;
+    EXPECT_NE(full.output.find("write failed (disk full?)"), std::string::npos) << full.output;
+    EXPECT_EQ(full.output.find("terminate called"), std::string::npos) << full.output;
+    EXPECT_EQ(full.output.find("Exception raised from"), std::string::npos) << full.output;
+    EXPECT_FALSE(fs::exists(d_ / "full/log.json"));
 }
 
 }  // namespace

@@ -255,9 +255,14 @@ class Trainer {
     int Start() {
         std::error_code ec;
         io::CheckOutsideInputs(paths_.out, {paths_.pack, paths_.input});
+        // A run directory holds config.yaml and checkpoints/ (and the temporaries of a killed
+        // run, which go now); anything else is not ours to write into.
+        io::RemoveStaleTemps(paths_.out);
+        io::RemoveStaleTemps(paths_.out / "checkpoints");
         if (fs::is_directory(paths_.out, ec) &&
             fs::directory_iterator(paths_.out, ec) != fs::directory_iterator() &&
-            !fs::exists(paths_.out / "config.yaml", ec))
+            !fs::exists(paths_.out / "config.yaml", ec) &&
+            !fs::exists(paths_.out / "checkpoints", ec))
             Fail(paths_.out.string(),
                  ": not empty and not an occnl-train run directory (no config.yaml); choose a new "
                  "or empty directory");
