@@ -82,7 +82,7 @@ target_include_directories(occ_viz_render SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 occ_add_module(viz_mesh
     SOURCES src/viz/Mesh.cpp
     PUBLIC_DEPS occ::core
-    PRIVATE_DEPS assimp::assimp)
+    PRIVATE_DEPS occ::io assimp::assimp)
 
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl)

@@ -18,13 +18,14 @@ echo "demo: $("$occnl" --version)"
 kitti="$demo_dir/kitti"
 # score PRED_ROOT SEQUENCE OUT_DIR: official SSC metrics against the pack's refined labels.
 score() {
-    "$occnl" eval --dataset "$kitti" --predictions "$1" --sequences "$2" --labels "$pack" --output "$3/" \
+    "$occnl" eval --dataset "$kitti" --predictions "$1" --sequences "$2" --labels "$pack" --output "$3/" --force \
         > "$3.log"
     grep -E '^(completion IoU|mIoU)' "$3.log" | sed 's/^/demo:   /'
 }
 pack="$demo_dir/pack-occnl-v1"
-# The demo writes only into its own directory: one it made (marked), or a new or empty one.
-if [[ -d $demo_dir && -n $(ls -A "$demo_dir") && ! -f $demo_dir/.occnl-demo ]]; then
+# The demo writes only into its own directory: one it made (marked; demos before the mark left
+# synth-00.log), or a new or empty one.
+if [[ -d $demo_dir && -n $(ls -A "$demo_dir") && ! -f $demo_dir/.occnl-demo && ! -f $demo_dir/synth-00.log ]]; then
     echo "demo: error: $demo_dir is not empty and not a demo directory (no .occnl-demo); set OCCNL_DEMO_DIR" >&2
     exit 1
 fi
@@ -65,13 +66,13 @@ sed -n '/^variant /,/^$/p' "$demo_dir/pack-info.log" | sed 's/^/demo:   /'
 
 echo
 echo "demo: [5/8] figures: class distribution per noise rate, bird's-eye views and a mesh"
-"$occnl" pack stats "$pack" --plot "$demo_dir/class-distribution.png" > "$demo_dir/pack-stats.log"
+"$occnl" pack stats "$pack" --plot "$demo_dir/class-distribution.png" --force > "$demo_dir/pack-stats.log"
 first=${frames%%:*}
 for variant in refined asym-50 trail-severe; do
     "$occnl" render "$pack" --variant "$variant" --sequence 00 --frame "${first:-0}" \
-        --bev "$demo_dir/bev-00-$variant.png" > /dev/null
+        --bev "$demo_dir/bev-00-$variant.png" --force > /dev/null
 done
-"$occnl" render "$pack" --variant refined --sequence 00 --frame "${first:-0}" --mesh "$demo_dir/frame-00.glb" \
+"$occnl" render "$pack" --variant refined --sequence 00 --frame "${first:-0}" --mesh "$demo_dir/frame-00.glb" --force \
     | sed 's/^/demo:   /'
 echo "demo:   $demo_dir/class-distribution.png, $demo_dir/bev-00-{refined,asym-50,trail-severe}.png"
 

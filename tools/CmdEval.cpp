@@ -4,6 +4,7 @@
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "Progress.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/eval/Evaluator.hpp"
@@ -25,6 +26,7 @@ struct EvalCliOptions {
     std::string output;
     int threads = 0;
     bool allow_partial = false;
+    bool force = false;
     ClassesOption classes;
 };
 
@@ -39,6 +41,19 @@ void PrintProblems(const std::vector<eval::SubmissionProblem>& problems, const c
 }
 
 void RunEval(EvalCliOptions& opt) {
+    // --output is the scores.json path, or a directory to hold scores.json; scores.txt (the
+    // official file) goes beside it. Both are checked before the evaluation runs.
+    fs::path json = opt.output;
+    fs::path dir;
+    if (!opt.output.empty()) {
+        std::error_code ec;
+        if (fs::is_directory(json, ec) || opt.output.back() == '/') json /= "scores.json";
+        dir = json.parent_path().empty() ? fs::path(".") : json.parent_path();
+        const std::vector<fs::path> inputs = {opt.dataset, opt.predictions,
+                                              opt.labels == "voxels" ? fs::path() : fs::path(opt.labels)};
+        io::CheckFileOutput(json, inputs, opt.force);
+        io::CheckFileOutput(dir / "scores.txt", inputs, opt.force);
+    }
     const ClassTable& classes = opt.classes.Get();
     std::unique_ptr<eval::GroundTruth> gt;
     if (opt.labels == "voxels") {
@@ -72,12 +87,6 @@ void RunEval(EvalCliOptions& opt) {
                 opt.predictions.c_str());
     std::printf("%s", eval::ReportTable(report, classes).c_str());
     if (opt.output.empty()) return;
-    // --output is the scores.json path, or a directory to hold scores.json; scores.txt (the
-    // official file) goes beside it.
-    fs::path json = opt.output;
-    std::error_code ec;
-    if (fs::is_directory(json, ec) || opt.output.back() == '/') json /= "scores.json";
-    const fs::path dir = json.parent_path().empty() ? fs::path(".") : json.parent_path();
     io::MakeDirectories(dir);
     io::WriteAtomic(json, eval::ReportJson(report, *gt, opt.predictions, classes));
     io::WriteAtomic(dir / "scores.txt", eval::OfficialScoresTxt(report.scores, classes));
@@ -108,6 +117,7 @@ void RegisterEval(CLI::App& app) {
     cmd->add_option("--output", opt->output,
                     "scores.json path (or a directory); scores.txt, the official file, goes beside "
                     "it");
+    cmd->add_flag("--force", opt->force, "Replace scores.json / scores.txt when they exist");
     cmd->add_option("--threads", opt->threads, "Threads (0 = all cores)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();

@@ -6,6 +6,7 @@
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
 #include "OutputOption.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "Progress.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/pack/Builder.hpp"
@@ -178,7 +179,8 @@ void RunDiff(const std::string& a, const std::string& b, int threads, const Clas
 }
 
 void RunStats(const std::string& dir, std::vector<std::string> variants, const std::string& plot,
-              const ClassTable& classes) {
+              bool force, const ClassTable& classes) {
+    if (!plot.empty()) io::CheckFileOutput(plot, {dir}, force);
     const pack::Pack p = pack::Pack::Open(dir);
     pack::CheckClassTable(p, classes);
     const pack::Manifest& m = p.GetManifest();
@@ -289,6 +291,7 @@ void RegisterPack(CLI::App& app) {
     struct StatsCli {
         std::string dir, plot;
         std::vector<std::string> variants;
+        bool force = false;
         ClassesOption classes;
     };
     auto st = std::make_shared<StatsCli>();
@@ -301,8 +304,10 @@ void RegisterPack(CLI::App& app) {
         ->add_option("--variants", st->variants,
                      "Series to show (default: the asymmetric-noise variants)")
         ->delimiter(',');
+    stats->add_flag("--force", st->force, "Replace the PNG when it exists");
     st->classes.AddTo(stats);
-    stats->callback([st] { RunStats(st->dir, st->variants, st->plot, st->classes.Get()); });
+    stats->callback(
+        [st] { RunStats(st->dir, st->variants, st->plot, st->force, st->classes.Get()); });
 
     struct ExportCli {
         std::string dir, out, layout = "semantickitti", variant = "refined", dataset;

@@ -4,6 +4,7 @@
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/eval/GroundTruth.hpp"
 #include "occ/io/Files.hpp"
@@ -20,10 +21,16 @@ struct RenderCli {
     std::string source, variant = "refined", sequence = "08", bev, mesh;
     int frame = 0;
     int scale = 3;
+    bool force = false;
     ClassesOption classes;
 };
 
 void RunRender(RenderCli& o) {
+    if (o.bev.empty() && o.mesh.empty())
+        throw CLI::ValidationError("render: nothing to do (give --bev PNG and/or --mesh FILE)");
+    for (const std::string& file : {o.bev, o.mesh}) {
+        if (!file.empty()) io::CheckFileOutput(file, {o.source}, o.force);
+    }
     const ClassTable& classes = o.classes.Get();
     std::vector<std::uint8_t> labels;
     GridSpec grid;
@@ -37,7 +44,7 @@ void RunRender(RenderCli& o) {
         what = p.GetManifest().pack_id + " " + o.variant + " " + seq + "/" + io::FrameName(o.frame);
     } else {
         // A SemanticKITTI voxel directory: raw labels through the evaluation LUT, invalid -> 255.
-        grid = io::GridOfVoxelDir(o.source);
+        grid = io::ListVoxelDir(o.source).grid;  // refuses unfinished or changed outputs
         const std::string name = io::FrameName(o.frame);
         const VoxelFrame v = io::ReadVoxelFrame(o.source, name, grid, {"bin", "occluded"});
         labels.resize(v.labels.size());
@@ -45,8 +52,6 @@ void RunRender(RenderCli& o) {
             labels[i] = v.invalid[i] != 0 ? ClassTable::kIgnore : classes.EvalId(v.labels[i]);
         what = io::ShortPath(std::filesystem::path(o.source) / (name + ".label"));
     }
-    if (o.bev.empty() && o.mesh.empty())
-        Fail("render: nothing to do (give --bev PNG and/or --mesh FILE)");
     if (!o.bev.empty()) {
         viz::RenderBirdsEye(labels, grid, classes, o.bev, o.scale);
         std::printf("%s: bird's-eye view -> %s\n", what.c_str(), o.bev.c_str());
@@ -75,6 +80,7 @@ void RegisterRender(CLI::App& app) {
                     "Write the occupied voxels as a mesh: .ply, .glb or .gltf (MeshLab, Blender)");
     cmd->add_option("--scale", o->scale, "Pixels per voxel in the PNG")
         ->check(CLI::PositiveNumber)->capture_default_str();
+    cmd->add_flag("--force", o->force, "Replace the PNG / mesh files when they exist");
     o->classes.AddTo(cmd);
     cmd->footer(
         "Example:\n  occnl render /data/occnl-v1 --variant asym-50 --sequence 00 --frame 0 --bev "

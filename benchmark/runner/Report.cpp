@@ -16,6 +16,7 @@
 #include "occ/eval/Scores.hpp"
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/viz/Render.hpp"
 
 namespace occ::bench {
@@ -533,12 +534,12 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
             Fail(out.string(), ": exists and is not an occnl-bench report; choose another --out");
         if (!force) Fail(out.string(), ": holds an earlier report (--force replaces it)");
     }
-    const fs::path parent = fs::absolute(out).parent_path();
-    io::MakeDirectories(parent);
-    const fs::path tmp = parent / (out.filename().string() + ".tmp-" + std::to_string(::getpid()));
-    fs::remove_all(tmp, ec);
-    try {
-        io::MakeDirectories(tmp);
+    // Staged and renamed into place whole (io/OutputDir), replacing only an earlier report.
+    static const io::OutputKind kReport{
+        "occnl-bench report", "report.json", {}, {"report.md", "report.html", "report.tex", "plots"}};
+    io::StagedOutput staged(out, kReport, {}, true);
+    const fs::path tmp = staged.Dir();
+    {
         const std::vector<std::string> plots = Plots(tmp / "plots", ours_of, paper_of, order);
         io::WriteAtomic(tmp / "report.md", Markdown(tables, f_ours, f_paper, p, order, plots));
         io::WriteAtomic(tmp / "report.html", Html(tables, f_ours, f_paper, p, order, plots));
@@ -566,19 +567,8 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
                                                   {"tables", jtables}}
                                                      .dump(1) +
                                                  "\n");
-    } catch (...) {
-        fs::remove_all(tmp, ec);
-        throw;
     }
-    if (fs::exists(out, ec)) {
-        const fs::path old =
-            parent / (out.filename().string() + ".old-" + std::to_string(::getpid()));
-        fs::rename(out, old);
-        fs::rename(tmp, out);
-        fs::remove_all(old, ec);
-    } else {
-        fs::rename(tmp, out);
-    }
+    staged.Commit();
     std::printf("report: %s/report.{md,html,tex,json}, plots/ (%d of %d runs done)\n", out.c_str(),
                 p.runs_done, p.runs_total);
     for (const Finding& f : f_ours) std::printf("  %-14s %s\n", f.verdict.c_str(), f.claim.c_str());

@@ -318,6 +318,30 @@ TEST_F(Safety, AVoxelizeKilledAtAnyRenameLeavesNothingThatIsRead) {
     ExpectDatasetUntouched();
 }
 
+TEST_F(Safety, APackBuildKilledAtAnyRenameResumesToTheSameBytes) {
+    const std::string args = " pack build " + S(Kitti()) + " " + S(Work("p")) + " --recipe " +
+                             test::RecipeFile(dir_.path()) + " --variants refined --threads 1";
+    ASSERT_EQ(RunTool(args).code, 0);
+    const auto want = test::Tree(Work("p"));
+    fs::remove_all(Work("p"));
+    // source-fingerprint.json, build.json, 10 frames, manifest.json: 13 renames.
+    int killed = 0;
+    for (int n = 1; n <= 14; ++n) {
+        const bool done = KillAtRename(std::string(OCCNL_TOOL_PATH) + args, n) == 0;
+        killed += done ? 0 : 1;
+        if (!done) {
+            // Until the manifest is written the pack is not a pack.
+            EXPECT_NE(RunTool("pack verify " + S(Work("p"))).code, 0) << "rename " << n;
+            const RunResult resumed = RunTool(args);
+            ASSERT_EQ(resumed.code, 0) << "rename " << n << "\n" << resumed.output;
+        }
+        EXPECT_EQ(test::Tree(Work("p")), want) << "rename " << n;
+        fs::remove_all(Work("p"));
+    }
+    EXPECT_EQ(killed, 13);
+    ExpectDatasetUntouched();
+}
+
 TEST_F(Safety, EvalListsLayoutAndValueProblemsTogether) {
     // A submission of sequence 08 from its own voxels: one frame missing, one with a value that is
     // not a class.

@@ -149,6 +149,14 @@ void CheckOutsideInputs(const fs::path& out, const std::vector<fs::path>& inputs
     }
 }
 
+void CheckFileOutput(const fs::path& file, const std::vector<fs::path>& inputs, bool force) {
+    CheckOutsideInputs(file, inputs);
+    std::error_code ec;
+    if (fs::is_directory(file, ec)) Fail(file.string(), ": is a directory, expected a file name");
+    if (fs::exists(file, ec) && !force)
+        Fail(file.string(), ": exists; --force replaces it, or choose another name");
+}
+
 const OutputKind& VoxelizeOutput() {
     static const OutputKind k{"occnl voxelize", "voxelize.json",
                               {".bin", ".label", ".invalid", ".occluded"}, {}};

@@ -130,26 +130,27 @@ bool IsBuildOwned(const fs::path& out_dir, const std::string& name) {
 }
 
 // OUT before a build: not the dataset, and empty or a build's own (the same build resumes; another
-// one is replaced only with --force).
+// one is replaced only with --force). A build killed before build.json was written has left only
+// names a build writes, and is taken up again.
 void CheckBuildOutput(const fs::path& root, const fs::path& out_dir, const std::string& guard_text,
                       bool force) {
     io::CheckOutsideInputs(out_dir, {root});
     std::error_code ec;
     if (!fs::exists(out_dir, ec)) return;
     if (!fs::is_directory(out_dir, ec)) Fail(out_dir.string(), ": exists and is not a directory");
-    if (fs::directory_iterator(out_dir, ec) == fs::directory_iterator()) return;
     const fs::path guard = out_dir / "build.json";
-    if (!fs::exists(guard, ec))
-        Fail(out_dir.string(),
-             ": not empty and not written by occnl pack build (no build.json); choose a new or "
-             "empty directory");
+    const bool has_guard = fs::exists(guard, ec);
     for (const fs::directory_entry& e : fs::directory_iterator(out_dir)) {
-        if (!IsBuildOwned(out_dir, e.path().filename().string()))
-            Fail(io::ShortPath(e.path(), 2),
-                 ": not written by occnl pack build; a pack directory holds only the build's own "
-                 "files (move this one away)");
+        if (IsBuildOwned(out_dir, e.path().filename().string())) continue;
+        if (!has_guard)
+            Fail(out_dir.string(),
+                 ": not empty and not written by occnl pack build (no build.json); choose a new or "
+                 "empty directory");
+        Fail(io::ShortPath(e.path(), 2),
+             ": not written by occnl pack build; a pack directory holds only the build's own "
+             "files (move this one away)");
     }
-    if (io::ReadText(guard) == guard_text) return;  // the same build: it resumes
+    if (!has_guard || guard_text.empty() || io::ReadText(guard) == guard_text) return;
     if (!force)
         Fail(out_dir.string(), ": holds a build of another recipe, source or class table (",
              io::ReadText(guard).substr(0, 60),
@@ -377,15 +378,8 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
     }
 
     std::error_code ec;
-    io::CheckOutsideInputs(out_dir, {root});
-    {
-        // Before anything is written: an OUT that is not this command's own is refused.
-        bool foreign = false;
-        if (fs::is_directory(out_dir, ec) &&
-            fs::directory_iterator(out_dir, ec) != fs::directory_iterator())
-            foreign = !fs::exists(out_dir / "build.json", ec);
-        if (foreign) CheckBuildOutput(root, out_dir, "", opt.force);
-    }
+    // Before anything is written: an OUT that is not this command's own is refused.
+    CheckBuildOutput(root, out_dir, "", opt.force);
     io::MakeDirectories(out_dir);
     const auto tf = Clock::now();
     const fs::path cache_file = out_dir / "source-fingerprint.json";

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "occ/core/Error.hpp"
+#include "occ/io/OutputDir.hpp"
 
 namespace occ::viz {
 
@@ -88,7 +89,8 @@ std::size_t WriteVoxelMesh(const std::vector<std::uint8_t>& labels, const GridSp
                                    : new unsigned int[3]{b, b + 2, b + 3};
         }
     }
-    const std::filesystem::path tmp = path.string() + ".tmp." + std::to_string(::getpid()) + ext;
+    // The exporter picks nothing from the name, but the extension keeps tools that look at it happy.
+    const std::filesystem::path tmp = io::TempPathFor(path).string() + ext;
     Assimp::Exporter exporter;
     if (exporter.Export(scene.get(), format, tmp.string()) != aiReturn_SUCCESS) {
         std::error_code ec;

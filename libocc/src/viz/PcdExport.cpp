@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "occ/core/Error.hpp"
+#include "occ/io/OutputDir.hpp"
 
 namespace occ::viz {
 
@@ -23,7 +24,7 @@ void WriteLabelledPcd(const std::filesystem::path& path,
     cloud.width = static_cast<std::uint32_t>(points.size());
     cloud.height = 1;
     cloud.is_dense = true;
-    const std::string tmp = path.string() + ".tmp." + std::to_string(::getpid());
+    const std::string tmp = io::TempPathFor(path).string();
     pcl::PCDWriter writer;
     if (writer.writeBinary(tmp, cloud) != 0) {
         std::filesystem::remove(tmp);

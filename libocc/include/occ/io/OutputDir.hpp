@@ -36,6 +36,11 @@ int RemoveStaleTemps(const fs::path& dir, const std::string& final_name = {},
 /// when an output path and an input path overlap (after resolving links and "..").
 void CheckOutsideInputs(const fs::path& out, const std::vector<fs::path>& inputs);
 
+/// The checks before a command writes a single file (a PNG, a mesh, scores.json): not inside an
+/// input, and, when it exists, replaced only with `force` (a file cannot say which command wrote
+/// it). The file itself is then written with io::WriteAtomic.
+void CheckFileOutput(const fs::path& file, const std::vector<fs::path>& inputs, bool force);
+
 /// What a command writes into an output directory: its name for messages, its record (written
 /// last; its presence is what says the directory is this command's complete output) and the
 /// extensions of the NNNNNN<ext> frame files it writes.
