@@ -157,24 +157,29 @@ void CheckFileOutput(const fs::path& file, const std::vector<fs::path>& inputs, 
         Fail(file.string(), ": exists; --force replaces it, or choose another name");
 }
 
+namespace {
+
+// A directory of SemanticKITTI voxel frames written by `command`, recorded in `record`.
+OutputKind VoxelFrames(const char* command, const char* record) {
+    return {command, record, {".bin", ".label", ".invalid", ".occluded"}, {}};
+}
+
+}  // namespace
+
 const OutputKind& VoxelizeOutput() {
-    static const OutputKind k{"occnl voxelize", "voxelize.json",
-                              {".bin", ".label", ".invalid", ".occluded"}, {}};
+    static const OutputKind k = VoxelFrames("occnl voxelize", "voxelize.json");
     return k;
 }
 const OutputKind& RefineOutput() {
-    static const OutputKind k{"occnl refine", "refine.json",
-                              {".bin", ".label", ".invalid", ".occluded"}, {}};
+    static const OutputKind k = VoxelFrames("occnl refine", "refine.json");
     return k;
 }
 const OutputKind& NoiseOutput() {
-    static const OutputKind k{"occnl noise", "noise.json",
-                              {".bin", ".label", ".invalid", ".occluded"}, {}};
+    static const OutputKind k = VoxelFrames("occnl noise", "noise.json");
     return k;
 }
 const OutputKind& ExportOutput() {
-    static const OutputKind k{"occnl pack export", "export.json",
-                              {".bin", ".label", ".invalid", ".occluded"}, {}};
+    static const OutputKind k = VoxelFrames("occnl pack export", "export.json");
     return k;
 }
 const OutputKind& CloudOutput() {
