@@ -85,8 +85,10 @@ void FsyncDir(const fs::path& dir) {
 fs::path TempPathFor(const fs::path& final_path) {
     fs::path p = final_path;
     if (p.filename().empty()) p = p.parent_path();  // "out/" names out
-    return p.string() + kTempTag + HostName() + "." + std::to_string(::getpid());
+    return p.string() + kTempTag + ProcessTag();
 }
+
+std::string ProcessTag() { return HostName() + "." + std::to_string(::getpid()); }
 
 std::optional<TempOwner> ParseTempName(const std::string& filename) {
     const auto tag = filename.rfind(kTempTag);

@@ -71,9 +71,7 @@ class Journal {
   public:
     explicit Journal(const fs::path& out_dir) : dir_(out_dir / "journal") {
         io::MakeDirectories(dir_);
-        const fs::path mine = io::TempPathFor(dir_ / "build").filename();
-        // "build.occnl-tmp.HOST.PID" names the process; the journal keeps that name with .log.
-        path_ = dir_ / (mine.string().substr(std::string("build.occnl-tmp.").size()) + ".log");
+        path_ = dir_ / (io::ProcessTag() + ".log");
     }
     std::map<std::string, std::string> Load() const {
         std::map<std::string, std::string> lines;

@@ -16,6 +16,9 @@ namespace fs = std::filesystem;
 /// final path (so that the last rename stays on one file system). Every temporary file and staging
 /// directory of every command is named by this function.
 fs::path TempPathFor(const fs::path& final_path);
+/// "<host>.<pid>": this process, as TempPathFor's names end (also names per-process records such
+/// as a pack build's journal).
+std::string ProcessTag();
 
 /// The owner of an OccNL temporary name: host and process id, or nullopt when `filename` does not
 /// follow TempPathFor's pattern.
