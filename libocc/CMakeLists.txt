@@ -46,7 +46,7 @@ occ_add_module(fusion
     PRIVATE_DEPS yaml-cpp TBB::tbb nlohmann_json::nlohmann_json)
 
 occ_add_module(labels
-    SOURCES src/labels/Refiner.cpp src/labels/RefineDirectory.cpp src/labels/Noise.cpp
+    SOURCES src/labels/Refiner.cpp src/labels/RefineDirectory.cpp src/labels/Scpnet.cpp src/labels/Noise.cpp
             src/labels/NoiseDirectory.cpp
     PUBLIC_DEPS occ::core occ::io occ::fusion
     PRIVATE_DEPS nlohmann_json::nlohmann_json)

@@ -34,8 +34,9 @@ occnl_add_test(fusion
     SOURCES fusion/RayCasterTest.cpp fusion/FuserTest.cpp fusion/VoxelizerTest.cpp
     DEPS occ::fusion occ::synth)
 occnl_add_test(labels
-    SOURCES labels/RefinerTest.cpp labels/NoiseTest.cpp
+    SOURCES labels/RefinerTest.cpp labels/NoiseTest.cpp labels/ScpnetTest.cpp
     DEPS occ::labels occ::synth)
+add_dependencies(occnl_labels_tests occnl)
 add_dependencies(occnl_fusion_tests occnl)
 occnl_add_test(eval
     SOURCES eval/ConfusionTest.cpp eval/ScoresTest.cpp eval/EvaluatorTest.cpp eval/EvalToolTest.cpp

@@ -20,7 +20,8 @@ struct RefineCliOptions {
     std::string mode = "moving";
     int fill = -1;
     int margin = 0;
-    int mask_scans = 0;
+    int mask_scans = -1;
+    std::vector<std::string> scpnet_off;
     bool force = false;
     ClassesOption classes;
 };
@@ -34,7 +35,12 @@ void RunRefine(RefineCliOptions& opt) {
     if (opt.fill == 0) config.fill_ignore = false;
     if (opt.fill == 255) config.fill_ignore = true;
     config.margin = opt.margin;
-    config.mask_scans = opt.mask_scans;
+    if (opt.mask_scans >= 0) config.mask_scans = opt.mask_scans;
+    if (!opt.scpnet_off.empty()) {
+        if (config.mode != labels::RefineMode::kScpnet)
+            throw CLI::ValidationError("--scpnet-off", "applies to --mode scpnet");
+        config.scpnet = labels::ScpnetQuirksWithout(opt.scpnet_off);
+    }
     labels::RefineRun run;
     WriteStaged(opt.out_dir, io::RefineOutput(), {opt.voxel_dir, opt.sequence_dir}, opt.force,
                 [&](const std::filesystem::path& dir) {
@@ -71,9 +77,14 @@ void RegisterRefine(CLI::App& app) {
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     cmd->add_option("--mask-scans", opt->mask_scans,
-                    "Following scans that also build the instance mask")
-        ->check(CLI::NonNegativeNumber)
-        ->capture_default_str();
+                    "Following scans that also build the instance mask (default: 0 moving, 4 "
+                    "scpnet)")
+        ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--scpnet-off", opt->scpnet_off,
+                    "scpnet: switch these quirks of the released code off (slab, "
+                    "exclusive-bounds, scpnet-grid, semantic-groups)")
+        ->delimiter(',')
+        ->check(CLI::IsMember(labels::ScpnetQuirkNames()));
     AddForce(cmd, opt->force, "refine.json");
     opt->classes.AddTo(cmd);
     cmd->footer(

@@ -83,30 +83,20 @@ TEST(Refiner, MarginAndIgnoreFill) {
     EXPECT_EQ(f.invalid[At(g, 5, 1, 0)], 0);
 }
 
-TEST(Refiner, ScpnetModeGroupsByVoxelClassAndTouchesParkedCars) {
+TEST(Refiner, TheScpnetModeIsNotTheBoxRule) {
+    // SCPNet's rectification needs the raw scans and has its own tests (ScpnetTest.cpp).
     const GridSpec g = Small();
     VoxelFrame f;
     f.labels.assign(static_cast<std::size_t>(g.NumVoxels()), 0);
     f.invalid.assign(f.labels.size(), 0);
-    f.labels[At(g, 1, 0, 0)] = 10;   // a parked car the current scan does not see
-    f.labels[At(g, 8, 0, 0)] = 10;   // a parked car it sees
-    f.labels[At(g, 3, 2, 0)] = 252;  // moving car, seen...
-    f.labels[At(g, 6, 2, 0)] = 252;  // ...and another one: one box per class spans both
-    f.labels[At(g, 4, 2, 0)] = 252;  // so the trail between them survives (the known quirk)
-    // Points take the voxel's label, whatever their own.
-    const fusion::FilteredScan now = Points({{{8.5f, 0.5f, 0.5f}, MakeLabel(40, 0)},
-                                             {{3.5f, 2.5f, 0.5f}, MakeLabel(252, 1)},
-                                             {{6.5f, 2.5f, 0.5f}, MakeLabel(252, 2)}});
-    const RefineConfig c = RefineConfig::Defaults(RefineMode::kScpnet);
-    EXPECT_TRUE(c.fill_ignore);
-    const RefineReport r =
-        Refine(f, {&now}, {Eigen::Matrix4f::Identity()}, g, io::DefaultClassTable(), c);
-    EXPECT_EQ(r.boxes, 2);
-    EXPECT_EQ(f.labels[At(g, 1, 0, 0)], 0);  // removed (scpnet treats car as dynamic)
-    EXPECT_EQ(f.invalid[At(g, 1, 0, 0)], 1);
-    EXPECT_EQ(f.labels[At(g, 8, 0, 0)], 10);
-    EXPECT_EQ(f.labels[At(g, 4, 2, 0)], 252);
-    EXPECT_EQ(r.removed, 1);
+    const fusion::FilteredScan none = Points({});
+    EXPECT_NE(test::ErrorOf([&] {
+                  Refine(f, {&none}, {Eigen::Matrix4f::Identity()}, g, io::DefaultClassTable(),
+                         RefineConfig::Defaults(RefineMode::kScpnet));
+              }).find("RefineScpnet"),
+              std::string::npos);
+    EXPECT_EQ(RefineConfig::Defaults(RefineMode::kScpnet).mask_scans, 4);
+    EXPECT_TRUE(RefineConfig::Defaults(RefineMode::kScpnet).fill_ignore);
 }
 
 // On a synthetic sequence, against the generator's true object boxes.

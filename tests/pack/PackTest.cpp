@@ -131,6 +131,30 @@ TEST(PackBuild, ByteIdenticalAcrossThreadsShardsAndResumption) {
     }
 }
 
+TEST(PackBuild, AScpnetRecipeRefinesWithTheReleasedRectification) {
+    // refine: {mode: scpnet}: the refined variant is labels::RefineScpnet on the dataset's voxels.
+    const fs::path root = test::PackData::Get().Root();
+    Recipe recipe = test::PackData::Get().MakeRecipe();
+    recipe.refine = labels::RefineConfig::Defaults(labels::RefineMode::kScpnet);
+    test::TempDir dir;
+    BuildOptions o;
+    o.variants = {"refined"};
+    o.sequences = {"00"};
+    ASSERT_TRUE(BuildPack(root, dir / "p", recipe, Classes(), o).complete);
+    const Pack p = Pack::Open(dir / "p");
+    const io::KittiSequence seq = io::KittiSequence::Open(root / "sequences/00");
+    std::size_t ignored = 0;
+    for (const int f : {0, 10, 20}) {
+        VoxelFrame r = io::ReadVoxelFrame(root / "sequences/00/voxels", io::FrameName(f),
+                                          test::PackTestGrid());
+        const VoxelFrame before = r;
+        labels::RefineScpnet(r, seq, f, test::PackTestGrid(), Classes(), recipe.refine);
+        EXPECT_EQ(p.ReadFrame("refined", "00", f).labels, Train(r)) << f;
+        for (std::size_t v = 0; v < r.invalid.size(); ++v) ignored += r.invalid[v] != before.invalid[v] ? 1u : 0u;
+    }
+    EXPECT_GT(ignored, 0u);
+}
+
 TEST(PackBuild, AnotherRecipeInTheSameDirectoryIsRefused) {
     test::TempDir dir;
     const fs::path root = test::PackData::Get().Root();

@@ -13,6 +13,22 @@ namespace occ::labels {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// The SCPNet quirks kept, by name (empty for the moving mode).
+nlohmann::json ScpnetQuirksJson(const RefineConfig& c) {
+    nlohmann::json kept = nlohmann::json::array();
+    if (c.mode != RefineMode::kScpnet) return kept;
+    const bool on[] = {c.scpnet.slab, c.scpnet.exclusive_bounds, c.scpnet.scpnet_grid,
+                       c.scpnet.semantic_groups};
+    for (std::size_t i = 0; i < ScpnetQuirkNames().size(); ++i) {
+        if (on[i]) kept.push_back(ScpnetQuirkNames()[i]);
+    }
+    return kept;
+}
+
+}  // namespace
+
 RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& seq,
                           const fs::path& out_dir, const RefineConfig& config,
                           const ClassTable& classes, const fusion::FusionConfig& filters) {
@@ -34,15 +50,20 @@ RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& se
         const std::string name = io::FrameName(f);
         VoxelFrame frame = io::ReadVoxelFrame(voxel_dir, name, grid);
         io::CheckVoxelLabels(frame.labels, classes, voxel_dir / (name + ".label"), grid);
-        std::vector<fusion::FilteredScan> scans;
-        std::vector<Eigen::Matrix4f> transforms;
-        for (int t = f; t <= std::min(seq.NumScans() - 1, f + config.mask_scans); ++t) {
-            scans.push_back(fusion::FilterScan(seq.Load(t), filters));
-            transforms.push_back(fusion::AnchorTransform(seq.Pose(f), seq.Pose(t)));
+        RefineReport r;
+        if (config.mode == RefineMode::kScpnet) {
+            r = RefineScpnet(frame, seq, f, grid, classes, config);
+        } else {
+            std::vector<fusion::FilteredScan> scans;
+            std::vector<Eigen::Matrix4f> transforms;
+            for (int t = f; t <= std::min(seq.NumScans() - 1, f + config.mask_scans); ++t) {
+                scans.push_back(fusion::FilterScan(seq.Load(t), filters));
+                transforms.push_back(fusion::AnchorTransform(seq.Pose(f), seq.Pose(t)));
+            }
+            std::vector<const fusion::FilteredScan*> ptrs;
+            for (const auto& s : scans) ptrs.push_back(&s);
+            r = Refine(frame, ptrs, transforms, grid, classes, config);
         }
-        std::vector<const fusion::FilteredScan*> ptrs;
-        for (const auto& s : scans) ptrs.push_back(&s);
-        RefineReport r = Refine(frame, ptrs, transforms, grid, classes, config);
         r.frame = f;
         io::WriteVoxelFrame(out_dir, name, frame, grid);
         nlohmann::json per_class = nlohmann::json::object();
@@ -66,7 +87,8 @@ RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& se
          {{"mode", ToString(config.mode)},
           {"fill", config.fill_ignore ? "ignore" : "empty"},
           {"margin", config.margin},
-          {"mask_scans", config.mask_scans}}},
+          {"mask_scans", config.mask_scans},
+          {"scpnet_quirks", ScpnetQuirksJson(config)}}},
         {"grid", detail::GridToJson(grid)},
         {"removed", run.removed},
         {"removed_per_class", totals},

@@ -9,33 +9,34 @@ namespace occ::labels {
 
 namespace {
 
-// SCPNet's dynamic classes, in train ids: car, truck, other-vehicle, person, bicyclist,
-// motorcyclist.
-bool ScpnetDynamic(const ClassTable& classes, std::uint16_t raw) {
-    switch (classes.TrainId(raw)) {
-        case 1:
-        case 4:
-        case 5:
-        case 6:
-        case 7:
-        case 8:
-            return raw != 0;
-        default:
-            return false;
-    }
-}
-
-bool IsDynamic(const ClassTable& classes, RefineMode mode, std::uint16_t raw) {
-    return mode == RefineMode::kMoving ? classes.IsMoving(raw) : ScpnetDynamic(classes, raw);
-}
-
 }  // namespace
 
 RefineConfig RefineConfig::Defaults(RefineMode mode) {
     RefineConfig c;
     c.mode = mode;
     c.fill_ignore = mode == RefineMode::kScpnet;
+    c.mask_scans = mode == RefineMode::kScpnet ? kScpnetFollowingScans : 0;
     return c;
+}
+
+RefineReport RefineScpnet(VoxelFrame& frame, const io::KittiSequence& seq, int frame_index,
+                          const GridSpec& grid, const ClassTable& classes, const RefineConfig& config) {
+    if (config.margin != 0) Fail("refine: --margin applies to the moving mode, not scpnet");
+    if (config.fill_ignore && frame.invalid.size() != frame.labels.size())
+        Fail("refine: ignore-filling needs the frame's .invalid mask");
+    const std::vector<std::uint8_t> before = CompletionTrainIds(frame.labels, classes);
+    std::vector<std::uint8_t> after = before;
+    ScpnetRectify(after, ScpnetFusePoints(seq, frame_index, config.mask_scans), grid, config.scpnet);
+    RefineReport report;
+    report.frame = frame_index;
+    for (std::size_t v = 0; v < after.size(); ++v) {
+        if (after[v] != ClassTable::kIgnore || before[v] == ClassTable::kIgnore) continue;
+        ++report.removed;
+        ++report.per_class[frame.labels[v]];
+        frame.labels[v] = 0;
+        if (config.fill_ignore) frame.invalid[v] = 1;
+    }
+    return report;
 }
 
 const char* ToString(RefineMode mode) { return mode == RefineMode::kMoving ? "moving" : "scpnet"; }
@@ -48,7 +49,7 @@ RefineMode ParseRefineMode(const std::string& text) {
 
 std::vector<VoxelBox> InstanceBoxes(const std::vector<const fusion::FilteredScan*>& scans,
                                     const std::vector<Eigen::Matrix4f>& transforms,
-                                    const std::vector<std::uint16_t>& labels, const GridSpec& grid,
+                                    const GridSpec& grid,
                                     const ClassTable& classes, const RefineConfig& config) {
     std::map<std::uint32_t, VoxelBox> groups;
     for (std::size_t s = 0; s < scans.size(); ++s) {
@@ -58,18 +59,10 @@ std::vector<VoxelBox> InstanceBoxes(const std::vector<const fusion::FilteredScan
             const Eigen::Vector4f p = transforms[s] * Eigen::Vector4f(q[0], q[1], q[2], 1.0f);
             const auto v = grid.VoxelOf(p.head<3>());
             if (!v) continue;
-            std::uint32_t key = 0;
-            if (config.mode == RefineMode::kMoving) {
-                // Grouped by the full point label: one box per moving instance.
-                if (!classes.IsMoving(scan.semantic[n])) continue;
-                key = static_cast<std::uint32_t>(scan.semantic[n]) |
-                      (static_cast<std::uint32_t>(scan.instance[n]) << 16);
-            } else {
-                // SCPNet: a point takes the label of the voxel it falls in; groups by that raw id.
-                const std::uint16_t voxel_label = labels[static_cast<std::size_t>(grid.Linear(*v))];
-                if (!ScpnetDynamic(classes, voxel_label)) continue;
-                key = voxel_label;
-            }
+            // Grouped by the full point label: one box per moving instance.
+            if (!classes.IsMoving(scan.semantic[n])) continue;
+            const std::uint32_t key = static_cast<std::uint32_t>(scan.semantic[n]) |
+                                      (static_cast<std::uint32_t>(scan.instance[n]) << 16);
             auto [it, fresh] = groups.try_emplace(key, VoxelBox{*v, *v});
             if (!fresh) {
                 for (int a = 0; a < 3; ++a) {
@@ -95,6 +88,8 @@ std::vector<VoxelBox> InstanceBoxes(const std::vector<const fusion::FilteredScan
 RefineReport Refine(VoxelFrame& frame, const std::vector<const fusion::FilteredScan*>& scans,
                     const std::vector<Eigen::Matrix4f>& transforms, const GridSpec& grid,
                     const ClassTable& classes, const RefineConfig& config) {
+    if (config.mode != RefineMode::kMoving)
+        Fail("refine: the scpnet mode rectifies from the raw scans (labels::RefineScpnet)");
     if (config.margin < 0 || config.mask_scans < 0)
         Fail("refine: margin and mask scans must be >= 0");
     if (frame.labels.size() != static_cast<std::size_t>(grid.NumVoxels())) {
@@ -104,12 +99,11 @@ RefineReport Refine(VoxelFrame& frame, const std::vector<const fusion::FilteredS
         Fail("refine: ignore-filling needs the frame's .invalid mask");
     }
     const std::vector<VoxelBox> boxes =
-        InstanceBoxes(scans, transforms, frame.labels, grid, classes, config);
+        InstanceBoxes(scans, transforms, grid, classes, config);
     RefineReport report;
     report.boxes = static_cast<int>(boxes.size());
     std::vector<std::uint8_t> dynamic(65536, 0);
-    for (const RawClass& c : classes.RawClasses())
-        dynamic[c.raw] = IsDynamic(classes, config.mode, c.raw) ? 1 : 0;
+    for (const RawClass& c : classes.RawClasses()) dynamic[c.raw] = classes.IsMoving(c.raw) ? 1 : 0;
     for (int i = 0; i < grid.dims[0]; ++i) {
         for (int j = 0; j < grid.dims[1]; ++j) {
             for (int k = 0; k < grid.dims[2]; ++k) {

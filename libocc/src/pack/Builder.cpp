@@ -496,6 +496,14 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
                         };
                         const auto need_refined = [&] {
                             if (refined) return;
+                            if (recipe.refine.mode == labels::RefineMode::kScpnet) {
+                                // SCPNet's own points: raw scans, no filter (labels/Scpnet.hpp).
+                                VoxelFrame r = mild;
+                                labels::RefineScpnet(r, d.seq, frame, recipe.grid, classes,
+                                                     recipe.refine);
+                                refined = ToTrain(r, classes);
+                                return;
+                            }
                             VoxelFrame r = mild;
                             std::vector<std::shared_ptr<const fusion::FilteredScan>> held;
                             std::vector<const fusion::FilteredScan*> scans;

@@ -13,13 +13,14 @@
 #include "occ/fusion/ScanStore.hpp"
 #include "occ/io/KittiSequence.hpp"
 #include "occ/io/VoxelIo.hpp"
+#include "occ/labels/Scpnet.hpp"
 
 namespace occ::labels {
 
 /// Which voxels count as dynamic and how the current instance mask is built (protocol page).
 enum class RefineMode {
     kMoving,  ///< dynamic = raw moving ids 252-259; one box per instance (full 32-bit point label)
-    kScpnet   ///< SCPNet's loader: dynamic = train ids {1,4,5,6,7,8}; one box per voxel label
+    kScpnet   ///< SCPNet's released rectification (labels/Scpnet.hpp), quirks included
 };
 
 /// Ground-truth refinement settings (paper III-B, "following SCPNet").
@@ -28,10 +29,12 @@ struct RefineConfig {
     /// Where removed voxels go: false -> empty (label 0); true -> ignored (label 0 and the
     /// `.invalid` bit set, since 255 is a real raw class id, moving-motorcyclist).
     bool fill_ignore = false;
-    int margin = 0;      ///< voxels added on every side of each instance box
+    int margin = 0;      ///< voxels added on every side of each instance box (moving only)
     int mask_scans = 0;  ///< following scans whose points also build the mask M_t
+    ScpnetQuirks scpnet;  ///< the released code's quirks kept (scpnet only)
 
-    /// The protocol's defaults for a mode: moving fills 0, scpnet fills ignore.
+    /// The protocol's defaults for a mode: moving fills 0 with the current scan alone; scpnet
+    /// fills ignore with 4 following scans and every quirk, as released.
     static RefineConfig Defaults(RefineMode mode);
 };
 
@@ -52,19 +55,26 @@ struct VoxelBox {
     }
 };
 
-/// The current instance mask M_t: one inclusive voxel box per group of points (grouping and
-/// dynamic classes by mode), grown by `margin` and clipped to the grid. `scans` are the current
+/// The current instance mask M_t of the moving mode: one inclusive voxel box per moving instance
+/// (full 32-bit point label), grown by `margin` and clipped to the grid. `scans` are the current
 /// scan first, then the following ones, with their transforms into the frame.
 std::vector<VoxelBox> InstanceBoxes(const std::vector<const fusion::FilteredScan*>& scans,
                                     const std::vector<Eigen::Matrix4f>& transforms,
-                                    const std::vector<std::uint16_t>& labels, const GridSpec& grid,
+                                    const GridSpec& grid,
                                     const ClassTable& classes, const RefineConfig& config);
 
-/// Refines `frame` in place: every voxel with a dynamic label outside every box of M_t becomes
-/// empty (or ignored). Other voxels are never touched.
+/// Refines `frame` in place with the moving mode: every voxel with a moving label outside every box
+/// of M_t becomes empty (or ignored). Other voxels are never touched. (The scpnet mode works on
+/// the raw scans: RefineScpnet.)
 RefineReport Refine(VoxelFrame& frame, const std::vector<const fusion::FilteredScan*>& scans,
                     const std::vector<Eigen::Matrix4f>& transforms, const GridSpec& grid,
                     const ClassTable& classes, const RefineConfig& config);
+
+/// SCPNet's rectification of frame `frame_index` of `seq` (ScpnetFusePoints + ScpnetRectify on the
+/// completion train ids): each voxel it sets to ignore becomes label 0, with the `.invalid` bit when
+/// filling ignore. Voxels that were ignored already are not touched.
+RefineReport RefineScpnet(VoxelFrame& frame, const io::KittiSequence& seq, int frame_index,
+                          const GridSpec& grid, const ClassTable& classes, const RefineConfig& config);
 
 const char* ToString(RefineMode mode);
 /// "moving" or "scpnet"; throws occ::Error otherwise.
