@@ -44,6 +44,8 @@ RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& se
         }
     }
     io::MakeDirectories(out_dir);
+    const std::vector<Eigen::Matrix4f> scpnet_poses =
+        config.mode == RefineMode::kScpnet ? ScpnetPoses(seq) : std::vector<Eigen::Matrix4f>{};
     RefineRun run;
     nlohmann::json report_frames = nlohmann::json::array();
     for (const int f : frames) {
@@ -52,7 +54,7 @@ RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& se
         io::CheckVoxelLabels(frame.labels, classes, voxel_dir / (name + ".label"), grid);
         RefineReport r;
         if (config.mode == RefineMode::kScpnet) {
-            r = RefineScpnet(frame, seq, f, grid, classes, config);
+            r = RefineScpnet(frame, seq, f, grid, classes, config, scpnet_poses);
         } else {
             std::vector<fusion::FilteredScan> scans;
             std::vector<Eigen::Matrix4f> transforms;

@@ -20,13 +20,17 @@ RefineConfig RefineConfig::Defaults(RefineMode mode) {
 }
 
 RefineReport RefineScpnet(VoxelFrame& frame, const io::KittiSequence& seq, int frame_index,
-                          const GridSpec& grid, const ClassTable& classes, const RefineConfig& config) {
+                          const GridSpec& grid, const ClassTable& classes, const RefineConfig& config,
+                          const std::vector<Eigen::Matrix4f>& poses) {
     if (config.margin != 0) Fail("refine: --margin applies to the moving mode, not scpnet");
     if (config.fill_ignore && frame.invalid.size() != frame.labels.size())
         Fail("refine: ignore-filling needs the frame's .invalid mask");
     const std::vector<std::uint8_t> before = CompletionTrainIds(frame.labels, classes);
     std::vector<std::uint8_t> after = before;
-    ScpnetRectify(after, ScpnetFusePoints(seq, frame_index, config.mask_scans), grid, config.scpnet);
+    const ScpnetPoints points = poses.empty()
+                                    ? ScpnetFusePoints(seq, frame_index, config.mask_scans)
+                                    : ScpnetFusePoints(seq, poses, frame_index, config.mask_scans);
+    ScpnetRectify(after, points, grid, config.scpnet);
     RefineReport report;
     report.frame = frame_index;
     for (std::size_t v = 0; v < after.size(); ++v) {

@@ -38,7 +38,7 @@ Eigen::Matrix4d Homogeneous12(const std::vector<double>& v, const std::string& w
 }
 
 // pc_dataset.py parse_calibration / parse_poses: inv(Tr) (P Tr) in float64, then float32.
-std::vector<Eigen::Matrix4f> ScpnetPoses(const io::KittiSequence& seq) {
+std::vector<Eigen::Matrix4f> ReadScpnetPoses(const io::KittiSequence& seq) {
     Eigen::Matrix4d tr = Eigen::Matrix4d::Identity();
     bool found = false;
     std::istringstream calib(io::ReadText(seq.Dir() / "calib.txt"));
@@ -156,12 +156,23 @@ std::vector<std::uint8_t> CompletionTrainIds(const std::vector<std::uint16_t>& r
     return out;
 }
 
-ScpnetPoints ScpnetFusePoints(const io::KittiSequence& seq, int frame, int following) {
-    if (!seq.HasLabels())
-        Fail(io::ShortPath(seq.Dir() / "labels", 2), ": missing; SCPNet's rectification needs point labels");
-    const std::vector<Eigen::Matrix4f> poses = ScpnetPoses(seq);
+std::vector<Eigen::Matrix4f> ScpnetPoses(const io::KittiSequence& seq) {
+    std::vector<Eigen::Matrix4f> poses = ReadScpnetPoses(seq);
     if (static_cast<int>(poses.size()) != seq.NumScans())
         Fail(io::ShortPath(seq.Dir() / "poses.txt"), ": ", poses.size(), " poses for ", seq.NumScans(), " scans");
+    return poses;
+}
+
+ScpnetPoints ScpnetFusePoints(const io::KittiSequence& seq, int frame, int following) {
+    return ScpnetFusePoints(seq, ScpnetPoses(seq), frame, following);
+}
+
+ScpnetPoints ScpnetFusePoints(const io::KittiSequence& seq, const std::vector<Eigen::Matrix4f>& poses,
+                              int frame, int following) {
+    if (!seq.HasLabels())
+        Fail(io::ShortPath(seq.Dir() / "labels", 2), ": missing; SCPNet's rectification needs point labels");
+    if (static_cast<int>(poses.size()) != seq.NumScans() || frame < 0 || frame >= seq.NumScans())
+        Fail(seq.Name(), ": frame ", frame, " and ", poses.size(), " poses for ", seq.NumScans(), " scans");
     ScpnetPoints out;
     const Eigen::Matrix4f& p0 = poses[static_cast<std::size_t>(frame)];
     for (int t = frame; t <= frame + following && t < seq.NumScans(); ++t) {

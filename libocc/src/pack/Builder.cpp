@@ -254,6 +254,7 @@ struct SequenceData {
     io::KittiSequence seq;
     fs::path voxels;
     std::vector<int> frames;
+    std::vector<Eigen::Matrix4f> scpnet_poses;  // read once, for a recipe refining with scpnet
 };
 
 std::string RelFile(const VariantSpec& v, const std::string& seq, int frame) {
@@ -350,7 +351,7 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
             Fail(dir.string(), ": missing; the recipe ", recipe.Label(), " builds sequence ", s,
                  " (--sequences limits the build to the sequences you have)");
         }
-        SequenceData d{io::KittiSequence::Open(dir), dir / "voxels", {}};
+        SequenceData d{io::KittiSequence::Open(dir), dir / "voxels", {}, {}};
         std::error_code ec;
         if (!fs::is_directory(d.voxels, ec)) {
             Fail(d.voxels.string(),
@@ -366,6 +367,7 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
             Fail(d.voxels.string(), ": grid ", g.Describe(), " is not the recipe's ",
                  recipe.grid.Describe());
         d.frames = io::ListFrames(d.voxels, ".label");
+        if (recipe.refine.mode == labels::RefineMode::kScpnet) d.scpnet_poses = labels::ScpnetPoses(d.seq);
         if (d.frames.empty()) Fail(d.voxels.string(), ": no voxel frames");
         for (const int f : d.frames) {
             if (f >= d.seq.NumScans())
@@ -500,7 +502,7 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
                                 // SCPNet's own points: raw scans, no filter (labels/Scpnet.hpp).
                                 VoxelFrame r = mild;
                                 labels::RefineScpnet(r, d.seq, frame, recipe.grid, classes,
-                                                     recipe.refine);
+                                                     recipe.refine, d.scpnet_poses);
                                 refined = ToTrain(r, classes);
                                 return;
                             }

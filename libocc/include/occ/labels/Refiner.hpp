@@ -73,8 +73,10 @@ RefineReport Refine(VoxelFrame& frame, const std::vector<const fusion::FilteredS
 /// SCPNet's rectification of frame `frame_index` of `seq` (ScpnetFusePoints + ScpnetRectify on the
 /// completion train ids): each voxel it sets to ignore becomes label 0, with the `.invalid` bit when
 /// filling ignore. Voxels that were ignored already are not touched.
+/// `poses`: ScpnetPoses(seq), read once per sequence (empty: read now).
 RefineReport RefineScpnet(VoxelFrame& frame, const io::KittiSequence& seq, int frame_index,
-                          const GridSpec& grid, const ClassTable& classes, const RefineConfig& config);
+                          const GridSpec& grid, const ClassTable& classes, const RefineConfig& config,
+                          const std::vector<Eigen::Matrix4f>& poses = {});
 
 const char* ToString(RefineMode mode);
 /// "moving" or "scpnet"; throws occ::Error otherwise.

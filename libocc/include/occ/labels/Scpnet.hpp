@@ -3,6 +3,7 @@
 // SCPNet's released label rectification (Codes-for-SCPNet c0f55fa, "dataloader with label
 // rectification/"), transcribed step by step: what `occnl refine --mode scpnet` does. Each of the
 // released code's quirks is kept by default and can be switched off by name (docs/voxelization.md).
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -56,6 +57,11 @@ struct ScpnetPoints {
 };
 ScpnetPoints ScpnetFusePoints(const io::KittiSequence& seq, int frame,
                               int following = kScpnetFollowingScans);
+/// The same with the sequence's SCPNet poses read once (ScpnetPoses), for many frames.
+ScpnetPoints ScpnetFusePoints(const io::KittiSequence& seq, const std::vector<Eigen::Matrix4f>& poses,
+                              int frame, int following = kScpnetFollowingScans);
+/// pc_dataset.py's poses: inv(Tr) P Tr from poses.txt and calib.txt read in float64, then float32.
+std::vector<Eigen::Matrix4f> ScpnetPoses(const io::KittiSequence& seq);
 
 /// The rectification on train ids (the completion LUT of the voxel labels: raw 0 -> 0, ids mapped
 /// to 0 -> 255, others -> train id), in place. Voxels it sets to ignore become 255. `grid` must be
