@@ -52,12 +52,12 @@ class ScpnetData {
     std::vector<int> frames_;
 };
 
-std::vector<std::uint8_t> RunOracle(const std::string& args) {
+// Runs the oracle as `scpnet_oracle.py INPUTS OUT OFF` and returns what it wrote to OUT.
+std::vector<std::uint8_t> RunOracle(const std::string& inputs, const std::string& off) {
     test::TempDir d;
-    const std::string cmd = "/usr/bin/python3 " + kOracle + " " + args;
     const std::string out = (d / "out.u8").string();
-    EXPECT_EQ(std::system((cmd.substr(0, cmd.find("@OUT")) + out + cmd.substr(cmd.find("@OUT") + 4)).c_str()), 0)
-        << cmd;
+    const std::string cmd = "/usr/bin/python3 " + kOracle + " " + inputs + " " + out + " " + off;
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
     return test::ReadRaw(out);
 }
 
@@ -81,8 +81,9 @@ std::vector<std::uint8_t> Ours(int frame, const ScpnetQuirks& q) {
 std::vector<std::uint8_t> Oracle(int frame, const std::vector<std::string>& off) {
     const ScpnetData& d = ScpnetData::Get();
     return RunOracle("sequence " + d.Seq().string() + " " +
-                     (d.Voxels() / (io::FrameName(frame) + ".label")).string() + " " +
-                     std::to_string(frame) + " " + kClasses + " @OUT " + Join(off));
+                         (d.Voxels() / (io::FrameName(frame) + ".label")).string() + " " +
+                         std::to_string(frame) + " " + kClasses,
+                     Join(off));
 }
 
 std::size_t Differ(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
@@ -192,7 +193,7 @@ TEST(Scpnet, HandMadeFramesForTheQuirks) {
     for (const auto& off : cases) {
         std::vector<std::uint8_t> ours = train;
         ScpnetRectify(ours, pts, g, ScpnetQuirksWithout(off));
-        EXPECT_EQ(Differ(ours, RunOracle("arrays " + inputs + " @OUT " + Join(off))), 0u) << Join(off);
+        EXPECT_EQ(Differ(ours, RunOracle("arrays " + inputs, Join(off))), 0u) << Join(off);
         const auto at = [&](int i, int j, int k) { return ours[static_cast<std::size_t>(g.Linear(i, j, k))]; };
         if (off.empty()) {
             EXPECT_EQ(at(0, 17, 3), 255);    // slab x = 0 (the truck, and bus etc. with no voxels)

@@ -259,8 +259,7 @@ class Trainer {
         // run, which go now); anything else is not ours to write into.
         io::RemoveStaleTemps(paths_.out);
         io::RemoveStaleTemps(paths_.out / "checkpoints");
-        if (fs::is_directory(paths_.out, ec) &&
-            fs::directory_iterator(paths_.out, ec) != fs::directory_iterator() &&
+        if (fs::is_directory(paths_.out, ec) && !io::IsEmptyDirectory(paths_.out) &&
             !fs::exists(paths_.out / "config.yaml", ec) &&
             !fs::exists(paths_.out / "checkpoints", ec))
             Fail(paths_.out.string(),
@@ -456,9 +455,7 @@ class Trainer {
 
     // The input root as the run records it: its resolved path.
     std::string InputIdentity() const {
-        std::error_code ec;
-        const fs::path p = fs::weakly_canonical(fs::absolute(paths_.input), ec);
-        return (ec ? paths_.input : p).string();
+        return io::ResolvedPath(paths_.input).string();
     }
 
     json EpochsJson() const {

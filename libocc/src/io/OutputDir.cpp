@@ -34,14 +34,6 @@ bool IsDigits(const std::string& s) {
     return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
 }
 
-// The path with "." / ".." and links resolved as far as it exists.
-fs::path Resolved(const fs::path& p) {
-    std::error_code ec;
-    fs::path r = fs::weakly_canonical(fs::absolute(p, ec), ec);
-    if (ec) r = fs::absolute(p).lexically_normal();
-    return r;
-}
-
 // Whether `inner` is `outer` or below it (both resolved).
 bool IsWithin(const fs::path& inner, const fs::path& outer) {
     auto i = inner.begin();
@@ -61,11 +53,6 @@ bool IsFrameFile(const std::string& name, const std::vector<std::string>& exts) 
     return false;
 }
 
-bool IsEmptyDir(const fs::path& dir) {
-    std::error_code ec;
-    return fs::directory_iterator(dir, ec) == fs::directory_iterator();
-}
-
 void SyncDir(const fs::path& dir) {
     const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
     if (fd < 0) return;
@@ -81,6 +68,19 @@ void FsyncDir(const fs::path& dir) {
 }
 
 }  // namespace
+
+fs::path ResolvedPath(const fs::path& p) {
+    std::error_code ec;
+    fs::path r = fs::weakly_canonical(fs::absolute(p, ec), ec);
+    if (ec) r = fs::absolute(p).lexically_normal();
+    return r;
+}
+
+bool IsEmptyDirectory(const fs::path& dir) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) return false;
+    return fs::directory_iterator(dir, ec) == fs::directory_iterator() && !ec;
+}
 
 fs::path TempPathFor(const fs::path& final_path) {
     fs::path p = final_path;
@@ -137,10 +137,10 @@ int RemoveStaleTemps(const fs::path& dir, const std::string& final_name, bool re
 }
 
 void CheckOutsideInputs(const fs::path& out, const std::vector<fs::path>& inputs) {
-    const fs::path o = Resolved(out);
+    const fs::path o = ResolvedPath(out);
     for (const fs::path& input : inputs) {
         if (input.empty()) continue;
-        const fs::path i = Resolved(input);
+        const fs::path i = ResolvedPath(input);
         if (o == i) Fail(out.string(), ": is the input ", input.string(), "; inputs are never written");
         if (IsWithin(o, i))
             Fail(out.string(), ": is inside the input ", input.string(),
@@ -212,7 +212,7 @@ bool CheckOutput(const fs::path& out, const OutputKind& kind, const std::vector<
     std::error_code ec;
     if (!fs::exists(out, ec)) return false;
     if (!fs::is_directory(out, ec)) Fail(out.string(), ": exists and is not a directory");
-    if (IsEmptyDir(out)) return false;
+    if (IsEmptyDirectory(out)) return false;
     const OutputKind* found = fs::exists(out / kind.record, ec) ? &kind : RecordedKind(out);
     if (found == nullptr)
         Fail(out.string(), ": not empty and not written by ", kind.command, " (no ", kind.record,
@@ -256,6 +256,18 @@ StagedOutput::~StagedOutput() {
     fs::remove_all(stage_, ec);
 }
 
+std::string StagedOutput::Public(const std::string& message) const {
+    std::string m = message;
+    // Full paths first, then the short forms (ShortPath) that name only the last parts.
+    const std::pair<std::string, std::string> names[] = {
+        {stage_.string(), out_.string()}, {stage_.filename().string(), out_.filename().string()}};
+    for (const auto& [stage, final_name] : names) {
+        for (auto at = m.find(stage); at != std::string::npos; at = m.find(stage))
+            m.replace(at, stage.size(), final_name);
+    }
+    return m;
+}
+
 void StagedOutput::Commit() {
     std::error_code ec;
     if (!fs::exists(stage_ / kind_.record, ec))
@@ -268,7 +280,7 @@ void StagedOutput::Commit() {
     } else if (::renameat2(AT_FDCWD, stage_.c_str(), AT_FDCWD, out_.c_str(), RENAME_EXCHANGE) ==
                0) {
         fs::remove_all(stage_, ec);  // now the earlier output, checked to be this command's own
-    } else if (IsEmptyDir(out_)) {
+    } else if (IsEmptyDirectory(out_)) {
         fs::remove(out_, ec);
         fs::rename(stage_, out_, ec);
         if (ec) Fail(out_.string(), ": cannot create (", ec.message(), ")");

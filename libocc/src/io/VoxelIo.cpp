@@ -178,8 +178,8 @@ void CheckVoxelsOfSequence(const fs::path& voxel_dir, const KittiSequence& seq) 
     // The dataset's own voxels/: the sequence directory it sits in.
     const fs::path dir = voxel_dir.filename().empty() ? voxel_dir.parent_path() : voxel_dir;
     std::error_code ec;
-    const fs::path owner = fs::weakly_canonical(fs::absolute(dir).parent_path(), ec);
-    const fs::path given = fs::weakly_canonical(fs::absolute(seq.Dir()), ec);
+    const fs::path owner = ResolvedPath(dir).parent_path();
+    const fs::path given = ResolvedPath(seq.Dir());
     if (owner != given && fs::exists(owner / "poses.txt", ec) && fs::is_directory(owner / "velodyne", ec))
         Fail(voxel_dir.string(), ": belongs to the sequence ", owner.string(), ", not to ",
              seq.Dir().string(), "; give the sequence the voxels were made from");

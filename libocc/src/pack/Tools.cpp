@@ -121,43 +121,49 @@ int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::
                                      std::vector<fs::path>{pack.Dir(), dataset_root}, force));
     }
     int frames = 0;
-    for (const auto& [seq, stage] : staged) {
-        const fs::path dir = stage->Dir();
-        std::vector<int> numbers;
-        for (const FrameEntry& e : v.frames.at(seq)) {
-            const PackFrame f = pack.ReadFrame(variant, seq, e.frame);
-            std::vector<std::uint16_t> raw(f.labels.size());
-            std::vector<std::uint8_t> invalid(f.labels.size());
-            for (std::size_t i = 0; i < raw.size(); ++i) {
-                const bool ignored = f.labels[i] == ClassTable::kIgnore;
-                raw[i] = ignored ? std::uint16_t{0} : classes.RawOfTrain(f.labels[i]);
-                invalid[i] = ignored || f.invalid[i] != 0 ? 1 : 0;
-            }
-            const std::string name = io::FrameName(e.frame);
-            io::WriteVoxelLabels(dir / (name + ".label"), raw, grid);
-            io::WriteVoxelBits(dir / (name + ".invalid"), invalid, grid);
-            if (!dataset_root.empty()) {
-                for (const char* ext : {".bin", ".occluded"}) {
-                    const fs::path src = dataset_root / "sequences" / seq / "voxels" / (name + ext);
-                    std::error_code ec;
-                    if (fs::exists(src, ec)) {
-                        const std::vector<std::uint8_t> bytes = io::ReadBytes(src);
-                        io::WriteAtomic(dir / (name + ext), bytes);
+    try {
+        for (const auto& [seq, stage] : staged) {
+            const fs::path dir = stage->Dir();
+            std::vector<int> numbers;
+            for (const FrameEntry& e : v.frames.at(seq)) {
+                const PackFrame f = pack.ReadFrame(variant, seq, e.frame);
+                std::vector<std::uint16_t> raw(f.labels.size());
+                std::vector<std::uint8_t> invalid(f.labels.size());
+                for (std::size_t i = 0; i < raw.size(); ++i) {
+                    const bool ignored = f.labels[i] == ClassTable::kIgnore;
+                    raw[i] = ignored ? std::uint16_t{0} : classes.RawOfTrain(f.labels[i]);
+                    invalid[i] = ignored || f.invalid[i] != 0 ? 1 : 0;
+                }
+                const std::string name = io::FrameName(e.frame);
+                io::WriteVoxelLabels(dir / (name + ".label"), raw, grid);
+                io::WriteVoxelBits(dir / (name + ".invalid"), invalid, grid);
+                if (!dataset_root.empty()) {
+                    for (const char* ext : {".bin", ".occluded"}) {
+                        const fs::path src = dataset_root / "sequences" / seq / "voxels" / (name + ext);
+                        std::error_code ec;
+                        if (fs::exists(src, ec)) {
+                            const std::vector<std::uint8_t> bytes = io::ReadBytes(src);
+                            io::WriteAtomic(dir / (name + ext), bytes);
+                        }
                     }
                 }
+                numbers.push_back(e.frame);
+                ++frames;
             }
-            numbers.push_back(e.frame);
-            ++frames;
+            const nlohmann::json info = {{"exported_from", pack.GetManifest().pack_id},
+                                         {"variant", variant},
+                                         {"frames", numbers},
+                                         {"grid", detail::GridToJson(grid)}};
+            io::WriteAtomic(dir / "export.json", info.dump(2) + "\n");
         }
-        const nlohmann::json info = {{"exported_from", pack.GetManifest().pack_id},
-                                     {"variant", variant},
-                                     {"frames", numbers},
-                                     {"grid", detail::GridToJson(grid)}};
-        io::WriteAtomic(dir / "export.json", info.dump(2) + "\n");
+        if (frames == 0)
+            Fail("pack export: no frames of variant ", variant, " in the sequences asked for");
+        for (const auto& entry : staged) entry.second->Commit();
+    } catch (const Error& e) {
+        std::string message = e.what();
+        for (const auto& entry : staged) message = entry.second->Public(message);
+        throw Error(message);
     }
-    if (frames == 0)
-        Fail("pack export: no frames of variant ", variant, " in the sequences asked for");
-    for (const auto& entry : staged) entry.second->Commit();
     return frames;
 }
 

@@ -107,11 +107,7 @@ SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc,
         io::WriteAtomic(tmp / "truth" / "scenario.yaml", ScenarioYaml(sc, opt));
         staged.Commit();
     } catch (const Error& e) {
-        std::string message = e.what();
-        for (auto at = message.find(tmp.string()); at != std::string::npos;
-             at = message.find(tmp.string()))
-            message.replace(at, tmp.string().size(), final_dir.string());
-        throw Error(message);
+        throw Error(staged.Public(e.what()));
     }
     sum.sequence_dir = final_dir;
     sum.scans = sc.NumScans();

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "occ/core/Error.hpp"
+
 namespace occ::io {
 
 namespace fs = std::filesystem;
@@ -34,6 +36,11 @@ std::optional<TempOwner> ParseTempName(const std::string& filename);
 /// those that stood for that name. Nothing else is ever removed. Returns how many were removed.
 int RemoveStaleTemps(const fs::path& dir, const std::string& final_name = {},
                      bool recursive = false);
+
+/// The path with links and "." / ".." resolved as far as it exists (absolute).
+fs::path ResolvedPath(const fs::path& p);
+/// Whether `dir` is a directory with no entry (false when it cannot be read).
+bool IsEmptyDirectory(const fs::path& dir);
 
 /// Throws occ::Error("OUT: is the input DIR ..." / "is inside the input" / "contains the input")
 /// when an output path and an input path overlap (after resolving links and "..").
@@ -87,6 +94,19 @@ class StagedOutput {
     const fs::path& Final() const { return out_; }
     /// Flushes the staged files to disk, then makes them OUT. Throws when the record is missing.
     void Commit();
+    /// `message` with the staging directory named as OUT (full paths and the short forms), so
+    /// that errors name what the user gave.
+    std::string Public(const std::string& message) const;
+    /// Runs write(Dir()) then Commit(); an occ::Error of either is rethrown naming OUT.
+    template <typename Write>
+    void Produce(Write&& write) {
+        try {
+            write(stage_);
+            Commit();
+        } catch (const Error& e) {
+            throw Error(Public(e.what()));
+        }
+    }
 
   private:
     fs::path out_, stage_;
