@@ -8,7 +8,6 @@ function(occnl_add_test module)
     target_link_libraries(${target} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
     target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(${target} PRIVATE
-        OCCNL_SHARED_SPEC_DIR="${PROJECT_SOURCE_DIR}/../shared/spec"
         OCCNL_TOOL_PATH="$<TARGET_FILE:occnl>"
         OCCNL_BUILD_DATA_DIR_FOR_TESTS="${PROJECT_SOURCE_DIR}/libocc/data"
         OCCNL_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}"

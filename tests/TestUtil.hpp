@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -12,6 +13,25 @@
 namespace occ::test {
 
 namespace fs = std::filesystem;
+
+/// CI sets OCCNL_NO_SKIP=1: there a test that cannot run is a failure, never a pass.
+inline bool SkipsAreFailures() {
+    const char* v = std::getenv("OCCNL_NO_SKIP");
+    return v != nullptr && std::string(v) == "1";
+}
+
+}  // namespace occ::test
+
+/// Runs the rest of the test only if `cond` holds: otherwise it is skipped with `why`, or fails
+/// where skips are failures (OCCNL_NO_SKIP=1). The only way a test of this project skips.
+#define OCCNL_NEEDS(cond, why)                                                          \
+    if (cond) {                                                                         \
+    } else if (::occ::test::SkipsAreFailures())                                         \
+        FAIL() << "cannot run here, and OCCNL_NO_SKIP=1 makes that a failure: " << why; \
+    else                                                                                \
+        GTEST_SKIP() << why
+
+namespace occ::test {
 
 /// A fresh directory under the system temp dir, removed with its content on destruction.
 class TempDir {

@@ -22,7 +22,7 @@ TEST(EvalTool, WritesTheTableJsonAndOfficialScores) {
     EXPECT_NE(r.output.find("frames scored  3 of 3"), std::string::npos) << r.output;
     EXPECT_TRUE(fs::exists(d / "out/scores.json"));
     ASSERT_TRUE(fs::exists(d / "out/scores.txt"));
-    if (!test::HavePythonOracle()) GTEST_SKIP() << "needs /usr/bin/python3 with numpy and PyYAML";
+    OCCNL_NEEDS(test::HavePythonOracle(), "/usr/bin/python3 with numpy and PyYAML");
     fs::create_directories(d / "oracle");
     ASSERT_EQ(test::RunPython(test::OracleScript() + " " + OCCNL_BUILD_DATA_DIR_FOR_TESTS +
                               "/semantic-kitti.yaml " + (d / "kitti").string() + " " +

@@ -76,7 +76,7 @@ TEST(Evaluate, IndependentOfThreadsAndSplitsIntoSums) {
 }
 
 TEST(Evaluate, ScoresTxtMatchesThePythonOracleByteForByte) {
-    if (!test::HavePythonOracle()) GTEST_SKIP() << "needs /usr/bin/python3 with numpy and PyYAML";
+    OCCNL_NEEDS(test::HavePythonOracle(), "/usr/bin/python3 with numpy and PyYAML");
     Data d;
     const auto gt = OpenDatasetVoxels(d.root, {"08", "09"}, Classes());
     const EvalReport r = Evaluate(*gt, d.pred, Classes());

@@ -58,7 +58,7 @@ TEST(Score, EmptyMatrixIsNanCompletionAndZeroIous) {
 }
 
 TEST(NumpyMean, MatchesNumpyBitForBit) {
-    if (!test::HavePythonOracle()) GTEST_SKIP() << "needs /usr/bin/python3 with numpy";
+    OCCNL_NEEDS(test::HavePythonOracle(), "/usr/bin/python3 with numpy");
     test::TempDir dir;
     std::mt19937_64 rng(3);
     std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -95,7 +95,7 @@ TEST(NumpyMean, MatchesNumpyBitForBit) {
 }
 
 TEST(YamlFloat, MatchesPyYaml) {
-    if (!test::HavePythonOracle()) GTEST_SKIP() << "needs /usr/bin/python3 with PyYAML";
+    OCCNL_NEEDS(test::HavePythonOracle(), "/usr/bin/python3 with PyYAML");
     test::TempDir dir;
     std::vector<double> values = {0.0,          1.0,       0.5,       0.1,       1e-4,
                                   1e-5,         1.5e-5,    0.000123,  123.25,    1e15,

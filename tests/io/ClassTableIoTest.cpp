@@ -46,8 +46,11 @@ void ExpectSemanticKittiTable(const ClassTable& t) {
 TEST(ClassTableIo, ShippedTableMatchesTheSpec) { ExpectSemanticKittiTable(DefaultClassTable()); }
 
 TEST(ClassTableIo, OfficialFileLoadsTheSame) {
-    const fs::path official = fs::path(OCCNL_SHARED_SPEC_DIR) / "semantic-kitti.yaml";
-    if (!fs::exists(official)) GTEST_SKIP() << "no " << official;
+    // semantic-kitti-api's config/semantic-kitti.yaml, kept verbatim in tests/data (its README).
+    const fs::path official =
+        fs::path(OCCNL_TESTS_DIR) / "data" / "semantic-kitti-api" / "semantic-kitti.yaml";
+    ASSERT_NE(ReadText(official), ReadText(fs::path(OCCNL_BUILD_DATA_DIR_FOR_TESTS) /
+                                           "semantic-kitti.yaml"));  // two files, not one twice
     ExpectSemanticKittiTable(LoadClassTable(official));  // moving ids derived from the names
 }
 

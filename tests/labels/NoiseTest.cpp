@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "occ/core/Random.hpp"
@@ -126,6 +127,38 @@ TEST(AsymmetricNoise, CounterBasedDeterminism) {
     for (std::size_t v = 0; v < clean.size(); v += 3) sparse[v] = clean[v];
     ApplyAsymmetricNoise(sparse.data(), sparse.size(), 0.5, 1, 8, 10);
     for (std::size_t v = 0; v < clean.size(); v += 3) ASSERT_EQ(sparse[v], a[v]) << v;
+}
+
+// The RNG is a format (kNoiseRngName): its draws are pinned. The golden lines were computed by
+// tests/pack/noise_oracle.py --draws, a numpy transcription of docs/pack-format.md's text, not by
+// this code. Labels are v % 21 with 20 standing for 255. A change here is a new RNG version.
+TEST(AsymmetricNoise, DrawsArePinnedToTheDocumentedRng) {
+    struct Pin {
+        std::uint64_t seed;
+        int sequence, frame;
+        double eta;
+        const char* want;
+    };
+    const Pin pins[] = {
+        {1, 0, 0, 0.5,
+         "0 1 2 3 11 12 7 7 8 1 16 4 12 13 17 15 16 13 4 19 255 0 0 11 3 16 5 6 2 11 9 18 11 19 1 "
+         "8 "
+         "5 16 17 8 19 255"},
+        {2026, 8, 17, 0.9,
+         "0 10 10 2 13 11 13 17 12 4 13 1 15 4 1 6 14 13 18 1 255 0 8 9 19 8 17 19 8 8 10 3 11 11 "
+         "10 "
+         "9 15 3 18 10 11 255"},
+    };
+    for (const Pin& pin : pins) {
+        std::vector<std::uint8_t> y(42);
+        for (std::size_t v = 0; v < y.size(); ++v)
+            y[v] = v % 21 == 20 ? std::uint8_t{255} : static_cast<std::uint8_t>(v % 21);
+        ApplyAsymmetricNoise(y.data(), y.size(), pin.eta, pin.seed, pin.sequence, pin.frame);
+        std::string got;
+        for (const std::uint8_t v : y) got += (got.empty() ? "" : " ") + std::to_string(v);
+        EXPECT_EQ(got, pin.want) << "seed " << pin.seed;
+    }
+    EXPECT_STREQ(kNoiseRngName, "occnl-asym-splitmix64-v1");
 }
 
 TEST(AsymmetricNoise, BadInputIsRejected) {

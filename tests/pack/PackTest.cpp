@@ -1,18 +1,20 @@
-// Pack building against independent computations of each variant, determinism across threads,
-// shards and resumption, verification of every corruption, export, evaluation against a pack.
+// Pack building: each variant wired to its library function (the oracles of those functions are in
+// tests/fusion, tests/labels and tests/pack/noise_oracle.py), pinned frame content, determinism
+// across threads, shards and resumption, verification of every corruption, export, evaluation.
 #include <gtest/gtest.h>
 
 #include <map>
 
 #include "PackFixture.hpp"
-#include "occ/io/OutputDir.hpp"
 #include "occ/core/BitPack.hpp"
 #include "occ/eval/Evaluator.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/io/VoxelIo.hpp"
 #include "occ/labels/Noise.hpp"
 #include "occ/labels/Refiner.hpp"
 #include "occ/pack/Builder.hpp"
+#include "occ/pack/FrameFile.hpp"
 #include "occ/pack/Tools.hpp"
 
 namespace occ::pack {
@@ -45,7 +47,9 @@ std::vector<std::uint8_t> Train(const VoxelFrame& v) {
     return t;
 }
 
-TEST(PackBuild, EveryVariantEqualsItsIndependentComputation) {
+// A wiring test: each variant is the library function it names, applied to the right input (the
+// functions themselves are checked against independent oracles elsewhere).
+TEST(PackBuild, EveryVariantIsItsLibraryFunctionOnTheRightInput) {
     const Pack p = Pack::Open(ReferencePack());
     const Manifest& m = p.GetManifest();
     ASSERT_EQ(m.variants.size(), 9u);
@@ -92,6 +96,29 @@ TEST(PackBuild, EveryVariantEqualsItsIndependentComputation) {
     EXPECT_GT(a.noise.occupied, 1000);
     EXPECT_NEAR(a.noise.OccupiedRate(), 0.9, 0.03);
     EXPECT_EQ(m.Variant("asym-0").noise.occupied_flipped, 0);
+}
+
+// A pack frame's content is a format: these hashes freeze it. They were recorded from the build
+// at commit 6cacda0, whose frames the tests above check against independent computations and
+// tests/pack/noise_oracle.py checks against the documented RNG (PackTool.NoisyFramesMatchThe-
+// NumpyOracle).
+// A change to the synthetic data, the voxelizer, refinement, noise or the frame encoding shows
+// here and must come with a new recipe or format version, not pass silently.
+TEST(PackBuild, FrameContentIsPinned) {
+    const Pack p = Pack::Open(ReferencePack());
+    const std::map<std::string, std::string> want = {
+        {"refined/00/0", "300a621ebb8d064db794c8cf792c1decaed880699bfda138643622a7d9c44473"},
+        {"asym-50/00/10", "34aa0fe110cd72b2b4287653d02e784cf209ffa3da6706041ea9cc9b33f02beb"},
+        {"trail-severe/00/20", "3230ded7e53570394c409a65e962349ef194645ee7ef4c8e534deab4f67fea09"},
+        {"refined/08/5", "04786845669fffe77f690da85f8f27f256e4a22ac6c3f4f74c707a478ff16076"},
+    };
+    for (const auto& [key, hash] : want) {
+        const std::string variant = key.substr(0, key.find('/'));
+        const std::string seq = key.substr(variant.size() + 1, 2);
+        const int frame = std::stoi(key.substr(variant.size() + 4));
+        EXPECT_EQ(p.Entry(variant, seq, frame).content_sha256, hash) << key;
+        EXPECT_EQ(ContentHash(p.ReadFrame(variant, seq, frame)), hash) << key;
+    }
 }
 
 TEST(PackBuild, ByteIdenticalAcrossThreadsShardsAndResumption) {
@@ -150,7 +177,8 @@ TEST(PackBuild, AScpnetRecipeRefinesWithTheReleasedRectification) {
         const VoxelFrame before = r;
         labels::RefineScpnet(r, seq, f, test::PackTestGrid(), Classes(), recipe.refine);
         EXPECT_EQ(p.ReadFrame("refined", "00", f).labels, Train(r)) << f;
-        for (std::size_t v = 0; v < r.invalid.size(); ++v) ignored += r.invalid[v] != before.invalid[v] ? 1u : 0u;
+        for (std::size_t v = 0; v < r.invalid.size(); ++v)
+            ignored += r.invalid[v] != before.invalid[v] ? 1u : 0u;
     }
     EXPECT_GT(ignored, 0u);
 }

@@ -85,9 +85,10 @@ TEST(PackTool, InfoDiffExportStatsRenderAndEval) {
     test::TempDir d;
     const fs::path root = test::PackData::Get().Root();
     const std::string p = (d / "p").string();
-    ASSERT_EQ(
-        test::RunTool("pack build " + root.string() + " " + p + " --recipe " + test::RecipeFile(d.path())).code,
-        0);
+    ASSERT_EQ(test::RunTool("pack build " + root.string() + " " + p + " --recipe " +
+                            test::RecipeFile(d.path()))
+                  .code,
+              0);
     const test::RunResult info = test::RunTool("pack info " + p);
     EXPECT_EQ(info.code, 0) << info.output;
     EXPECT_NE(info.output.find("asym-70"), std::string::npos) << info.output;
@@ -127,8 +128,8 @@ TEST(PackTool, InfoDiffExportStatsRenderAndEval) {
 }
 
 TEST(PackTool, PythonReaderAgreesWithTheCppReader) {
-    if (std::system("/usr/bin/python3 -c 'import numpy, zstandard' > /dev/null 2>&1") != 0)
-        GTEST_SKIP() << "needs /usr/bin/python3 with numpy and zstandard";
+    OCCNL_NEEDS(std::system("/usr/bin/python3 -c 'import numpy, zstandard' > /dev/null 2>&1") == 0,
+                "/usr/bin/python3 with numpy and zstandard");
     test::TempDir d;
     const std::string p = (d / "p").string();
     ASSERT_EQ(test::RunTool("pack build " + test::PackData::Get().Root().string() + " " + p +
@@ -157,6 +158,27 @@ TEST(PackTool, PythonReaderAgreesWithTheCppReader) {
                             "/scripts/occnl_pack.py " + p +
                             " --variant asym-50 --sequence 00 --frame 5 --verify > /dev/null 2>&1";
     EXPECT_NE(std::system(cmd.c_str()), 0);
+}
+
+// The noisy frames of a pack against numpy's computation of the RNG from docs/pack-format.md's
+// text (tests/pack/noise_oracle.py), not against the library's noise function.
+TEST(PackTool, NoisyFramesMatchTheNumpyOracle) {
+    OCCNL_NEEDS(std::system("/usr/bin/python3 -c 'import numpy, zstandard' > /dev/null 2>&1") == 0,
+                "/usr/bin/python3 with numpy and zstandard");
+    test::TempDir d;
+    const std::string p = (d / "p").string();
+    ASSERT_EQ(
+        test::RunTool("pack build " + test::PackData::Get().Root().string() + " " + p +
+                      " --recipe " + test::RecipeFile(d.path()) + " --variants asym-20,asym-90")
+            .code,
+        0);
+    for (const auto& [variant, frame] :
+         {std::pair<std::string, int>{"asym-20", 0}, {"asym-90", 10}, {"asym-90", 20}}) {
+        const std::string cmd = "/usr/bin/python3 " + std::string(OCCNL_TESTS_DIR) +
+                                "/pack/noise_oracle.py " + p + " " + variant + " 00 " +
+                                std::to_string(frame);
+        EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    }
 }
 
 TEST(NoiseTool, NoisesAVoxelDirectoryAsTheLibraryDoes) {
