@@ -27,11 +27,11 @@ target_compile_definitions(occ_core PRIVATE
     OCCNL_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/occnl")
 
 occ_add_module(io
-    SOURCES src/io/Files.cpp src/io/TextParse.cpp src/io/PointCloudIo.cpp src/io/PoseIo.cpp
+    SOURCES src/io/Files.cpp src/io/TextParse.cpp src/io/PointCloudIo.cpp src/io/PoseIo.cpp src/io/StrictYaml.cpp
             src/io/VoxelIo.cpp src/io/ClassTableIo.cpp src/io/KittiSequence.cpp
             src/io/OutputDir.cpp
-    PUBLIC_DEPS occ::core
-    PRIVATE_DEPS yaml-cpp nlohmann_json::nlohmann_json)
+    PUBLIC_DEPS occ::core yaml-cpp  # yaml-cpp: occ/io/StrictYaml.hpp
+    PRIVATE_DEPS nlohmann_json::nlohmann_json)
 
 occ_add_module(synth
     SOURCES src/synth/Geometry.cpp src/synth/Street.cpp src/synth/World.cpp src/synth/Lidar.cpp
@@ -47,7 +47,7 @@ occ_add_module(fusion
 
 occ_add_module(labels
     SOURCES src/labels/Refiner.cpp src/labels/RefineDirectory.cpp src/labels/Scpnet.cpp src/labels/Noise.cpp
-            src/labels/NoiseDirectory.cpp
+            src/labels/NoiseDirectory.cpp src/labels/TrainIds.cpp
     PUBLIC_DEPS occ::core occ::io occ::fusion
     PRIVATE_DEPS nlohmann_json::nlohmann_json)
 

@@ -6,8 +6,8 @@
 #include "Commands.hpp"
 #include "OutputOption.hpp"
 #include "occ/core/Error.hpp"
-#include "occ/eval/GroundTruth.hpp"
-#include "occ/labels/Noise.hpp"
+#include "occ/io/KittiSequence.hpp"
+#include "occ/labels/NoiseDirectory.hpp"
 
 namespace occ::cli {
 
@@ -29,12 +29,12 @@ void RunNoise(NoiseCli& o) {
         const std::filesystem::path dir = p.filename().empty() ? p.parent_path() : p;
         seq = dir.parent_path().filename().string();
         try {
-            seq = eval::NormalizeSequence(seq);
+            seq = io::NormalizeSequence(seq);
         } catch (const Error&) {
             Fail(o.voxel_dir, ": cannot tell the sequence from the path; give --sequence");
         }
     }
-    const int number = std::stoi(eval::NormalizeSequence(seq));
+    const int number = std::stoi(io::NormalizeSequence(seq));
     labels::NoiseRun run;
     WriteStaged(o.out_dir, io::NoiseOutput(), {o.voxel_dir}, o.force,
                 [&](const std::filesystem::path& dir) {

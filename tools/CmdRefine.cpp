@@ -7,7 +7,7 @@
 #include "OutputOption.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/io/ClassTableIo.hpp"
-#include "occ/labels/Refiner.hpp"
+#include "occ/labels/RefineDirectory.hpp"
 
 namespace occ::cli {
 

@@ -4,11 +4,13 @@
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
-#include "occ/io/OutputDir.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/eval/GroundTruth.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/KittiSequence.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/io/VoxelIo.hpp"
+#include "occ/labels/TrainIds.hpp"
 #include "occ/pack/Pack.hpp"
 #include "occ/viz/Mesh.hpp"
 #include "occ/viz/Render.hpp"
@@ -38,7 +40,7 @@ void RunRender(RenderCli& o) {
     if (pack::IsPack(o.source)) {
         const pack::Pack p = pack::Pack::Open(o.source);
         pack::CheckClassTable(p, classes);
-        const std::string seq = eval::NormalizeSequence(o.sequence);
+        const std::string seq = io::NormalizeSequence(o.sequence);
         labels = p.ReadFrame(o.variant, seq, o.frame).labels;
         grid = p.Grid();
         what = p.GetManifest().pack_id + " " + o.variant + " " + seq + "/" + io::FrameName(o.frame);
@@ -47,9 +49,7 @@ void RunRender(RenderCli& o) {
         grid = io::ListVoxelDir(o.source).grid;  // refuses unfinished or changed outputs
         const std::string name = io::FrameName(o.frame);
         const VoxelFrame v = io::ReadVoxelFrame(o.source, name, grid, {"bin", "occluded"});
-        labels.resize(v.labels.size());
-        for (std::size_t i = 0; i < labels.size(); ++i)
-            labels[i] = v.invalid[i] != 0 ? ClassTable::kIgnore : classes.EvalId(v.labels[i]);
+        labels = labels::TrainIds(v.labels, v.invalid, classes);
         what = io::ShortPath(std::filesystem::path(o.source) / (name + ".label"));
     }
     if (!o.bev.empty()) {
@@ -71,7 +71,9 @@ void RegisterRender(CLI::App& app) {
     cmd->add_option("SOURCE", o->source,
                     "An OccNL pack, or a directory of SemanticKITTI voxel frames")
         ->required();
-    cmd->add_option("--frame", o->frame, "Frame number")->check(CLI::NonNegativeNumber)->capture_default_str();
+    cmd->add_option("--frame", o->frame, "Frame number")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     cmd->add_option("--sequence", o->sequence, "Sequence (packs)")->capture_default_str();
     cmd->add_option("--variant", o->variant, "Variant (packs)")->capture_default_str();
     cmd->add_option("--bev", o->bev,
@@ -79,7 +81,8 @@ void RegisterRender(CLI::App& app) {
     cmd->add_option("--mesh", o->mesh,
                     "Write the occupied voxels as a mesh: .ply, .glb or .gltf (MeshLab, Blender)");
     cmd->add_option("--scale", o->scale, "Pixels per voxel in the PNG")
-        ->check(CLI::PositiveNumber)->capture_default_str();
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
     cmd->add_flag("--force", o->force, "Replace the PNG / mesh files when they exist");
     o->classes.AddTo(cmd);
     cmd->footer(

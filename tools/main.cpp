@@ -10,8 +10,7 @@
 int main(int argc, char** argv) {
     CLI::App app{"occnl: SemanticKITTI semantic occupancy under label noise (OccNL toolkit)",
                  "occnl"};
-    app.set_version_flag(
-        "--version", std::string("occnl ") + occ::Version() + " (commit " + occ::GitCommit() + ")");
+    app.set_version_flag("--version", occ::ToolString("occnl"));
     app.require_subcommand(1);
     app.footer("Run `occnl <command> --help` for the options and an example of each command.");
     occ::cli::RegisterInfo(app);

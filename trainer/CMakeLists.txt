@@ -8,7 +8,7 @@
 add_library(occnl_train_config STATIC
     src/Config.cpp src/methods/MethodConfig.cpp src/methods/MethodYaml.cpp src/methods/dpr_occ/KSchedule.cpp)
 target_include_directories(occnl_train_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(occnl_train_config PUBLIC occ::core PRIVATE occ::eval yaml-cpp)
+target_link_libraries(occnl_train_config PUBLIC occ::core PRIVATE occ::io yaml-cpp)
 occnl_target_options(occnl_train_config)
 
 add_library(occnl_trainer STATIC
@@ -25,8 +25,6 @@ occnl_target_options(occnl_trainer)
 # the CPU kernels of the methods would run on one thread.
 find_package(OpenMP REQUIRED)
 target_link_libraries(occnl_trainer PRIVATE OpenMP::OpenMP_CXX)
-# LibTorch's headers do not build warning-free under our warning set.
-target_compile_options(occnl_trainer PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
 
 add_executable(occnl-train main.cpp)
 target_link_libraries(occnl-train PRIVATE occnl_trainer CLI11::CLI11 occnl_allocator)

@@ -11,8 +11,7 @@
 
 int main(int argc, char** argv) {
     CLI::App app{"occnl-train: train SSC models on OccNL packs (LibTorch)", "occnl-train"};
-    app.set_version_flag("--version", std::string("occnl-train ") + occ::Version() + " (commit " +
-                                          occ::GitCommit() + ")");
+    app.set_version_flag("--version", occ::ToolString("occnl-train"));
     std::string config;
     occ::train::RunPaths paths;
     occ::train::RunOptions options;

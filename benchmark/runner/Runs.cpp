@@ -24,6 +24,7 @@
 #include "YamlUtil.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Sha256.hpp"
+#include "occ/core/Stopwatch.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/eval/Evaluator.hpp"
 #include "occ/io/ClassTableIo.hpp"
@@ -75,13 +76,9 @@ struct Child {
     pid_t pid = -1;
     std::string run_id;
     const PlannedRow* row = nullptr;
-    std::chrono::steady_clock::time_point start;
+    Stopwatch clock;
     double previous_seconds = 0.0;  // wall time of earlier (interrupted) invocations
 };
-
-double Seconds(std::chrono::steady_clock::duration d) {
-    return std::chrono::duration<double>(d).count();
-}
 
 std::string Minutes(double seconds) {
     if (seconds < 90) return Str(static_cast<int>(std::lround(seconds)), " s");
@@ -417,7 +414,7 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
     std::size_t next = 0;
     int finished = 0;
     double finished_seconds = 0.0;
-    const auto t_start = std::chrono::steady_clock::now();
+    const Stopwatch run_clock;
 
     const auto launch = [&](const PlannedRow& row) {
         const fs::path dir = fs::absolute(RunDir(root, row.run_id));
@@ -477,7 +474,7 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
         c.pid = pid;
         c.run_id = row.run_id;
         c.row = &row;
-        c.start = std::chrono::steady_clock::now();
+        c.clock.Restart();
         c.previous_seconds = previous;
         running.push_back(c);
         if (!options.quiet) {
@@ -491,8 +488,7 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
 
     const auto finish = [&](const Child& c, int status) {
         const fs::path dir = RunDir(root, c.run_id);
-        const double seconds =
-            c.previous_seconds + Seconds(std::chrono::steady_clock::now() - c.start);
+        const double seconds = c.previous_seconds + c.clock.Seconds();
         io::WriteAtomic(dir / "seconds", Str(seconds, "\n"));
         std::string line;
         std::string problem;
@@ -535,8 +531,7 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
             const int left = static_cast<int>(todo.size()) - finished;
             std::string eta;
             if (left > 0 && finished_seconds > 0) {
-                const double per = Seconds(std::chrono::steady_clock::now() - t_start) /
-                                   static_cast<double>(finished);
+                const double per = run_clock.Seconds() / static_cast<double>(finished);
                 eta = ", ETA " + Minutes(per * left);
             }
             std::printf("occnl-bench: [%d/%zu] %s %s in %s: %s (%d left%s)\n", finished,
@@ -564,10 +559,8 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
         running.erase(it);
         if (g_interrupted != 0) {
             // Interrupted while this one ran: its checkpoints stay, the next run resumes.
-            io::WriteAtomic(
-                RunDir(root, c.run_id) / "seconds",
-                Str(c.previous_seconds + Seconds(std::chrono::steady_clock::now() - c.start),
-                    "\n"));
+            io::WriteAtomic(RunDir(root, c.run_id) / "seconds",
+                            Str(c.previous_seconds + c.clock.Seconds(), "\n"));
             continue;
         }
         finish(c, status);
@@ -577,10 +570,8 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
         for (const Child& c : running) {
             int status = 0;
             ::waitpid(c.pid, &status, 0);
-            io::WriteAtomic(
-                RunDir(root, c.run_id) / "seconds",
-                Str(c.previous_seconds + Seconds(std::chrono::steady_clock::now() - c.start),
-                    "\n"));
+            io::WriteAtomic(RunDir(root, c.run_id) / "seconds",
+                            Str(c.previous_seconds + c.clock.Seconds(), "\n"));
         }
         sigaction(SIGINT, &old_int, nullptr);
         sigaction(SIGTERM, &old_term, nullptr);
@@ -596,8 +587,7 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
              todo.size() - next, " runs were not started");
     if (!options.quiet)
         std::printf("occnl-bench: %d runs in %s, %zu rows failed\n", finished,
-                    Minutes(Seconds(std::chrono::steady_clock::now() - t_start)).c_str(),
-                    failed.size());
+                    Minutes(run_clock.Seconds()).c_str(), failed.size());
     return failed;
 }
 

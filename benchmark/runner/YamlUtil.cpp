@@ -1,31 +1,12 @@
 #include "YamlUtil.hpp"
 
-#include "occ/io/Files.hpp"
+#include "occ/core/Error.hpp"
 
 namespace occ::bench::yaml {
 
-YAML::Node LoadText(const std::string& text, const std::string& what) {
-    try {
-        return YAML::Load(text);
-    } catch (const YAML::Exception& e) {
-        Fail(what, ": not valid YAML (", e.what(), ")");
-    }
-}
-
-YAML::Node LoadFile(const std::filesystem::path& path) {
-    return LoadText(io::ReadText(path), path.string());
-}
-
 void OnlyKeys(const YAML::Node& node, const std::set<std::string>& keys, const std::string& what) {
     if (!node || !node.IsMap()) Fail(what, ": expected a mapping");
-    for (const auto& e : node) {
-        const std::string k = e.first.as<std::string>();
-        if (keys.count(k) == 0) {
-            std::string allowed;
-            for (const std::string& a : keys) allowed += (allowed.empty() ? "" : ", ") + a;
-            Fail(what, ": unknown key '", k, "' (allowed: ", allowed, ")");
-        }
-    }
+    occ::yaml::OnlyKeys(node, keys, what);
 }
 
 void Merge(YAML::Node& base, const YAML::Node& over) {

@@ -78,8 +78,7 @@ int List(const std::vector<std::string>& tables, const std::string& profile_name
 int main(int argc, char** argv) {
     CLI::App app{"occnl-bench: the paper's tables as runnable rows, reports, the leaderboard",
                  "occnl-bench"};
-    app.set_version_flag("--version", std::string("occnl-bench ") + occ::Version() + " (commit " +
-                                          occ::GitCommit() + ")");
+    app.set_version_flag("--version", occ::ToolString("occnl-bench"));
     app.require_subcommand(1);
 
     std::vector<std::string> tables, rows;

@@ -5,12 +5,14 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <set>
 #include <sstream>
 
 #include "methods/MethodYaml.hpp"
 #include "occ/core/Error.hpp"
-#include "occ/eval/GroundTruth.hpp"
+#include "occ/io/KittiSequence.hpp"
+#include "occ/io/StrictYaml.hpp"
 
 namespace occ::train {
 
@@ -32,63 +34,89 @@ double TrainConfig::LearningRate(int epoch) const {
 
 namespace {
 
-template <typename T>
-void Read(const YAML::Node& node, const std::string& key, T& value, const std::string& what,
-          const std::string& section) {
-    const YAML::Node v = node[key];
-    if (!v) return;
-    try {
-        value = v.as<T>();
-    } catch (const YAML::Exception&) {
-        Fail(what, ": ", section, ".", key, ": ill-typed value");
-    }
-}
-
-void OnlyKeys(const YAML::Node& node, const std::set<std::string>& keys, const std::string& what,
-              const std::string& section) {
-    if (!node) return;
-    if (!node.IsMap()) Fail(what, ": ", section, " must be a mapping");
-    for (const auto& e : node) {
-        const std::string k = e.first.as<std::string>();
-        if (keys.count(k) == 0)
-            Fail(what, ": ", section.empty() ? "" : section + ": ", "unknown key '", k, "'");
-    }
-}
-
 std::vector<std::string> Sequences(const std::vector<int>& numbers) {
     std::vector<std::string> out;
-    for (const int s : numbers) out.push_back(eval::NormalizeSequence(std::to_string(s)));
+    for (const int s : numbers) out.push_back(io::NormalizeSequence(std::to_string(s)));
     return out;
 }
 
-// Every setting's range, checked once (a message names the key and what is allowed).
-void Validate(const TrainConfig& c, const std::string& what) {
-    const auto need = [&](bool ok, const char* key, const char* rule) {
-        if (!ok) Fail(what, ": ", key, " must be ", rule);
-    };
-    const auto positive = [](double v) { return v > 0 && std::isfinite(v); };
-    const auto non_negative = [](double v) { return v >= 0 && std::isfinite(v); };
-    need(!c.train_sequences.empty(), "data.train_sequences", "a non-empty list");
-    need(c.head_width == 8 || c.head_width == 16 || c.head_width == 32, "model.head_width",
-         "8, 16 or 32");
-    need(c.epochs >= 1, "train.epochs", ">= 1");
-    need(c.batch_size >= 1, "train.batch_size", ">= 1");
-    need(positive(c.lr), "train.lr", "positive");
-    need(non_negative(c.weight_decay), "train.weight_decay", ">= 0");
-    need(positive(c.lr_gamma), "train.lr_gamma", "positive");
-    for (const int s : c.lr_steps) need(s >= 1, "train.lr_steps", "epochs >= 1");
-    need(non_negative(c.grad_clip), "train.grad_clip", ">= 0 (0 = off)");
-    need(c.downsample >= 1, "data.downsample", ">= 1");
-    need(c.label_downscale == "lmscnet" || c.label_downscale == "monoscene", "data.label_downscale",
-         "lmscnet or monoscene");
-    need(c.workers >= 0, "data.workers", ">= 0");
-    need(c.max_train_frames >= 0, "data.max_train_frames", ">= 0 (0 = all)");
-    need(c.max_valid_frames >= 0, "data.max_valid_frames", ">= 0 (0 = all)");
-    need(c.validate_every >= 0, "train.validate_every", ">= 0 (0 = never)");
-    need(c.threads >= 0, "train.threads", ">= 0 (0 = LibTorch's default)");
-    need(c.ema_momentum >= 0 && c.ema_momentum < 1, "train.ema_momentum", "in [0, 1)");
-    need(c.class_weights == "pack" || c.class_weights == "none", "loss.class_weights",
-         "pack or none");
+std::vector<int> Numbers(const std::vector<std::string>& sequences) {
+    std::vector<int> n;
+    for (const std::string& s : sequences) n.push_back(std::stoi(s));
+    return n;
+}
+
+template <typename T>
+yaml::Rule<T> Is(const char* text, std::function<bool(const T&)> ok) {
+    return {text, std::move(ok)};
+}
+
+bool Positive(const double& v) { return v > 0 && std::isfinite(v); }
+bool NonNegative(const double& v) { return v >= 0 && std::isfinite(v); }
+
+// Every key of a configuration, declared once with its range: the reader, the checks and the
+// writer (ToYaml, whose text the run records and the benchmark hashes) all come from here. The
+// order is the order ToYaml writes. `method` is written and read by its own code.
+void BindFields(TrainConfig& c, yaml::Fields& root) {
+    root("name", c.name);
+    root.Section("model", [&](yaml::Fields& f) {
+        f("name", c.model);
+        std::string heads = c.multi_scale ? "multi" : "single";
+        f("heads", heads, Is<std::string>("single or multi", [](const std::string& h) {
+              return h == "single" || h == "multi";
+          }));
+        c.multi_scale = heads == "multi";
+        f("head_width", c.head_width,
+          Is<int>("8, 16 or 32", [](const int& w) { return w == 8 || w == 16 || w == 32; }));
+    });
+    root.Section("data", [&](yaml::Fields& f) {
+        f("train_variant", c.train_variant);
+        std::vector<int> train = Numbers(c.train_sequences);
+        f("train_sequences", train);
+        c.train_sequences = Sequences(train);
+        f("valid_variant", c.valid_variant);
+        std::vector<int> valid = Numbers(c.valid_sequences);
+        f("valid_sequences", valid);
+        c.valid_sequences = Sequences(valid);
+        f("downsample", c.downsample, Is<int>(">= 1", [](const int& v) { return v >= 1; }));
+        f("label_downscale", c.label_downscale,
+          Is<std::string>("lmscnet or monoscene",
+                          [](const std::string& v) { return v == "lmscnet" || v == "monoscene"; }));
+        f("flip", c.flip);
+        f("workers", c.workers, Is<int>(">= 0", [](const int& v) { return v >= 0; }));
+        f("max_train_frames", c.max_train_frames,
+          Is<int>(">= 0 (0 = all)", [](const int& v) { return v >= 0; }));
+        f("max_valid_frames", c.max_valid_frames,
+          Is<int>(">= 0 (0 = all)", [](const int& v) { return v >= 0; }));
+    });
+    root.Section("train", [&](yaml::Fields& f) {
+        f("epochs", c.epochs, Is<int>(">= 1", [](const int& v) { return v >= 1; }));
+        f("batch_size", c.batch_size, Is<int>(">= 1", [](const int& v) { return v >= 1; }));
+        f("lr", c.lr, Is<double>("positive", Positive));
+        f("weight_decay", c.weight_decay, Is<double>(">= 0", NonNegative));
+        f("lr_steps", c.lr_steps,
+          Is<std::vector<int>>("epochs >= 1", [](const std::vector<int>& s) {
+              return std::all_of(s.begin(), s.end(), [](int e) { return e >= 1; });
+          }));
+        f("lr_gamma", c.lr_gamma, Is<double>("positive", Positive));
+        f("grad_clip", c.grad_clip, Is<double>(">= 0 (0 = off)", NonNegative));
+        f("ema_momentum", c.ema_momentum,
+          Is<double>("in [0, 1)", [](const double& d) { return d >= 0 && d < 1; }));
+        f("ema_ramp", c.ema_ramp);
+        f("seed", c.seed);
+        f("validate_every", c.validate_every,
+          Is<int>(">= 0 (0 = never)", [](const int& v) { return v >= 0; }));
+        f("threads", c.threads,
+          Is<int>(">= 0 (0 = LibTorch's default)", [](const int& v) { return v >= 0; }));
+    });
+    root.Section("loss", [&](yaml::Fields& f) {
+        f("class_weights", c.class_weights,
+          Is<std::string>("pack or none",
+                          [](const std::string& v) { return v == "pack" || v == "none"; }));
+        f("sem_scal", c.sem_scal);
+        f("geo_scal", c.geo_scal);
+    });
+    root.Declare("method");
 }
 
 // The method section: `name` (base when absent) plus the method's own keys, resolved.
@@ -105,78 +133,16 @@ void ReadMethod(const YAML::Node& node, const std::string& what, MethodConfig& m
 }  // namespace
 
 TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
-    YAML::Node root;
-    try {
-        root = YAML::Load(text);
-    } catch (const YAML::Exception& e) {
-        Fail(what, ": not valid YAML (", e.what(), ")");
-    }
-    OnlyKeys(root, {"name", "model", "data", "train", "loss", "method"}, what, "");
+    const YAML::Node root = yaml::LoadText(text, what);
     TrainConfig c;
     c.source = what;
-    Read(root, "name", c.name, what, "");
-    const YAML::Node model = root["model"];
-    OnlyKeys(model, {"name", "heads", "head_width"}, what, "model");
-    if (model) {
-        Read(model, "name", c.model, what, "model");
-        Read(model, "head_width", c.head_width, what, "model");
-        std::string heads = "single";
-        Read(model, "heads", heads, what, "model");
-        if (heads != "single" && heads != "multi")
-            Fail(what, ": model.heads must be single or multi");
-        c.multi_scale = heads == "multi";
-    }
+    yaml::Fields fields = yaml::Fields::Reader(root, {what, ""});
+    BindFields(c, fields);
+    fields.Close();
     if (c.model != "lmscnet")
         Fail(what, ": model.name '", c.model, "' is not a known backbone (lmscnet)");
-    const YAML::Node data = root["data"];
-    OnlyKeys(data,
-             {"train_variant", "train_sequences", "valid_variant", "valid_sequences", "downsample",
-              "label_downscale", "flip", "workers", "max_train_frames", "max_valid_frames"},
-             what, "data");
-    if (data) {
-        Read(data, "train_variant", c.train_variant, what, "data");
-        Read(data, "valid_variant", c.valid_variant, what, "data");
-        std::vector<int> seqs;
-        Read(data, "train_sequences", seqs, what, "data");
-        c.train_sequences = Sequences(seqs);
-        seqs.clear();
-        Read(data, "valid_sequences", seqs, what, "data");
-        c.valid_sequences = Sequences(seqs);
-        Read(data, "downsample", c.downsample, what, "data");
-        Read(data, "label_downscale", c.label_downscale, what, "data");
-        Read(data, "flip", c.flip, what, "data");
-        Read(data, "workers", c.workers, what, "data");
-        Read(data, "max_train_frames", c.max_train_frames, what, "data");
-        Read(data, "max_valid_frames", c.max_valid_frames, what, "data");
-    }
-    const YAML::Node train = root["train"];
-    OnlyKeys(train,
-             {"epochs", "batch_size", "lr", "weight_decay", "lr_steps", "lr_gamma", "grad_clip",
-              "ema_momentum", "ema_ramp", "seed", "validate_every", "threads"},
-             what, "train");
-    if (train) {
-        Read(train, "epochs", c.epochs, what, "train");
-        Read(train, "batch_size", c.batch_size, what, "train");
-        Read(train, "lr", c.lr, what, "train");
-        Read(train, "weight_decay", c.weight_decay, what, "train");
-        Read(train, "lr_steps", c.lr_steps, what, "train");
-        Read(train, "lr_gamma", c.lr_gamma, what, "train");
-        Read(train, "grad_clip", c.grad_clip, what, "train");
-        Read(train, "ema_momentum", c.ema_momentum, what, "train");
-        Read(train, "ema_ramp", c.ema_ramp, what, "train");
-        Read(train, "seed", c.seed, what, "train");
-        Read(train, "validate_every", c.validate_every, what, "train");
-        Read(train, "threads", c.threads, what, "train");
-    }
-    const YAML::Node loss = root["loss"];
-    OnlyKeys(loss, {"class_weights", "sem_scal", "geo_scal"}, what, "loss");
-    if (loss) {
-        Read(loss, "class_weights", c.class_weights, what, "loss");
-        Read(loss, "sem_scal", c.sem_scal, what, "loss");
-        Read(loss, "geo_scal", c.geo_scal, what, "loss");
-    }
+    if (c.train_sequences.empty()) Fail(what, ": data.train_sequences must be a non-empty list");
     ReadMethod(root["method"], what, c.method);
-    Validate(c, what);
     return c;
 }
 
@@ -216,48 +182,10 @@ TrainConfig LoadTrainConfig(const std::string& path) {
 
 std::string TrainConfig::ToYaml() const {
     YAML::Emitter out;
-    const auto numbers = [](const std::vector<std::string>& seqs) {
-        std::vector<int> n;
-        for (const std::string& s : seqs) n.push_back(std::stoi(s));
-        return n;
-    };
     out << YAML::BeginMap;
-    out << YAML::Key << "name" << YAML::Value << name;
-    out << YAML::Key << "model" << YAML::Value << YAML::BeginMap << YAML::Key << "name"
-        << YAML::Value << model << YAML::Key << "heads" << YAML::Value
-        << (multi_scale ? "multi" : "single") << YAML::Key << "head_width" << YAML::Value
-        << head_width << YAML::EndMap;
-    out << YAML::Key << "data" << YAML::Value << YAML::BeginMap;
-    out << YAML::Key << "train_variant" << YAML::Value << train_variant;
-    out << YAML::Key << "train_sequences" << YAML::Value << YAML::Flow << numbers(train_sequences);
-    out << YAML::Key << "valid_variant" << YAML::Value << valid_variant;
-    out << YAML::Key << "valid_sequences" << YAML::Value << YAML::Flow << numbers(valid_sequences);
-    out << YAML::Key << "downsample" << YAML::Value << downsample;
-    out << YAML::Key << "label_downscale" << YAML::Value << label_downscale;
-    out << YAML::Key << "flip" << YAML::Value << flip;
-    out << YAML::Key << "workers" << YAML::Value << workers;
-    out << YAML::Key << "max_train_frames" << YAML::Value << max_train_frames;
-    out << YAML::Key << "max_valid_frames" << YAML::Value << max_valid_frames;
-    out << YAML::EndMap;
-    out << YAML::Key << "train" << YAML::Value << YAML::BeginMap;
-    out << YAML::Key << "epochs" << YAML::Value << epochs;
-    out << YAML::Key << "batch_size" << YAML::Value << batch_size;
-    out << YAML::Key << "lr" << YAML::Value << lr;
-    out << YAML::Key << "weight_decay" << YAML::Value << weight_decay;
-    out << YAML::Key << "lr_steps" << YAML::Value << YAML::Flow << lr_steps;
-    out << YAML::Key << "lr_gamma" << YAML::Value << lr_gamma;
-    out << YAML::Key << "grad_clip" << YAML::Value << grad_clip;
-    out << YAML::Key << "ema_momentum" << YAML::Value << ema_momentum;
-    out << YAML::Key << "ema_ramp" << YAML::Value << ema_ramp;
-    out << YAML::Key << "seed" << YAML::Value << seed;
-    out << YAML::Key << "validate_every" << YAML::Value << validate_every;
-    out << YAML::Key << "threads" << YAML::Value << threads;
-    out << YAML::EndMap;
-    out << YAML::Key << "loss" << YAML::Value << YAML::BeginMap;
-    out << YAML::Key << "class_weights" << YAML::Value << class_weights;
-    out << YAML::Key << "sem_scal" << YAML::Value << sem_scal;
-    out << YAML::Key << "geo_scal" << YAML::Value << geo_scal;
-    out << YAML::EndMap;
+    TrainConfig copy = *this;
+    yaml::Fields fields = yaml::Fields::Writer(out);
+    BindFields(copy, fields);
     out << YAML::Key << "method" << YAML::Value << YAML::BeginMap;
     out << YAML::Key << "name" << YAML::Value << method.name;
     for (const auto& [k, v] : method.params.Scalars()) out << YAML::Key << k << YAML::Value << v;

@@ -5,10 +5,9 @@
 #include <torch/torch.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cstdio>
-#include <sstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "Data.hpp"
 #include "Downsample.hpp"
@@ -17,6 +16,7 @@
 #include "methods/Method.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Sha256.hpp"
+#include "occ/core/Stopwatch.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/eval/Confusion.hpp"
 #include "occ/eval/Scores.hpp"
@@ -29,7 +29,6 @@ namespace occ::train {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-using Clock = std::chrono::steady_clock;
 
 std::string DeviceReport() {
     return Str("LibTorch ", TORCH_VERSION, ", CUDA ",
@@ -38,10 +37,6 @@ std::string DeviceReport() {
 }
 
 namespace {
-
-double Since(Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 torch::Device ParseDevice(const std::string& text) {
     if (text == "cpu") return torch::kCPU;
@@ -284,7 +279,7 @@ class Trainer {
     }
 
     EpochRecord TrainEpoch(int epoch) {
-        const auto t0 = Clock::now();
+        const Stopwatch clock;
         EpochRecord rec;
         rec.epoch = epoch;
         rec.lr = config_.LearningRate(epoch);
@@ -304,19 +299,21 @@ class Trainer {
         for (auto& batch : *loader) {
             std::vector<std::int64_t> frames;
             for (std::int64_t b = 0; b < batch.data.size(0); ++b)
-                frames.push_back(static_cast<std::int64_t>(order.at(samples + b)));
+                frames.push_back(
+                    static_cast<std::int64_t>(order.at(samples + static_cast<std::size_t>(b))));
             const double l = Step(epoch, batch.data.to(device_), batch.target.to(device_), frames);
             if (steps == 0) rec.first_loss = l;
             sum += l;
             ++steps;
             samples += frames.size();
             Progress(options_.quiet, epoch, config_.epochs, samples, train_->Size(),
-                     sum / static_cast<double>(steps), static_cast<double>(samples) / Since(t0));
+                     sum / static_cast<double>(steps),
+                     static_cast<double>(samples) / clock.Seconds());
         }
         if (!options_.quiet && ::isatty(2) != 0) std::fprintf(stderr, "\n");
         rec.loss = sum / static_cast<double>(std::max<std::size_t>(1, steps));
         rec.terms = terms_.Means();
-        rec.seconds = Since(t0);
+        rec.seconds = clock.Seconds();
         rec.samples_per_second = static_cast<double>(samples) / rec.seconds;
         return rec;
     }
@@ -454,9 +451,7 @@ class Trainer {
     }
 
     // The input root as the run records it: its resolved path.
-    std::string InputIdentity() const {
-        return io::ResolvedPath(paths_.input).string();
-    }
+    std::string InputIdentity() const { return io::ResolvedPath(paths_.input).string(); }
 
     json EpochsJson() const {
         json epochs = json::array();
@@ -466,24 +461,23 @@ class Trainer {
 
     void WriteLog() const {
         const json epochs = EpochsJson();
-        const json log = {
-            {"tool", std::string("occnl-train ") + Version() + " (commit " + GitCommit() + ")"},
-            {"torch", TORCH_VERSION},
-            {"device", options_.device},
-            {"model", model_->Name()},
-            {"method", method_->Name()},
-            {"weight_decay", weight_decay_},
-            {"parameters", result_.parameters},
-            {"pack", pack_->GetManifest().pack_id},
-            {"train_variant", config_.train_variant},
-            {"grid",
-             {{"dims", grid_.dims},
-              {"voxel_size", grid_.voxel_size},
-              {"downsample", config_.downsample},
-              {"label_downscale", config_.label_downscale}}},
-            {"train_frames", train_->Size()},
-            {"valid_frames", valid_ ? valid_->Size() : 0},
-            {"epochs", epochs}};
+        const json log = {{"tool", ToolString("occnl-train")},
+                          {"torch", TORCH_VERSION},
+                          {"device", options_.device},
+                          {"model", model_->Name()},
+                          {"method", method_->Name()},
+                          {"weight_decay", weight_decay_},
+                          {"parameters", result_.parameters},
+                          {"pack", pack_->GetManifest().pack_id},
+                          {"train_variant", config_.train_variant},
+                          {"grid",
+                           {{"dims", grid_.dims},
+                            {"voxel_size", grid_.voxel_size},
+                            {"downsample", config_.downsample},
+                            {"label_downscale", config_.label_downscale}}},
+                          {"train_frames", train_->Size()},
+                          {"valid_frames", valid_ ? valid_->Size() : 0},
+                          {"epochs", epochs}};
         io::WriteAtomic(paths_.out / "log.json", log.dump(2) + "\n");
     }
 

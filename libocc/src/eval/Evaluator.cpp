@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
-#include <chrono>
 #include <cstdio>
 #include <map>
 #include <mutex>
@@ -15,6 +14,7 @@
 #include <set>
 
 #include "common/GridJson.hpp"
+#include "occ/core/Stopwatch.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/io/Files.hpp"
 
@@ -182,7 +182,7 @@ std::vector<SubmissionProblem> CheckSubmissionLayout(const GroundTruth& gt,
 
 EvalReport Evaluate(const GroundTruth& gt, const fs::path& pred_root, const ClassTable& classes,
                     const EvalOptions& options) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const Stopwatch clock;
     EvalReport report;
     report.frames_total = static_cast<int>(gt.Frames().size());
     // Layout problems do not stop the value checks of the other frames: one run lists every
@@ -258,14 +258,14 @@ EvalReport Evaluate(const GroundTruth& gt, const fs::path& pred_root, const Clas
     }
     report.problems = std::move(problems);
     report.scores = Score(report.confusion);
-    report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    report.seconds = clock.Seconds();
     return report;
 }
 
 std::string ReportJson(const EvalReport& report, const GroundTruth& gt, const fs::path& pred_root,
                        const ClassTable& classes) {
     nlohmann::json j;
-    j["tool"] = std::string("occnl ") + Version() + " (commit " + GitCommit() + ")";
+    j["tool"] = ToolString("occnl");
     j["ground_truth"] = gt.Describe();
     j["predictions"] = pred_root.string();
     j["grid"] = detail::GridToJson(gt.Grid());

@@ -6,20 +6,12 @@
 #include "occ/core/Error.hpp"
 #include "occ/eval/Confusion.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/KittiSequence.hpp"
 #include "occ/io/VoxelIo.hpp"
 
 namespace occ::eval {
 
 std::vector<int> GroundTruth::FramesOfSequence(const std::string&) const { return {}; }
-
-std::string NormalizeSequence(const std::string& name) {
-    const bool digits =
-        !name.empty() && name.size() <= 2 && std::all_of(name.begin(), name.end(), [](char c) {
-            return std::isdigit(static_cast<unsigned char>(c)) != 0;
-        });
-    if (!digits) Fail("sequence \"", name, "\": expected a number such as 08");
-    return name.size() == 1 ? "0" + name : name;
-}
 
 namespace {
 
@@ -105,17 +97,12 @@ class VoxelDirs final : public GroundTruth {
 
 }  // namespace
 
-std::unique_ptr<GroundTruth> OpenVoxelDirs(const std::map<std::string, fs::path>& dirs,
-                                           const ClassTable& classes, std::string describe) {
-    return std::make_unique<VoxelDirs>(dirs, classes, std::move(describe), fs::path());
-}
-
 std::unique_ptr<GroundTruth> OpenDatasetVoxels(const fs::path& dataset_root,
                                                const std::vector<std::string>& sequences,
                                                const ClassTable& classes) {
     std::map<std::string, fs::path> dirs;
     for (const std::string& s : sequences) {
-        const std::string seq = NormalizeSequence(s);
+        const std::string seq = io::NormalizeSequence(s);
         const fs::path dir = dataset_root / "sequences" / seq / "voxels";
         std::error_code ec;
         if (!fs::is_directory(dir, ec)) {
@@ -134,7 +121,7 @@ std::unique_ptr<GroundTruth> OpenLabelsDir(const fs::path& dir,
                                            const ClassTable& classes) {
     std::map<std::string, fs::path> dirs;
     for (const std::string& s : sequences) {
-        const std::string seq = NormalizeSequence(s);
+        const std::string seq = io::NormalizeSequence(s);
         const fs::path candidates[] = {dir / "sequences" / seq / "voxels", dir / seq};
         fs::path found;
         for (const fs::path& c : candidates) {

@@ -2,9 +2,9 @@
 
 #include <cmath>
 
-#include "common/YamlFile.hpp"
 #include "occ/core/DataPath.hpp"
 #include "occ/core/Error.hpp"
+#include "occ/io/StrictYaml.hpp"
 
 namespace occ::fusion {
 
@@ -37,26 +37,12 @@ MaskMode ParseMaskMode(const std::string& text) {
 
 FusionConfig TrailingPreset(const std::string& name, FusionConfig base) {
     const std::string file = DataFile("trailing-presets.yaml").string();
-    const YAML::Node root = detail::LoadYamlFile(file);
+    const YAML::Node root = yaml::LoadFile(file);
     const YAML::Node preset = root[name];
     if (!preset)
         Fail("unknown trailing preset '", name, "' (mild | moderate | severe, see ", file, ")");
-    for (const auto& entry : preset) {
-        const std::string key = entry.first.as<std::string>();
-        try {
-            if (key == "past") {
-                base.past = entry.second.as<int>();
-            } else if (key == "future") {
-                base.future = entry.second.as<int>();
-            } else if (key == "dilate") {
-                base.dilate = entry.second.as<int>();
-            } else {
-                Fail(file, ": ", name, ": unknown key '", key, "'");
-            }
-        } catch (const YAML::Exception&) {
-            Fail(file, ": ", name, ".", key, ": ill-typed value");
-        }
-    }
+    yaml::Fields fields = yaml::Fields::Reader(preset, {file, name});
+    fields("past", base.past)("future", base.future)("dilate", base.dilate).Close();
     base.Validate();
     return base;
 }

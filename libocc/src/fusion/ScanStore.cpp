@@ -1,5 +1,8 @@
 #include "occ/fusion/ScanStore.hpp"
 
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
 #include <cmath>
 
 #include "occ/core/Error.hpp"
@@ -55,6 +58,16 @@ void ScanStore::DropBefore(int t) {
 std::size_t ScanStore::Cached() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return scans_.size();
+}
+
+void ForEachFrameInBatches(ScanStore& store, const std::vector<int>& frames, int past, int threads,
+                           const std::function<void(std::size_t)>& work) {
+    const std::size_t batch = static_cast<std::size_t>(std::max(2, 2 * threads));
+    for (std::size_t b0 = 0; b0 < frames.size(); b0 += batch) {
+        const std::size_t b1 = std::min(frames.size(), b0 + batch);
+        tbb::parallel_for(b0, b1, [&](std::size_t i) { work(i); });
+        if (b1 < frames.size()) store.DropBefore(frames[b1] - past);
+    }
 }
 
 }  // namespace occ::fusion

@@ -1,30 +1,19 @@
 #include "occ/fusion/Voxelizer.hpp"
 
 #include <tbb/global_control.h>
-#include <tbb/parallel_for.h>
 
-#include <chrono>
 #include <mutex>
 #include <nlohmann/json.hpp>
 
 #include "common/GridJson.hpp"
 #include "occ/core/Error.hpp"
+#include "occ/core/Stopwatch.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/io/Files.hpp"
 
 namespace occ::fusion {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double Since(Clock::time_point t0) {
-    return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-}  // namespace
 
 std::int64_t DilateFrame(VoxelFrame& voxels, const GridSpec& grid, const ClassTable& classes,
                          int steps) {
@@ -47,7 +36,7 @@ std::int64_t DilateFrame(VoxelFrame& voxels, const GridSpec& grid, const ClassTa
 std::optional<FrameResult> VoxelizeFrame(const io::KittiSequence& seq, ScanStore& store, int frame,
                                          const FusionConfig& config, const ClassTable& classes,
                                          bool want_cloud) {
-    const auto t0 = Clock::now();
+    Stopwatch clock;
     const ScanWindow window = MakeWindow(frame, seq.NumScans(), config.past, config.future);
     // Official gen_data: a frame is stored only if some point of its future scans is labelled.
     bool labelled = false;
@@ -73,9 +62,9 @@ std::optional<FrameResult> VoxelizeFrame(const io::KittiSequence& seq, ScanStore
     r.voxels.input.resize(input.labels.size());
     for (std::size_t v = 0; v < input.labels.size(); ++v)
         r.voxels.input[v] = input.labels[v] > 0 ? 1 : 0;
-    r.fuse_seconds = Since(t0);
+    r.fuse_seconds = clock.Seconds();
 
-    const auto t1 = Clock::now();
+    clock.Restart();
     std::vector<Eigen::Vector3f> origins;
     for (const int t : window.OriginScans()) {
         origins.push_back(AnchorTransform(anchor_pose, seq.Pose(t)).col(3).head<3>());
@@ -88,7 +77,7 @@ std::optional<FrameResult> VoxelizeFrame(const io::KittiSequence& seq, ScanStore
     r.voxels.occluded = std::move(masks.occluded);
     r.voxels.invalid = std::move(masks.invalid);
     r.dilated = DilateFrame(r.voxels, config.grid, classes, config.dilate);
-    r.cast_seconds = Since(t1);
+    r.cast_seconds = clock.Seconds();
     return r;
 }
 
@@ -99,7 +88,7 @@ VoxelizeSummary VoxelizeSequence(const io::KittiSequence& seq, const fs::path& o
     if (!seq.HasLabels()) {
         Fail(io::ShortPath(seq.Dir() / "labels", 2), ": missing; voxelization fuses point labels");
     }
-    const auto t0 = Clock::now();
+    const Stopwatch clock;
     const int last =
         opt.last_frame < 0 ? seq.NumScans() - 1 : std::min(opt.last_frame, seq.NumScans() - 1);
     std::vector<int> frames;
@@ -119,44 +108,36 @@ VoxelizeSummary VoxelizeSequence(const io::KittiSequence& seq, const fs::path& o
     VoxelizeSummary sum;
     std::mutex mutex;
     int done = 0;
-    // Frames go in batches of a few per thread; after each batch the scans no later frame needs
-    // are dropped, so memory is bounded by the windows in flight.
-    const std::size_t batch = static_cast<std::size_t>(std::max(2, 2 * threads));
-    for (std::size_t b0 = 0; b0 < frames.size(); b0 += batch) {
-        const std::size_t b1 = std::min(frames.size(), b0 + batch);
-        std::vector<std::optional<FrameResult>> results(b1 - b0);
-        tbb::parallel_for(b0, b1, [&](std::size_t f) {
-            std::optional<FrameResult> r = VoxelizeFrame(seq, store, frames[f], config, classes,
-                                                         static_cast<bool>(opt.on_cloud));
-            if (r) {
-                const std::string name = io::FrameName(r->frame);
-                io::WriteVoxelFrame(out_dir, name, r->voxels, config.grid);
-                r->voxels = {};
-            }
-            std::lock_guard<std::mutex> lock(mutex);
-            if (r && opt.on_cloud) opt.on_cloud(r->frame, r->cloud);
-            if (r) r->cloud = {};
-            results[f - b0] = std::move(r);
-            sum.peak_cached_scans = std::max(sum.peak_cached_scans, store.Cached());
-            if (opt.on_progress) opt.on_progress(++done, static_cast<int>(frames.size()));
-        });
-        for (std::size_t f = b0; f < b1; ++f) {
-            const std::optional<FrameResult>& r = results[f - b0];
-            if (!r) {
-                sum.skipped.push_back(frames[f]);
-                continue;
-            }
-            sum.written.push_back(r->frame);
-            sum.fuse_seconds += r->fuse_seconds;
-            sum.cast_seconds += r->cast_seconds;
-            sum.fused_points += r->fused_points;
+    std::vector<std::optional<FrameResult>> results(frames.size());
+    ForEachFrameInBatches(store, frames, config.past, threads, [&](std::size_t f) {
+        std::optional<FrameResult> r =
+            VoxelizeFrame(seq, store, frames[f], config, classes, static_cast<bool>(opt.on_cloud));
+        if (r) {
+            io::WriteVoxelFrame(out_dir, io::FrameName(r->frame), r->voxels, config.grid);
+            r->voxels = {};
         }
-        if (b1 < frames.size()) store.DropBefore(frames[b1] - config.past);
+        std::lock_guard<std::mutex> lock(mutex);
+        if (r && opt.on_cloud) opt.on_cloud(r->frame, r->cloud);
+        if (r) r->cloud = {};
+        results[f] = std::move(r);
+        sum.peak_cached_scans = std::max(sum.peak_cached_scans, store.Cached());
+        if (opt.on_progress) opt.on_progress(++done, static_cast<int>(frames.size()));
+    });
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+        const std::optional<FrameResult>& r = results[f];
+        if (!r) {
+            sum.skipped.push_back(frames[f]);
+            continue;
+        }
+        sum.written.push_back(r->frame);
+        sum.fuse_seconds += r->fuse_seconds;
+        sum.cast_seconds += r->cast_seconds;
+        sum.fused_points += r->fused_points;
     }
-    sum.seconds = Since(t0);
+    sum.seconds = clock.Seconds();
 
     nlohmann::json manifest;
-    manifest["tool"] = std::string("occnl ") + Version() + " (commit " + GitCommit() + ")";
+    manifest["tool"] = ToolString("occnl");
     manifest["sequence"] = seq.Dir().string();
     manifest["scans"] = seq.NumScans();
     manifest["sequence_id"] = seq.Identity();

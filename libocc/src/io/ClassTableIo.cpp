@@ -2,9 +2,9 @@
 
 #include <set>
 
-#include "common/YamlFile.hpp"
 #include "occ/core/DataPath.hpp"
 #include "occ/core/Error.hpp"
+#include "occ/io/StrictYaml.hpp"
 
 namespace occ::io {
 
@@ -29,7 +29,7 @@ YAML::Node Required(const YAML::Node& root, const char* key, const std::string& 
 
 ClassTable LoadClassTable(const std::filesystem::path& path) {
     const std::string file = path.string();
-    const YAML::Node root = detail::LoadYamlFile(file);
+    const YAML::Node root = yaml::LoadFile(file);
     const YAML::Node labels = Required(root, "labels", file);
     const YAML::Node colors = Required(root, "color_map", file);
     const YAML::Node learning_map = Required(root, "learning_map", file);

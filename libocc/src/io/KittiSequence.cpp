@@ -121,4 +121,13 @@ LabeledScan KittiSequence::Load(int scan) const {
     return out;
 }
 
+std::string NormalizeSequence(const std::string& name) {
+    const bool digits =
+        !name.empty() && name.size() <= 2 && std::all_of(name.begin(), name.end(), [](char c) {
+            return std::isdigit(static_cast<unsigned char>(c)) != 0;
+        });
+    if (!digits) Fail("sequence \"", name, "\": expected a number such as 08");
+    return name.size() == 1 ? "0" + name : name;
+}
+
 }  // namespace occ::io

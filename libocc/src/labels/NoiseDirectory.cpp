@@ -1,3 +1,5 @@
+#include "occ/labels/NoiseDirectory.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include "common/GridJson.hpp"
@@ -5,7 +7,7 @@
 #include "occ/core/Version.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/VoxelIo.hpp"
-#include "occ/labels/Noise.hpp"
+#include "occ/labels/TrainIds.hpp"
 
 namespace occ::labels {
 
@@ -24,9 +26,7 @@ NoiseRun NoiseVoxelDirectory(const fs::path& voxel_dir, const fs::path& out_dir,
         std::vector<std::uint16_t> raw = io::ReadVoxelLabels(label_path, grid, &classes);
         const std::vector<std::uint8_t> invalid =
             io::ReadVoxelBits(voxel_dir / (name + ".invalid"), grid);
-        std::vector<std::uint8_t> train(raw.size());
-        for (std::size_t v = 0; v < raw.size(); ++v)
-            train[v] = invalid[v] != 0 ? ClassTable::kIgnore : classes.EvalId(raw[v]);
+        std::vector<std::uint8_t> train = TrainIds(raw, invalid, classes);
         const std::vector<std::uint8_t> clean = train;
         const NoiseStats s =
             ApplyAsymmetricNoise(train.data(), train.size(), eta, seed, sequence, f);
@@ -47,22 +47,21 @@ NoiseRun NoiseVoxelDirectory(const fs::path& voxel_dir, const fs::path& out_dir,
                              {"empty", s.empty},
                              {"empty_flipped", s.empty_flipped}});
     }
-    const nlohmann::json report = {
-        {"tool", std::string("occnl ") + Version() + " (commit " + GitCommit() + ")"},
-        {"voxels", voxel_dir.string()},
-        {"sequence_id", source ? source->sequence_id : std::string()},
-        {"rate", eta},
-        {"seed", seed},
-        {"sequence", sequence},
-        {"rng", kNoiseRngName},
-        {"grid", detail::GridToJson(grid)},
-        {"realised_occupied_rate", run.total.OccupiedRate()},
-        {"realised_empty_rate", run.total.EmptyRate()},
-        {"occupied", run.total.occupied},
-        {"occupied_flipped", run.total.occupied_flipped},
-        {"empty", run.total.empty},
-        {"empty_flipped", run.total.empty_flipped},
-        {"frames", per_frame}};
+    const nlohmann::json report = {{"tool", ToolString("occnl")},
+                                   {"voxels", voxel_dir.string()},
+                                   {"sequence_id", source ? source->sequence_id : std::string()},
+                                   {"rate", eta},
+                                   {"seed", seed},
+                                   {"sequence", sequence},
+                                   {"rng", kNoiseRngName},
+                                   {"grid", detail::GridToJson(grid)},
+                                   {"realised_occupied_rate", run.total.OccupiedRate()},
+                                   {"realised_empty_rate", run.total.EmptyRate()},
+                                   {"occupied", run.total.occupied},
+                                   {"occupied_flipped", run.total.occupied_flipped},
+                                   {"empty", run.total.empty},
+                                   {"empty_flipped", run.total.empty_flipped},
+                                   {"frames", per_frame}};
     io::WriteAtomic(out_dir / "noise.json", report.dump(2) + "\n");
     return run;
 }

@@ -1,3 +1,5 @@
+#include "occ/labels/RefineDirectory.hpp"
+
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
@@ -7,7 +9,6 @@
 #include "occ/fusion/Fuser.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/VoxelIo.hpp"
-#include "occ/labels/Refiner.hpp"
 
 namespace occ::labels {
 
@@ -80,21 +81,20 @@ RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& se
     }
     nlohmann::json totals = nlohmann::json::object();
     for (const auto& [raw, n] : run.per_class) totals[classes.Raw(raw).name] = n;
-    const nlohmann::json report = {
-        {"tool", std::string("occnl ") + Version() + " (commit " + GitCommit() + ")"},
-        {"voxels", voxel_dir.string()},
-        {"sequence", seq.Dir().string()},
-        {"sequence_id", seq.Identity()},
-        {"config",
-         {{"mode", ToString(config.mode)},
-          {"fill", config.fill_ignore ? "ignore" : "empty"},
-          {"margin", config.margin},
-          {"mask_scans", config.mask_scans},
-          {"scpnet_quirks", ScpnetQuirksJson(config)}}},
-        {"grid", detail::GridToJson(grid)},
-        {"removed", run.removed},
-        {"removed_per_class", totals},
-        {"frames", report_frames}};
+    const nlohmann::json report = {{"tool", ToolString("occnl")},
+                                   {"voxels", voxel_dir.string()},
+                                   {"sequence", seq.Dir().string()},
+                                   {"sequence_id", seq.Identity()},
+                                   {"config",
+                                    {{"mode", ToString(config.mode)},
+                                     {"fill", config.fill_ignore ? "ignore" : "empty"},
+                                     {"margin", config.margin},
+                                     {"mask_scans", config.mask_scans},
+                                     {"scpnet_quirks", ScpnetQuirksJson(config)}}},
+                                   {"grid", detail::GridToJson(grid)},
+                                   {"removed", run.removed},
+                                   {"removed_per_class", totals},
+                                   {"frames", report_frames}};
     io::WriteAtomic(out_dir / "refine.json", report.dump(2) + "\n");
     return run;
 }

@@ -1,14 +1,13 @@
 #include "occ/pack/Builder.hpp"
 
+#include <fcntl.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <chrono>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -17,6 +16,7 @@
 
 #include "occ/core/Error.hpp"
 #include "occ/core/Sha256.hpp"
+#include "occ/core/Stopwatch.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/fusion/Voxelizer.hpp"
 #include "occ/io/Files.hpp"
@@ -24,6 +24,7 @@
 #include "occ/io/VoxelIo.hpp"
 #include "occ/labels/Noise.hpp"
 #include "occ/labels/Refiner.hpp"
+#include "occ/labels/TrainIds.hpp"
 #include "occ/pack/Pack.hpp"
 
 namespace occ::pack {
@@ -49,11 +50,6 @@ std::pair<int, int> ParseShard(const std::string& text) {
 }
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 std::string HashFile(const fs::path& path) {
     const std::vector<std::uint8_t> bytes = io::ReadBytes(path);
@@ -120,8 +116,8 @@ bool IsBuildOwned(const fs::path& out_dir, const std::string& name) {
          it != fs::recursive_directory_iterator(); it.increment(ec)) {
         const std::string n = it->path().filename().string();
         const bool ok = it.depth() == 0 ? it->is_directory() && n.size() == 2
-                                        : io::ParseTempName(n) || (it->path().extension() == ".occ" &&
-                                                                   n.size() == 10);
+                                        : io::ParseTempName(n) ||
+                                              (it->path().extension() == ".occ" && n.size() == 10);
         if (!ok) return false;
     }
     return true;
@@ -234,13 +230,11 @@ SourceFingerprint FingerprintSources(const fs::path& root,
 
 namespace {
 
-// Train ids of a voxel frame: evaluation LUT, invalid -> 255 (shared/spec/protocol.md).
+// Train ids of a voxel frame (shared/spec/protocol.md).
 PackFrame ToTrain(const VoxelFrame& v, const ClassTable& classes) {
     PackFrame f;
-    f.labels.resize(v.labels.size());
+    f.labels = labels::TrainIds(v.labels, v.invalid, classes);
     f.invalid = v.invalid;
-    for (std::size_t i = 0; i < v.labels.size(); ++i)
-        f.labels[i] = v.invalid[i] != 0 ? ClassTable::kIgnore : classes.EvalId(v.labels[i]);
     return f;
 }
 
@@ -278,7 +272,7 @@ labels::NoiseStats Flips(const PackFrame& clean, const PackFrame& noisy) {
     labels::NoiseStats s;
     for (std::size_t v = 0; v < clean.labels.size(); ++v) {
         const std::uint8_t c = clean.labels[v];
-        if (c == 255) continue;
+        if (c == ClassTable::kIgnore) continue;
         const bool changed = noisy.labels[v] != c;
         if (c == 0) {
             ++s.empty;
@@ -292,33 +286,27 @@ labels::NoiseStats Flips(const PackFrame& clean, const PackFrame& noisy) {
     return s;
 }
 
-}  // namespace
-
-BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Recipe& full_recipe,
-                       const ClassTable& classes, const BuildOptions& opt) {
-    const auto t0 = Clock::now();
-    BuildSummary sum;
-    // The recipe restricted to what is asked for: it is what the manifest records.
-    Recipe recipe = full_recipe;
+// Phase 1. The recipe restricted to what is asked for: it is what the manifest records.
+// Asymmetric variants bring the refined one along (noise is applied to the refined labels, and
+// its realised rates are measured against them).
+Recipe RestrictRecipe(const Recipe& full, const BuildOptions& opt) {
+    Recipe recipe = full;
     if (!opt.variants.empty()) {
         std::set<std::string> want(opt.variants.begin(), opt.variants.end());
-        for (const std::string& v : opt.variants)
-            full_recipe.Variant(v);  // throws for unknown names
         bool asym = false;
-        for (const std::string& v : opt.variants)
-            asym = asym || full_recipe.Variant(v).kind == VariantKind::kAsymmetric;
-        // Noise is applied to the refined labels, and its realised rates are measured against them.
-        for (const VariantSpec& v : full_recipe.variants) {
+        for (const std::string& v : opt.variants)  // Variant() throws for unknown names
+            asym = asym || full.Variant(v).kind == VariantKind::kAsymmetric;
+        for (const VariantSpec& v : full.variants) {
             if (asym && v.kind == VariantKind::kRefined) want.insert(v.name);
         }
         recipe.variants.clear();
-        for (const VariantSpec& v : full_recipe.variants) {
+        for (const VariantSpec& v : full.variants) {
             if (want.count(v.name) != 0) recipe.variants.push_back(v);
         }
     }
     if (!opt.sequences.empty()) {
         std::set<std::string> want;
-        for (const std::string& s : opt.sequences) want.insert(eval::NormalizeSequence(s));
+        for (const std::string& s : opt.sequences) want.insert(io::NormalizeSequence(s));
         const auto keep = [&](std::vector<std::string>& list) {
             list.erase(std::remove_if(list.begin(), list.end(),
                                       [&](const std::string& s) { return want.count(s) == 0; }),
@@ -335,95 +323,353 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
             Fail(recipe.source, ": asymmetric variant ", v.name,
                  " needs a refined variant in the recipe");
     }
-    std::set<std::string> seq_names;
+    return recipe;
+}
+
+std::set<std::string> SequencesToBuild(const Recipe& recipe) {
+    std::set<std::string> names;
     for (const VariantSpec& v : recipe.variants) {
-        for (const std::string& s : recipe.SequencesOf(v)) seq_names.insert(s);
+        for (const std::string& s : recipe.SequencesOf(v)) names.insert(s);
     }
-    if (seq_names.empty())
-        Fail("pack build: no sequence to build (check --sequences and --variants)");
+    if (names.empty()) Fail("pack build: no sequence to build (check --sequences and --variants)");
+    return names;
+}
 
-    // Open and check every sequence before any work.
-    std::map<std::string, SequenceData> data;
-    for (const std::string& s : seq_names) {
-        const fs::path dir = root / "sequences" / s;
-        std::error_code missing;
-        if (!fs::is_directory(dir, missing)) {
-            Fail(dir.string(), ": missing; the recipe ", recipe.Label(), " builds sequence ", s,
-                 " (--sequences limits the build to the sequences you have)");
-        }
-        SequenceData d{io::KittiSequence::Open(dir), dir / "voxels", {}, {}};
-        std::error_code ec;
-        if (!fs::is_directory(d.voxels, ec)) {
-            Fail(d.voxels.string(),
-                 ": missing; packs are built from the dataset's voxel labels "
-                 "(make them with `occnl voxelize ",
-                 dir.string(), " OUT` and move OUT to ", d.voxels.string(), ")");
-        }
-        if (!d.seq.HasLabels())
-            Fail(io::ShortPath(dir / "labels", 2),
-                 ": missing; refinement and trailing need point labels");
-        const GridSpec g = io::GridOfVoxelDir(d.voxels);
-        if (g != recipe.grid)
-            Fail(d.voxels.string(), ": grid ", g.Describe(), " is not the recipe's ",
-                 recipe.grid.Describe());
-        d.frames = io::ListFrames(d.voxels, ".label");
-        if (recipe.refine.mode == labels::RefineMode::kScpnet) d.scpnet_poses = labels::ScpnetPoses(d.seq);
-        if (d.frames.empty()) Fail(d.voxels.string(), ": no voxel frames");
-        for (const int f : d.frames) {
-            if (f >= d.seq.NumScans())
-                Fail(io::ShortPath(d.voxels / (io::FrameName(f) + ".label")), ": frame ", f,
-                     " but the sequence has ", d.seq.NumScans(), " scans");
-        }
-        data.emplace(s, std::move(d));
-    }
-
+// Phase 2. One sequence, opened and checked before any work.
+SequenceData OpenSequence(const fs::path& root, const Recipe& recipe, const std::string& s) {
+    const fs::path dir = root / "sequences" / s;
     std::error_code ec;
-    // Before anything is written: an OUT that is not this command's own is refused.
-    CheckBuildOutput(root, out_dir, "", opt.force);
-    io::MakeDirectories(out_dir);
-    const auto tf = Clock::now();
-    const fs::path cache_file = out_dir / "source-fingerprint.json";
-    const SourceFingerprint fp =
-        FingerprintSources(root, std::vector<std::string>(seq_names.begin(), seq_names.end()),
-                           cache_file, opt.threads);
-    sum.fingerprint_seconds = Since(tf);
+    if (!fs::is_directory(dir, ec)) {
+        Fail(dir.string(), ": missing; the recipe ", recipe.Label(), " builds sequence ", s,
+             " (--sequences limits the build to the sequences you have)");
+    }
+    SequenceData d{io::KittiSequence::Open(dir), dir / "voxels", {}, {}};
+    if (!fs::is_directory(d.voxels, ec)) {
+        Fail(d.voxels.string(),
+             ": missing; packs are built from the dataset's voxel labels "
+             "(make them with `occnl voxelize ",
+             dir.string(), " OUT` and move OUT to ", d.voxels.string(), ")");
+    }
+    if (!d.seq.HasLabels())
+        Fail(io::ShortPath(dir / "labels", 2),
+             ": missing; refinement and trailing need point labels");
+    const GridSpec g = io::GridOfVoxelDir(d.voxels);
+    if (g != recipe.grid)
+        Fail(d.voxels.string(), ": grid ", g.Describe(), " is not the recipe's ",
+             recipe.grid.Describe());
+    d.frames = io::ListFrames(d.voxels, ".label");
+    if (recipe.refine.mode == labels::RefineMode::kScpnet)
+        d.scpnet_poses = labels::ScpnetPoses(d.seq);
+    if (d.frames.empty()) Fail(d.voxels.string(), ": no voxel frames");
+    for (const int f : d.frames) {
+        if (f >= d.seq.NumScans())
+            Fail(io::ShortPath(d.voxels / (io::FrameName(f) + ".label")), ": frame ", f,
+                 " but the sequence has ", d.seq.NumScans(), " scans");
+    }
+    return d;
+}
 
+// Phase 3. The manifest's identity: the pack id from the recipe as recorded, the source and the
+// class table.
+Manifest StartManifest(const Recipe& recipe, const SourceFingerprint& fp,
+                       const ClassTable& classes) {
     Manifest manifest;
     manifest.recipe = recipe;
-    manifest.tool = std::string("occnl ") + Version() + " (commit " + GitCommit() + ")";
+    manifest.tool = ToolString("occnl");
     manifest.source_fingerprint = fp.sha256;
     manifest.source_files = fp.files;
     manifest.source_bytes = fp.bytes;
     manifest.class_table = ClassTableId(classes);
-    {
-        // The pack id: the recipe as recorded, the source and the class table.
-        const std::string key =
-            RecipeJsonText(recipe) + "\n" + fp.sha256 + "\n" + manifest.class_table;
-        manifest.pack_id = recipe.Label() + "-" + Sha256::Hex(key.data(), key.size()).substr(0, 12);
-    }
-    // A resumed build must be the same build.
+    const std::string key = RecipeJsonText(recipe) + "\n" + fp.sha256 + "\n" + manifest.class_table;
+    manifest.pack_id = recipe.Label() + "-" + Sha256::Hex(key.data(), key.size()).substr(0, 12);
+    return manifest;
+}
+
+// A resumed build must be the same build: build.json records the pack id and the source. Another
+// build in OUT is replaced only with --force (the source fingerprint cache is kept).
+void GuardBuild(const fs::path& root, const fs::path& out_dir, const Manifest& manifest,
+                const fs::path& cache_file, bool force) {
     const fs::path guard = out_dir / "build.json";
     const std::string guard_text =
-        json{{"pack_id", manifest.pack_id}, {"source", fp.sha256}}.dump() + "\n";
+        json{{"pack_id", manifest.pack_id}, {"source", manifest.source_fingerprint}}.dump() + "\n";
+    std::error_code ec;
     if (fs::exists(guard, ec)) {
-        const std::string cache = io::ReadText(cache_file);  // kept across a --force replace
-        CheckBuildOutput(root, out_dir, guard_text, opt.force);
+        const std::string cache = io::ReadText(cache_file);
+        CheckBuildOutput(root, out_dir, guard_text, force);
         if (!fs::exists(guard, ec)) io::WriteAtomic(cache_file, cache);
     }
     if (!fs::exists(guard, ec)) io::WriteAtomic(guard, guard_text);
+}
+
+// Phase 4. Work units: every frame of every sequence, this shard's share.
+std::vector<Unit> ShardUnits(const std::map<std::string, SequenceData>& data,
+                             const BuildOptions& opt) {
+    std::vector<Unit> units;
+    std::size_t u = 0;
+    for (const auto& [s, d] : data) {
+        for (const int f : d.frames) {
+            if (static_cast<int>(u++ % static_cast<std::size_t>(opt.shard_count)) ==
+                opt.shard_index)
+                units.push_back({s, f});
+        }
+    }
+    return units;
+}
+
+// The fusion settings of the trailing presets other than mild (mild is the dataset's voxels/).
+struct TrailingPresets {
+    std::map<std::string, fusion::FusionConfig> configs;
+    int max_past = 0;
+};
+
+TrailingPresets PresetsOf(const Recipe& recipe) {
+    TrailingPresets p;
+    for (const VariantSpec& v : recipe.variants) {
+        if (v.kind != VariantKind::kTrailing || v.preset == "mild") continue;
+        fusion::FusionConfig base;
+        base.grid = recipe.grid;
+        p.configs[v.preset] = fusion::TrailingPreset(v.preset, base);
+        p.max_past = std::max(p.max_past, p.configs[v.preset].past);
+    }
+    return p;
+}
+
+// What every frame of a build shares.
+struct BuildContext {
+    fs::path out_dir;
+    const Recipe& recipe;
+    const ClassTable& classes;
+    const TrailingPresets& presets;
+    Journal& journal;
+    const std::map<std::string, std::string>& journaled;  // at the start of this run
+
+    // A frame file is complete when it exists and its journal line does.
+    bool Complete(const std::string& rel) const {
+        return fs::exists(out_dir / rel) && journaled.count(rel) != 0;
+    }
+};
+
+// Phase 5. The variants of one frame of one sequence, each made from what it needs: the dataset's
+// voxels (mild), the refined labels (refined, asymmetric) or a fused window (moderate, severe).
+// Intermediate results are made once per frame and shared by the variants that use them.
+class FrameBuilder {
+  public:
+    FrameBuilder(const BuildContext& ctx, const SequenceData& d, fusion::ScanStore& store,
+                 const std::string& seq_name, int frame)
+        : ctx_(ctx), d_(d), store_(store), seq_name_(seq_name), frame_(frame) {
+        const std::string name = io::FrameName(frame);
+        mild_ = io::ReadVoxelFrame(d.voxels, name, ctx.recipe.grid, {"bin", "occluded"});
+        io::CheckVoxelLabels(mild_.labels, ctx.classes, d.voxels / (name + ".label"),
+                             ctx.recipe.grid);
+    }
+
+    void Build(const VariantSpec& v) {
+        switch (v.kind) {
+            case VariantKind::kRefined:
+                Emit(v, Refined());
+                break;
+            case VariantKind::kAsymmetric:
+                Emit(v, Asymmetric(v));
+                break;
+            case VariantKind::kTrailing:
+                Emit(v, Trailing(v));
+                break;
+        }
+    }
+
+    std::map<std::string, FrameEntry>& Made() { return made_; }
+
+  private:
+    const PackFrame& Refined() {
+        if (refined_) return *refined_;
+        const Recipe& recipe = ctx_.recipe;
+        VoxelFrame r = mild_;
+        if (recipe.refine.mode == labels::RefineMode::kScpnet) {
+            // SCPNet's own points: raw scans, no filter (labels/Scpnet.hpp).
+            labels::RefineScpnet(r, d_.seq, frame_, recipe.grid, ctx_.classes, recipe.refine,
+                                 d_.scpnet_poses);
+        } else {
+            std::vector<std::shared_ptr<const fusion::FilteredScan>> held;
+            std::vector<const fusion::FilteredScan*> scans;
+            std::vector<Eigen::Matrix4f> transforms;
+            const int last = std::min(d_.seq.NumScans() - 1, frame_ + recipe.refine.mask_scans);
+            for (int t = frame_; t <= last; ++t) {
+                held.push_back(store_.Get(t));
+                scans.push_back(held.back().get());
+                transforms.push_back(fusion::AnchorTransform(d_.seq.Pose(frame_), d_.seq.Pose(t)));
+            }
+            labels::Refine(r, scans, transforms, recipe.grid, ctx_.classes, recipe.refine);
+        }
+        refined_ = ToTrain(r, ctx_.classes);
+        return *refined_;
+    }
+
+    PackFrame Asymmetric(const VariantSpec& v) {
+        PackFrame noisy = Refined();
+        labels::ApplyAsymmetricNoise(noisy.labels.data(), noisy.labels.size(), v.rate,
+                                     ctx_.recipe.seed, std::stoi(seq_name_), frame_);
+        return noisy;
+    }
+
+    PackFrame Trailing(const VariantSpec& v) {
+        if (v.preset == "mild") return ToTrain(mild_, ctx_.classes);
+        const fusion::FusionConfig& c = ctx_.presets.configs.at(v.preset);
+        // Moderate and severe share one fusion: severe is its dilation.
+        const std::pair<int, int> key{c.past, c.future};
+        if (fused_.count(key) == 0) {
+            fusion::FusionConfig undilated = c;
+            undilated.dilate = 0;
+            std::optional<fusion::FrameResult> r =
+                fusion::VoxelizeFrame(d_.seq, store_, frame_, undilated, ctx_.classes);
+            if (!r) {
+                Fail(io::ShortPath(d_.voxels / (io::FrameName(frame_) + ".label")), ": the ",
+                     v.preset,
+                     " window has no labelled future point, so the official rule skips this "
+                     "frame; the dataset's voxels/ should not have it");
+            }
+            fused_[key] = std::move(r->voxels);
+        }
+        VoxelFrame vf = fused_.at(key);
+        fusion::DilateFrame(vf, ctx_.recipe.grid, ctx_.classes, c.dilate);
+        return ToTrain(vf, ctx_.classes);
+    }
+
+    // Writes the frame file atomically, then its journal line.
+    void Emit(const VariantSpec& v, const PackFrame& f) {
+        const std::string rel = RelFile(v, seq_name_, frame_);
+        const std::vector<std::uint8_t> bytes =
+            EncodeFrame(f, ctx_.recipe.grid, ctx_.recipe.zstd_level);
+        io::WriteAtomic(ctx_.out_dir / rel, bytes);
+        FrameEntry& e = made_[rel] = EntryOf(bytes, f, frame_, rel);
+        ctx_.journal.Append(rel, e.sha256);
+        if (v.kind == VariantKind::kAsymmetric) e.noise = Flips(*refined_, f);
+    }
+
+    const BuildContext& ctx_;
+    const SequenceData& d_;
+    fusion::ScanStore& store_;
+    const std::string& seq_name_;
+    const int frame_;
+    VoxelFrame mild_;
+    std::optional<PackFrame> refined_;
+    std::map<std::pair<int, int>, VoxelFrame> fused_;  // (past, future) -> frame
+    std::map<std::string, FrameEntry> made_;           // relative file -> entry
+};
+
+// Phase 6. Manifest assembly, once every frame file of every variant exists and is journaled.
+// Files from earlier runs or other shards are verified against their journal lines, then decoded,
+// hashed and counted.
+std::vector<VariantEntry> AssembleVariants(const BuildContext& ctx,
+                                           const std::map<std::string, SequenceData>& data,
+                                           const std::map<std::string, FrameEntry>& written,
+                                           const std::map<std::string, std::string>& journal,
+                                           tbb::task_arena& arena) {
+    const Recipe& recipe = ctx.recipe;
+    struct Slot {
+        const VariantSpec* variant;
+        std::string sequence;
+        int frame;
+        FrameEntry entry;
+    };
+    std::vector<Slot> slots;
+    const VariantSpec* refined_spec = nullptr;
+    for (const VariantSpec& v : recipe.variants) {
+        if (v.kind == VariantKind::kRefined) refined_spec = &v;
+        for (const std::string& s : recipe.SequencesOf(v)) {
+            for (const int f : data.at(s).frames) slots.push_back({&v, s, f, {}});
+        }
+    }
+    arena.execute([&] {
+        tbb::parallel_for(std::size_t{0}, slots.size(), [&](std::size_t i) {
+            Slot& s = slots[i];
+            const std::string rel = RelFile(*s.variant, s.sequence, s.frame);
+            const auto it = written.find(rel);
+            if (it != written.end()) {
+                s.entry = it->second;
+                return;
+            }
+            const std::vector<std::uint8_t> bytes = io::ReadBytes(ctx.out_dir / rel);
+            const std::string& recorded = journal.at(rel);
+            if (Sha256::Hex(bytes.data(), bytes.size()) != recorded)
+                Fail((ctx.out_dir / rel).string(),
+                     ": not the bytes this build wrote there (journal sha256 ",
+                     recorded.substr(0, 16),
+                     "...); the pack directory was changed: remove the file and build again");
+            const PackFrame f = DecodeFrame(bytes, recipe.grid, rel);
+            s.entry = EntryOf(bytes, f, s.frame, rel);
+            if (s.variant->kind == VariantKind::kAsymmetric) {
+                const std::string clean = RelFile(*refined_spec, s.sequence, s.frame);
+                s.entry.noise =
+                    Flips(DecodeFrame(io::ReadBytes(ctx.out_dir / clean), recipe.grid, clean), f);
+            }
+        });
+    });
+    std::vector<VariantEntry> variants;
+    for (const VariantSpec& v : recipe.variants) {
+        VariantEntry e;
+        e.spec = v;
+        for (const Slot& s : slots) {
+            if (s.variant != &v) continue;
+            e.frames[s.sequence].push_back(s.entry);
+            for (std::size_t c = 0; c < static_cast<std::size_t>(kCountSlots); ++c)
+                e.counts[c] += s.entry.counts[c];
+            e.noise.Merge(s.entry.noise);
+            e.bytes += s.entry.bytes;
+        }
+        variants.push_back(std::move(e));
+    }
+    return variants;
+}
+
+bool EveryFrameComplete(const BuildContext& ctx, const std::map<std::string, SequenceData>& data,
+                        const std::map<std::string, std::string>& journal) {
+    for (const VariantSpec& v : ctx.recipe.variants) {
+        for (const std::string& s : ctx.recipe.SequencesOf(v)) {
+            for (const int f : data.at(s).frames) {
+                const std::string rel = RelFile(v, s, f);
+                if (!fs::exists(ctx.out_dir / rel) || journal.count(rel) == 0) return false;
+            }
+        }
+    }
+    return true;
+}
+
+// The variants a sequence is built for.
+std::vector<const VariantSpec*> VariantsOf(const Recipe& recipe, const std::string& seq_name) {
+    std::vector<const VariantSpec*> variants;
+    for (const VariantSpec& v : recipe.variants) {
+        const std::vector<std::string> seqs = recipe.SequencesOf(v);
+        if (std::find(seqs.begin(), seqs.end(), seq_name) != seqs.end()) variants.push_back(&v);
+    }
+    return variants;
+}
+
+}  // namespace
+
+BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Recipe& full_recipe,
+                       const ClassTable& classes, const BuildOptions& opt) {
+    const Stopwatch clock;
+    BuildSummary sum;
+    const Recipe recipe = RestrictRecipe(full_recipe, opt);
+    const std::set<std::string> seq_names = SequencesToBuild(recipe);
+    std::map<std::string, SequenceData> data;
+    for (const std::string& s : seq_names) data.emplace(s, OpenSequence(root, recipe, s));
+
+    // Before anything is written: an OUT that is not this command's own is refused.
+    CheckBuildOutput(root, out_dir, "", opt.force);
+    io::MakeDirectories(out_dir);
+    const Stopwatch fingerprint_clock;
+    const fs::path cache_file = out_dir / "source-fingerprint.json";
+    const SourceFingerprint fp =
+        FingerprintSources(root, std::vector<std::string>(seq_names.begin(), seq_names.end()),
+                           cache_file, opt.threads);
+    sum.fingerprint_seconds = fingerprint_clock.Seconds();
+    Manifest manifest = StartManifest(recipe, fp, classes);
+    GuardBuild(root, out_dir, manifest, cache_file, opt.force);
     Journal journal(out_dir);
     const std::map<std::string, std::string> journaled = journal.Load();
 
-    // Work units: every frame of every sequence, this shard's share.
-    std::vector<Unit> all_units;
-    for (const auto& [s, d] : data) {
-        for (const int f : d.frames) all_units.push_back({s, f});
-    }
-    std::vector<Unit> units;
-    for (std::size_t u = 0; u < all_units.size(); ++u) {
-        if (static_cast<int>(u % static_cast<std::size_t>(opt.shard_count)) == opt.shard_index)
-            units.push_back(all_units[u]);
-    }
+    const std::vector<Unit> units = ShardUnits(data, opt);
     sum.units = static_cast<int>(units.size());
     for (const VariantSpec& v : recipe.variants) {
         for (const std::string& s : recipe.SequencesOf(v))
@@ -434,130 +680,36 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
     // and only names of OccNL's temporary pattern.)
     io::RemoveStaleTemps(out_dir, {}, true);
 
-    // Fusion settings of the trailing presets other than mild (mild is the dataset's voxels/).
-    std::map<std::string, fusion::FusionConfig> presets;
-    int max_past = 0;
-    for (const VariantSpec& v : recipe.variants) {
-        if (v.kind != VariantKind::kTrailing || v.preset == "mild") continue;
-        fusion::FusionConfig base;
-        base.grid = recipe.grid;
-        presets[v.preset] = fusion::TrailingPreset(v.preset, base);
-        max_past = std::max(max_past, presets[v.preset].past);
-    }
-
+    const TrailingPresets presets = PresetsOf(recipe);
+    const BuildContext ctx{out_dir, recipe, classes, presets, journal, journaled};
     std::map<std::string, FrameEntry> written;  // relative file -> entry, for files made now
     std::mutex mutex;
     int done = 0;
     tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
-    const int threads = arena.max_concurrency();
     for (const auto& [seq_name, d] : data) {
-        std::vector<Unit> mine;
+        std::vector<int> frames;
         for (const Unit& u : units) {
-            if (u.sequence == seq_name) mine.push_back(u);
+            if (u.sequence == seq_name) frames.push_back(u.frame);
         }
-        if (mine.empty()) continue;
+        if (frames.empty()) continue;
         fusion::FusionConfig filters;
         filters.grid = recipe.grid;
-        fusion::ScanStore store(d.seq, presets.empty() ? filters : presets.begin()->second);
-        std::vector<const VariantSpec*> variants;
-        for (const VariantSpec& v : recipe.variants) {
-            const std::vector<std::string> seqs = recipe.SequencesOf(v);
-            if (std::find(seqs.begin(), seqs.end(), seq_name) != seqs.end()) variants.push_back(&v);
-        }
-        const int seq_number = std::stoi(seq_name);
-        const std::size_t batch = static_cast<std::size_t>(std::max(2, 2 * threads));
-        for (std::size_t b0 = 0; b0 < mine.size(); b0 += batch) {
-            const std::size_t b1 = std::min(mine.size(), b0 + batch);
-            arena.execute([&] {
-                tbb::parallel_for(b0, b1, [&](std::size_t m) {
-                    const int frame = mine[m].frame;
+        fusion::ScanStore store(
+            d.seq, presets.configs.empty() ? filters : presets.configs.begin()->second);
+        const std::vector<const VariantSpec*> variants = VariantsOf(recipe, seq_name);
+        arena.execute([&] {
+            fusion::ForEachFrameInBatches(
+                store, frames, presets.max_past, arena.max_concurrency(), [&](std::size_t m) {
+                    const int frame = frames[m];
                     std::vector<const VariantSpec*> todo;
                     for (const VariantSpec* v : variants) {
-                        const std::string rel = RelFile(*v, seq_name, frame);
-                        if (!fs::exists(out_dir / rel) || journaled.count(rel) == 0)
-                            todo.push_back(v);
+                        if (!ctx.Complete(RelFile(*v, seq_name, frame))) todo.push_back(v);
                     }
                     std::map<std::string, FrameEntry> made;
                     if (!todo.empty()) {
-                        const std::string name = io::FrameName(frame);
-                        VoxelFrame mild =
-                            io::ReadVoxelFrame(d.voxels, name, recipe.grid, {"bin", "occluded"});
-                        io::CheckVoxelLabels(mild.labels, classes, d.voxels / (name + ".label"),
-                                             recipe.grid);
-                        std::optional<PackFrame> refined;
-                        std::map<std::pair<int, int>, VoxelFrame> fused;  // (past, future) -> frame
-                        const auto emit = [&](const VariantSpec& v, const PackFrame& f) {
-                            const std::string rel = RelFile(v, seq_name, frame);
-                            const std::vector<std::uint8_t> bytes =
-                                EncodeFrame(f, recipe.grid, recipe.zstd_level);
-                            io::WriteAtomic(out_dir / rel, bytes);
-                            made[rel] = EntryOf(bytes, f, frame, rel);
-                            journal.Append(rel, made[rel].sha256);
-                            if (v.kind == VariantKind::kAsymmetric)
-                                made[rel].noise = Flips(*refined, f);
-                        };
-                        const auto need_refined = [&] {
-                            if (refined) return;
-                            if (recipe.refine.mode == labels::RefineMode::kScpnet) {
-                                // SCPNet's own points: raw scans, no filter (labels/Scpnet.hpp).
-                                VoxelFrame r = mild;
-                                labels::RefineScpnet(r, d.seq, frame, recipe.grid, classes,
-                                                     recipe.refine, d.scpnet_poses);
-                                refined = ToTrain(r, classes);
-                                return;
-                            }
-                            VoxelFrame r = mild;
-                            std::vector<std::shared_ptr<const fusion::FilteredScan>> held;
-                            std::vector<const fusion::FilteredScan*> scans;
-                            std::vector<Eigen::Matrix4f> transforms;
-                            for (int t = frame; t <= std::min(d.seq.NumScans() - 1,
-                                                              frame + recipe.refine.mask_scans);
-                                 ++t) {
-                                held.push_back(store.Get(t));
-                                scans.push_back(held.back().get());
-                                transforms.push_back(
-                                    fusion::AnchorTransform(d.seq.Pose(frame), d.seq.Pose(t)));
-                            }
-                            labels::Refine(r, scans, transforms, recipe.grid, classes,
-                                           recipe.refine);
-                            refined = ToTrain(r, classes);
-                        };
-                        for (const VariantSpec* v : todo) {
-                            if (v->kind == VariantKind::kRefined) {
-                                need_refined();
-                                emit(*v, *refined);
-                            } else if (v->kind == VariantKind::kAsymmetric) {
-                                need_refined();
-                                PackFrame noisy = *refined;
-                                labels::ApplyAsymmetricNoise(noisy.labels.data(),
-                                                             noisy.labels.size(), v->rate,
-                                                             recipe.seed, seq_number, frame);
-                                emit(*v, noisy);
-                            } else if (v->preset == "mild") {
-                                emit(*v, ToTrain(mild, classes));
-                            } else {
-                                const fusion::FusionConfig& c = presets.at(v->preset);
-                                const std::pair<int, int> key{c.past, c.future};
-                                if (fused.count(key) == 0) {
-                                    fusion::FusionConfig undilated = c;
-                                    undilated.dilate = 0;
-                                    std::optional<fusion::FrameResult> r = fusion::VoxelizeFrame(
-                                        d.seq, store, frame, undilated, classes);
-                                    if (!r) {
-                                        Fail(
-                                            io::ShortPath(d.voxels / (name + ".label")), ": the ",
-                                            v->preset,
-                                            " window has no labelled future point, so the official "
-                                            "rule skips "
-                                            "this frame; the dataset's voxels/ should not have it");
-                                    }
-                                    fused[key] = std::move(r->voxels);
-                                }
-                                VoxelFrame vf = fused.at(key);
-                                fusion::DilateFrame(vf, recipe.grid, classes, c.dilate);
-                                emit(*v, ToTrain(vf, classes));
-                            }
-                        }
+                        FrameBuilder builder(ctx, d, store, seq_name, frame);
+                        for (const VariantSpec* v : todo) builder.Build(*v);
+                        made = std::move(builder.Made());
                     }
                     std::lock_guard<std::mutex> lock(mutex);
                     for (auto& [rel, e] : made) written[rel] = std::move(e);
@@ -567,83 +719,17 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
                     if (opt.on_progress)
                         opt.on_progress(done, sum.units, seq_name + "/" + io::FrameName(frame));
                 });
-            });
-            if (b1 < mine.size()) store.DropBefore(mine[b1].frame - max_past);
-        }
+        });
     }
 
-    // The manifest, once every frame file of every variant exists and is journaled.
     const std::map<std::string, std::string> journal_now = journal.Load();
-    for (const VariantSpec& v : recipe.variants) {
-        for (const std::string& s : recipe.SequencesOf(v)) {
-            for (const int f : data.at(s).frames) {
-                const std::string rel = RelFile(v, s, f);
-                if (!fs::exists(out_dir / rel) || journal_now.count(rel) == 0) {
-                    sum.seconds = Since(t0);
-                    return sum;  // another shard has work left
-                }
-            }
-        }
-    }
-    struct Slot {
-        const VariantSpec* variant;
-        std::string sequence;
-        int frame;
-        FrameEntry entry;
-    };
-    std::vector<Slot> slots;
-    for (const VariantSpec& v : recipe.variants) {
-        for (const std::string& s : recipe.SequencesOf(v)) {
-            for (const int f : data.at(s).frames) slots.push_back({&v, s, f, {}});
-        }
-    }
-    const VariantSpec* refined_spec = nullptr;
-    for (const VariantSpec& v : recipe.variants) {
-        if (v.kind == VariantKind::kRefined) refined_spec = &v;
-    }
-    // Files from earlier runs or other shards are verified now: decoded, hashed, counted.
-    arena.execute([&] {
-        tbb::parallel_for(std::size_t{0}, slots.size(), [&](std::size_t i) {
-            Slot& s = slots[i];
-            const std::string rel = RelFile(*s.variant, s.sequence, s.frame);
-            const auto it = written.find(rel);
-            if (it != written.end()) {
-                s.entry = it->second;
-                return;
-            }
-            const std::vector<std::uint8_t> bytes = io::ReadBytes(out_dir / rel);
-            const std::string& recorded = journal_now.at(rel);
-            if (Sha256::Hex(bytes.data(), bytes.size()) != recorded)
-                Fail((out_dir / rel).string(),
-                     ": not the bytes this build wrote there (journal sha256 ", recorded.substr(0, 16),
-                     "...); the pack directory was changed: remove the file and build again");
-            const PackFrame f = DecodeFrame(bytes, recipe.grid, rel);
-            s.entry = EntryOf(bytes, f, s.frame, rel);
-            if (s.variant->kind == VariantKind::kAsymmetric) {
-                const std::string clean = RelFile(*refined_spec, s.sequence, s.frame);
-                s.entry.noise =
-                    Flips(DecodeFrame(io::ReadBytes(out_dir / clean), recipe.grid, clean), f);
-            }
-        });
-    });
-    for (const VariantSpec& v : recipe.variants) {
-        VariantEntry e;
-        e.spec = v;
-        for (const Slot& s : slots) {
-            if (s.variant != &v) continue;
-            e.frames[s.sequence].push_back(s.entry);
-            for (int c = 0; c < kCountSlots; ++c)
-                e.counts[static_cast<std::size_t>(c)] +=
-                    s.entry.counts[static_cast<std::size_t>(c)];
-            e.noise.Merge(s.entry.noise);
-            e.bytes += s.entry.bytes;
-        }
-        manifest.variants.push_back(std::move(e));
-    }
-    io::WriteAtomic(out_dir / "manifest.json", ManifestJson(manifest));
-    sum.pack_id = manifest.pack_id;
-    sum.complete = true;
-    sum.seconds = Since(t0);
+    if (EveryFrameComplete(ctx, data, journal_now)) {
+        manifest.variants = AssembleVariants(ctx, data, written, journal_now, arena);
+        io::WriteAtomic(out_dir / "manifest.json", ManifestJson(manifest));
+        sum.pack_id = manifest.pack_id;
+        sum.complete = true;
+    }  // else another shard has work left
+    sum.seconds = clock.Seconds();
     return sum;
 }
 

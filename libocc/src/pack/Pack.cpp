@@ -8,6 +8,7 @@
 #include "occ/core/Sha256.hpp"
 #include "occ/eval/Confusion.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/KittiSequence.hpp"
 
 namespace occ::pack {
 
@@ -253,7 +254,7 @@ class PackGroundTruth final : public eval::GroundTruth {
         : pack_(std::move(pack)), variant_(std::move(variant)) {
         const VariantEntry& v = pack_.GetManifest().Variant(variant_);
         for (const std::string& s : sequences) {
-            const std::string seq = eval::NormalizeSequence(s);
+            const std::string seq = io::NormalizeSequence(s);
             const auto it = v.frames.find(seq);
             if (it == v.frames.end() || it->second.empty()) {
                 Fail(pack_.Dir().string(), ": variant ", variant_, " has no frames of sequence ",

@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <set>
 
-#include "common/YamlFile.hpp"
 #include "occ/core/Error.hpp"
-#include "occ/eval/GroundTruth.hpp"
 #include "occ/fusion/FusionConfig.hpp"
+#include "occ/io/KittiSequence.hpp"
+#include "occ/io/StrictYaml.hpp"
 
 namespace occ::pack {
 
@@ -44,22 +44,16 @@ const VariantSpec& Recipe::Variant(const std::string& n) const {
 
 namespace {
 
+// node as T; "FILE: missing key 'KEY'" when absent (KEY is dotted: grid.origin).
 template <typename T>
 T As(const YAML::Node& node, const std::string& file, const std::string& key) {
     if (!node) Fail(file, ": missing key '", key, "'");
-    try {
-        return node.as<T>();
-    } catch (const YAML::Exception&) {
-        Fail(file, ": ", key, ": ill-typed value");
-    }
+    return yaml::As<T>(node, {file, ""}, key);
 }
 
 void OnlyKeys(const YAML::Node& node, const std::set<std::string>& allowed, const std::string& file,
-              const std::string& where) {
-    for (const auto& e : node) {
-        const std::string k = e.first.as<std::string>();
-        if (allowed.count(k) == 0) Fail(file, ": ", where, "unknown key '", k, "'");
-    }
+              const std::string& section) {
+    yaml::OnlyKeys(node, allowed, {file, section});
 }
 
 std::vector<std::string> Sequences(const YAML::Node& node, const std::string& file,
@@ -67,7 +61,7 @@ std::vector<std::string> Sequences(const YAML::Node& node, const std::string& fi
     std::vector<std::string> out;
     for (const int s : As<std::vector<int>>(node, file, key)) {
         if (s < 0 || s > 99) Fail(file, ": ", key, ": sequence ", s, " is not 0..99");
-        out.push_back(eval::NormalizeSequence(std::to_string(s)));
+        out.push_back(io::NormalizeSequence(std::to_string(s)));
     }
     return out;
 }
@@ -76,7 +70,7 @@ std::vector<std::string> Sequences(const YAML::Node& node, const std::string& fi
 
 Recipe LoadRecipe(const std::filesystem::path& path) {
     const std::string file = path.string();
-    const YAML::Node root = detail::LoadYamlFile(file);
+    const YAML::Node root = yaml::LoadFile(path);
     OnlyKeys(root,
              {"name", "version", "seed", "grid", "splits", "refine", "compression", "variants"},
              file, "");
@@ -86,7 +80,7 @@ Recipe LoadRecipe(const std::filesystem::path& path) {
     r.version = As<int>(root["version"], file, "version");
     r.seed = As<std::uint64_t>(root["seed"], file, "seed");
     const YAML::Node grid = root["grid"];
-    OnlyKeys(grid, {"origin", "voxel_size", "dims"}, file, "grid: ");
+    OnlyKeys(grid, {"origin", "voxel_size", "dims"}, file, "grid");
     const auto origin = As<std::vector<float>>(grid["origin"], file, "grid.origin");
     if (origin.size() != 3) Fail(file, ": grid.origin needs 3 values");
     r.grid.origin = {origin[0], origin[1], origin[2]};
@@ -94,11 +88,11 @@ Recipe LoadRecipe(const std::filesystem::path& path) {
     r.grid.dims = As<std::array<int, 3>>(grid["dims"], file, "grid.dims");
     r.grid.Validate();
     const YAML::Node splits = root["splits"];
-    OnlyKeys(splits, {"train", "valid"}, file, "splits: ");
+    OnlyKeys(splits, {"train", "valid"}, file, "splits");
     r.train = Sequences(splits["train"], file, "splits.train");
     r.valid = Sequences(splits["valid"], file, "splits.valid");
     if (const YAML::Node refine = root["refine"]) {
-        OnlyKeys(refine, {"mode", "fill", "margin", "mask_scans"}, file, "refine: ");
+        OnlyKeys(refine, {"mode", "fill", "margin", "mask_scans"}, file, "refine");
         r.refine = labels::RefineConfig::Defaults(
             labels::ParseRefineMode(As<std::string>(refine["mode"], file, "refine.mode")));
         if (refine["fill"]) {
@@ -111,14 +105,14 @@ Recipe LoadRecipe(const std::filesystem::path& path) {
             r.refine.mask_scans = As<int>(refine["mask_scans"], file, "refine.mask_scans");
     }
     if (const YAML::Node c = root["compression"]) {
-        OnlyKeys(c, {"zstd_level"}, file, "compression: ");
+        OnlyKeys(c, {"zstd_level"}, file, "compression");
         r.zstd_level = As<int>(c["zstd_level"], file, "compression.zstd_level");
         if (r.zstd_level < 1 || r.zstd_level > 19)
             Fail(file, ": compression.zstd_level must be 1..19");
     }
     std::set<std::string> names;
     for (const YAML::Node& v : As<YAML::Node>(root["variants"], file, "variants")) {
-        OnlyKeys(v, {"name", "kind", "rate", "preset", "splits"}, file, "variants: ");
+        OnlyKeys(v, {"name", "kind", "rate", "preset", "splits"}, file, "variants");
         VariantSpec s;
         s.name = As<std::string>(v["name"], file, "variants.name");
         const std::string where = "variants." + s.name;

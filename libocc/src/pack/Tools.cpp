@@ -5,15 +5,16 @@
 
 #include <algorithm>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
-#include <memory>
 #include <set>
 
 #include "common/GridJson.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Sha256.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/KittiSequence.hpp"
 #include "occ/io/OutputDir.hpp"
 #include "occ/io/VoxelIo.hpp"
 
@@ -108,7 +109,7 @@ int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::
     const VariantEntry& v = pack.GetManifest().Variant(variant);
     const GridSpec& grid = pack.Grid();
     std::set<std::string> want;
-    for (const std::string& s : sequences) want.insert(eval::NormalizeSequence(s));
+    for (const std::string& s : sequences) want.insert(io::NormalizeSequence(s));
     // Every sequence's voxels/ is checked before the first file, and staged: the export appears
     // when all of it is written (io/OutputDir).
     io::CheckOutsideInputs(out, {pack.Dir(), dataset_root});
@@ -139,7 +140,8 @@ int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::
                 io::WriteVoxelBits(dir / (name + ".invalid"), invalid, grid);
                 if (!dataset_root.empty()) {
                     for (const char* ext : {".bin", ".occluded"}) {
-                        const fs::path src = dataset_root / "sequences" / seq / "voxels" / (name + ext);
+                        const fs::path src =
+                            dataset_root / "sequences" / seq / "voxels" / (name + ext);
                         std::error_code ec;
                         if (fs::exists(src, ec)) {
                             const std::vector<std::uint8_t> bytes = io::ReadBytes(src);
@@ -189,6 +191,7 @@ Transition DiffVariants(const Pack& a, const std::string& va, const Pack& b, con
     t.only_b = static_cast<int>(in_b.size());
     if (common.empty()) Fail("pack diff: ", va, " and ", vb, " have no frame in common");
     std::mutex mutex;
+    constexpr std::size_t kTrain = ClassTable::kNumTrain;  // slot kTrain: ignored (255)
     tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
     arena.execute([&] {
         tbb::parallel_for(std::size_t{0}, common.size(), [&](std::size_t i) {
@@ -196,8 +199,8 @@ Transition DiffVariants(const Pack& a, const std::string& va, const Pack& b, con
             const PackFrame fb = b.ReadFrame(vb, common[i].first, common[i].second);
             Transition local;
             for (std::size_t v = 0; v < fa.labels.size(); ++v) {
-                const std::size_t x = fa.labels[v] < 20 ? fa.labels[v] : 20;
-                const std::size_t y = fb.labels[v] < 20 ? fb.labels[v] : 20;
+                const std::size_t x = fa.labels[v] < kTrain ? fa.labels[v] : kTrain;
+                const std::size_t y = fb.labels[v] < kTrain ? fb.labels[v] : kTrain;
                 ++local.counts[x][y];
             }
             std::lock_guard<std::mutex> lock(mutex);

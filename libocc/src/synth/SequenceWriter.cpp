@@ -5,11 +5,11 @@
 #include <unistd.h>
 
 #include <atomic>
-#include <chrono>
 #include <mutex>
 #include <set>
 
 #include "occ/core/Error.hpp"
+#include "occ/core/Stopwatch.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/OutputDir.hpp"
@@ -24,7 +24,7 @@ std::string ScenarioYaml(const Scenario& sc, const SynthWriteOptions& opt) {
     std::string y;
     y += "# OccNL synthetic sequence: what made it (occnl synth). Regenerate with the same "
          "values.\n";
-    y += "generator: occnl synth " + std::string(Version()) + " (commit " + GitCommit() + ")\n";
+    y += "generator: " + ToolString("occnl synth") + "\n";
     y += "preset: " + sc.Config().name + "\n";
     y += "seed: " + std::to_string(sc.Seed()) + "\n";
     y += "sequence: \"" + opt.sequence + "\"\n";
@@ -53,7 +53,7 @@ bool EverMoves(const Object& o) {
 SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc,
                                     const SynthWriteOptions& opt,
                                     const std::function<void(int)>& progress) {
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch clock;
     if (opt.sequence.empty() || opt.sequence.find('/') != std::string::npos) {
         Fail("synth: invalid sequence name '", opt.sequence, "'");
     }
@@ -119,7 +119,7 @@ SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc,
     }
     sum.objects = static_cast<int>(sc.GetWorld().Objects().size());
     for (const Object& o : sc.GetWorld().Objects()) sum.moving_objects += EverMoves(o) ? 1 : 0;
-    sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    sum.seconds = clock.Seconds();
     return sum;
 }
 

@@ -4,10 +4,10 @@
 #include <cmath>
 #include <variant>
 
-#include "common/YamlFile.hpp"
 #include "occ/core/DataPath.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/io/ClassTableIo.hpp"
+#include "occ/io/StrictYaml.hpp"
 
 namespace occ::synth {
 
@@ -68,25 +68,12 @@ namespace {
 using Field = std::variant<int*, double*>;
 
 // Reads a mapping into fields; any key not listed is an error (typos must not pass silently).
-void ReadSection(const YAML::Node& node, const std::string& where,
+void ReadSection(const YAML::Node& node, const std::string& file, const std::string& section,
                  const std::vector<std::pair<const char*, Field>>& fields) {
-    if (!node) return;
-    if (!node.IsMap()) Fail(where, ": expected a mapping");
-    for (const auto& entry : node) {
-        const std::string key = entry.first.as<std::string>();
-        const auto it = std::find_if(fields.begin(), fields.end(),
-                                     [&](const auto& f) { return key == f.first; });
-        if (it == fields.end()) Fail(where, ": unknown key '", key, "'");
-        try {
-            std::visit(
-                [&](auto* target) {
-                    *target = entry.second.as<std::remove_pointer_t<decltype(target)>>();
-                },
-                it->second);
-        } catch (const YAML::Exception&) {
-            Fail(where, ".", key, ": ill-typed value '", YAML::Dump(entry.second), "'");
-        }
-    }
+    yaml::Fields f = yaml::Fields::Reader(node, {file, section});
+    for (const auto& [key, target] : fields)
+        std::visit([&, k = key](auto* t) { f(k, *t); }, target);
+    f.Close();
 }
 
 }  // namespace
@@ -101,29 +88,17 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
     if (!is_path && !std::filesystem::exists(path)) {
         Fail("synth: unknown preset '", name_or_path, "' (no ", file, "); presets: tiny, standard");
     }
-    const YAML::Node root = detail::LoadYamlFile(file);
+    const YAML::Node root = yaml::LoadFile(file);
     if (!root.IsMap()) Fail(file, ": expected a mapping at the top level");
     SynthConfig c;
     c.name = path.stem().string();
-    static const char* kSections[] = {"name",    "scans",        "lidar",
-                                      "street",  "ego",          "traffic",
-                                      "scenery", "reflectivity", "default_reflectivity"};
-    for (const auto& entry : root) {
-        const std::string key = entry.first.as<std::string>();
-        if (std::find(std::begin(kSections), std::end(kSections), key) == std::end(kSections)) {
-            Fail(file, ": unknown key '", key, "'");
-        }
-    }
-    try {
-        if (root["name"]) c.name = root["name"].as<std::string>();
-        if (root["scans"]) c.scans = root["scans"].as<int>();
-        if (root["default_reflectivity"])
-            c.default_reflectivity = root["default_reflectivity"].as<double>();
-    } catch (const YAML::Exception&) {
-        Fail(file, ": name, scans or default_reflectivity is ill-typed");
-    }
+    yaml::Fields top = yaml::Fields::Reader(root, {file, ""});
+    top("name", c.name)("scans", c.scans)("default_reflectivity", c.default_reflectivity);
+    for (const char* section : {"lidar", "street", "ego", "traffic", "scenery", "reflectivity"})
+        top.Declare(section);
+    top.Close();
     LidarConfig& l = c.lidar;
-    ReadSection(root["lidar"], file + ": lidar",
+    ReadSection(root["lidar"], file, "lidar",
                 {{"beams", &l.beams},
                  {"azimuth_steps", &l.azimuth_steps},
                  {"elevation_max_deg", &l.elevation_max_deg},
@@ -137,13 +112,13 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
                  {"outlier_rate", &l.outlier_rate},
                  {"rate_hz", &l.rate_hz}});
     StreetConfig& s = c.street;
-    ReadSection(root["street"], file + ": street",
+    ReadSection(root["street"], file, "street",
                 {{"straight_before", &s.straight_before},
                  {"turn_radius", &s.turn_radius},
                  {"turn_angle_deg", &s.turn_angle_deg},
                  {"margin", &s.margin}});
     EgoConfig& e = c.ego;
-    ReadSection(root["ego"], file + ": ego",
+    ReadSection(root["ego"], file, "ego",
                 {{"start_s", &e.start_s},
                  {"speed", &e.speed},
                  {"speed_wobble", &e.speed_wobble},
@@ -151,7 +126,7 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
                  {"pitch_deg", &e.pitch_deg},
                  {"roll_deg", &e.roll_deg}});
     TrafficConfig& t = c.traffic;
-    ReadSection(root["traffic"], file + ": traffic",
+    ReadSection(root["traffic"], file, "traffic",
                 {{"same_speed_cars", &t.same_speed_cars},
                  {"overtaking_cars", &t.overtaking_cars},
                  {"oncoming_cars", &t.oncoming_cars},
@@ -162,7 +137,7 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
                  {"persons", &t.persons},
                  {"bicyclists", &t.bicyclists}});
     SceneryConfig& g = c.scenery;
-    ReadSection(root["scenery"], file + ": scenery",
+    ReadSection(root["scenery"], file, "scenery",
                 {{"parked_car_spacing", &g.parked_car_spacing},
                  {"parked_car_prob", &g.parked_car_prob},
                  {"tree_spacing", &g.tree_spacing},

@@ -49,14 +49,10 @@ class GroundTruth {
     virtual std::vector<int> FramesOfSequence(const std::string& sequence) const;
 };
 
-/// Ground truth from directories of SemanticKITTI voxel frames, one per sequence
-/// (NNNNNN.label raw uint16 ids + NNNNNN.invalid packed bits; the frame set is the .label files,
-/// as evaluate_completion.py lists them). The grid comes from io::GridOfVoxelDir and must agree
-/// across sequences. `describe` names the source in reports.
-std::unique_ptr<GroundTruth> OpenVoxelDirs(const std::map<std::string, fs::path>& dirs,
-                                           const ClassTable& classes, std::string describe);
-
-/// SemanticKITTI's own `voxels/` of `sequences` under `dataset_root` (ROOT/sequences/XX/voxels).
+/// SemanticKITTI's own `voxels/` of `sequences` under `dataset_root` (ROOT/sequences/XX/voxels):
+/// NNNNNN.label raw uint16 ids + NNNNNN.invalid packed bits; the frame set is the .label files, as
+/// evaluate_completion.py lists them. The grid comes from io::GridOfVoxelDir and must agree across
+/// sequences.
 std::unique_ptr<GroundTruth> OpenDatasetVoxels(const fs::path& dataset_root,
                                                const std::vector<std::string>& sequences,
                                                const ClassTable& classes);
@@ -67,8 +63,5 @@ std::unique_ptr<GroundTruth> OpenDatasetVoxels(const fs::path& dataset_root,
 std::unique_ptr<GroundTruth> OpenLabelsDir(const fs::path& dir,
                                            const std::vector<std::string>& sequences,
                                            const fs::path& dataset_root, const ClassTable& classes);
-
-/// "8" -> "08"; throws occ::Error for anything but 1-2 digits.
-std::string NormalizeSequence(const std::string& name);
 
 }  // namespace occ::eval

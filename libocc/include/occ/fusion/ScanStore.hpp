@@ -1,6 +1,8 @@
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -46,5 +48,14 @@ class ScanStore {
     mutable std::mutex mutex_;
     std::map<int, std::shared_ptr<const FilteredScan>> scans_;
 };
+
+/// The frame loop of every command that fuses windows (voxelize, pack build): runs `work(i)` for
+/// each i < frames.size() in parallel, in batches of two frames per thread (at least two), batch
+/// after batch. After each batch the store forgets the scans no later frame's window needs (those
+/// before the next batch's first frame minus `past`), so memory is bounded by the windows in
+/// flight. `frames` is increasing; `threads` is the parallelism `work` runs under (it sizes the
+/// batches only: no output depends on it).
+void ForEachFrameInBatches(ScanStore& store, const std::vector<int>& frames, int past, int threads,
+                           const std::function<void(std::size_t)>& work);
 
 }  // namespace occ::fusion

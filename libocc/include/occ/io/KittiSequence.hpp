@@ -75,4 +75,7 @@ class KittiSequence {
     std::vector<double> times_;
 };
 
+/// A sequence's directory name: "8" -> "08"; throws occ::Error for anything but 1-2 digits.
+std::string NormalizeSequence(const std::string& name);
+
 }  // namespace occ::io

@@ -29,8 +29,8 @@ struct RefineConfig {
     /// Where removed voxels go: false -> empty (label 0); true -> ignored (label 0 and the
     /// `.invalid` bit set, since 255 is a real raw class id, moving-motorcyclist).
     bool fill_ignore = false;
-    int margin = 0;      ///< voxels added on every side of each instance box (moving only)
-    int mask_scans = 0;  ///< following scans whose points also build the mask M_t
+    int margin = 0;       ///< voxels added on every side of each instance box (moving only)
+    int mask_scans = 0;   ///< following scans whose points also build the mask M_t
     ScpnetQuirks scpnet;  ///< the released code's quirks kept (scpnet only)
 
     /// The protocol's defaults for a mode: moving fills 0 with the current scan alone; scpnet
@@ -60,8 +60,8 @@ struct VoxelBox {
 /// scan first, then the following ones, with their transforms into the frame.
 std::vector<VoxelBox> InstanceBoxes(const std::vector<const fusion::FilteredScan*>& scans,
                                     const std::vector<Eigen::Matrix4f>& transforms,
-                                    const GridSpec& grid,
-                                    const ClassTable& classes, const RefineConfig& config);
+                                    const GridSpec& grid, const ClassTable& classes,
+                                    const RefineConfig& config);
 
 /// Refines `frame` in place with the moving mode: every voxel with a moving label outside every box
 /// of M_t becomes empty (or ignored). Other voxels are never touched. (The scpnet mode works on
@@ -71,36 +71,16 @@ RefineReport Refine(VoxelFrame& frame, const std::vector<const fusion::FilteredS
                     const ClassTable& classes, const RefineConfig& config);
 
 /// SCPNet's rectification of frame `frame_index` of `seq` (ScpnetFusePoints + ScpnetRectify on the
-/// completion train ids): each voxel it sets to ignore becomes label 0, with the `.invalid` bit when
-/// filling ignore. Voxels that were ignored already are not touched.
-/// `poses`: ScpnetPoses(seq), read once per sequence (empty: read now).
+/// completion train ids): each voxel it sets to ignore becomes label 0, with the `.invalid` bit
+/// when filling ignore. Voxels that were ignored already are not touched. `poses`:
+/// ScpnetPoses(seq), read once per sequence (empty: read now).
 RefineReport RefineScpnet(VoxelFrame& frame, const io::KittiSequence& seq, int frame_index,
-                          const GridSpec& grid, const ClassTable& classes, const RefineConfig& config,
+                          const GridSpec& grid, const ClassTable& classes,
+                          const RefineConfig& config,
                           const std::vector<Eigen::Matrix4f>& poses = {});
 
 const char* ToString(RefineMode mode);
 /// "moving" or "scpnet"; throws occ::Error otherwise.
 RefineMode ParseRefineMode(const std::string& text);
-
-}  // namespace occ::labels
-
-namespace occ::labels {
-
-/// What a directory refinement did.
-struct RefineRun {
-    std::vector<RefineReport> frames;
-    std::int64_t removed = 0;
-    std::map<std::uint16_t, std::int64_t> per_class;
-};
-
-/// Refines every frame NNNNNN.label of `voxel_dir` (a SemanticKITTI `voxels/` directory or an
-/// `occnl voxelize` output) with the scans of `sequence`, writing the four files of each frame to
-/// `out_dir` (labels refined, `.invalid` updated when filling ignore, `.bin` and `.occluded`
-/// copied) and `refine.json` (configuration and removed voxels per frame and class). The grid is
-/// that of io::GridOfVoxelDir(voxel_dir). Each file is written
-/// atomically.
-RefineRun RefineDirectory(const std::filesystem::path& voxel_dir, const io::KittiSequence& sequence,
-                          const std::filesystem::path& out_dir, const RefineConfig& config,
-                          const ClassTable& classes, const fusion::FusionConfig& filters = {});
 
 }  // namespace occ::labels

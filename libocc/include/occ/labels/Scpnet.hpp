@@ -26,7 +26,8 @@ struct ScpnetQuirks {
     bool exclusive_bounds = true;
     /// `scpnet-grid`: a point's voxel comes from SCPNet's fixed volume [0, 51.2] x [-25.6, 25.6] x
     /// [-2, 4.4] with cells of extent / (dims - 1), points outside cut and coordinates clipped
-    /// (voxel_dataset.__getitem__). Off: the grid's own voxel (0.2 m cells, outside points dropped).
+    /// (voxel_dataset.__getitem__). Off: the grid's own voxel (0.2 m cells, outside points
+    /// dropped).
     bool scpnet_grid = true;
     /// `semantic-groups`: a box per raw semantic id (the label's low 16 bits; pc_dataset.py
     /// `instance_label & 0xFFFF`), so all cars of a scan share one box. Off: a box per instance
@@ -58,8 +59,9 @@ struct ScpnetPoints {
 ScpnetPoints ScpnetFusePoints(const io::KittiSequence& seq, int frame,
                               int following = kScpnetFollowingScans);
 /// The same with the sequence's SCPNet poses read once (ScpnetPoses), for many frames.
-ScpnetPoints ScpnetFusePoints(const io::KittiSequence& seq, const std::vector<Eigen::Matrix4f>& poses,
-                              int frame, int following = kScpnetFollowingScans);
+ScpnetPoints ScpnetFusePoints(const io::KittiSequence& seq,
+                              const std::vector<Eigen::Matrix4f>& poses, int frame,
+                              int following = kScpnetFollowingScans);
 /// pc_dataset.py's poses: inv(Tr) P Tr from poses.txt and calib.txt read in float64, then float32.
 std::vector<Eigen::Matrix4f> ScpnetPoses(const io::KittiSequence& seq);
 
@@ -67,8 +69,8 @@ std::vector<Eigen::Matrix4f> ScpnetPoses(const io::KittiSequence& seq);
 /// to 0 -> 255, others -> train id), in place. Voxels it sets to ignore become 255. `grid` must be
 /// the frame's; with the `scpnet-grid` quirk its volume is SCPNet's (exactly the released numbers
 /// for SemanticKITTI's grid, the same construction from the grid's extent for others).
-void ScpnetRectify(std::vector<std::uint8_t>& train, const ScpnetPoints& points, const GridSpec& grid,
-                   const ScpnetQuirks& quirks = {});
+void ScpnetRectify(std::vector<std::uint8_t>& train, const ScpnetPoints& points,
+                   const GridSpec& grid, const ScpnetQuirks& quirks = {});
 
 /// The completion LUT of pc_dataset.py: raw 0 -> 0, raw ids whose learning_map is 0 -> 255,
 /// others -> their train id.
