@@ -15,10 +15,18 @@ option(OCCNL_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(OCCNL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(OCCNL_BUILD_TRAINER "Build occnl-train (needs LibTorch)" ON)
 option(OCCNL_BUILD_BENCHMARKS "Build the performance benchmark programs" ON)
+option(OCCNL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/check.sh)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
 include(OccnlOptions)
+if(OCCNL_SANITIZE)
+    # Every translation unit and the link, so that ASan sees all allocations. -O1 keeps the
+    # ray-caster tests fast enough; any report aborts the test (no recovery).
+    add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                        -fno-omit-frame-pointer -O1)
+    add_link_options(-fsanitize=address,undefined)
+endif()
 include(OccnlDependencies)
 include(OccnlVersion)
 

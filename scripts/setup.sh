@@ -26,6 +26,7 @@ packages=(
     libgoogle-perftools-dev                                    # tcmalloc for the trainer (1.2-2x)
     bubblewrap                                                 # occnl-bench submit --sandbox
     strace                                                     # the kill tests (tests/pack/SafetyToolTest.cpp)
+    clang-format                                               # the format check (scripts/check.sh)
     chromium-headless-shell                                    # the leaderboard page's browser test
 )
 

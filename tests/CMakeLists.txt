@@ -46,6 +46,10 @@ occnl_add_test(pack
     DEPS occ::pack occ::synth)
 add_dependencies(occnl_pack_tests occnl)
 
+occnl_add_test(viz
+    SOURCES viz/VizTest.cpp
+    DEPS occ::viz_pcd occ::viz_render occ::viz_mesh occ::io)
+
 if(TARGET occnl_trainer)
     occnl_add_test(trainer
         SOURCES trainer/ModelTest.cpp trainer/LossesTest.cpp trainer/MethodsTest.cpp trainer/TrainerTest.cpp
@@ -54,7 +58,6 @@ if(TARGET occnl_trainer)
     target_compile_definitions(occnl_trainer_tests PRIVATE OCCNL_TRAIN_PATH="$<TARGET_FILE:occnl-train>")
     add_dependencies(occnl_trainer_tests occnl-train occnl)
     target_link_libraries(occnl_trainer_tests PRIVATE occnl_allocator)
-    target_compile_options(occnl_trainer_tests PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
 endif()
 
 if(TARGET occnl_bench)

@@ -4,11 +4,11 @@
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
-#include "occ/io/OutputDir.hpp"
 #include "Progress.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/eval/Evaluator.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/pack/Pack.hpp"
 
 namespace occ::cli {
@@ -49,8 +49,9 @@ void RunEval(EvalCliOptions& opt) {
         std::error_code ec;
         if (fs::is_directory(json, ec) || opt.output.back() == '/') json /= "scores.json";
         dir = json.parent_path().empty() ? fs::path(".") : json.parent_path();
-        const std::vector<fs::path> inputs = {opt.dataset, opt.predictions,
-                                              opt.labels == "voxels" ? fs::path() : fs::path(opt.labels)};
+        const std::vector<fs::path> inputs = {
+            opt.dataset, opt.predictions,
+            opt.labels == "voxels" ? fs::path() : fs::path(opt.labels)};
         io::CheckFileOutput(json, inputs, opt.force);
         io::CheckFileOutput(dir / "scores.txt", inputs, opt.force);
     }

@@ -85,7 +85,8 @@ void RunInfo(InfoOptions& opt) {
         bar.Update(s + 1);
     }
     // voxels/: every frame's four files, with their sizes, and its labels.
-    const GridSpec grid = voxel_frames.empty() ? GridSpec::SemanticKitti() : io::GridOfVoxelDir(voxels);
+    const GridSpec grid =
+        voxel_frames.empty() ? GridSpec::SemanticKitti() : io::GridOfVoxelDir(voxels);
     for (std::size_t i = 0; i < voxel_frames.size(); ++i) {
         const std::string name = io::FrameName(voxel_frames[i]);
         const VoxelFrame f = io::ReadVoxelFrame(voxels, name, grid);
@@ -101,8 +102,10 @@ void RunInfo(InfoOptions& opt) {
     std::printf("points        %lld (%.0f per scan)\n", points,
                 static_cast<double>(points) / seq.NumScans());
     if (!voxel_frames.empty())
-        std::printf("voxel files   %zu frames, each with .bin .label .invalid .occluded of the right size\n",
-                    voxel_frames.size());
+        std::printf(
+            "voxel files   %zu frames, each with .bin .label .invalid .occluded of the right "
+            "size\n",
+            voxel_frames.size());
     if (seq.HasLabels()) {
         std::printf("labels by raw class:\n");
         for (const RawClass& c : classes.RawClasses()) {

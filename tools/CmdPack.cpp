@@ -6,9 +6,9 @@
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
 #include "OutputOption.hpp"
-#include "occ/io/OutputDir.hpp"
 #include "Progress.hpp"
 #include "occ/core/Error.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/pack/Builder.hpp"
 #include "occ/pack/Tools.hpp"
 #include "occ/viz/Render.hpp"
@@ -125,7 +125,8 @@ void RunInfo(const std::string& dir, const ClassTable& classes) {
     }
     std::printf("\nvoxels per class (all frames):\n%-16s", "variant");
     for (int c = 0; c <= 20; ++c)
-        std::printf(" %9s", c == 20 ? "ignored" : classes.TrainName(c).substr(0, 9).c_str());
+        std::printf(" %9s", c == ClassTable::kNumTrain ? "ignored"
+                                                       : classes.TrainName(c).substr(0, 9).c_str());
     std::printf("\n");
     for (const pack::VariantEntry& v : m.variants) {
         std::printf("%-16s", v.spec.name.c_str());
@@ -147,7 +148,8 @@ void RunDiff(const std::string& a, const std::string& b, int threads, const Clas
         std::printf(" (%d only in %s, %d only in %s)", t.only_a, va.c_str(), t.only_b, vb.c_str());
     std::printf("\nrow-normalised transition rates in %% (raw counts below)\n%-14s", "");
     const auto name = [&](std::size_t c) {
-        return c == 20 ? std::string("ignored") : classes.TrainName(static_cast<int>(c));
+        return c == ClassTable::kNumTrain ? std::string("ignored")
+                                          : classes.TrainName(static_cast<int>(c));
     };
     for (std::size_t c = 0; c < pack::kCountSlots; ++c) std::printf(" %6.6s", name(c).c_str());
     std::printf("\n");

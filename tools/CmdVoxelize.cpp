@@ -63,10 +63,9 @@ void RunVoxelize(VoxelizeCliOptions& opt) {
     std::unique_ptr<io::StagedOutput> clouds;
     if (!opt.save_cloud.empty()) {
         io::CheckOutsideInputs(opt.save_cloud, {opt.out_dir});
-        clouds = std::make_unique<io::StagedOutput>(opt.save_cloud, io::CloudOutput(),
-                                                    std::vector<std::filesystem::path>{
-                                                        opt.sequence_dir},
-                                                    opt.force);
+        clouds = std::make_unique<io::StagedOutput>(
+            opt.save_cloud, io::CloudOutput(), std::vector<std::filesystem::path>{opt.sequence_dir},
+            opt.force);
         const std::filesystem::path dir = clouds->Dir();
         vo.on_cloud = [dir](int frame, const std::vector<fusion::FusedPoint>& cloud) {
             viz::WriteLabelledPcd(dir / (io::FrameName(frame) + ".pcd"), cloud);
@@ -83,8 +82,9 @@ void RunVoxelize(VoxelizeCliOptions& opt) {
                     s = fusion::VoxelizeSequence(seq, dir, config, classes, vo);
                     if (clouds) {
                         io::WriteAtomic(clouds->Dir() / io::CloudOutput().record,
-                                        "{\"sequence_id\": \"" + seq.Identity() + "\", \"frames\": " +
-                                            std::to_string(s.written.size()) + "}\n");
+                                        "{\"sequence_id\": \"" + seq.Identity() +
+                                            "\", \"frames\": " + std::to_string(s.written.size()) +
+                                            "}\n");
                         clouds->Commit();
                     }
                 });

@@ -535,8 +535,10 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
         if (!force) Fail(out.string(), ": holds an earlier report (--force replaces it)");
     }
     // Staged and renamed into place whole (io/OutputDir), replacing only an earlier report.
-    static const io::OutputKind kReport{
-        "occnl-bench report", "report.json", {}, {"report.md", "report.html", "report.tex", "plots"}};
+    static const io::OutputKind kReport{"occnl-bench report",
+                                        "report.json",
+                                        {},
+                                        {"report.md", "report.html", "report.tex", "plots"}};
     io::StagedOutput staged(out, kReport, {}, true);
     const fs::path tmp = staged.Dir();
     {

@@ -1,12 +1,11 @@
 // The output rules (io/OutputDir): one temporary pattern, inputs never written, staged outputs
 // that appear whole or not at all, and --force that replaces only a command's own output.
-#include "occ/io/OutputDir.hpp"
-
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include "TestUtil.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/OutputDir.hpp"
 
 namespace occ::io {
 namespace {
@@ -30,8 +29,8 @@ TEST(TempNames, OnePatternThatParsesBack) {
     // A directory given with a trailing slash names the directory.
     EXPECT_EQ(TempPathFor("/data/out/").parent_path(), fs::path("/data"));
     // Names a user may have: never taken for ours.
-    for (const char* name : {"results.tmp.123", "a.occnl-tmp.", "a.occnl-tmp.host", "x.occnl-tmp.h.12a",
-                             ".occnl-tmp.h.1", "notes.txt"})
+    for (const char* name : {"results.tmp.123", "a.occnl-tmp.", "a.occnl-tmp.host",
+                             "x.occnl-tmp.h.12a", ".occnl-tmp.h.1", "notes.txt"})
         EXPECT_FALSE(ParseTempName(name).has_value()) << name;
 }
 
@@ -69,7 +68,8 @@ TEST(CheckOutsideInputs, RefusesTheInputItsInsideAndWhatContainsIt) {
     // Through a link and "..": the same directory.
     EXPECT_NE(OverlapError(d / "link/sequences/08/voxels", seq).find("is inside the input"),
               std::string::npos);
-    EXPECT_NE(OverlapError(d / "kitti/sequences/00/../08", seq).find("is the input"), std::string::npos);
+    EXPECT_NE(OverlapError(d / "kitti/sequences/00/../08", seq).find("is the input"),
+              std::string::npos);
     // A sibling whose name starts like the input is outside it.
     EXPECT_EQ(OverlapError(d / "kitti/sequences/08-voxels", seq), "");
 }
@@ -94,7 +94,8 @@ TEST(StagedOutput, AppearsWholeOrNotAtAll) {
     EXPECT_EQ(entries, 1);  // v only: no staging directory is left
     // No record, no commit.
     StagedOutput bad(d / "x", VoxelizeOutput(), {}, false);
-    EXPECT_NE(test::ErrorOf([&] { bad.Commit(); }).find("wrote no voxelize.json"), std::string::npos);
+    EXPECT_NE(test::ErrorOf([&] { bad.Commit(); }).find("wrote no voxelize.json"),
+              std::string::npos);
 }
 
 TEST(StagedOutput, ForceReplacesOnlyTheSameCommandsOwnOutput) {
@@ -111,19 +112,23 @@ TEST(StagedOutput, ForceReplacesOnlyTheSameCommandsOwnOutput) {
     make("second", true);
     EXPECT_EQ(ReadText(d / "v/000000.label"), "second");
     // Another command's output, or a user's file inside: refused even with --force.
-    EXPECT_NE(test::ErrorOf([&] { StagedOutput(d / "v", RefineOutput(), {}, true); })
-                  .find("holds the output of occnl voxelize"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  StagedOutput(d / "v", RefineOutput(), {}, true);
+              }).find("holds the output of occnl voxelize"),
               std::string::npos);
     test::WriteText(d / "v/notes.txt", "mine");
-    EXPECT_NE(test::ErrorOf([&] { make("third", true); }).find("v/notes.txt: not written by occnl voxelize"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  make("third", true);
+              }).find("v/notes.txt: not written by occnl voxelize"),
               std::string::npos);
     EXPECT_EQ(ReadText(d / "v/notes.txt"), "mine");
     EXPECT_EQ(ReadText(d / "v/000000.label"), "second");
     // A directory no command wrote.
     fs::create_directories(d / "user");
     test::WriteText(d / "user/a.txt", "a");
-    EXPECT_NE(test::ErrorOf([&] { StagedOutput(d / "user", VoxelizeOutput(), {}, true); })
-                  .find("not empty and not written by occnl voxelize"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  StagedOutput(d / "user", VoxelizeOutput(), {}, true);
+              }).find("not empty and not written by occnl voxelize"),
               std::string::npos);
 }
 

@@ -146,7 +146,9 @@ TEST(Calib, Errors) {
               }).find("line 1: expected 'KEY: 12 numbers'"),
               std::string::npos);
     test::WriteText(dir / "calib.txt", "Tr: 0 0 0 0 0 0 0 0 0 0 0 0\n");
-    EXPECT_NE(test::ErrorOf([&] { ReadCalib(dir / "calib.txt"); }).find("calib.txt line 1: the rotation is not orthonormal"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  ReadCalib(dir / "calib.txt");
+              }).find("calib.txt line 1: the rotation is not orthonormal"),
               std::string::npos);
 }
 

@@ -106,7 +106,8 @@ TEST(Scpnet, EqualsTheReleasedProcedureOnEveryFrame) {
         for (const std::uint8_t t : before) present[t < 9 ? t : 0] += 1;
         const std::vector<std::uint8_t> ours = Ours(f, {});
         EXPECT_EQ(Differ(ours, Oracle(f, {})), 0u) << "frame " << f;
-        for (std::size_t v = 0; v < ours.size(); ++v) ignored += ours[v] == 255 && before[v] != 255 ? 1u : 0u;
+        for (std::size_t v = 0; v < ours.size(); ++v)
+            ignored += ours[v] == 255 && before[v] != 255 ? 1u : 0u;
     }
     // The frames hold what the comparison is about: cars, people, cyclists, and rectified voxels.
     EXPECT_GT(present[1], 0u);
@@ -156,7 +157,8 @@ TEST(Scpnet, HandMadeFramesForTheQuirks) {
     const auto fill = [&](int i0, int i1, int j0, int j1, int k0, int k1, std::uint8_t c) {
         for (int i = i0; i <= i1; ++i)
             for (int j = j0; j <= j1; ++j)
-                for (int k = k0; k <= k1; ++k) train[static_cast<std::size_t>(g.Linear(i, j, k))] = c;
+                for (int k = k0; k <= k1; ++k)
+                    train[static_cast<std::size_t>(g.Linear(i, j, k))] = c;
     };
     fill(100, 109, 120, 129, 5, 9, 1);  // a car's trail
     fill(50, 50, 60, 63, 8, 12, 6);     // a person one voxel thick in x
@@ -179,37 +181,41 @@ TEST(Scpnet, HandMadeFramesForTheQuirks) {
     // On the volume's faces: kept, clipped into the last cells.
     pts.xyz.insert(pts.xyz.end(), {51.2f, 25.6f, 4.4f, 0.0f, -25.6f, -2.0f});
     pts.labels.insert(pts.labels.end(), {40u, 40u});
-    test::WriteRaw(d / "xyz.f32", std::vector<std::uint8_t>(
-                                      reinterpret_cast<const std::uint8_t*>(pts.xyz.data()),
-                                      reinterpret_cast<const std::uint8_t*>(pts.xyz.data() + pts.xyz.size())));
+    test::WriteRaw(d / "xyz.f32",
+                   std::vector<std::uint8_t>(
+                       reinterpret_cast<const std::uint8_t*>(pts.xyz.data()),
+                       reinterpret_cast<const std::uint8_t*>(pts.xyz.data() + pts.xyz.size())));
     test::WriteRaw(d / "labels.u32", std::vector<std::uint8_t>(
                                          reinterpret_cast<const std::uint8_t*>(pts.labels.data()),
-                                         reinterpret_cast<const std::uint8_t*>(pts.labels.data() + pts.labels.size())));
+                                         reinterpret_cast<const std::uint8_t*>(pts.labels.data() +
+                                                                               pts.labels.size())));
     test::WriteRaw(d / "train.u8", train);
-    const std::string inputs =
-        (d / "xyz.f32").string() + " " + (d / "labels.u32").string() + " " + (d / "train.u8").string();
+    const std::string inputs = (d / "xyz.f32").string() + " " + (d / "labels.u32").string() + " " +
+                               (d / "train.u8").string();
     std::vector<std::vector<std::string>> cases = {{}};
     for (const std::string& n : ScpnetQuirkNames()) cases.push_back({n});
     for (const auto& off : cases) {
         std::vector<std::uint8_t> ours = train;
         ScpnetRectify(ours, pts, g, ScpnetQuirksWithout(off));
         EXPECT_EQ(Differ(ours, RunOracle("arrays " + inputs, Join(off))), 0u) << Join(off);
-        const auto at = [&](int i, int j, int k) { return ours[static_cast<std::size_t>(g.Linear(i, j, k))]; };
+        const auto at = [&](int i, int j, int k) {
+            return ours[static_cast<std::size_t>(g.Linear(i, j, k))];
+        };
         if (off.empty()) {
-            EXPECT_EQ(at(0, 17, 3), 255);    // slab x = 0 (the truck, and bus etc. with no voxels)
-            EXPECT_EQ(at(1, 200, 30), 255);  // slab x = 1 (the truck has voxels)
-            EXPECT_EQ(at(201, 11, 3), 4);    // the truck itself stays: only the slabs were hit
-            EXPECT_EQ(at(50, 61, 9), 255);   // the person's empty box keeps nothing
-            EXPECT_EQ(at(102, 121, 6), 1);   // inside the cars' box [100, 107) x [121, 126) ...
-            EXPECT_EQ(at(107, 126, 8), 255); // ... and its exclusive upper corner is removed
-            EXPECT_EQ(at(109, 129, 9), 255); // trail beyond the box
+            EXPECT_EQ(at(0, 17, 3), 255);     // slab x = 0 (the truck, and bus etc. with no voxels)
+            EXPECT_EQ(at(1, 200, 30), 255);   // slab x = 1 (the truck has voxels)
+            EXPECT_EQ(at(201, 11, 3), 4);     // the truck itself stays: only the slabs were hit
+            EXPECT_EQ(at(50, 61, 9), 255);    // the person's empty box keeps nothing
+            EXPECT_EQ(at(102, 121, 6), 1);    // inside the cars' box [100, 107) x [121, 126) ...
+            EXPECT_EQ(at(107, 126, 8), 255);  // ... and its exclusive upper corner is removed
+            EXPECT_EQ(at(109, 129, 9), 255);  // trail beyond the box
         }
         if (off == std::vector<std::string>{"slab"}) {
             EXPECT_EQ(at(0, 17, 3), 0);
             EXPECT_EQ(at(201, 11, 3), 255);  // no point in the truck: all of it goes
         }
         if (off == std::vector<std::string>{"exclusive-bounds"}) {
-            EXPECT_EQ(at(50, 61, 9), 6);     // the person's box now holds its voxels
+            EXPECT_EQ(at(50, 61, 9), 6);  // the person's box now holds its voxels
             EXPECT_EQ(at(107, 126, 8), 1);
         }
         if (off == std::vector<std::string>{"semantic-groups"}) {
@@ -221,8 +227,9 @@ TEST(Scpnet, HandMadeFramesForTheQuirks) {
 TEST(Scpnet, TheCommandWritesIgnoreAsInvalidAndRecordsTheQuirks) {
     const ScpnetData& d = ScpnetData::Get();
     test::TempDir out;
-    const test::RunResult r = test::RunTool("refine " + d.Voxels().string() + " " + d.Seq().string() +
-                                            " " + (out / "r").string() + " --mode scpnet");
+    const test::RunResult r =
+        test::RunTool("refine " + d.Voxels().string() + " " + d.Seq().string() + " " +
+                      (out / "r").string() + " --mode scpnet");
     ASSERT_EQ(r.code, 0) << r.output;
     const std::string report = io::ReadText(out / "r/refine.json");
     EXPECT_NE(report.find("\"mask_scans\": 4"), std::string::npos) << report;

@@ -55,7 +55,8 @@ class Safety : public ::testing::Test {
     static void ExpectRefused(const RunResult& r, const std::string& message) {
         EXPECT_NE(r.code, 0) << r.output;
         EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
-        EXPECT_EQ(r.output.find("occnl-tmp"), std::string::npos) << "names a temporary: " << r.output;
+        EXPECT_EQ(r.output.find("occnl-tmp"), std::string::npos)
+            << "names a temporary: " << r.output;
     }
 
     test::TempDir dir_;
@@ -78,7 +79,8 @@ TEST_F(Safety, OutputsThatAreInputsAreRefused) {
         RunTool("pack build " + S(Kitti()) + " " + S(Kitti() / "packs") + " --recipe " + recipe),
         "is inside the input");
     // An output that contains the input.
-    ExpectRefused(RunTool("voxelize " + S(Seq()) + " " + S(Kitti() / "sequences")), "contains the input");
+    ExpectRefused(RunTool("voxelize " + S(Seq()) + " " + S(Kitti() / "sequences")),
+                  "contains the input");
     ExpectDatasetUntouched();
 }
 
@@ -87,8 +89,8 @@ TEST_F(Safety, ForeignOrEarlierOutputsAreNotReplacedWithoutForce) {
     fs::create_directories(Work("mine"));
     test::WriteText(Work("mine/results.tmp.123"), "user data");
     const std::string recipe = test::RecipeFile(dir_.path());
-    ExpectRefused(RunTool("pack build " + S(Kitti()) + " " + S(Work("mine")) + " --recipe " + recipe +
-                          " --variants refined"),
+    ExpectRefused(RunTool("pack build " + S(Kitti()) + " " + S(Work("mine")) + " --recipe " +
+                          recipe + " --variants refined"),
                   "not empty and not written by occnl pack build");
     ExpectRefused(RunTool("voxelize " + S(Seq()) + " " + S(Work("mine")) + " --frames 0:0"),
                   "not empty and not written by occnl voxelize");
@@ -100,10 +102,12 @@ TEST_F(Safety, ForeignOrEarlierOutputsAreNotReplacedWithoutForce) {
                       " --variants refined")
                   .code,
               0);
-    ExpectRefused(RunTool("pack export " + S(Work("pack")) + " " + S(Kitti())),
-                  "voxels: holds the output of occnl voxelize (voxelize.json), not of occnl pack export");
+    ExpectRefused(
+        RunTool("pack export " + S(Work("pack")) + " " + S(Kitti())),
+        "voxels: holds the output of occnl voxelize (voxelize.json), not of occnl pack export");
     // Its own earlier output: refused, then replaced with --force.
-    const std::string exp = "pack export " + S(Work("pack")) + " " + S(Work("e")) + " --dataset " + S(Kitti());
+    const std::string exp =
+        "pack export " + S(Work("pack")) + " " + S(Work("e")) + " --dataset " + S(Kitti());
     ASSERT_EQ(RunTool(exp).code, 0);
     ExpectRefused(RunTool(exp), "holds earlier output of occnl pack export; --force replaces it");
     const RunResult forced = RunTool(exp + " --force");
@@ -113,9 +117,9 @@ TEST_F(Safety, ForeignOrEarlierOutputsAreNotReplacedWithoutForce) {
     ASSERT_EQ(RunTool(vox).code, 0);
     ExpectRefused(RunTool(vox), "holds earlier output of occnl voxelize");
     EXPECT_EQ(RunTool(vox + " --force").code, 0);
-    ExpectRefused(RunTool("refine " + S(Seq() / "voxels") + " " + S(Seq()) + " " + S(Work("v")) +
-                          " --force"),
-                  "holds the output of occnl voxelize (voxelize.json), not of occnl refine");
+    ExpectRefused(
+        RunTool("refine " + S(Seq() / "voxels") + " " + S(Seq()) + " " + S(Work("v")) + " --force"),
+        "holds the output of occnl voxelize (voxelize.json), not of occnl refine");
     // A file of the user's put into an output: --force refuses to replace the directory.
     test::WriteText(Work("v/notes.txt"), "mine");
     ExpectRefused(RunTool(vox + " --force"), "v/notes.txt: not written by occnl voxelize");
@@ -151,16 +155,19 @@ TEST_F(Safety, ChecksBeforeWritingRefuseMismatchedOrMissingInputs) {
     std::vector<std::uint8_t> cut = test::ReadRaw(Work("half/voxels/000010.invalid"));
     cut.resize(cut.size() / 2);
     test::WriteRaw(Work("half/voxels/000010.invalid"), cut);
-    ExpectRefused(RunTool("refine " + S(Work("half/voxels")) + " " + S(Work("half")) + " " + S(Work("r"))),
-                  "000010.invalid");
+    ExpectRefused(
+        RunTool("refine " + S(Work("half/voxels")) + " " + S(Work("half")) + " " + S(Work("r"))),
+        "000010.invalid");
     EXPECT_FALSE(fs::exists(Work("r")));
     ExpectRefused(RunTool("noise " + S(Work("r")) + " " + S(Work("n")) + " --sequence 08"),
                   "r: not a directory");
     // A directory changed after its command wrote it: a frame removed from a refine output.
     ASSERT_EQ(RunTool("refine " + S(v) + " " + S(Seq()) + " " + S(Work("r2"))).code, 0);
-    for (const char* ext : {".bin", ".label", ".invalid", ".occluded"}) fs::remove(Work("r2") / ("000005" + std::string(ext)));
-    ExpectRefused(RunTool("noise " + S(Work("r2")) + " " + S(Work("n")) + " --sequence 08"),
-                  "refine.json: lists 5 frames but the directory holds 4 (frame 000005 is missing)");
+    for (const char* ext : {".bin", ".label", ".invalid", ".occluded"})
+        fs::remove(Work("r2") / ("000005" + std::string(ext)));
+    ExpectRefused(
+        RunTool("noise " + S(Work("r2")) + " " + S(Work("n")) + " --sequence 08"),
+        "refine.json: lists 5 frames but the directory holds 4 (frame 000005 is missing)");
     ExpectDatasetUntouched();
 }
 
@@ -212,7 +219,8 @@ TEST_F(Safety, UsageErrorsExitTwo) {
           "refine " + v + " " + seq + " " + S(Work("r")) + " --mask-scans -1",
           "refine " + v + " " + seq + " " + S(Work("r")) + " --fill 7",
           "noise " + v + " " + S(Work("n")) + " --rate -0.1",
-          "noise " + v + " " + S(Work("n")) + " --rate 1.5", "pack verify " + S(Work("p")) + " --threads -1",
+          "noise " + v + " " + S(Work("n")) + " --rate 1.5",
+          "pack verify " + S(Work("p")) + " --threads -1",
           "pack build " + S(Kitti()) + " " + S(Work("p")) + " --shard 3/2",
           "pack build " + S(Kitti()) + " " + S(Work("p")) + " --threads -4",
           "render " + v + " --frame -1 --bev " + S(Work("b.png")),
@@ -221,7 +229,8 @@ TEST_F(Safety, UsageErrorsExitTwo) {
         const RunResult r = RunTool(args);
         EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
     }
-    for (const char* name : {"v", "k", "r", "n", "p", "b.png"}) EXPECT_FALSE(fs::exists(Work(name))) << name;
+    for (const char* name : {"v", "k", "r", "n", "p", "b.png"})
+        EXPECT_FALSE(fs::exists(Work(name))) << name;
     ExpectDatasetUntouched();
 }
 
@@ -249,7 +258,8 @@ TEST_F(Safety, APackFrameSwappedFromAnotherVariantIsNotReused) {
     EXPECT_EQ(again.code, 0) << again.output;
     EXPECT_EQ(RunTool("pack verify " + S(Work("pack"))).code, 0);
     // A class table other than the pack's is an error where the pack is read.
-    std::string table = io::ReadText(std::string(OCCNL_BUILD_DATA_DIR_FOR_TESTS) + "/semantic-kitti.yaml");
+    std::string table =
+        io::ReadText(std::string(OCCNL_BUILD_DATA_DIR_FOR_TESTS) + "/semantic-kitti.yaml");
     table += "\n# a user's edit\n";
     test::WriteText(Work("classes.yaml"), table);
     ExpectRefused(RunTool("pack info " + S(Work("pack")) + " --classes " + S(Work("classes.yaml"))),
@@ -271,9 +281,11 @@ int KillAtRename(const std::string& command, int n) {
 }
 
 TEST_F(Safety, AVoxelizeKilledAtAnyRenameLeavesNothingThatIsRead) {
-    ASSERT_EQ(std::system("strace -V > /dev/null 2>&1"), 0) << "strace is needed (scripts/setup.sh)";
+    ASSERT_EQ(std::system("strace -V > /dev/null 2>&1"), 0)
+        << "strace is needed (scripts/setup.sh)";
     const std::string tool = OCCNL_TOOL_PATH;
-    const std::string args = " voxelize " + S(Seq()) + " " + S(Work("v")) + " --frames 0:5 --threads 1";
+    const std::string args =
+        " voxelize " + S(Seq()) + " " + S(Work("v")) + " --frames 0:5 --threads 1";
     ASSERT_EQ(RunTool(args + " --preset moderate").code, 0);  // the reference bytes
     const auto want = Hashes(Work("v"));
     fs::rename(Work("v"), Work("reference"));
@@ -284,7 +296,8 @@ TEST_F(Safety, AVoxelizeKilledAtAnyRenameLeavesNothingThatIsRead) {
         const bool done = status == 0;
         killed += done ? 0 : 1;
         if (!done) {
-            EXPECT_FALSE(fs::exists(Work("v"))) << "rename " << n << ": a partial output is visible";
+            EXPECT_FALSE(fs::exists(Work("v")))
+                << "rename " << n << ": a partial output is visible";
             ExpectRefused(RunTool("refine " + S(Work("v")) + " " + S(Seq()) + " " + S(Work("r"))),
                           "v: not a directory");
             // What it left is its staging directory, refused by every reader.
@@ -348,14 +361,16 @@ TEST_F(Safety, EvalListsLayoutAndValueProblemsTogether) {
     fs::create_directories(Work("pred/sequences/08/predictions"));
     for (const int f : {0, 5, 10, 15, 20}) {
         const std::string name = io::FrameName(f) + ".label";
-        if (f != 5) fs::copy_file(Seq() / "voxels" / name, Work("pred/sequences/08/predictions") / name);
+        if (f != 5)
+            fs::copy_file(Seq() / "voxels" / name, Work("pred/sequences/08/predictions") / name);
     }
-    std::vector<std::uint8_t> bad = test::ReadRaw(Work("pred/sequences/08/predictions/000010.label"));
+    std::vector<std::uint8_t> bad =
+        test::ReadRaw(Work("pred/sequences/08/predictions/000010.label"));
     bad[0] = 0xff;
     bad[1] = 0x7f;  // raw id 32767
     test::WriteRaw(Work("pred/sequences/08/predictions/000010.label"), bad);
-    const RunResult r = RunTool("eval --dataset " + S(Kitti()) + " --predictions " + S(Work("pred")) +
-                                " --sequences 08 --labels voxels");
+    const RunResult r = RunTool("eval --dataset " + S(Kitti()) + " --predictions " +
+                                S(Work("pred")) + " --sequences 08 --labels voxels");
     EXPECT_NE(r.code, 0);
     EXPECT_NE(r.output.find("000005.label: missing"), std::string::npos) << r.output;
     EXPECT_NE(r.output.find("000010.label"), std::string::npos) << r.output;

@@ -77,7 +77,9 @@ TEST(SequenceWriter, RefusesToOverwriteWithoutForce) {
     const Scenario sc(LoadSynthPreset("tiny"), 5, 2);
     WriteSyntheticSequence(root.path(), sc, {});
     const std::string msg = test::ErrorOf([&] { WriteSyntheticSequence(root.path(), sc, {}); });
-    EXPECT_NE(msg.find("sequences/00: holds earlier output of occnl synth; --force replaces it"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("sequences/00: holds earlier output of occnl synth; --force replaces it"),
+              std::string::npos)
+        << msg;
     SynthWriteOptions force;
     force.force = true;
     WriteSyntheticSequence(root.path(), Scenario(LoadSynthPreset("tiny"), 5, 3), force);

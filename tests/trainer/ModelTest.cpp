@@ -71,5 +71,47 @@ TEST(Lmscnet, CopyHasTheSameParametersAndIsIndependent) {
     EXPECT_FALSE(torch::equal(m->Forward(input).logits, c->Forward(input).logits));
 }
 
+// The EMA teacher's update on known values, computed here by hand: every parameter and every
+// floating-point buffer (BatchNorm's running mean and variance) moves to d * ema + (1 - d) *
+// model; the integer buffers (BatchNorm's num_batches_tracked) take the model's value.
+TEST(Ema, UpdatesParametersAndBatchNormBuffers) {
+    const auto model = MakeLmscnet(8, 20, true);
+    const auto ema = model->Copy(torch::kCPU);
+    {
+        torch::NoGradGuard g;
+        for (auto& p : model->parameters()) p.fill_(3.0);
+        for (auto& p : ema->parameters()) p.fill_(1.0);
+        for (auto& b : model->buffers()) b.fill_(b.is_floating_point() ? 2.0 : 9.0);
+        for (auto& b : ema->buffers()) b.fill_(b.is_floating_point() ? 0.0 : 5.0);
+    }
+    UpdateEma(*ema, *model, 0.75);
+    int params = 0, float_buffers = 0, int_buffers = 0;
+    for (const auto& p : ema->named_parameters(true)) {
+        EXPECT_TRUE(torch::allclose(p.value(), torch::full_like(p.value(), 1.5))) << p.key();
+        ++params;
+    }
+    for (const auto& b : ema->named_buffers(true)) {
+        if (b.value().is_floating_point()) {
+            EXPECT_TRUE(torch::allclose(b.value(), torch::full_like(b.value(), 0.5))) << b.key();
+            ++float_buffers;
+        } else {
+            EXPECT_TRUE(torch::equal(b.value(), torch::full_like(b.value(), 9))) << b.key();
+            ++int_buffers;
+        }
+    }
+    EXPECT_GT(params, 10);
+    EXPECT_GT(float_buffers, 0);  // the heads' BatchNorm running_mean / running_var
+    EXPECT_EQ(int_buffers * 2, float_buffers);
+    // The model itself is untouched.
+    for (const auto& p : model->parameters())
+        EXPECT_TRUE(torch::equal(p, torch::full_like(p, 3.0)));
+    // d = 1 keeps the teacher; d = 0 makes it the model.
+    UpdateEma(*ema, *model, 1.0);
+    for (const auto& p : ema->parameters())
+        EXPECT_TRUE(torch::allclose(p, torch::full_like(p, 1.5)));
+    UpdateEma(*ema, *model, 0.0);
+    for (const auto& p : ema->parameters()) EXPECT_TRUE(torch::equal(p, torch::full_like(p, 3.0)));
+}
+
 }  // namespace
 }  // namespace occ::train

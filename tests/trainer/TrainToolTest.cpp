@@ -122,9 +122,9 @@ std::vector<std::tuple<int, double, double>> Epochs(const fs::path& run) {
 // Runs occnl-train under strace, killed (SIGKILL) at its N-th rename.
 int KillAtRename(const std::string& args, int n) {
     const std::string calls = "rename,renameat,renameat2";
-    const std::string cmd = "strace -f -qq -o /dev/null -e trace=" + calls +
-                            " -e inject=" + calls + ":signal=SIGKILL:when=" + std::to_string(n) +
-                            " " + OCCNL_TRAIN_PATH + " " + args + " > /dev/null 2>&1";
+    const std::string cmd = "strace -f -qq -o /dev/null -e trace=" + calls + " -e inject=" + calls +
+                            ":signal=SIGKILL:when=" + std::to_string(n) + " " + OCCNL_TRAIN_PATH +
+                            " " + args + " > /dev/null 2>&1";
     return std::system(cmd.c_str());
 }
 
@@ -142,7 +142,8 @@ class TrainSafety : public ::testing::Test {
                         "train: {epochs: 2, batch_size: 1, lr: 0.003, threads: 1}\n");
     }
     static fs::path Root() { return test::PackData::Get().Root(); }
-    std::string Args(const fs::path& run, const fs::path& pack = {}, const fs::path& input = {}) const {
+    std::string Args(const fs::path& run, const fs::path& pack = {},
+                     const fs::path& input = {}) const {
         return "--config " + (d_ / "c.yaml").string() + " --pack " +
                (pack.empty() ? d_ / "pack" : pack).string() + " --input " +
                (input.empty() ? Root() : input).string() + " --out " + run.string();
@@ -151,7 +152,8 @@ class TrainSafety : public ::testing::Test {
 };
 
 TEST_F(TrainSafety, AKillAtAnyRenameResumesToTheSameLog) {
-    ASSERT_EQ(std::system("strace -V > /dev/null 2>&1"), 0) << "strace is needed (scripts/setup.sh)";
+    ASSERT_EQ(std::system("strace -V > /dev/null 2>&1"), 0)
+        << "strace is needed (scripts/setup.sh)";
     const test::RunResult whole = RunTrain(Args(d_ / "whole"));
     ASSERT_EQ(whole.code, 0) << whole.output;
     const auto want = Epochs(d_ / "whole");
@@ -180,8 +182,8 @@ TEST_F(TrainSafety, ResumeRefusesOtherDataAndDamagedCheckpoints) {
     // Another pack (a build of other variants: another pack id) or another input root.
     pack::BuildOptions o;
     o.variants = {"refined", "asym-50"};
-    pack::BuildPack(Root(), d_ / "pack2", test::PackData::Get().MakeRecipe(), io::DefaultClassTable(),
-                    o);
+    pack::BuildPack(Root(), d_ / "pack2", test::PackData::Get().MakeRecipe(),
+                    io::DefaultClassTable(), o);
     const std::string log = io::ReadText(run / "log.json");
     test::RunResult r = RunTrain(Args(run, d_ / "pack2") + " --resume --epochs 3");
     EXPECT_EQ(r.code, 1) << r.output;
@@ -199,8 +201,9 @@ TEST_F(TrainSafety, ResumeRefusesOtherDataAndDamagedCheckpoints) {
     test::WriteRaw(run / "checkpoints/last.pt", bytes);
     r = RunTrain(Args(run) + " --resume --epochs 3");
     EXPECT_EQ(r.code, 1) << r.output;
-    EXPECT_NE(r.output.find("last.pt: its SHA-256 does not match its header; the checkpoint is damaged"),
-              std::string::npos)
+    EXPECT_NE(
+        r.output.find("last.pt: its SHA-256 does not match its header; the checkpoint is damaged"),
+        std::string::npos)
         << r.output;
     EXPECT_EQ(io::ReadText(run / "log.json"), log);
 }
@@ -211,14 +214,15 @@ TEST_F(TrainSafety, OutputsAreCheckedAndFailuresAreOneLine) {
     test::WriteText(d_ / "mine/notes.txt", "mine");
     test::RunResult r = RunTrain(Args(d_ / "mine"));
     EXPECT_EQ(r.code, 1);
-    EXPECT_NE(r.output.find("mine: not empty and not an occnl-train run directory"), std::string::npos)
+    EXPECT_NE(r.output.find("mine: not empty and not an occnl-train run directory"),
+              std::string::npos)
         << r.output;
     r = RunTrain(Args(d_ / "pack" / "run"));
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.output.find("is inside the input"), std::string::npos) << r.output;
     // A full disk (here: a file size limit, writes beyond it fail with EFBIG) ends in one line.
-    const std::string cmd = "bash -c \"trap '' XFSZ; ulimit -f 64; " + std::string(OCCNL_TRAIN_PATH) +
-                            " " + Args(d_ / "full") + "\" 2>&1";
+    const std::string cmd = "bash -c \"trap '' XFSZ; ulimit -f 64; " +
+                            std::string(OCCNL_TRAIN_PATH) + " " + Args(d_ / "full") + "\" 2>&1";
     const test::RunResult full = test::RunProgram(cmd, "");
     EXPECT_EQ(full.code, 1) << full.output;
     EXPECT_NE(full.output.find("occnl-train: error: "), std::string::npos) << full.output;

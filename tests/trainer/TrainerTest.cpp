@@ -317,6 +317,75 @@ TEST(Trainer, ARunExtendsWithMoreEpochsButNotAnotherConfiguration) {
               std::string::npos);
 }
 
+// Every key of a configuration with a value that is not its default: parsed, each field holds the
+// value given (a key the table forgot would keep its default), and the recorded form (ToYaml)
+// parses back to the same text and fields.
+TEST(TrainConfig, EveryFieldRoundTripsWithANonDefaultValue) {
+    const std::string text =
+        "name: every-field\n"
+        "model: {name: lmscnet, heads: multi, head_width: 32}\n"
+        "data: {train_variant: asym-50, train_sequences: [0, 1, 10], valid_variant: trail-mild,\n"
+        "       valid_sequences: [8, 9], downsample: 4, label_downscale: monoscene, flip: false,\n"
+        "       workers: 3, max_train_frames: 7, max_valid_frames: 5}\n"
+        "train: {epochs: 7, batch_size: 3, lr: 0.0025, weight_decay: 0.01, lr_steps: [4, 6],\n"
+        "        lr_gamma: 0.5, grad_clip: 2.5, ema_momentum: 0.99, ema_ramp: true, seed: 77,\n"
+        "        validate_every: 2, threads: 2}\n"
+        "loss: {class_weights: none, sem_scal: true, geo_scal: true}\n"
+        "method: {name: agce, a: 0.7}\n";
+    const TrainConfig d;  // the defaults, each of which the text changes
+    const TrainConfig c = ParseTrainConfig(text, "every.yaml");
+    const TrainConfig back = ParseTrainConfig(c.ToYaml(), "back");
+    EXPECT_EQ(back.ToYaml(), c.ToYaml());
+    for (const TrainConfig* x : {&c, &back}) {
+        EXPECT_EQ(x->name, "every-field");
+        EXPECT_TRUE(x->multi_scale);
+        EXPECT_EQ(x->head_width, 32);
+        EXPECT_EQ(x->train_variant, "asym-50");
+        EXPECT_EQ(x->train_sequences, (std::vector<std::string>{"00", "01", "10"}));
+        EXPECT_EQ(x->valid_variant, "trail-mild");
+        EXPECT_EQ(x->valid_sequences, (std::vector<std::string>{"08", "09"}));
+        EXPECT_EQ(x->downsample, 4);
+        EXPECT_EQ(x->label_downscale, "monoscene");
+        EXPECT_FALSE(x->flip);
+        EXPECT_EQ(x->workers, 3);
+        EXPECT_EQ(x->max_train_frames, 7);
+        EXPECT_EQ(x->max_valid_frames, 5);
+        EXPECT_EQ(x->epochs, 7);
+        EXPECT_EQ(x->batch_size, 3);
+        EXPECT_DOUBLE_EQ(x->lr, 0.0025);
+        EXPECT_DOUBLE_EQ(x->weight_decay, 0.01);
+        EXPECT_EQ(x->lr_steps, (std::vector<int>{4, 6}));
+        EXPECT_DOUBLE_EQ(x->lr_gamma, 0.5);
+        EXPECT_DOUBLE_EQ(x->grad_clip, 2.5);
+        EXPECT_DOUBLE_EQ(x->ema_momentum, 0.99);
+        EXPECT_TRUE(x->ema_ramp);
+        EXPECT_EQ(x->seed, 77u);
+        EXPECT_EQ(x->validate_every, 2);
+        EXPECT_EQ(x->threads, 2);
+        EXPECT_EQ(x->class_weights, "none");
+        EXPECT_TRUE(x->sem_scal);
+        EXPECT_TRUE(x->geo_scal);
+        EXPECT_EQ(x->method.name, "agce");
+        EXPECT_EQ(x->method.params.Scalars().at("a"), "0.7");
+    }
+    // The defaults differ from every value above, so each check can fail.
+    EXPECT_FALSE(d.multi_scale || d.ema_ramp || d.sem_scal || d.geo_scal || !d.flip);
+    EXPECT_NE(d.head_width, 32);
+    EXPECT_NE(d.train_variant, "asym-50");
+    EXPECT_NE(d.valid_variant, "trail-mild");
+    EXPECT_NE(d.downsample, 4);
+    EXPECT_NE(d.label_downscale, "monoscene");
+    EXPECT_NE(d.workers, 3);
+    EXPECT_NE(d.epochs, 7);
+    EXPECT_NE(d.batch_size, 3);
+    EXPECT_NE(d.lr_steps, (std::vector<int>{4, 6}));
+    EXPECT_NE(d.ema_momentum, 0.99);
+    EXPECT_NE(d.seed, 77u);
+    EXPECT_NE(d.validate_every, 2);
+    EXPECT_NE(d.threads, 2);
+    EXPECT_NE(d.class_weights, "none");
+}
+
 TEST(TrainConfig, ScheduleAndErrors) {
     const TrainConfig paper = LoadTrainConfig(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) +
                                               "/trainer/configs/paper-reference.yaml");

@@ -2,6 +2,7 @@
 
 #include <array>
 
+#include "occ/core/ClassTable.hpp"
 #include "occ/core/Error.hpp"
 
 namespace occ::train {
@@ -47,7 +48,7 @@ namespace {
 // The most frequent class 1..19 of a block's histogram (lowest id on a tie), or 0 when none.
 int MostFrequentClass(const std::array<int, 21>& count) {
     int best = 0, best_count = 0;
-    for (int l = 1; l < 20; ++l) {
+    for (int l = 1; l < ClassTable::kNumTrain; ++l) {
         const int c = count[static_cast<std::size_t>(l)];
         if (c > best_count) {
             best = l;
@@ -87,7 +88,7 @@ std::vector<std::uint8_t> DownsampleLabels(const std::vector<std::uint8_t>& labe
             for (int j = j0; j < j0 + factor; ++j) {
                 for (int k = k0; k < k0 + factor; ++k) {
                     const std::uint8_t l = labels[static_cast<std::size_t>(grid.Linear(i, j, k))];
-                    ++count[l < 20 ? l : 20];
+                    ++count[l < ClassTable::kNumTrain ? l : ClassTable::kNumTrain];
                 }
             }
         }

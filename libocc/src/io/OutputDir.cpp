@@ -21,7 +21,8 @@ constexpr const char* kTempTag = ".occnl-tmp.";
 const std::string& HostName() {
     static const std::string host = [] {
         char name[256] = {};
-        if (::gethostname(name, sizeof name - 1) != 0 || name[0] == '\0') return std::string("host");
+        if (::gethostname(name, sizeof name - 1) != 0 || name[0] == '\0')
+            return std::string("host");
         std::string h = name;
         // Dots separate the fields of a temporary name: a host's own dots become dashes.
         std::replace(h.begin(), h.end(), '.', '-');
@@ -31,7 +32,8 @@ const std::string& HostName() {
 }
 
 bool IsDigits(const std::string& s) {
-    return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+    return !s.empty() &&
+           std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
 }
 
 // Whether `inner` is `outer` or below it (both resolved).
@@ -95,7 +97,8 @@ std::optional<TempOwner> ParseTempName(const std::string& filename) {
     if (tag == std::string::npos || tag == 0) return std::nullopt;
     const std::string rest = filename.substr(tag + std::strlen(kTempTag));
     const auto dot = rest.rfind('.');
-    if (dot == std::string::npos || dot == 0 || !IsDigits(rest.substr(dot + 1))) return std::nullopt;
+    if (dot == std::string::npos || dot == 0 || !IsDigits(rest.substr(dot + 1)))
+        return std::nullopt;
     TempOwner owner;
     owner.host = rest.substr(0, dot);
     try {
@@ -141,7 +144,8 @@ void CheckOutsideInputs(const fs::path& out, const std::vector<fs::path>& inputs
     for (const fs::path& input : inputs) {
         if (input.empty()) continue;
         const fs::path i = ResolvedPath(input);
-        if (o == i) Fail(out.string(), ": is the input ", input.string(), "; inputs are never written");
+        if (o == i)
+            Fail(out.string(), ": is the input ", input.string(), "; inputs are never written");
         if (IsWithin(o, i))
             Fail(out.string(), ": is inside the input ", input.string(),
                  "; inputs are never written, choose an output outside it");
@@ -190,10 +194,11 @@ const OutputKind& CloudOutput() {
 }
 
 const OutputKind& SynthOutput() {
-    static const OutputKind k{"occnl synth",
-                              "truth/scenario.yaml",
-                              {},
-                              {"velodyne", "labels", "truth", "poses.txt", "calib.txt", "times.txt"}};
+    static const OutputKind k{
+        "occnl synth",
+        "truth/scenario.yaml",
+        {},
+        {"velodyne", "labels", "truth", "poses.txt", "calib.txt", "times.txt"}};
     return k;
 }
 
@@ -225,7 +230,8 @@ bool CheckOutput(const fs::path& out, const OutputKind& kind, const std::vector<
              "; --force replaces it, or choose a new directory");
     for (const fs::directory_entry& e : fs::directory_iterator(out)) {
         const std::string name = e.path().filename().string();
-        const bool own = name == fs::path(kind.record).begin()->string() || ParseTempName(name).has_value() ||
+        const bool own = name == fs::path(kind.record).begin()->string() ||
+                         ParseTempName(name).has_value() ||
                          std::find(kind.other_files.begin(), kind.other_files.end(), name) !=
                              kind.other_files.end() ||
                          (e.is_regular_file() && IsFrameFile(name, kind.frame_exts));

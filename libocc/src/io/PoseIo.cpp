@@ -113,8 +113,8 @@ Calib ReadCalib(const fs::path& path) {
     if (calib.matrices.count("Tr") == 0)
         Fail(what, ": no 'Tr:' line (velodyne -> camera calibration)");
     const Eigen::Matrix4f tr = calib.Tr();
-    const int tr_line =
-        1 + static_cast<int>(std::find(calib.keys.begin(), calib.keys.end(), "Tr") - calib.keys.begin());
+    const int tr_line = 1 + static_cast<int>(std::find(calib.keys.begin(), calib.keys.end(), "Tr") -
+                                             calib.keys.begin());
     CheckRigid(tr.topLeftCorner<3, 3>(), what, tr_line);
     return calib;
 }

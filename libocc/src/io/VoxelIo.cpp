@@ -6,9 +6,9 @@
 #include "occ/core/BitPack.hpp"
 #include "occ/core/ClassTable.hpp"
 #include "occ/core/Error.hpp"
+#include "occ/io/Files.hpp"
 #include "occ/io/KittiSequence.hpp"
 #include "occ/io/OutputDir.hpp"
-#include "occ/io/Files.hpp"
 
 namespace occ::io {
 
@@ -150,8 +150,8 @@ VoxelDir ListVoxelDir(const fs::path& dir) {
                                 std::back_inserter(missing));
             std::set_difference(d.frames.begin(), d.frames.end(), recorded.begin(), recorded.end(),
                                 std::back_inserter(extra));
-            Fail(ShortPath(rec->file), ": lists ", recorded.size(), " frames but the directory holds ",
-                 d.frames.size(), " (",
+            Fail(ShortPath(rec->file), ": lists ", recorded.size(),
+                 " frames but the directory holds ", d.frames.size(), " (",
                  missing.empty() ? Str("frame ", FrameName(extra.front()), " is not in the record")
                                  : Str("frame ", FrameName(missing.front()), " is missing"),
                  "); the directory was changed after it was written");
@@ -180,7 +180,8 @@ void CheckVoxelsOfSequence(const fs::path& voxel_dir, const KittiSequence& seq) 
     std::error_code ec;
     const fs::path owner = ResolvedPath(dir).parent_path();
     const fs::path given = ResolvedPath(seq.Dir());
-    if (owner != given && fs::exists(owner / "poses.txt", ec) && fs::is_directory(owner / "velodyne", ec))
+    if (owner != given && fs::exists(owner / "poses.txt", ec) &&
+        fs::is_directory(owner / "velodyne", ec))
         Fail(voxel_dir.string(), ": belongs to the sequence ", owner.string(), ", not to ",
              seq.Dir().string(), "; give the sequence the voxels were made from");
 }

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "occ/core/ClassTable.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Random.hpp"
 
@@ -55,7 +56,7 @@ NoiseStats ApplyAsymmetricNoise(std::uint8_t* train, std::size_t n, double eta, 
     NoiseStats s;
     for (std::size_t v = 0; v < n; ++v) {
         const std::uint8_t y = train[v];
-        if (y == 255) continue;
+        if (y == ClassTable::kIgnore) continue;
         if (y >= 20) Fail("noise: voxel ", v, " has train id ", unsigned{y}, " (not 0..19 or 255)");
         const std::uint64_t r = Mix64(key + (static_cast<std::uint64_t>(v) + 1) * kGamma);
         const std::uint64_t u = r >> 11;

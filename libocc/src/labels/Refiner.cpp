@@ -7,9 +7,7 @@
 
 namespace occ::labels {
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 RefineConfig RefineConfig::Defaults(RefineMode mode) {
     RefineConfig c;
@@ -20,8 +18,8 @@ RefineConfig RefineConfig::Defaults(RefineMode mode) {
 }
 
 RefineReport RefineScpnet(VoxelFrame& frame, const io::KittiSequence& seq, int frame_index,
-                          const GridSpec& grid, const ClassTable& classes, const RefineConfig& config,
-                          const std::vector<Eigen::Matrix4f>& poses) {
+                          const GridSpec& grid, const ClassTable& classes,
+                          const RefineConfig& config, const std::vector<Eigen::Matrix4f>& poses) {
     if (config.margin != 0) Fail("refine: --margin applies to the moving mode, not scpnet");
     if (config.fill_ignore && frame.invalid.size() != frame.labels.size())
         Fail("refine: ignore-filling needs the frame's .invalid mask");
@@ -53,8 +51,8 @@ RefineMode ParseRefineMode(const std::string& text) {
 
 std::vector<VoxelBox> InstanceBoxes(const std::vector<const fusion::FilteredScan*>& scans,
                                     const std::vector<Eigen::Matrix4f>& transforms,
-                                    const GridSpec& grid,
-                                    const ClassTable& classes, const RefineConfig& config) {
+                                    const GridSpec& grid, const ClassTable& classes,
+                                    const RefineConfig& config) {
     std::map<std::uint32_t, VoxelBox> groups;
     for (std::size_t s = 0; s < scans.size(); ++s) {
         const fusion::FilteredScan& scan = *scans[s];
@@ -102,8 +100,7 @@ RefineReport Refine(VoxelFrame& frame, const std::vector<const fusion::FilteredS
     if (config.fill_ignore && frame.invalid.size() != frame.labels.size()) {
         Fail("refine: ignore-filling needs the frame's .invalid mask");
     }
-    const std::vector<VoxelBox> boxes =
-        InstanceBoxes(scans, transforms, grid, classes, config);
+    const std::vector<VoxelBox> boxes = InstanceBoxes(scans, transforms, grid, classes, config);
     RefineReport report;
     report.boxes = static_cast<int>(boxes.size());
     std::vector<std::uint8_t> dynamic(65536, 0);

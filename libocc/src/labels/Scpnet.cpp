@@ -54,7 +54,8 @@ std::vector<Eigen::Matrix4f> ReadScpnetPoses(const io::KittiSequence& seq) {
     std::istringstream text(io::ReadText(seq.Dir() / "poses.txt"));
     for (std::string line; std::getline(text, line);) {
         if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-        const Eigen::Matrix4d p = Homogeneous12(Doubles(line), io::ShortPath(seq.Dir() / "poses.txt"));
+        const Eigen::Matrix4d p =
+            Homogeneous12(Doubles(line), io::ShortPath(seq.Dir() / "poses.txt"));
         const Eigen::Matrix4d inner = p * tr;
         poses.push_back((tr_inv * inner).cast<float>());
     }
@@ -84,7 +85,8 @@ std::vector<std::array<int, 3>> PointVoxels(const ScpnetPoints& pts, const GridS
     std::vector<std::array<int, 3>> out(n, {-1, -1, -1});
     if (!scpnet_grid) {
         for (std::size_t p = 0; p < n; ++p) {
-            const auto v = grid.VoxelOf(Eigen::Vector3f(pts.xyz[3 * p], pts.xyz[3 * p + 1], pts.xyz[3 * p + 2]));
+            const auto v = grid.VoxelOf(
+                Eigen::Vector3f(pts.xyz[3 * p], pts.xyz[3 * p + 1], pts.xyz[3 * p + 2]));
             if (v) out[p] = {(*v)[0], (*v)[1], (*v)[2]};
         }
         return out;
@@ -104,7 +106,8 @@ std::vector<std::array<int, 3>> PointVoxels(const ScpnetPoints& pts, const GridS
     double max_b[3] = {vol.hi[0] - x_bias, vol.hi[1], vol.hi[2]};
     double interval[3];
     for (int a = 0; a < 3; ++a)
-        interval[a] = (max_b[a] - min_b[a]) / static_cast<double>(grid.dims[static_cast<std::size_t>(a)] - 1);
+        interval[a] =
+            (max_b[a] - min_b[a]) / static_cast<double>(grid.dims[static_cast<std::size_t>(a)] - 1);
     for (std::size_t p = 0; p < n; ++p) {
         float x[3] = {pts.xyz[3 * p], pts.xyz[3 * p + 1], pts.xyz[3 * p + 2]};
         bool cut = false;
@@ -113,7 +116,8 @@ std::vector<std::array<int, 3>> PointVoxels(const ScpnetPoints& pts, const GridS
         x[0] = x[0] - x_bias32;
         for (int a = 0; a < 3; ++a) {
             const double c = std::clamp(static_cast<double>(x[a]), min_b[a], max_b[a]);
-            out[p][static_cast<std::size_t>(a)] = static_cast<int>(std::floor((c - min_b[a]) / interval[a]));
+            out[p][static_cast<std::size_t>(a)] =
+                static_cast<int>(std::floor((c - min_b[a]) / interval[a]));
         }
     }
     return out;
@@ -159,7 +163,8 @@ std::vector<std::uint8_t> CompletionTrainIds(const std::vector<std::uint16_t>& r
 std::vector<Eigen::Matrix4f> ScpnetPoses(const io::KittiSequence& seq) {
     std::vector<Eigen::Matrix4f> poses = ReadScpnetPoses(seq);
     if (static_cast<int>(poses.size()) != seq.NumScans())
-        Fail(io::ShortPath(seq.Dir() / "poses.txt"), ": ", poses.size(), " poses for ", seq.NumScans(), " scans");
+        Fail(io::ShortPath(seq.Dir() / "poses.txt"), ": ", poses.size(), " poses for ",
+             seq.NumScans(), " scans");
     return poses;
 }
 
@@ -167,12 +172,14 @@ ScpnetPoints ScpnetFusePoints(const io::KittiSequence& seq, int frame, int follo
     return ScpnetFusePoints(seq, ScpnetPoses(seq), frame, following);
 }
 
-ScpnetPoints ScpnetFusePoints(const io::KittiSequence& seq, const std::vector<Eigen::Matrix4f>& poses,
-                              int frame, int following) {
+ScpnetPoints ScpnetFusePoints(const io::KittiSequence& seq,
+                              const std::vector<Eigen::Matrix4f>& poses, int frame, int following) {
     if (!seq.HasLabels())
-        Fail(io::ShortPath(seq.Dir() / "labels", 2), ": missing; SCPNet's rectification needs point labels");
+        Fail(io::ShortPath(seq.Dir() / "labels", 2),
+             ": missing; SCPNet's rectification needs point labels");
     if (static_cast<int>(poses.size()) != seq.NumScans() || frame < 0 || frame >= seq.NumScans())
-        Fail(seq.Name(), ": frame ", frame, " and ", poses.size(), " poses for ", seq.NumScans(), " scans");
+        Fail(seq.Name(), ": frame ", frame, " and ", poses.size(), " poses for ", seq.NumScans(),
+             " scans");
     ScpnetPoints out;
     const Eigen::Matrix4f& p0 = poses[static_cast<std::size_t>(frame)];
     for (int t = frame; t <= frame + following && t < seq.NumScans(); ++t) {
@@ -203,8 +210,8 @@ ScpnetPoints ScpnetFusePoints(const io::KittiSequence& seq, const std::vector<Ei
     return out;
 }
 
-void ScpnetRectify(std::vector<std::uint8_t>& train, const ScpnetPoints& points, const GridSpec& grid,
-                   const ScpnetQuirks& quirks) {
+void ScpnetRectify(std::vector<std::uint8_t>& train, const ScpnetPoints& points,
+                   const GridSpec& grid, const ScpnetQuirks& quirks) {
     if (train.size() != static_cast<std::size_t>(grid.NumVoxels()))
         Fail("scpnet rectification: ", train.size(), " labels for the grid ", grid.Describe());
     const std::vector<std::array<int, 3>> vox = PointVoxels(points, grid, quirks.scpnet_grid);
@@ -212,14 +219,16 @@ void ScpnetRectify(std::vector<std::uint8_t>& train, const ScpnetPoints& points,
     // The point's class: that of its voxel before any change (segmentation_label).
     std::vector<int> seg(n, -1);
     for (std::size_t p = 0; p < n; ++p) {
-        if (vox[p][0] >= 0) seg[p] = train[static_cast<std::size_t>(grid.Linear(vox[p][0], vox[p][1], vox[p][2]))];
+        if (vox[p][0] >= 0)
+            seg[p] = train[static_cast<std::size_t>(grid.Linear(vox[p][0], vox[p][1], vox[p][2]))];
     }
     const int nx = grid.dims[0], ny = grid.dims[1], nz = grid.dims[2];
     for (const std::uint8_t c : kScpnetDynamic) {
         std::map<std::uint32_t, std::pair<std::array<int, 3>, std::array<int, 3>>> boxes;
         for (std::size_t p = 0; p < n; ++p) {
             if (seg[p] != c) continue;
-            const std::uint32_t key = quirks.semantic_groups ? (points.labels[p] & 0xFFFFu) : points.labels[p];
+            const std::uint32_t key =
+                quirks.semantic_groups ? (points.labels[p] & 0xFFFFu) : points.labels[p];
             auto [it, fresh] = boxes.try_emplace(key, vox[p], vox[p]);
             for (std::size_t a = 0; a < 3 && !fresh; ++a) {
                 it->second.first[a] = std::min(it->second.first[a], vox[p][a]);
@@ -235,7 +244,8 @@ void ScpnetRectify(std::vector<std::uint8_t>& train, const ScpnetPoints& points,
                 for (const int i : {0, 1}) {
                     if ((i == 0 && of_class == train.size()) || (i == 1 && of_class == 0)) continue;
                     for (int j = 0; j < ny; ++j) {
-                        for (int k = 0; k < nz; ++k) train[static_cast<std::size_t>(grid.Linear(i, j, k))] = 255;
+                        for (int k = 0; k < nz; ++k)
+                            train[static_cast<std::size_t>(grid.Linear(i, j, k))] = 255;
                     }
                 }
             } else {
@@ -243,7 +253,8 @@ void ScpnetRectify(std::vector<std::uint8_t>& train, const ScpnetPoints& points,
             }
             continue;
         }
-        if (of_class == 0) continue;  // the released code re-applies the previous class's set: a no-op
+        if (of_class == 0)
+            continue;  // the released code re-applies the previous class's set: a no-op
         std::vector<std::uint8_t> mask(train.size(), 0);
         const int extra = quirks.exclusive_bounds ? 0 : 1;
         for (const auto& [key, box] : boxes) {

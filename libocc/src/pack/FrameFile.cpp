@@ -4,6 +4,7 @@
 
 #include <cstring>
 
+#include "occ/core/ClassTable.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Sha256.hpp"
 
@@ -74,11 +75,11 @@ void CheckFrame(const PackFrame& f, std::size_t n, const std::string& what) {
              " voxels");
     for (std::size_t v = 0; v < n; ++v) {
         const std::uint8_t l = f.labels[v];
-        if (l >= 20 && l != 255)
+        if (l >= ClassTable::kNumTrain && l != ClassTable::kIgnore)
             Fail(what, ": voxel ", v, " has label ", unsigned{l}, " (not 0..19 or 255)");
         if (f.invalid[v] > 1)
             Fail(what, ": voxel ", v, " has invalid value ", unsigned{f.invalid[v]});
-        if (f.invalid[v] == 1 && l != 255)
+        if (f.invalid[v] == 1 && l != ClassTable::kIgnore)
             Fail(what, ": voxel ", v, " is invalid but labelled ", unsigned{l}, " (must be 255)");
     }
 }
@@ -156,7 +157,8 @@ std::string ContentHash(const PackFrame& frame) {
 
 ClassCounts CountClasses(const std::vector<std::uint8_t>& labels) {
     ClassCounts c{};
-    for (const std::uint8_t l : labels) ++c[l < 20 ? l : 20];
+    constexpr std::uint8_t kTrain = ClassTable::kNumTrain;  // slot kTrain: ignored
+    for (const std::uint8_t l : labels) ++c[l < kTrain ? l : kTrain];
     return c;
 }
 

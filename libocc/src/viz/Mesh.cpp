@@ -27,7 +27,7 @@ std::size_t WriteVoxelMesh(const std::vector<std::uint8_t>& labels, const GridSp
         if (i < 0 || j < 0 || k < 0 || i >= grid.dims[0] || j >= grid.dims[1] || k >= grid.dims[2])
             return false;
         const std::uint8_t l = labels[static_cast<std::size_t>(grid.Linear(i, j, k))];
-        return l >= 1 && l < 20;
+        return l >= 1 && l < ClassTable::kNumTrain;
     };
     // Faces: normal axis a, side s (0 = -, 1 = +); the quad's corners in unit-cube coordinates.
     static const int kCorners[6][4][3] = {
@@ -89,7 +89,8 @@ std::size_t WriteVoxelMesh(const std::vector<std::uint8_t>& labels, const GridSp
                                    : new unsigned int[3]{b, b + 2, b + 3};
         }
     }
-    // The exporter picks nothing from the name, but the extension keeps tools that look at it happy.
+    // The exporter picks nothing from the name, but the extension keeps tools that look at it
+    // happy.
     const std::filesystem::path tmp = io::TempPathFor(path).string() + ext;
     Assimp::Exporter exporter;
     if (exporter.Export(scene.get(), format, tmp.string()) != aiReturn_SUCCESS) {

@@ -125,7 +125,7 @@ void RenderBirdsEye(const std::vector<std::uint8_t>& labels, const GridSpec& gri
             cv::Vec3b colour(0, 0, 0);
             for (int k = nz - 1; k >= 0; --k) {
                 const std::uint8_t l = labels[static_cast<std::size_t>(grid.Linear(i, j, k))];
-                if (l >= 1 && l < 20) {
+                if (l >= 1 && l < ClassTable::kNumTrain) {
                     const Rgb c = classes.TrainRgb(l);
                     colour = cv::Vec3b(c[2], c[1], c[0]);
                     break;

@@ -44,8 +44,6 @@ class Rng {
         return lo + static_cast<int>(Next() % span);
     }
     bool Bernoulli(double p) { return UnitDouble(Next()) < p; }
-    /// Standard normal (Box-Muller).
-    double Normal() { return NormalFrom(Next(), Next()); }
 
     /// Standard normal from two independent 64-bit words (Box-Muller); for counter-based use.
     static double NormalFrom(std::uint64_t a, std::uint64_t b) {

@@ -46,8 +46,8 @@ namespace reference {
 
 /// The naive reference of Fuse: one std::map histogram per voxel, as the official VoxelGrid. The
 /// baseline of the benchmarks.
-FusedGrid FuseOfficial(const std::vector<const FilteredScan*>& scans, const std::vector<Eigen::Matrix4f>& transforms,
-                       const GridSpec& grid);
+FusedGrid FuseOfficial(const std::vector<const FilteredScan*>& scans,
+                       const std::vector<Eigen::Matrix4f>& transforms, const GridSpec& grid);
 
 }  // namespace reference
 

@@ -55,9 +55,9 @@ void CheckFileOutput(const fs::path& file, const std::vector<fs::path>& inputs, 
 /// last; its presence is what says the directory is this command's complete output) and the
 /// extensions of the NNNNNN<ext> frame files it writes.
 struct OutputKind {
-    std::string command;                  // "occnl voxelize"
-    std::string record;                   // "voxelize.json"
-    std::vector<std::string> frame_exts;  // {".bin", ".label", ".invalid", ".occluded"}
+    std::string command;                   // "occnl voxelize"
+    std::string record;                    // "voxelize.json"
+    std::vector<std::string> frame_exts;   // {".bin", ".label", ".invalid", ".occluded"}
     std::vector<std::string> other_files;  // further names it writes ({} for most)
 };
 

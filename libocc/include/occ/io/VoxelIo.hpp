@@ -39,8 +39,8 @@ void WriteVoxelBits(const fs::path& path, const std::vector<std::uint8_t>& bits,
 std::vector<std::uint16_t> ReadVoxelLabels(const fs::path& path, const GridSpec& grid,
                                            const ClassTable* classes = nullptr);
 /// Throws occ::Error naming the file, voxel and value when a label is not a known raw id.
-void CheckVoxelLabels(const std::vector<std::uint16_t>& labels, const ClassTable& classes, const fs::path& path,
-                      const GridSpec& grid);
+void CheckVoxelLabels(const std::vector<std::uint16_t>& labels, const ClassTable& classes,
+                      const fs::path& path, const GridSpec& grid);
 void WriteVoxelLabels(const fs::path& path, const std::vector<std::uint16_t>& labels,
                       const GridSpec& grid);
 
@@ -60,7 +60,8 @@ struct VoxelDirRecord {
 /// The record in `dir`, or nullopt for a directory no OccNL command wrote (the dataset's voxels/).
 std::optional<VoxelDirRecord> ReadVoxelDirRecord(const fs::path& dir);
 
-/// A directory of voxel frames: its grid (GridOfVoxelDir) and frame numbers (the NNNNNN.label files).
+/// A directory of voxel frames: its grid (GridOfVoxelDir) and frame numbers (the NNNNNN.label
+/// files).
 struct VoxelDir {
     GridSpec grid;
     std::vector<int> frames;

@@ -15,7 +15,7 @@ struct BuildOptions {
     std::vector<std::string> sequences;  ///< empty = every sequence of the recipe
     int shard_index = 0;  ///< this build makes the frames with index % count == index
     int shard_count = 1;
-    int threads = 0;  ///< 0 = all cores; the bytes do not depend on it
+    int threads = 0;     ///< 0 = all cores; the bytes do not depend on it
     bool force = false;  ///< replace a build of another recipe, source or class table in OUT
     /// Called (one thread at a time) after each frame: done, total, and what is being built.
     std::function<void(int done, int total, const std::string& what)> on_progress;

@@ -39,7 +39,6 @@ class LidarSimulator {
     /// Unit direction of ray (beam, step) in the sensor frame; beam 0 is the top beam.
     Eigen::Vector3d RayDirection(int beam, int step) const;
     /// The ego vehicle's body in the sensor frame (it blocks rays and returns nothing).
-    const std::vector<Primitive>& EgoBody() const { return ego_body_; }
 
   private:
     LidarConfig lidar_;

@@ -55,7 +55,6 @@ class World {
 
     const std::vector<Primitive>& Scenery() const { return scenery_; }
     const std::vector<Object>& Objects() const { return objects_; }
-    const Street& GetStreet() const { return street_; }
 
     /// State of object `o` at time t (seconds).
     ObjectState StateAt(const Object& o, double t) const;

@@ -38,9 +38,11 @@ torch::Tensor TopKMaskCpu(const torch::Tensor& scores, int k) {
                     if (j == c) continue;
                     const float* sj = in + base + j * voxels;
                     if (j < c) {
-                        for (std::int64_t v = 0; v < n_v; ++v) r[v] += sj[v] >= sc[v];
+                        for (std::int64_t v = 0; v < n_v; ++v)
+                            r[v] = static_cast<std::uint8_t>(r[v] + (sj[v] >= sc[v] ? 1 : 0));
                     } else {
-                        for (std::int64_t v = 0; v < n_v; ++v) r[v] += sj[v] > sc[v];
+                        for (std::int64_t v = 0; v < n_v; ++v)
+                            r[v] = static_cast<std::uint8_t>(r[v] + (sj[v] > sc[v] ? 1 : 0));
                     }
                 }
                 bool* m = mask + base + c * voxels;

@@ -6,6 +6,7 @@
 #include "methods/dpr_occ/CandidateSets.hpp"
 #include "methods/dpr_occ/KSchedule.hpp"
 #include "methods/dpr_occ/Prototypes.hpp"
+#include "occ/core/ClassTable.hpp"
 
 namespace occ::train {
 
@@ -19,7 +20,7 @@ class DprOcc : public LossMethod {
               MakeBaseLoss(std::make_shared<WeightedCrossEntropy>(setup.class_weights), setup)),
           o_(std::move(o)),
           seed_(setup.seed),
-          bank_(20, feature_dims, o_.proto_momentum, setup.device) {}
+          bank_(ClassTable::kNumTrain, feature_dims, o_.proto_momentum, setup.device) {}
 
     torch::Tensor Loss(const StepContext& step, TermLog& log) override {
         const torch::Tensor base = Base(step);

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# The checks CI runs besides the test suite (scripts/test.sh runs this one when OCCNL_CHECKS=1):
+#   1. format: clang-format --dry-run -Werror over every C++ file of the tree (.clang-format);
+#   2. sanitizers: a Debug build of libocc, the occnl tool and libocc's tests with AddressSanitizer
+#      and UndefinedBehaviorSanitizer, and those tests run under them (any report fails).
+#   OCCNL_SAN_BUILD_DIR   the sanitizer build directory (default: <repo>/build-sanitize)
+#   OCCNL_CHECKS_ONLY     "format" or "sanitize" to run one of the two
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+san_dir=${OCCNL_SAN_BUILD_DIR:-$root/build-sanitize}
+only=${OCCNL_CHECKS_ONLY:-}
+cd "$root"
+
+if [[ -z "$only" || "$only" == format ]]; then
+    mapfile -t files < <(git ls-files '*.cpp' '*.hpp')
+    log=$(mktemp)
+    if ! clang-format --dry-run -Werror "${files[@]}" 2> "$log"; then
+        grep -E '^[^ ].*(warning|error):' "$log" | cut -d: -f1 | sort -u |
+            sed 's/^/check: not clang-formatted (run clang-format -i on it): /' >&2
+        rm -f "$log"
+        exit 1
+    fi
+    rm -f "$log"
+    echo "check: format: ${#files[@]} files clang-formatted"
+fi
+
+if [[ -z "$only" || "$only" == sanitize ]]; then
+    mkdir -p "$san_dir"
+    if [[ ! -f "$san_dir/CMakeCache.txt" ]]; then
+        cmake -S "$root" -B "$san_dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DOCCNL_SANITIZE=ON \
+            -DOCCNL_BUILD_TRAINER=OFF -DOCCNL_BUILD_BENCHMARKS=OFF \
+            -DOCCNL_WERROR="${OCCNL_WERROR:-OFF}" > "$san_dir/configure.log" 2>&1 || {
+            cat "$san_dir/configure.log" >&2
+            exit 1
+        }
+    fi
+    cmake --build "$san_dir" --parallel "$(nproc)"
+    export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_stack_use_after_return=1}
+    export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+    ctest --test-dir "$san_dir" --output-on-failure --parallel "$(nproc)"
+    echo "check: sanitizers: libocc's tests pass under ASan + UBSan"
+fi
