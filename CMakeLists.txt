@@ -22,9 +22,10 @@ include(GNUInstallDirs)
 include(OccnlOptions)
 if(OCCNL_SANITIZE)
     # Every translation unit and the link, so that ASan sees all allocations. -O1 keeps the
-    # ray-caster tests fast enough; any report aborts the test (no recovery).
+    # ray-caster tests fast enough, -g1 (line tables) keeps the build short and the reports
+    # readable; any report aborts the test (no recovery).
     add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
-                        -fno-omit-frame-pointer -O1)
+                        -fno-omit-frame-pointer -O1 -g1)
     add_link_options(-fsanitize=address,undefined)
 endif()
 include(OccnlDependencies)

@@ -29,14 +29,19 @@ if [[ -z "$only" || "$only" == sanitize ]]; then
     if [[ ! -f "$san_dir/CMakeCache.txt" ]]; then
         cmake -S "$root" -B "$san_dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DOCCNL_SANITIZE=ON \
             -DOCCNL_BUILD_TRAINER=OFF -DOCCNL_BUILD_BENCHMARKS=OFF \
-            -DOCCNL_WERROR="${OCCNL_WERROR:-OFF}" > "$san_dir/configure.log" 2>&1 || {
+            -DOCCNL_WERROR=OFF > "$san_dir/configure.log" 2>&1 || {
             cat "$san_dir/configure.log" >&2
             exit 1
         }
     fi
+    # Warnings are the main build's business (-Werror there): GCC's instrumentation adds
+    # sign-conversion warnings of its own to code that builds clean without it.
     cmake --build "$san_dir" --parallel "$(nproc)"
     export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_stack_use_after_return=1}
     export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-    ctest --test-dir "$san_dir" --output-on-failure --parallel "$(nproc)"
+    # The strace kill tests (Safety.*KilledAtAnyRename*) are left to the main build: LeakSanitizer
+    # stops the world with ptrace at exit, which fails under strace's ptrace and turns a finished
+    # run into an error; the code they drive runs under the sanitizers in the other tool tests.
+    ctest --test-dir "$san_dir" --output-on-failure --parallel "$(nproc)" -E 'KilledAtAnyRename'
     echo "check: sanitizers: libocc's tests pass under ASan + UBSan"
 fi

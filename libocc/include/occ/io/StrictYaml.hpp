@@ -99,9 +99,7 @@ class Fields {
     Fields& operator()(const char* key, T& value, Rule<T> rule = {}) {
         declared_.insert(key);
         if (Reading()) {
-            if (node_) {
-                if (const YAML::Node v = node_[key]) value = As<T>(v, where_, key);
-            }
+            if (const YAML::Node v = Get(key)) value = As<T>(v, where_, key);
             if (rule.ok && !rule.ok(value)) Fail(where_.Key(key), " must be ", rule.text);
         } else {
             *out_ << YAML::Key << key << YAML::Value;
@@ -115,7 +113,7 @@ class Fields {
     Fields& Section(const char* key, const std::function<void(Fields&)>& body) {
         declared_.insert(key);
         if (Reading()) {
-            Fields f = Reader(node_ ? node_[key] : node_, where_.Sub(key));
+            Fields f = Reader(Get(key), where_.Sub(key));
             body(f);
             f.Close();
         } else {
@@ -143,6 +141,12 @@ class Fields {
     struct IsVector : std::false_type {};
     template <typename T, typename A>
     struct IsVector<std::vector<T, A>> : std::true_type {};
+
+    // node_[key] through the const operator: the non-const one would add the key to the mapping.
+    YAML::Node Get(const char* key) const {
+        const YAML::Node& n = node_;
+        return n ? n[key] : n;
+    }
 
     Fields(YAML::Node node, YAML::Emitter* out, Where where)
         : node_(std::move(node)), out_(out), where_(std::move(where)) {}
