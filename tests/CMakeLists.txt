@@ -22,7 +22,7 @@ occnl_add_test(core
 occnl_add_test(io
     SOURCES io/FilesTest.cpp io/TextParseTest.cpp io/PointCloudIoTest.cpp io/PoseIoTest.cpp
             io/VoxelIoTest.cpp io/ClassTableIoTest.cpp io/KittiSequenceTest.cpp io/ToolTest.cpp
-            io/OutputDirTest.cpp
+            io/OutputDirTest.cpp io/StrictYamlTest.cpp
     DEPS occ::io)
 add_dependencies(occnl_io_tests occnl)
 occnl_add_test(synth

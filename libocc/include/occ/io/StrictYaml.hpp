@@ -142,7 +142,7 @@ class Fields {
     template <typename T, typename A>
     struct IsVector<std::vector<T, A>> : std::true_type {};
 
-    // node_[key] through the const operator: the non-const one would add the key to the mapping.
+    // node_[key] through the const operator: reading never writes into the document.
     YAML::Node Get(const char* key) const {
         const YAML::Node& n = node_;
         return n ? n[key] : n;
