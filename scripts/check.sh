@@ -25,6 +25,13 @@ if [[ -z "$only" || "$only" == format ]]; then
 fi
 
 if [[ -z "$only" || "$only" == sanitize ]]; then
+    # The build directory is this script's own: new, empty, or a CMake build. Anything else
+    # (a user's folder given as OCCNL_SAN_BUILD_DIR) is refused and left as it is.
+    if [[ -e "$san_dir" && ! -f "$san_dir/CMakeCache.txt" ]] &&
+        [[ ! -d "$san_dir" || -n "$(ls -A "$san_dir")" ]]; then
+        echo "check: $san_dir: exists and is not a build directory (no CMakeCache.txt); choose another OCCNL_SAN_BUILD_DIR" >&2
+        exit 1
+    fi
     mkdir -p "$san_dir"
     if [[ ! -f "$san_dir/CMakeCache.txt" ]]; then
         cmake -S "$root" -B "$san_dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DOCCNL_SANITIZE=ON \

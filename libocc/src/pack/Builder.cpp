@@ -443,9 +443,11 @@ struct BuildContext {
     Journal& journal;
     const std::map<std::string, std::string>& journaled;  // at the start of this run
 
-    // A frame file is complete when it exists and its journal line does.
-    bool Complete(const std::string& rel) const {
-        return fs::exists(out_dir / rel) && journaled.count(rel) != 0;
+    // A frame file is complete when it exists and `lines` (by default the journal lines at the
+    // start of this run) has its line.
+    bool Complete(const std::string& rel,
+                  const std::map<std::string, std::string>* lines = nullptr) const {
+        return fs::exists(out_dir / rel) && (lines ? *lines : journaled).count(rel) != 0;
     }
 };
 
@@ -627,7 +629,7 @@ bool EveryFrameComplete(const BuildContext& ctx, const std::map<std::string, Seq
         for (const std::string& s : ctx.recipe.SequencesOf(v)) {
             for (const int f : data.at(s).frames) {
                 const std::string rel = RelFile(v, s, f);
-                if (!fs::exists(ctx.out_dir / rel) || journal.count(rel) == 0) return false;
+                if (!ctx.Complete(rel, &journal)) return false;
             }
         }
     }
