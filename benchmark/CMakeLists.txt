@@ -11,6 +11,17 @@ occnl_add_benchmark(bench_synth SOURCES perf/BenchSynth.cpp DEPS occ::synth)
 occnl_add_benchmark(bench_voxelize SOURCES perf/BenchVoxelize.cpp DEPS occ::fusion occ::synth TBB::tbb)
 occnl_add_benchmark(bench_eval SOURCES perf/BenchEval.cpp DEPS occ::eval)
 occnl_add_benchmark(bench_pack SOURCES perf/BenchPack.cpp DEPS occ::pack occ::labels TBB::tbb)
+# bench_startup runs the programs as processes; its definitions name them (the trainer's and the
+# runner's below, when they are built).
+occnl_add_benchmark(bench_startup SOURCES perf/BenchStartup.cpp)
+target_compile_definitions(bench_startup PRIVATE
+    OCCNL_TOOL_PATH="$<TARGET_FILE:occnl>"
+    OCCNL_VIZ_PLUGIN_PATH="$<TARGET_FILE:occnl_viz_plugin>")
+add_dependencies(bench_startup occnl occnl_viz_plugin)
+if(TARGET occnl-train)
+    target_compile_definitions(bench_startup PRIVATE OCCNL_TRAIN_PATH="$<TARGET_FILE:occnl-train>")
+    add_dependencies(bench_startup occnl-train)
+endif()
 if(TARGET occnl_trainer)
     occnl_add_benchmark(bench_train_step SOURCES perf/BenchTrainStep.cpp DEPS occnl_trainer)
     target_compile_options(bench_train_step PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
@@ -26,7 +37,7 @@ endif()
 
 # occnl-bench: the benchmark runner. It does not include LibTorch: it resolves configurations
 # through the trainer's LibTorch-free configuration library and runs one occnl-train process per
-# row. Its plots go through occ::viz_render (the OpenCV target).
+# row. Its plots go through occ::viz (the OpenCV code is in the plug-in module, loaded when a plot is drawn).
 if(TARGET occnl_train_config)
     add_library(occnl_bench STATIC
         runner/Util.cpp runner/YamlUtil.cpp runner/Spec.cpp runner/Plan.cpp runner/Runs.cpp runner/Report.cpp
@@ -34,7 +45,7 @@ if(TARGET occnl_train_config)
     target_include_directories(occnl_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runner)
     target_link_libraries(occnl_bench
         PUBLIC occnl_train_config occ::pack occ::eval yaml-cpp
-        PRIVATE occ::viz_render nlohmann_json::nlohmann_json)
+        PRIVATE occ::viz nlohmann_json::nlohmann_json)
     target_compile_definitions(occnl_bench PRIVATE
         OCCNL_BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
         OCCNL_BENCH_INSTALL_DIR="${CMAKE_INSTALL_FULL_DATADIR}/occnl/benchmark"
@@ -43,6 +54,8 @@ if(TARGET occnl_train_config)
     occnl_target_options(occnl_bench)
 
     add_executable(occnl-bench runner/main.cpp)
+    target_compile_definitions(bench_startup PRIVATE OCCNL_BENCH_PATH="$<TARGET_FILE:occnl-bench>")
+    add_dependencies(bench_startup occnl-bench)
     target_link_libraries(occnl-bench PRIVATE occnl_bench CLI11::CLI11)
     occnl_target_options(occnl-bench)
     install(TARGETS occnl-bench)

@@ -63,19 +63,23 @@ occ_add_module(pack
     PUBLIC_DEPS occ::core occ::io occ::eval occ::labels occ::fusion
     PRIVATE_DEPS zstd::libzstd_shared yaml-cpp TBB::tbb nlohmann_json::nlohmann_json)
 
+# The viz back end (PCD export, rendering, mesh export), one static target per heavy library, and
+# the plug-in module occnl-viz.so that holds all three. Programs link occ::viz, which loads the
+# module with dlopen at first use: a command that writes no PCD, PNG or mesh never maps PCL, VTK,
+# OpenCV, GDAL or assimp (about 180 shared objects, most of a process's start-up).
 # PCD export: the only target that includes PCL headers.
 occ_add_module(viz_pcd
     SOURCES src/viz/PcdExport.cpp
     PUBLIC_DEPS occ::fusion
-    PRIVATE_DEPS ${PCL_LIBRARIES})
+    PRIVATE_DEPS occ::io ${PCL_LIBRARIES})
 target_include_directories(occ_viz_pcd SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(occ_viz_pcd PRIVATE ${PCL_DEFINITIONS})
 
-# Rendering (class-distribution figure, bird's-eye views): the only target that includes OpenCV.
+# Rendering (class-distribution figure, bird's-eye views, plots): the only target that includes OpenCV.
 occ_add_module(viz_render
     SOURCES src/viz/Render.cpp
     PUBLIC_DEPS occ::core occ::pack
-    PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs)
+    PRIVATE_DEPS occ::io opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(occ_viz_render SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # Mesh export of occupied voxels (PLY, glTF): the only target that includes assimp.
@@ -83,6 +87,27 @@ occ_add_module(viz_mesh
     SOURCES src/viz/Mesh.cpp
     PUBLIC_DEPS occ::core
     PRIVATE_DEPS occ::io assimp::assimp)
+
+# The module exports one symbol (occnl_viz_plugin); the copies of libocc inside it stay local.
+add_library(occnl_viz_plugin MODULE src/viz/Plugin.cpp)
+target_include_directories(occnl_viz_plugin PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(occnl_viz_plugin PRIVATE occ_viz_pcd occ_viz_render occ_viz_mesh)
+target_link_options(occnl_viz_plugin PRIVATE -Wl,--exclude-libs,ALL $<$<NOT:$<BOOL:${OCCNL_SANITIZE}>>:-Wl,--no-undefined>)
+set_target_properties(occnl_viz_plugin PROPERTIES
+    OUTPUT_NAME occnl-viz PREFIX "" CXX_VISIBILITY_PRESET hidden
+    LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/occnl)
+occnl_target_options(occnl_viz_plugin)
+install(TARGETS occnl_viz_plugin LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/occnl)
+
+# What programs link: the functions of occ/viz/*.hpp, forwarding to the module.
+occ_add_module(viz
+    SOURCES src/viz/Viz.cpp
+    PUBLIC_DEPS occ::core occ::fusion occ::pack
+    PRIVATE_DEPS ${CMAKE_DL_LIBS})
+target_compile_definitions(occ_viz PRIVATE
+    OCCNL_VIZ_BUILD_PLUGIN="$<TARGET_FILE:occnl_viz_plugin>"
+    OCCNL_VIZ_INSTALL_PLUGIN="${CMAKE_INSTALL_FULL_LIBDIR}/occnl/occnl-viz.so")
+add_dependencies(occ_viz occnl_viz_plugin)
 
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl)

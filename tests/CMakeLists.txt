@@ -47,8 +47,13 @@ occnl_add_test(pack
 add_dependencies(occnl_pack_tests occnl)
 
 occnl_add_test(viz
-    SOURCES viz/VizTest.cpp
-    DEPS occ::viz_pcd occ::viz_render occ::viz_mesh occ::io)
+    SOURCES viz/VizTest.cpp viz/PluginTest.cpp
+    DEPS occ::viz occ::io)
+add_dependencies(occnl_viz_tests occnl)
+if(TARGET occnl-bench)
+    target_compile_definitions(occnl_viz_tests PRIVATE OCCNL_BENCH_PATH="$<TARGET_FILE:occnl-bench>")
+    add_dependencies(occnl_viz_tests occnl-bench)
+endif()
 
 if(TARGET occnl_trainer)
     occnl_add_test(trainer

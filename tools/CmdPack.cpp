@@ -11,6 +11,7 @@
 #include "occ/io/OutputDir.hpp"
 #include "occ/pack/Builder.hpp"
 #include "occ/pack/Tools.hpp"
+#include "occ/viz/Plugin.hpp"
 #include "occ/viz/Render.hpp"
 
 namespace occ::cli {
@@ -182,7 +183,10 @@ void RunDiff(const std::string& a, const std::string& b, int threads, const Clas
 
 void RunStats(const std::string& dir, std::vector<std::string> variants, const std::string& plot,
               bool force, const ClassTable& classes) {
-    if (!plot.empty()) io::CheckFileOutput(plot, {dir}, force);
+    if (!plot.empty()) {
+        io::CheckFileOutput(plot, {dir}, force);
+        viz::LoadVizPlugin();
+    }
     const pack::Pack p = pack::Pack::Open(dir);
     pack::CheckClassTable(p, classes);
     const pack::Manifest& m = p.GetManifest();

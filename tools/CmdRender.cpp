@@ -13,6 +13,7 @@
 #include "occ/labels/TrainIds.hpp"
 #include "occ/pack/Pack.hpp"
 #include "occ/viz/Mesh.hpp"
+#include "occ/viz/Plugin.hpp"
 #include "occ/viz/Render.hpp"
 
 namespace occ::cli {
@@ -33,6 +34,7 @@ void RunRender(RenderCli& o) {
     for (const std::string& file : {o.bev, o.mesh}) {
         if (!file.empty()) io::CheckFileOutput(file, {o.source}, o.force);
     }
+    viz::LoadVizPlugin();  // a missing or mismatched plug-in fails before any work
     const ClassTable& classes = o.classes.Get();
     std::vector<std::uint8_t> labels;
     GridSpec grid;

@@ -1,10 +1,14 @@
 // occnl synth: a synthetic sequence in the exact SemanticKITTI layout, with its truth.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
 #include "Commands.hpp"
 #include "Progress.hpp"
+#include "occ/core/Error.hpp"
 #include "occ/io/ClassTableIo.hpp"
+#include "occ/synth/Scenario.hpp"
 #include "occ/synth/SequenceWriter.hpp"
 
 namespace occ::cli {
@@ -19,10 +23,24 @@ struct SynthOptions {
     std::string preset = "standard";
     int threads = 0;
     bool force = false;
+    int points_per_scan = 0;  // 0 = the preset's sensor
 };
 
+// The preset's sensor with its firings per revolution scaled so that scan 0 has about `target`
+// points (the count is close to linear in the firings: every firing of a beam that hits returns
+// one point). Rows of points per scan then follow the scene, as the preset's do.
+synth::SynthConfig WithPointsPerScan(synth::SynthConfig config, std::uint64_t seed, int target) {
+    const auto at_preset =
+        static_cast<double>(synth::Scenario(config, seed, 1).Scan(0).points.rows());
+    if (at_preset <= 0) Fail("synth: the preset's first scan has no points; cannot scale it");
+    const double steps = std::round(config.lidar.azimuth_steps * target / at_preset);
+    config.lidar.azimuth_steps = static_cast<int>(std::clamp(steps, 16.0, 1.0e6));
+    return config;
+}
+
 void RunSynth(const SynthOptions& opt) {
-    const synth::SynthConfig config = synth::LoadSynthPreset(opt.preset);
+    synth::SynthConfig config = synth::LoadSynthPreset(opt.preset);
+    if (opt.points_per_scan > 0) config = WithPointsPerScan(config, opt.seed, opt.points_per_scan);
     const int scans = opt.scans > 0 ? opt.scans : config.scans;
     const synth::Scenario scenario(config, opt.seed, scans);
     Progress bar("synth " + opt.sequence, scans);
@@ -33,9 +51,9 @@ void RunSynth(const SynthOptions& opt) {
     const synth::SynthSummary sum = synth::WriteSyntheticSequence(
         opt.out_root, scenario, write, [&](int done) { bar.Update(done); });
     bar.Finish();
-    std::printf("wrote %s: %d scans (preset %s, seed %llu) in %.1f s\n",
+    std::printf("wrote %s: %d scans (preset %s, %d firings per revolution, seed %llu) in %.1f s\n",
                 sum.sequence_dir.string().c_str(), sum.scans, config.name.c_str(),
-                static_cast<unsigned long long>(opt.seed), sum.seconds);
+                config.lidar.azimuth_steps, static_cast<unsigned long long>(opt.seed), sum.seconds);
     std::printf(
         "points: %lld (%lld..%lld per scan), %d objects with instance ids, %d of them moving\n",
         static_cast<long long>(sum.points), static_cast<long long>(sum.min_points),
@@ -62,6 +80,10 @@ void RegisterSynth(CLI::App& app) {
         ->check(CLI::Range(1, 100000));
     cmd->add_option("--seed", opt->seed, "World and sensor seed")->capture_default_str();
     cmd->add_option("--preset", opt->preset, "tiny | standard | PATH.yaml")->capture_default_str();
+    cmd->add_option("--points-per-scan", opt->points_per_scan,
+                    "Scale the sensor's firings per revolution to about this many points per scan "
+                    "(e.g. 123000, SemanticKITTI's mean; default: the preset's sensor)")
+        ->check(CLI::Range(1000, 10000000));
     cmd->add_option("--threads", opt->threads,
                     "Worker threads (0 = all cores; output is identical)")
         ->check(CLI::NonNegativeNumber)

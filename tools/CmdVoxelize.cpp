@@ -13,6 +13,7 @@
 #include "occ/io/Files.hpp"
 #include "occ/io/OutputDir.hpp"
 #include "occ/viz/PcdExport.hpp"
+#include "occ/viz/Plugin.hpp"
 
 namespace occ::cli {
 
@@ -63,6 +64,7 @@ void RunVoxelize(VoxelizeCliOptions& opt) {
     std::unique_ptr<io::StagedOutput> clouds;
     if (!opt.save_cloud.empty()) {
         io::CheckOutsideInputs(opt.save_cloud, {opt.out_dir});
+        viz::LoadVizPlugin();  // before any output: the clouds need the PCL plug-in
         clouds = std::make_unique<io::StagedOutput>(
             opt.save_cloud, io::CloudOutput(), std::vector<std::filesystem::path>{opt.sequence_dir},
             opt.force);

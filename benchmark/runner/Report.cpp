@@ -17,6 +17,7 @@
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/OutputDir.hpp"
+#include "occ/viz/Plugin.hpp"
 #include "occ/viz/Render.hpp"
 
 namespace occ::bench {
@@ -423,6 +424,7 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
     }
     std::error_code ec;
     if (!fs::exists(results / "rows.json", ec)) Fail(results.string(), ": no rows have run yet");
+    viz::LoadVizPlugin();  // the report's plots: fail before writing anything
     const json index = json::parse(io::ReadText(results / "rows.json"));
     const Reference ref = LoadPaperReference();
     const auto paper = PaperNumbers(ref);

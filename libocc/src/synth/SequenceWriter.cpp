@@ -30,6 +30,7 @@ std::string ScenarioYaml(const Scenario& sc, const SynthWriteOptions& opt) {
     y += "sequence: \"" + opt.sequence + "\"\n";
     y += "scans: " + std::to_string(sc.NumScans()) + "\n";
     y += "rate_hz: " + std::to_string(sc.Config().lidar.rate_hz) + "\n";
+    y += "azimuth_steps: " + std::to_string(sc.Config().lidar.azimuth_steps) + "\n";
     y += "objects:\n";
     for (const Object& o : sc.GetWorld().Objects()) {
         const char* motion = o.motion == Motion::kStatic      ? "static"

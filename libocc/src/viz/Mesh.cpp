@@ -1,6 +1,4 @@
 // The only translation unit that includes assimp.
-#include "occ/viz/Mesh.hpp"
-
 #include <assimp/scene.h>
 #include <unistd.h>
 
@@ -9,8 +7,9 @@
 
 #include "occ/core/Error.hpp"
 #include "occ/io/OutputDir.hpp"
+#include "viz/Backend.hpp"
 
-namespace occ::viz {
+namespace occ::viz::backend {
 
 std::size_t WriteVoxelMesh(const std::vector<std::uint8_t>& labels, const GridSpec& grid,
                            const ClassTable& classes, const std::filesystem::path& path) {
@@ -102,4 +101,4 @@ std::size_t WriteVoxelMesh(const std::vector<std::uint8_t>& labels, const GridSp
     return 2 * quads;
 }
 
-}  // namespace occ::viz
+}  // namespace occ::viz::backend

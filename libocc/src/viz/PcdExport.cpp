@@ -1,5 +1,3 @@
-#include "occ/viz/PcdExport.hpp"
-
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -7,8 +5,9 @@
 
 #include "occ/core/Error.hpp"
 #include "occ/io/OutputDir.hpp"
+#include "viz/Backend.hpp"
 
-namespace occ::viz {
+namespace occ::viz::backend {
 
 void WriteLabelledPcd(const std::filesystem::path& path,
                       const std::vector<fusion::FusedPoint>& points) {
@@ -44,4 +43,4 @@ std::vector<fusion::FusedPoint> ReadLabelledPcd(const std::filesystem::path& pat
     return points;
 }
 
-}  // namespace occ::viz
+}  // namespace occ::viz::backend

@@ -1,6 +1,4 @@
 // The only translation unit that includes OpenCV.
-#include "occ/viz/Render.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -10,8 +8,9 @@
 
 #include "occ/core/Error.hpp"
 #include "occ/io/Files.hpp"
+#include "viz/Backend.hpp"
 
-namespace occ::viz {
+namespace occ::viz::backend {
 
 namespace {
 
@@ -308,4 +307,4 @@ void PlotGroupedBars(const std::vector<std::string>& groups, const std::vector<s
     WritePng(png, img);
 }
 
-}  // namespace occ::viz
+}  // namespace occ::viz::backend
