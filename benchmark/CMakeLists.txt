@@ -9,6 +9,9 @@ endfunction()
 
 occnl_add_benchmark(bench_synth SOURCES perf/BenchSynth.cpp DEPS occ::synth)
 occnl_add_benchmark(bench_voxelize SOURCES perf/BenchVoxelize.cpp DEPS occ::fusion occ::synth TBB::tbb)
+occnl_add_benchmark(bench_voxelize_command SOURCES perf/BenchVoxelizeCommand.cpp DEPS occ::fusion occ::synth)
+target_compile_definitions(bench_voxelize_command PRIVATE OCCNL_TOOL_PATH="$<TARGET_FILE:occnl>")
+add_dependencies(bench_voxelize_command occnl)
 occnl_add_benchmark(bench_eval SOURCES perf/BenchEval.cpp DEPS occ::eval)
 occnl_add_benchmark(bench_pack SOURCES perf/BenchPack.cpp DEPS occ::pack occ::labels TBB::tbb)
 # bench_startup runs the programs as processes; its definitions name them (the trainer's and the
@@ -25,7 +28,8 @@ endif()
 if(TARGET occnl_trainer)
     occnl_add_benchmark(bench_train_step SOURCES perf/BenchTrainStep.cpp DEPS occnl_trainer)
     target_compile_options(bench_train_step PRIVATE -Wno-conversion -Wno-sign-conversion -Wno-old-style-cast -Wno-shadow)
-    target_compile_definitions(bench_train_step PRIVATE OCCNL_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+    target_compile_definitions(bench_train_step PRIVATE OCCNL_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+        OCCNL_TCMALLOC_PATH="${OCCNL_TCMALLOC_LIBRARY}")
     occnl_add_benchmark(bench_methods SOURCES perf/BenchMethods.cpp DEPS occnl_trainer)
     # bench_train_step allocates as occnl-train does; bench_methods preloads tcmalloc into the
     # children that measure it, and runs others on glibc's allocator for the comparison.

@@ -1,12 +1,9 @@
 // occnl synth: a synthetic sequence in the exact SemanticKITTI layout, with its truth.
-#include <algorithm>
-#include <cmath>
 #include <cstdio>
 #include <memory>
 
 #include "Commands.hpp"
 #include "Progress.hpp"
-#include "occ/core/Error.hpp"
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/synth/Scenario.hpp"
 #include "occ/synth/SequenceWriter.hpp"
@@ -26,21 +23,10 @@ struct SynthOptions {
     int points_per_scan = 0;  // 0 = the preset's sensor
 };
 
-// The preset's sensor with its firings per revolution scaled so that scan 0 has about `target`
-// points (the count is close to linear in the firings: every firing of a beam that hits returns
-// one point). Rows of points per scan then follow the scene, as the preset's do.
-synth::SynthConfig WithPointsPerScan(synth::SynthConfig config, std::uint64_t seed, int target) {
-    const auto at_preset =
-        static_cast<double>(synth::Scenario(config, seed, 1).Scan(0).points.rows());
-    if (at_preset <= 0) Fail("synth: the preset's first scan has no points; cannot scale it");
-    const double steps = std::round(config.lidar.azimuth_steps * target / at_preset);
-    config.lidar.azimuth_steps = static_cast<int>(std::clamp(steps, 16.0, 1.0e6));
-    return config;
-}
-
 void RunSynth(const SynthOptions& opt) {
     synth::SynthConfig config = synth::LoadSynthPreset(opt.preset);
-    if (opt.points_per_scan > 0) config = WithPointsPerScan(config, opt.seed, opt.points_per_scan);
+    if (opt.points_per_scan > 0)
+        config = synth::WithPointsPerScan(config, opt.seed, opt.points_per_scan);
     const int scans = opt.scans > 0 ? opt.scans : config.scans;
     const synth::Scenario scenario(config, opt.seed, scans);
     Progress bar("synth " + opt.sequence, scans);

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <exception>
 
+#include "Model.hpp"
 #include "Trainer.hpp"
 #include "methods/MethodConfig.hpp"
 #include "methods/PluginLoader.hpp"
@@ -29,6 +30,13 @@ int main(int argc, char** argv) {
     app.add_option("--out", out,
                    "Run directory: config.yaml, log.json, checkpoints/, predictions/");
     app.add_option("--device", options.device, "cpu | cuda | cuda:N")->capture_default_str();
+    std::string conv3d = "onednn";
+    app.add_option("--conv3d", conv3d,
+                   "Kernel of the heads' 3-D convolutions on the CPU: onednn (oneDNN at every "
+                   "grid size) or native (LibTorch's choice, slow_conv3d below its size "
+                   "threshold); they agree to float rounding")
+        ->check(CLI::IsMember({"onednn", "native"}))
+        ->capture_default_str();
     app.add_flag("--resume", options.resume, "Continue from OUT/checkpoints/last.pt");
     app.add_flag(
         "--predict", options.predict,
@@ -73,6 +81,7 @@ int main(int argc, char** argv) {
             std::printf("method %s\n", m.c_str());
         return 0;
     }
+    occ::train::SetConv3dKernel(occ::train::ParseConv3dKernel(conv3d));
     std::printf("%s\n", occ::train::DeviceReport().c_str());
     if (devices) return 0;
     if (options.predict_ema && !options.predict) {

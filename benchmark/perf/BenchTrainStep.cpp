@@ -1,7 +1,9 @@
 // bench_train_step: one training step (forward, backward, AdamW) of LMSCNet single-scale with the
 // weighted cross-entropy, at reduced grids and at full resolution, on CPU (and on CUDA when
-// LibTorch sees a GPU); against the same model and loss run through PyTorch (Debian's
-// python3-torch, the same 1.13 library) in the same run when it is installed.
+// LibTorch sees a GPU); the heads' 3-D convolutions through oneDNN (the trainer's default) and
+// through LibTorch's own kernel choice; against the same model and loss run through PyTorch
+// (Debian's python3-torch, the same 1.13 library, with tcmalloc preloaded and without) in the
+// same run when it is installed.
 //   bench_train_step [--grids 64x64x8,128x128x16,256x256x32] [--steps 3] [--threads 2] [--batch 1]
 //                    [--python benchmark/perf/lmscnet_step.py]
 #include <torch/torch.h>
@@ -66,6 +68,26 @@ int main(int argc, char** argv) {
     if (!have_python)
         std::printf(
             "(python3-torch is not installed: apt-get install python3-torch for the comparison)\n");
+    std::printf(
+        "C++: the heads' 3-D convolutions through oneDNN (the trainer's default) and through "
+        "LibTorch's own choice (native: slow_conv3d / slow_conv_dilated3d below its size "
+        "threshold); Python: PyTorch's own choice, with tcmalloc preloaded (the trainer's "
+        "allocator) and with glibc's malloc\n");
+    std::printf("%-12s %12s %12s %12s %12s %10s %10s\n", "grid", "C++ oneDNN", "C++ native",
+                "Py tcmalloc", "Py glibc", "oneDNN/nat", "C++/Py tc");
+    const auto python_step = [&](int x, int y, int z, bool tcmalloc) {
+        std::string cmd;
+        if (tcmalloc) cmd = std::string("LD_PRELOAD=") + OCCNL_TCMALLOC_PATH + " ";
+        cmd += "/usr/bin/python3 " + python + " " + std::to_string(x) + " " + std::to_string(y) +
+               " " + std::to_string(z) + " " + std::to_string(batch) + " " + std::to_string(steps) +
+               " " + std::to_string(threads);
+        FILE* p = ::popen(cmd.c_str(), "r");
+        double t = 0;
+        if (p == nullptr) return t;
+        if (std::fscanf(p, "%lf", &t) != 1) t = 0;
+        ::pclose(p);
+        return t;
+    };
     std::stringstream list(grids);
     std::string g;
     while (std::getline(list, g, ',')) {
@@ -74,23 +96,16 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "bad grid %s\n", g.c_str());
             return 2;
         }
-        const double ours = StepSeconds(torch::kCPU, x, y, z, batch, steps);
-        std::printf("%-12s CPU LibTorch (C++): %8.3f s/step  %6.2f samples/s", g.c_str(), ours,
-                    batch / ours);
-        if (have_python) {
-            const std::string cmd = "/usr/bin/python3 " + python + " " + std::to_string(x) + " " +
-                                    std::to_string(y) + " " + std::to_string(z) + " " +
-                                    std::to_string(batch) + " " + std::to_string(steps) + " " +
-                                    std::to_string(threads);
-            FILE* p = ::popen(cmd.c_str(), "r");
-            double theirs = 0;
-            if (p != nullptr && std::fscanf(p, "%lf", &theirs) == 1) {
-                std::printf("   PyTorch (python3-torch): %8.3f s/step   ratio %.2fx", theirs,
-                            theirs / ours);
-            }
-            if (p != nullptr) ::pclose(p);
-        }
-        std::printf("\n");
+        occ::train::SetConv3dKernel(occ::train::Conv3dKernel::kOneDnn);
+        const double onednn = StepSeconds(torch::kCPU, x, y, z, batch, steps);
+        occ::train::SetConv3dKernel(occ::train::Conv3dKernel::kNative);
+        const double native = StepSeconds(torch::kCPU, x, y, z, batch, steps);
+        occ::train::SetConv3dKernel(occ::train::Conv3dKernel::kOneDnn);
+        const double py_tc = have_python ? python_step(x, y, z, true) : 0.0;
+        const double py_glibc = have_python ? python_step(x, y, z, false) : 0.0;
+        std::printf("%-12s %10.3f s %10.3f s %10.3f s %10.3f s %9.2fx %9.2fx\n", g.c_str(), onednn,
+                    native, py_tc, py_glibc, native / onednn, py_tc > 0 ? py_tc / onednn : 0.0);
+        std::fflush(stdout);
         if (torch::cuda::is_available()) {
             const double gpu = StepSeconds(torch::kCUDA, x, y, z, batch, steps);
             std::printf("%-12s CUDA LibTorch:      %8.4f s/step  %6.2f samples/s\n", g.c_str(), gpu,

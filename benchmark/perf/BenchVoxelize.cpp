@@ -5,7 +5,9 @@
 // Each measurement is repeated (--repeat, interleaved: fast 1 thread, fast N threads, reference)
 // and the fastest repetition of each is reported, which keeps a noisy shared host's stalls out of
 // the ratios.
+// With --points-per-scan N the sensor is scaled to about N points per scan (occnl synth's option).
 //   bench_voxelize [--scans 120] [--frames 4] [--reference-frames 1] [--threads 2] [--repeat 3]
+//                  [--points-per-scan N]
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
@@ -18,6 +20,7 @@
 #include "occ/fusion/Voxelizer.hpp"
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/synth/Scenario.hpp"
 #include "occ/synth/SequenceWriter.hpp"
 
 namespace {
@@ -108,19 +111,26 @@ void Print(const char* name, const Run& r) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    int scans = 120, frames = 4, ref_frames = 1, threads = 2, repeat = 3;
+    int scans = 120, frames = 4, ref_frames = 1, threads = 2, repeat = 3, points = 0;
     for (int i = 1; i + 1 < argc; i += 2) {
         if (std::strcmp(argv[i], "--scans") == 0) scans = std::stoi(argv[i + 1]);
         if (std::strcmp(argv[i], "--frames") == 0) frames = std::stoi(argv[i + 1]);
         if (std::strcmp(argv[i], "--reference-frames") == 0) ref_frames = std::stoi(argv[i + 1]);
         if (std::strcmp(argv[i], "--threads") == 0) threads = std::stoi(argv[i + 1]);
         if (std::strcmp(argv[i], "--repeat") == 0) repeat = std::max(1, std::stoi(argv[i + 1]));
+        if (std::strcmp(argv[i], "--points-per-scan") == 0) points = std::stoi(argv[i + 1]);
     }
     const std::filesystem::path root =
         std::filesystem::temp_directory_path() / "occnl-bench-voxelize";
     occ::synth::SynthWriteOptions w;
     w.force = true;
-    const occ::synth::Scenario sc(occ::synth::LoadSynthPreset("standard"), 1, scans);
+    occ::synth::SynthConfig sensor = occ::synth::LoadSynthPreset("standard");
+    if (points > 0) sensor = occ::synth::WithPointsPerScan(sensor, 1, points);
+    const occ::synth::Scenario sc(sensor, 1, scans);
+    std::printf("standard preset, %d firings per revolution%s\n", sensor.lidar.azimuth_steps,
+                points > 0
+                    ? (" (scaled to about " + std::to_string(points) + " points per scan)").c_str()
+                    : "");
     occ::synth::WriteSyntheticSequence(root, sc, w);
     const occ::io::KittiSequence seq = occ::io::KittiSequence::Open(root / "sequences/00");
     // Frames from the middle, so that moderate has its full 70 past scans.

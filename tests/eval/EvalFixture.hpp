@@ -28,14 +28,15 @@ inline fs::path PredDir(const fs::path& pred, const std::string& seq) {
 
 /// Writes ground truth for `frames` of `seq` under root and predictions under pred (seeded).
 inline void WriteEvalSequence(const fs::path& root, const fs::path& pred, const std::string& seq,
-                              const std::vector<int>& frames, unsigned seed) {
-    const GridSpec grid = TinyEvalGrid();
+                              const std::vector<int>& frames, unsigned seed,
+                              const GridSpec& grid = TinyEvalGrid()) {
     const auto n = static_cast<std::size_t>(grid.NumVoxels());
     fs::create_directories(GtDir(root, seq));
     fs::create_directories(PredDir(pred, seq));
-    WriteText(
-        GtDir(root, seq) / "voxelize.json",
-        "{\"grid\": {\"origin\": [0, -25.6, -2], \"voxel_size\": 0.2, \"dims\": [8, 8, 4]}}\n");
+    WriteText(GtDir(root, seq) / "voxelize.json",
+              "{\"grid\": {\"origin\": [0, -25.6, -2], \"voxel_size\": 0.2, \"dims\": [" +
+                  std::to_string(grid.dims[0]) + ", " + std::to_string(grid.dims[1]) + ", " +
+                  std::to_string(grid.dims[2]) + "]}}\n");
     std::mt19937 rng(seed);
     // Ground truth may hold ignored raw ids (1 outlier, 52, 99); predictions only classes.
     const std::vector<std::uint16_t> gt_values = {0,  0,  0,   0,   10, 40, 44, 48, 50, 70,

@@ -58,6 +58,55 @@ TEST(Evaluate, MatchesTheNaiveReference) {
     EXPECT_EQ(r.scores.evaluated, want.Total());
 }
 
+// Frames larger than one read piece (kEvalChunkBytes): 72 x 64 x 40 voxels are 368,640 bytes of
+// labels, a full piece and a partial one. The scores match the reference, which reads whole
+// files; an unknown id and bad predictions in the second piece are named at their own voxels.
+TEST(Evaluate, FramesReadInPiecesMatchTheReferenceAndNameTheirVoxels) {
+    GridSpec grid;
+    grid.dims = {72, 64, 40};
+    const auto n = static_cast<std::size_t>(grid.NumVoxels());
+    ASSERT_GT(2 * n, kEvalChunkBytes);
+    ASSERT_NE((2 * n) % kEvalChunkBytes, 0u);
+    test::TempDir dir;
+    const fs::path root = dir / "kitti", pred = dir / "pred";
+    test::WriteEvalSequence(root, pred, "08", {0, 5}, 7, grid);
+    const auto gt = OpenDatasetVoxels(root, {"08"}, Classes());
+    const EvalReport r = Evaluate(*gt, pred, Classes());
+    std::vector<std::pair<fs::path, fs::path>> pairs;
+    for (const int f : {0, 5}) {
+        const std::string name = io::FrameName(f) + ".label";
+        pairs.emplace_back(GtDir(root, "08") / name, PredDir(pred, "08") / name);
+    }
+    EXPECT_EQ(r.confusion, reference::EvaluatePairs(pairs, grid, Classes()));
+    EXPECT_GT(r.confusion.Total(), n);
+
+    // A bad prediction value beyond the first piece: found and counted.
+    const std::size_t late = kEvalChunkBytes / 2 + 1234;
+    std::vector<std::uint16_t> p = io::ReadVoxelLabels(PredDir(pred, "08") / "000005.label", grid);
+    p[late] = 300;
+    io::WriteVoxelLabels(PredDir(pred, "08") / "000005.label", p, grid);
+    std::vector<SubmissionProblem> problems;
+    try {
+        Evaluate(*gt, pred, Classes());
+        ADD_FAILURE() << "no error";
+    } catch (const SubmissionError& e) {
+        problems = e.problems();
+    }
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0].what, "values that are not raw ids: 300 x1");
+
+    // An unknown ground-truth id beyond the first piece: its own index in the message.
+    const fs::path label = GtDir(root, "08") / "000000.label";
+    std::vector<std::uint16_t> g = io::ReadVoxelLabels(label, grid);
+    g[late] = 777;
+    io::WriteVoxelLabels(label, g, grid);
+    const VoxelIndex v = grid.Unravel(static_cast<std::int64_t>(late));
+    EXPECT_EQ(test::ErrorOf([&] { Evaluate(*gt, pred, Classes()); }),
+              "08/voxels/000000.label: voxel " + std::to_string(late) + " (" +
+                  std::to_string(v[0]) + "," + std::to_string(v[1]) + "," + std::to_string(v[2]) +
+                  ") has unknown raw id 777");
+}
+
 TEST(Evaluate, IndependentOfThreadsAndSplitsIntoSums) {
     Data d;
     const auto both = OpenDatasetVoxels(d.root, {"08", "09"}, Classes());

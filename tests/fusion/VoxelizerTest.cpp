@@ -3,8 +3,10 @@
 
 #include <cstdlib>
 #include <map>
+#include <thread>
 
 #include "TestUtil.hpp"
+#include "occ/core/Error.hpp"
 #include "occ/fusion/Voxelizer.hpp"
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/io/Files.hpp"
@@ -41,6 +43,52 @@ class SynthSequence : public ::testing::Test {
     static test::TempDir* root_;
 };
 test::TempDir* SynthSequence::root_ = nullptr;
+
+// Threads asking for the same scans get the same objects, each scan read once; a scan that cannot
+// be read fails every thread that wanted it, with the file named, and is read again later.
+TEST_F(SynthSequence, ScanStoreReadsEachScanOnceAcrossThreads) {
+    const io::KittiSequence seq = io::KittiSequence::Open(Dir());
+    ScanStore store(seq, Coarse(0, 0));
+    std::vector<std::vector<const FilteredScan*>> got(4);
+    std::vector<std::thread> threads;
+    for (std::size_t t = 0; t < got.size(); ++t) {
+        threads.emplace_back([&, t] {
+            for (int s = 0; s < 20; ++s) got[t].push_back(store.Get(s).get());
+        });
+    }
+    for (std::thread& t : threads) t.join();
+    EXPECT_EQ(store.Reads(), 20);
+    for (std::size_t t = 1; t < got.size(); ++t) EXPECT_EQ(got[t], got[0]);
+    store.DropBefore(10);
+    EXPECT_EQ(store.Cached(), 10u);
+    store.Get(5);
+    EXPECT_EQ(store.Reads(), 21);
+
+    test::TempDir copy;
+    fs::copy(Dir(), copy.path() / "00", fs::copy_options::recursive);
+    const fs::path bin = copy.path() / "00/velodyne/000003.bin";
+    const std::vector<std::uint8_t> good = test::ReadRaw(bin);
+    const io::KittiSequence broken = io::KittiSequence::Open(copy.path() / "00");
+    test::WriteRaw(bin, std::vector<std::uint8_t>(good.begin(), good.begin() + 15));
+    ScanStore store2(broken, Coarse(0, 0));
+    std::vector<std::string> errors(3);
+    threads.clear();
+    for (std::size_t t = 0; t < errors.size(); ++t) {
+        threads.emplace_back([&, t] {
+            try {
+                store2.Get(3);
+            } catch (const Error& e) {
+                errors[t] = e.what();
+            }
+        });
+    }
+    for (std::thread& t : threads) t.join();
+    for (const std::string& e : errors)
+        EXPECT_NE(e.find("velodyne/000003.bin: size 15 bytes"), std::string::npos) << e;
+    EXPECT_EQ(store2.Cached(), 0u);
+    test::WriteRaw(bin, good);
+    EXPECT_EQ(store2.Get(3)->raw_points, static_cast<std::int64_t>(good.size() / 16));
+}
 
 // Independent fusion: std::map votes per voxel, straight from the spec.
 std::vector<std::uint16_t> ReferenceLabels(const io::KittiSequence& seq, const ScanWindow& w,

@@ -46,5 +46,36 @@ TEST(Files, NamesAndShortPaths) {
     EXPECT_EQ(ShortPath("/data/sequences/08/poses.txt", 2), "08/poses.txt");
 }
 
+TEST(ReadExactInChunks, PiecesInOrderCoverTheFileAndSizesAreChecked) {
+    test::TempDir d;
+    std::vector<std::uint8_t> bytes(1000);
+    for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<std::uint8_t>(i * 7 + 3);
+    test::WriteRaw(d / "f.bin", bytes);
+    std::vector<std::uint8_t> buffer, seen;
+    std::vector<std::size_t> offsets;
+    ReadExactInChunks(d / "f.bin", 1000, "test", 64, buffer,
+                      [&](const std::uint8_t* data, std::size_t offset, std::size_t size) {
+                          offsets.push_back(offset);
+                          EXPECT_EQ(offset, seen.size());
+                          EXPECT_LE(size, 64u);
+                          seen.insert(seen.end(), data, data + size);
+                      });
+    EXPECT_EQ(seen, bytes);
+    ASSERT_EQ(offsets.size(), 16u);  // 15 pieces of 64 and one of 40
+    EXPECT_EQ(offsets.back(), 960u);
+    EXPECT_EQ(buffer.size(), 64u);
+    const std::string msg = test::ErrorOf([&] {
+        ReadExactInChunks(d / "f.bin", 1002, "2 bytes per voxel", 64, buffer,
+                          [](const std::uint8_t*, std::size_t, std::size_t) {});
+    });
+    EXPECT_NE(msg.find("f.bin: 1000 bytes, expected 1002 (2 bytes per voxel)"), std::string::npos)
+        << msg;
+    EXPECT_NE(test::ErrorOf([&] {
+                  ReadExactInChunks(d / "none.bin", 4, "x", 64, buffer,
+                                    [](const std::uint8_t*, std::size_t, std::size_t) {});
+              }).find("none.bin: cannot open"),
+              std::string::npos);
+}
+
 }  // namespace
 }  // namespace occ::io

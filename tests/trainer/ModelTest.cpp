@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "Model.hpp"
+#include "occ/core/Error.hpp"
 
 namespace occ::train {
 namespace {
@@ -74,6 +75,44 @@ TEST(Lmscnet, CopyHasTheSameParametersAndIsIndependent) {
 // The EMA teacher's update on known values, computed here by hand: every parameter and every
 // floating-point buffer (BatchNorm's running mean and variance) moves to d * ema + (1 - d) *
 // model; the integer buffers (BatchNorm's num_batches_tracked) take the model's value.
+// The heads' 3-D convolutions through oneDNN against LibTorch's own kernels, at batch 1 and a small
+// grid, where LibTorch itself takes slow_conv3d / slow_conv_dilated3d: the same logits and the
+// same gradient of every parameter, to float rounding.
+TEST(Lmscnet, OneDnnHeadsAgreeWithLibTorchsOwnKernels) {
+    struct Restore {
+        ~Restore() { SetConv3dKernel(Conv3dKernel::kOneDnn); }
+    } restore;
+    torch::manual_seed(3);
+    const auto m = MakeLmscnet(8, 20, false);
+    const torch::Tensor input = (torch::rand({1, 8, 32, 24}) > 0.8).to(torch::kFloat);
+    const torch::Tensor target = torch::randint(0, 20, {1, 32, 24, 8}, torch::kLong);
+    std::vector<std::vector<torch::Tensor>> grads;
+    std::vector<torch::Tensor> logits;
+    for (const Conv3dKernel k : {Conv3dKernel::kNative, Conv3dKernel::kOneDnn}) {
+        SetConv3dKernel(k);
+        m->zero_grad();
+        const SscOutput out = m->Forward(input);
+        torch::nn::functional::cross_entropy(out.logits, target).backward();
+        logits.push_back(out.logits.detach().clone());
+        std::vector<torch::Tensor> g;
+        for (const torch::Tensor& p : m->parameters()) g.push_back(p.grad().clone());
+        grads.push_back(g);
+    }
+    EXPECT_TRUE(torch::allclose(logits[0], logits[1], 1e-4, 1e-5))
+        << (logits[0] - logits[1]).abs().max().item<float>();
+    ASSERT_EQ(grads[0].size(), grads[1].size());
+    for (std::size_t i = 0; i < grads[0].size(); ++i) {
+        const double scale = grads[0][i].abs().max().item<double>() + 1e-12;
+        EXPECT_LT((grads[0][i] - grads[1][i]).abs().max().item<double>() / scale, 1e-3)
+            << "parameter " << i;
+    }
+    // Not the same tensors by accident: the kernels differ in rounding somewhere.
+    EXPECT_GT(logits[0].abs().sum().item<double>(), 0.0);
+    EXPECT_EQ(ParseConv3dKernel("onednn"), Conv3dKernel::kOneDnn);
+    EXPECT_EQ(ParseConv3dKernel("native"), Conv3dKernel::kNative);
+    EXPECT_THROW(ParseConv3dKernel("mkl"), Error);
+}
+
 TEST(Ema, UpdatesParametersAndBatchNormBuffers) {
     const auto model = MakeLmscnet(8, 20, true);
     const auto ema = model->Copy(torch::kCPU);

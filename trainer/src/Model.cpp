@@ -1,5 +1,7 @@
 #include "Model.hpp"
 
+#include <atomic>
+
 #include "occ/core/Error.hpp"
 
 namespace occ::train {
@@ -10,6 +12,18 @@ std::int64_t CountParameters(const torch::nn::Module& m) {
     std::int64_t n = 0;
     for (const torch::Tensor& p : m.parameters()) n += p.numel();
     return n;
+}
+
+namespace {
+std::atomic<Conv3dKernel> g_conv3d{Conv3dKernel::kOneDnn};
+}  // namespace
+
+void SetConv3dKernel(Conv3dKernel kernel) { g_conv3d.store(kernel); }
+Conv3dKernel GetConv3dKernel() { return g_conv3d.load(); }
+Conv3dKernel ParseConv3dKernel(const std::string& name) {
+    if (name == "onednn") return Conv3dKernel::kOneDnn;
+    if (name == "native") return Conv3dKernel::kNative;
+    Fail("--conv3d: expected onednn or native, got '", name, "'");
 }
 
 void UpdateEma(SscBackbone& ema, const SscBackbone& model, double d) {
@@ -26,6 +40,22 @@ void UpdateEma(SscBackbone& ema, const SscBackbone& model, double d) {
 }
 
 namespace {
+
+// conv(x) with the heads' symmetric padding and dilation, through oneDNN where that is the
+// setting and the tensor is a CPU float one (see Conv3dKernel).
+torch::Tensor Conv3d(nn::Conv3d& conv, const torch::Tensor& x, std::int64_t padding,
+                     std::int64_t dilation) {
+    if (g_conv3d.load(std::memory_order_relaxed) == Conv3dKernel::kOneDnn && x.device().is_cpu() &&
+        x.scalar_type() == torch::kFloat && !x.is_mkldnn() &&
+        at::globalContext().userEnabledMkldnn()) {
+        const c10::optional<torch::Tensor> bias =
+            conv->bias.defined() ? c10::optional<torch::Tensor>(conv->bias) : c10::nullopt;
+        return at::mkldnn_convolution(x.contiguous(), conv->weight, bias,
+                                      {padding, padding, padding}, {1, 1, 1},
+                                      {dilation, dilation, dilation}, 1);
+    }
+    return conv->forward(x);
+}
 
 nn::Conv2d Conv(int in, int out) { return nn::Conv2d(nn::Conv2dOptions(in, out, 3).padding(1)); }
 nn::ConvTranspose2d Up(int in, int out, int kernel, int stride, int padding) {
@@ -58,12 +88,16 @@ class SegHeadImpl : public nn::Module {
     }
     // Returns (logits, features), both [B, *, Z, X, Y].
     std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& x2d) {
-        torch::Tensor x = torch::relu(conv0_(x2d.unsqueeze(1)));
-        torch::Tensor y = bn2_[0](conv2_[0](torch::relu(bn1_[0](conv1_[0](x)))));
-        for (std::size_t i = 1; i < dilations_.size(); ++i)
-            y = y + bn2_[i](conv2_[i](torch::relu(bn1_[i](conv1_[i](x)))));
+        torch::Tensor x = torch::relu(Conv3d(conv0_, x2d.unsqueeze(1), 1, 1));
+        torch::Tensor y;
+        for (std::size_t i = 0; i < dilations_.size(); ++i) {
+            const int d = dilations_[i];
+            torch::Tensor b = torch::relu(bn1_[i](Conv3d(conv1_[i], x, d, d)));
+            b = bn2_[i](Conv3d(conv2_[i], b, d, d));
+            y = i == 0 ? b : y + b;
+        }
         const torch::Tensor features = torch::relu(y + x);
-        return {classes_(features), features};
+        return {Conv3d(classes_, features, 1, 1), features};
     }
 
   private:

@@ -40,6 +40,19 @@ class SscBackbone : public torch::nn::Module {
 std::shared_ptr<SscBackbone> MakeLmscnet(int height, int num_classes, bool multi_scale,
                                          int head_width = 8);
 
+/// Which kernel runs the heads' 3-D convolutions on the CPU (float32).
+/// - kOneDnn (the default): oneDNN (at::mkldnn_convolution, differentiable) at every grid size.
+///   LibTorch 1.13 picks oneDNN for a batch-1 3-D convolution only when batch x channels x the
+///   input's two leading spatial sizes exceed 20480; below that (the 1->8 stem at any grid, every
+///   head at 128 x 128 x 16 and below) it falls back to slow_conv3d / slow_conv_dilated3d.
+/// - kNative: LibTorch's own choice (what PyTorch does).
+/// The two agree to float rounding (about 1e-7 relative); other devices always take kNative.
+enum class Conv3dKernel { kOneDnn, kNative };
+void SetConv3dKernel(Conv3dKernel kernel);
+Conv3dKernel GetConv3dKernel();
+/// "onednn" / "native"; throws occ::Error on anything else.
+Conv3dKernel ParseConv3dKernel(const std::string& name);
+
 /// The EMA teacher's update, as timm's ModelEmaV2: ema = d * ema + (1 - d) * model for the
 /// parameters and the floating-point buffers (BatchNorm statistics, so that they match the
 /// averaged weights); integer buffers (BatchNorm's step counters) are copied.

@@ -461,23 +461,25 @@ class Trainer {
 
     void WriteLog() const {
         const json epochs = EpochsJson();
-        const json log = {{"tool", ToolString("occnl-train")},
-                          {"torch", TORCH_VERSION},
-                          {"device", options_.device},
-                          {"model", model_->Name()},
-                          {"method", method_->Name()},
-                          {"weight_decay", weight_decay_},
-                          {"parameters", result_.parameters},
-                          {"pack", pack_->GetManifest().pack_id},
-                          {"train_variant", config_.train_variant},
-                          {"grid",
-                           {{"dims", grid_.dims},
-                            {"voxel_size", grid_.voxel_size},
-                            {"downsample", config_.downsample},
-                            {"label_downscale", config_.label_downscale}}},
-                          {"train_frames", train_->Size()},
-                          {"valid_frames", valid_ ? valid_->Size() : 0},
-                          {"epochs", epochs}};
+        const json log = {
+            {"tool", ToolString("occnl-train")},
+            {"torch", TORCH_VERSION},
+            {"device", options_.device},
+            {"conv3d", GetConv3dKernel() == Conv3dKernel::kOneDnn ? "onednn" : "native"},
+            {"model", model_->Name()},
+            {"method", method_->Name()},
+            {"weight_decay", weight_decay_},
+            {"parameters", result_.parameters},
+            {"pack", pack_->GetManifest().pack_id},
+            {"train_variant", config_.train_variant},
+            {"grid",
+             {{"dims", grid_.dims},
+              {"voxel_size", grid_.voxel_size},
+              {"downsample", config_.downsample},
+              {"label_downscale", config_.label_downscale}}},
+            {"train_frames", train_->Size()},
+            {"valid_frames", valid_ ? valid_->Size() : 0},
+            {"epochs", epochs}};
         io::WriteAtomic(paths_.out / "log.json", log.dump(2) + "\n");
     }
 

@@ -215,22 +215,29 @@ EvalReport Evaluate(const GroundTruth& gt, const fs::path& pred_root, const Clas
                 gt.LoadTarget(key, local.buffers);
                 const fs::path path = PredictionPath(pred_root, key);
                 std::string problem;
+                ConfusionMatrix frame;
+                const std::uint8_t* target = local.buffers.target.data();
+                std::int64_t bad = 0;
                 try {
-                    io::ReadExactInto(path, 2 * n, "uint16 raw id per voxel", local.buffers.pred);
+                    io::ReadExactInChunks(
+                        path, 2 * n, "uint16 raw id per voxel", kEvalChunkBytes, local.buffers.pred,
+                        [&](const std::uint8_t* data, std::size_t offset, std::size_t size) {
+                            bad += AccumulateRaw(reinterpret_cast<const std::uint16_t*>(data),
+                                                 target + offset / 2, size / 2, lut, frame);
+                        });
+                    if (bad > 0) {  // the whole frame again, to say what is wrong with it
+                        io::ReadExactInto(path, 2 * n, "uint16 raw id per voxel",
+                                          local.buffers.pred);
+                        problem = BadValues(
+                            reinterpret_cast<const std::uint16_t*>(local.buffers.pred.data()),
+                            target, n, lut, classes);
+                    }
                 } catch (const Error& e) {
                     problem = e.what();  // changed since the layout check
                 }
                 if (problem.empty()) {
-                    const auto* pred =
-                        reinterpret_cast<const std::uint16_t*>(local.buffers.pred.data());
-                    ConfusionMatrix frame;
-                    const std::uint8_t* target = local.buffers.target.data();
-                    if (AccumulateRaw(pred, target, n, lut, frame) > 0) {
-                        problem = BadValues(pred, target, n, lut, classes);
-                    } else {
-                        local.conf.Merge(frame);
-                        ++local.frames;
-                    }
+                    local.conf.Merge(frame);
+                    ++local.frames;
                 }
                 std::lock_guard<std::mutex> lock(mutex);
                 if (!problem.empty())

@@ -61,13 +61,24 @@ class VoxelDirs final : public GroundTruth {
         const std::string name = io::FrameName(key.frame);
         const auto n = static_cast<std::size_t>(grid_.NumVoxels());
         const fs::path label_path = dir / (name + ".label");
-        io::ReadExactInto(label_path, 2 * n, "uint16 raw id per voxel", b.labels);
         io::ReadExactInto(dir / (name + ".invalid"), grid_.PackedBytes(), "1 bit per voxel",
                           b.invalid);
         b.target.resize(n);
-        const TargetCheck check =
-            MakeTarget(reinterpret_cast<const std::uint16_t*>(b.labels.data()), b.invalid.data(), n,
-                       lut_, b.target.data());
+        // The labels in pieces of kEvalChunkBytes (a multiple of 16 bytes: 8 voxels, one byte of
+        // .invalid bits), each mapped straight into the target.
+        TargetCheck check;
+        io::ReadExactInChunks(
+            label_path, 2 * n, "uint16 raw id per voxel", kEvalChunkBytes, b.labels,
+            [&](const std::uint8_t* data, std::size_t offset, std::size_t size) {
+                const std::size_t first = offset / 2;
+                const TargetCheck c = MakeTarget(reinterpret_cast<const std::uint16_t*>(data),
+                                                 b.invalid.data() + first / 8, size / 2, lut_,
+                                                 b.target.data() + first);
+                if (c.unknown_voxel >= 0 && check.unknown_voxel < 0) {
+                    check = c;
+                    check.unknown_voxel += static_cast<std::int64_t>(first);
+                }
+            });
         if (check.unknown_voxel >= 0) {
             const VoxelIndex v = grid_.Unravel(check.unknown_voxel);
             Fail(io::ShortPath(label_path), ": voxel ", check.unknown_voxel, " (", v[0], ",", v[1],

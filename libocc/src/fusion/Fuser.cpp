@@ -87,7 +87,18 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
     constexpr std::uint32_t kMixed = 0x80000000u;
     constexpr std::uint32_t kOne = 1u << 16;
     constexpr std::uint32_t kMaxCount = 0x7FFFu;
-    std::vector<std::uint32_t> state(num_voxels, 0);
+    // The state lives on with the thread (it is all zero again when Fuse returns): a fresh 8 MB
+    // per call would cost a page fault per 4 KB, which is more than the fusion itself on small
+    // windows.
+    thread_local std::vector<std::uint32_t> state;
+    if (state.size() != num_voxels) state.assign(num_voxels, 0);
+    struct ZeroUnlessDone {  // an exception on the way (bad_alloc) must not leave it dirty
+        std::vector<std::uint32_t>& state;
+        bool done = false;
+        ~ZeroUnlessDone() {
+            if (!done) std::fill(state.begin(), state.end(), 0u);
+        }
+    } guard{state};
     std::vector<LabelHistogram> mixed;
     std::int64_t points = 0;
     for (std::size_t s = 0; s < scans.size(); ++s) {
@@ -140,10 +151,12 @@ FusedGrid Fuse(const std::vector<const FilteredScan*>& scans,
     for (std::size_t v = 0; v < num_voxels; ++v) {
         const std::uint32_t st = state[v];
         if (st == 0) continue;
+        state[v] = 0;
         out.occupied[v] = 1;
         out.labels[v] = (st & kMixed) == 0 ? static_cast<std::uint16_t>(st & 0xFFFFu)
                                            : mixed[st & ~kMixed].Plurality();
     }
+    guard.done = true;
     return out;
 }
 

@@ -14,23 +14,40 @@ FilteredScan FilterScan(const io::LabeledScan& scan, const FusionConfig& config)
     out.index = scan.index;
     out.raw_points = scan.points.rows();
     const bool labelled = !scan.labels.empty();
-    out.xyz.reserve(static_cast<std::size_t>(scan.points.rows()) * 3);
-    out.semantic.reserve(static_cast<std::size_t>(scan.points.rows()));
-    out.instance.reserve(static_cast<std::size_t>(scan.points.rows()));
-    for (Eigen::Index n = 0; n < scan.points.rows(); ++n) {
-        const std::uint32_t label = labelled ? scan.labels[static_cast<std::size_t>(n)] : 0u;
-        if (SemanticOf(label) > 0) out.any_labelled = true;
-        const float x = scan.points(n, 0);
-        const float y = scan.points(n, 1);
-        const float z = scan.points(n, 2);
+    const auto raw = static_cast<std::size_t>(scan.points.rows());
+    // Sized for every point, written by index and cut to the kept ones at the end (no reallocation,
+    // no per-point capacity checks).
+    out.xyz.resize(3 * raw);
+    out.semantic.resize(raw);
+    out.instance.resize(raw);
+    float* xyz = out.xyz.data();
+    std::uint16_t* semantic = out.semantic.data();
+    std::uint16_t* instance = out.instance.data();
+    const float* p = scan.points.data();  // row-major x, y, z, remission
+    const std::uint32_t* labels = labelled ? scan.labels.data() : nullptr;
+    std::size_t kept = 0;
+    bool any_labelled = false;
+    for (std::size_t n = 0; n < raw; ++n) {
+        const std::uint32_t label = labelled ? labels[n] : 0u;
+        any_labelled = any_labelled || SemanticOf(label) > 0;
+        const float x = p[4 * n];
+        const float y = p[4 * n + 1];
+        const float z = p[4 * n + 2];
         // Official fillVoxelGrid: Eigen float norm, then the car box in the scan's own frame.
         const float range = Eigen::Vector3f(x, y, z).norm();
         if (range < config.min_range || range > config.max_range) continue;
         if (config.ego_filter && x < 3.0f && x > -2.0f && std::abs(y) < 2.0f) continue;
-        out.xyz.insert(out.xyz.end(), {x, y, z});
-        out.semantic.push_back(SemanticOf(label));
-        out.instance.push_back(InstanceOf(label));
+        xyz[3 * kept] = x;
+        xyz[3 * kept + 1] = y;
+        xyz[3 * kept + 2] = z;
+        semantic[kept] = SemanticOf(label);
+        instance[kept] = InstanceOf(label);
+        ++kept;
     }
+    out.any_labelled = any_labelled;
+    out.xyz.resize(3 * kept);
+    out.semantic.resize(kept);
+    out.instance.resize(kept);
     return out;
 }
 
@@ -38,16 +55,34 @@ ScanStore::ScanStore(const io::KittiSequence& sequence, const FusionConfig& conf
     : sequence_(sequence), config_(config) {}
 
 std::shared_ptr<const FilteredScan> ScanStore::Get(int t) {
+    std::promise<std::shared_ptr<const FilteredScan>> mine;
+    std::shared_future<std::shared_ptr<const FilteredScan>> scan;
+    bool load = false;
     {
         std::lock_guard<std::mutex> lock(mutex_);
         const auto it = scans_.find(t);
-        if (it != scans_.end()) return it->second;
+        if (it != scans_.end()) {
+            scan = it->second;
+        } else {
+            scan = mine.get_future().share();
+            scans_.emplace(t, scan);
+            load = true;
+        }
     }
-    // Load outside the lock so that threads read different scans in parallel; a scan loaded twice
-    // by two threads at once is harmless (identical content).
-    auto scan = std::make_shared<const FilteredScan>(FilterScan(sequence_.Load(t), config_));
-    std::lock_guard<std::mutex> lock(mutex_);
-    return scans_.emplace(t, std::move(scan)).first->second;
+    if (load) {
+        // Outside the lock, so that threads read different scans in parallel; a thread that
+        // wants this one meanwhile waits on the future instead of reading it a second time.
+        ++reads_;
+        try {
+            mine.set_value(
+                std::make_shared<const FilteredScan>(FilterScan(sequence_.Load(t), config_)));
+        } catch (...) {
+            mine.set_exception(std::current_exception());  // every waiter gets the error
+            std::lock_guard<std::mutex> lock(mutex_);
+            scans_.erase(t);  // and a later call reads the file again
+        }
+    }
+    return scan.get();
 }
 
 void ScanStore::DropBefore(int t) {

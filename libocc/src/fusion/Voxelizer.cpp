@@ -54,7 +54,7 @@ std::optional<FrameResult> VoxelizeFrame(const io::KittiSequence& seq, ScanStore
     }
     FrameResult r;
     r.frame = frame;
-    const FusedGrid target = Fuse(scans, transforms, config.grid, want_cloud ? &r.cloud : nullptr);
+    FusedGrid target = Fuse(scans, transforms, config.grid, want_cloud ? &r.cloud : nullptr);
     // The input is the anchor scan alone, whatever the label window (protocol page).
     const FusedGrid input = Fuse({scans.front()}, {transforms.front()}, config.grid);
     r.fused_points = target.points;
@@ -73,7 +73,7 @@ std::optional<FrameResult> VoxelizeFrame(const io::KittiSequence& seq, ScanStore
     r.origins = static_cast<int>(origins.size()) + 1;
     r.casts = masks.casts;
     r.steps = masks.steps;
-    r.voxels.labels = target.labels;
+    r.voxels.labels = std::move(target.labels);
     r.voxels.occluded = std::move(masks.occluded);
     r.voxels.invalid = std::move(masks.invalid);
     r.dilated = DilateFrame(r.voxels, config.grid, classes, config.dilate);

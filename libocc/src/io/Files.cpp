@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <functional>
 
 #include "occ/core/Error.hpp"
 #include "occ/io/OutputDir.hpp"
@@ -61,6 +62,38 @@ void ReadExactInto(const fs::path& path, std::size_t expected, const char* what,
     ::close(fd);
 }
 
+void ReadExactInChunks(const fs::path& path, std::size_t expected, const char* what,
+                       std::size_t chunk, std::vector<std::uint8_t>& buffer,
+                       const std::function<void(const std::uint8_t* data, std::size_t offset,
+                                                std::size_t size)>& consume) {
+    if (chunk == 0) Fail("ReadExactInChunks: chunk must be positive");
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) Fail(ShortPath(path), ": cannot open (", std::strerror(errno), ")");
+    struct Closer {
+        int fd;
+        ~Closer() { ::close(fd); }
+    } closer{fd};
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) Fail(ShortPath(path), ": cannot stat (", std::strerror(errno), ")");
+    const auto size = static_cast<std::size_t>(st.st_size);
+    if (size != expected)
+        Fail(ShortPath(path), ": ", size, " bytes, expected ", expected, " (", what, ")");
+    buffer.resize(std::min(chunk, size));
+    for (std::size_t offset = 0; offset < size;) {
+        const std::size_t want = std::min(chunk, size - offset);
+        std::size_t done = 0;
+        while (done < want) {
+            const ::ssize_t n = ::read(fd, buffer.data() + done, want - done);
+            if (n < 0 && errno == EINTR) continue;
+            if (n <= 0)
+                Fail(ShortPath(path), ": read error after ", offset + done, " of ", size, " bytes");
+            done += static_cast<std::size_t>(n);
+        }
+        consume(buffer.data(), offset, want);
+        offset += want;
+    }
+}
+
 std::string ReadText(const fs::path& path) {
     const std::vector<std::uint8_t> bytes = ReadBytes(path);
     return {bytes.begin(), bytes.end()};
@@ -83,23 +116,48 @@ void WriteAtomic(const fs::path& path, const void* data, std::size_t size) {
     }
 }
 
-template <typename T>
-std::vector<T> ReadArray(const fs::path& path, std::size_t group, const char* what) {
-    std::error_code ec;
-    const auto size = fs::file_size(path, ec);
-    if (ec) Fail(ShortPath(path), ": cannot open (", ec.message(), ")");
-    const std::size_t unit = sizeof(T) * group;
+void ReadSized(const fs::path& path, std::size_t unit, const char* what,
+               const std::function<void*(std::size_t bytes)>& storage) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) Fail(ShortPath(path), ": cannot open (", std::strerror(errno), ")");
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) {
+        const int err = errno;
+        ::close(fd);
+        Fail(ShortPath(path), ": cannot open (", std::strerror(err), ")");
+    }
+    const auto size = static_cast<std::size_t>(st.st_size);
     if (size % unit != 0) {
+        ::close(fd);
         Fail(ShortPath(path), ": size ", size, " bytes is not a multiple of ", unit, " (", what,
              "); the file is truncated or not of this format");
     }
-    std::vector<T> values(size / sizeof(T));
-    std::FILE* f = std::fopen(path.c_str(), "rb");
-    if (f == nullptr) Fail(ShortPath(path), ": cannot open (", std::strerror(errno), ")");
-    const std::size_t got =
-        values.empty() ? 0 : std::fread(values.data(), sizeof(T), values.size(), f);
-    std::fclose(f);
-    if (got != values.size()) Fail(ShortPath(path), ": read error (file changed while reading?)");
+    // Straight into the caller's storage, without a second copy.
+    auto* out = static_cast<char*>(size == 0 ? nullptr : storage(size));
+    std::size_t done = 0;
+    while (done < size) {
+        const ::ssize_t n = ::read(fd, out + done, size - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            ::close(fd);
+            Fail(ShortPath(path), ": read error (file changed while reading?)");
+        }
+        done += static_cast<std::size_t>(n);
+    }
+    // One byte more would mean the file grew since fstat.
+    char extra = 0;
+    const ::ssize_t more = ::read(fd, &extra, 1);
+    ::close(fd);
+    if (more != 0) Fail(ShortPath(path), ": read error (file changed while reading?)");
+}
+
+template <typename T>
+std::vector<T> ReadArray(const fs::path& path, std::size_t group, const char* what) {
+    std::vector<T> values;
+    ReadSized(path, sizeof(T) * group, what, [&](std::size_t bytes) -> void* {
+        values.resize(bytes / sizeof(T));
+        return values.data();
+    });
     return values;
 }
 

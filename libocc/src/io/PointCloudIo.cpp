@@ -1,5 +1,6 @@
 #include "occ/io/PointCloudIo.hpp"
 
+#include <cfloat>
 #include <cmath>
 
 #include "occ/core/ClassTable.hpp"
@@ -11,6 +12,10 @@ namespace occ::io {
 namespace {
 
 void CheckFinite(const float* values, std::size_t count, const fs::path& path) {
+    // A branch-free pass first (it vectorises): |v| <= FLT_MAX is false exactly for NaN and inf.
+    bool all_finite = true;
+    for (std::size_t n = 0; n < count; ++n) all_finite &= std::abs(values[n]) <= FLT_MAX;
+    if (all_finite) return;
     for (std::size_t n = 0; n < count; ++n) {
         if (!std::isfinite(values[n])) {
             static const char* kField[] = {"x", "y", "z", "remission"};
@@ -23,10 +28,12 @@ void CheckFinite(const float* values, std::size_t count, const fs::path& path) {
 }  // namespace
 
 PointMatrix ReadVelodyne(const fs::path& path) {
-    const std::vector<float> values = ReadArray<float>(path, 4, "4 float32 per point");
-    CheckFinite(values.data(), values.size(), path);
-    PointMatrix points(static_cast<Eigen::Index>(values.size() / 4), 4);
-    std::copy(values.begin(), values.end(), points.data());
+    PointMatrix points;
+    ReadSized(path, 4 * sizeof(float), "4 float32 per point", [&](std::size_t bytes) -> void* {
+        points.resize(static_cast<Eigen::Index>(bytes / (4 * sizeof(float))), 4);
+        return points.data();
+    });
+    CheckFinite(points.data(), static_cast<std::size_t>(points.size()), path);
     return points;
 }
 

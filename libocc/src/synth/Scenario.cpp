@@ -1,5 +1,6 @@
 #include "occ/synth/Scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -165,6 +166,14 @@ std::vector<TruthBox> ReadTruthBoxes(const std::filesystem::path& path) {
         boxes.push_back(b);
     }
     return boxes;
+}
+
+SynthConfig WithPointsPerScan(SynthConfig config, std::uint64_t seed, int points) {
+    const auto at_preset = static_cast<double>(Scenario(config, seed, 1).Scan(0).points.rows());
+    if (at_preset <= 0) Fail("synth: the first scan of preset ", config.name, " has no points");
+    const double steps = std::round(config.lidar.azimuth_steps * points / at_preset);
+    config.lidar.azimuth_steps = static_cast<int>(std::clamp(steps, 16.0, 1.0e6));
+    return config;
 }
 
 }  // namespace occ::synth

@@ -24,10 +24,14 @@ struct FrameKey {
 };
 
 /// Scratch memory of one thread while loading frames (reused from frame to frame).
+/// Frame files are read in pieces of this many bytes (a multiple of 16: 8 uint16 voxels and their
+/// byte of .invalid bits), so that scoring a frame touches little fresh memory.
+inline constexpr std::size_t kEvalChunkBytes = std::size_t{256} << 10;
+
 struct FrameBuffers {
-    std::vector<std::uint8_t> labels;   ///< raw bytes of a .label file
+    std::vector<std::uint8_t> labels;   ///< raw bytes of a .label file (or a piece of it)
     std::vector<std::uint8_t> invalid;  ///< packed .invalid bits
-    std::vector<std::uint8_t> pred;     ///< raw bytes of a prediction
+    std::vector<std::uint8_t> pred;     ///< raw bytes of a prediction (or a piece of it)
     std::vector<std::uint8_t> target;   ///< the evaluation target (see MakeTarget)
 };
 

@@ -1,8 +1,10 @@
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <future>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -31,7 +33,8 @@ struct FilteredScan {
 FilteredScan FilterScan(const io::LabeledScan& scan, const FusionConfig& config);
 
 /// Loads scans on demand and keeps those still needed: memory is bounded by the scans of the
-/// windows in flight, never the whole sequence. Thread-safe.
+/// windows in flight, never the whole sequence. Thread-safe; each scan is read once: a thread that
+/// asks for a scan another thread is loading waits for it instead of reading it again.
 class ScanStore {
   public:
     ScanStore(const io::KittiSequence& sequence, const FusionConfig& config);
@@ -41,12 +44,16 @@ class ScanStore {
     /// Forgets every scan with index < t.
     void DropBefore(int t);
     std::size_t Cached() const;
+    /// Scans read from disk so far (a scan is read again only after it was dropped, or after its
+    /// reading failed).
+    std::int64_t Reads() const { return reads_.load(); }
 
   private:
     const io::KittiSequence& sequence_;
     FusionConfig config_;
     mutable std::mutex mutex_;
-    std::map<int, std::shared_ptr<const FilteredScan>> scans_;
+    std::map<int, std::shared_future<std::shared_ptr<const FilteredScan>>> scans_;
+    std::atomic<std::int64_t> reads_{0};
 };
 
 /// The frame loop of every command that fuses windows (voxelize, pack build): runs `work(i)` for

@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,15 @@ std::string ReadText(const fs::path& path);
 void ReadExactInto(const fs::path& path, std::size_t expected, const char* what,
                    std::vector<std::uint8_t>& buffer);
 
+/// The same size check, then the file in pieces of at most `chunk` bytes through `buffer` (resized
+/// to one piece, capacity kept): consume(data, offset, size) for each, in order. Streaming keeps
+/// the memory a frame touches small: on a virtual machine a page of fresh memory costs more than
+/// reading it from the page cache.
+void ReadExactInChunks(const fs::path& path, std::size_t expected, const char* what,
+                       std::size_t chunk, std::vector<std::uint8_t>& buffer,
+                       const std::function<void(const std::uint8_t* data, std::size_t offset,
+                                                std::size_t size)>& consume);
+
 /// Writes `size` bytes to `path` atomically: to a temporary name beside it, then rename, so a
 /// failure never leaves a half-written file. Parent directories must exist.
 void WriteAtomic(const fs::path& path, const void* data, std::size_t size);
@@ -34,6 +44,11 @@ inline void WriteAtomic(const fs::path& path, const std::string& text) {
 /// not a multiple of sizeof(T) * `group` (for example 4 floats per velodyne point).
 template <typename T>
 std::vector<T> ReadArray(const fs::path& path, std::size_t group, const char* what);
+
+/// The same checks, reading into storage(bytes), a buffer of the file's size that the caller
+/// provides (for example a matrix's own storage, so that the data is not copied again).
+void ReadSized(const fs::path& path, std::size_t unit, const char* what,
+               const std::function<void*(std::size_t bytes)>& storage);
 
 /// Creates `dir` and its parents; throws occ::Error("DIR: cannot create (...)") on failure.
 void MakeDirectories(const fs::path& dir);

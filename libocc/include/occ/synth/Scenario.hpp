@@ -70,6 +70,11 @@ class Scenario {
     Eigen::Matrix4d tr_;
 };
 
+/// `config` with the sensor's firings per revolution scaled so that scan 0 of the scenario (seed)
+/// has about `points` points: the count is close to linear in the firings (every firing of a beam
+/// that hits something returns one point). Throws occ::Error if the preset's first scan is empty.
+SynthConfig WithPointsPerScan(SynthConfig config, std::uint64_t seed, int points);
+
 /// truth/boxes.txt: one line per (scan, object): `scan instance semantic moving hx hy hz` and the
 /// 3x4 row-major box -> velodyne transform.
 void WriteTruthBoxes(const std::filesystem::path& path, const std::vector<TruthBox>& boxes);
