@@ -5,53 +5,29 @@
 // programs linked the viz libraries directly. Runs are interleaved (ours, reference) and the
 // median, fastest and slowest of each are printed in milliseconds.
 //   bench_startup [--runs 20] [--dir DIR] [--keep]
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
 
-extern char** environ;
+#include "BenchTimer.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-// Runs argv (stdout and stderr to /dev/null) with `preload` as LD_PRELOAD if not empty; returns
-// the wall time in seconds, or a negative value if it failed.
+// Runs argv with `preload` as LD_PRELOAD if not empty (and no LD_PRELOAD otherwise).
 double RunOnce(const std::vector<std::string>& argv, const std::string& preload) {
-    std::vector<std::string> env_store;
+    std::vector<std::string> env;
     for (char** e = environ; *e != nullptr; ++e) {
-        if (std::strncmp(*e, "LD_PRELOAD=", 11) != 0) env_store.emplace_back(*e);
+        if (std::strncmp(*e, "LD_PRELOAD=", 11) != 0) env.emplace_back(*e);
     }
-    if (!preload.empty()) env_store.push_back("LD_PRELOAD=" + preload);
-    std::vector<char*> env;
-    for (std::string& s : env_store) env.push_back(s.data());
-    env.push_back(nullptr);
-    std::vector<std::string> args_store = argv;
-    std::vector<char*> args;
-    for (std::string& s : args_store) args.push_back(s.data());
-    args.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-    const auto t0 = std::chrono::steady_clock::now();
-    pid_t pid = 0;
-    const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), env.data());
-    posix_spawn_file_actions_destroy(&actions);
-    if (rc != 0) return -1.0;
-    int status = 0;
-    waitpid(pid, &status, 0);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? s : -1.0;
+    if (!preload.empty()) env.push_back("LD_PRELOAD=" + preload);
+    return occ::bench::ProcessSeconds(argv, env);
 }
 
 struct Spread {
@@ -122,20 +98,8 @@ int main(int argc, char** argv) {
 #ifdef OCCNL_TRAIN_PATH
     commands.push_back({"occnl-train --version", {OCCNL_TRAIN_PATH, "--version"}});
 #endif
-    char cpu[256] = "unknown";
-    if (FILE* f = std::fopen("/proc/cpuinfo", "r")) {
-        char line[512];
-        while (std::fgets(line, sizeof line, f) != nullptr) {
-            if (std::strncmp(line, "model name", 10) == 0) {
-                const char* v = std::strchr(line, ':');
-                if (v != nullptr) std::snprintf(cpu, sizeof cpu, "%s", v + 2);
-                cpu[std::strcspn(cpu, "\n")] = '\0';
-                break;
-            }
-        }
-        std::fclose(f);
-    }
-    std::printf("start-up as a user runs it: %d runs each, interleaved; CPU %s\n", runs, cpu);
+    std::printf("start-up as a user runs it: %d runs each, interleaved; CPU %s\n", runs,
+                occ::bench::CpuModel().c_str());
     std::printf("reference: the same program with %s preloaded (the viz libraries linked in)\n\n",
                 plugin.c_str());
     std::printf("%-24s %26s %26s %8s\n", "command", "ours ms (median min-max)",

@@ -96,10 +96,19 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "bad grid %s\n", g.c_str());
             return 2;
         }
-        occ::train::SetConv3dKernel(occ::train::Conv3dKernel::kOneDnn);
-        const double onednn = StepSeconds(torch::kCPU, x, y, z, batch, steps);
-        occ::train::SetConv3dKernel(occ::train::Conv3dKernel::kNative);
-        const double native = StepSeconds(torch::kCPU, x, y, z, batch, steps);
+        // Both kernels twice, alternating (native, oneDNN, native, oneDNN), each kept at its
+        // faster run: whichever runs first in the process also pays the allocator's first
+        // touch of the heap, which at full resolution is several tenths of a second here.
+        double onednn = 0, native = 0;
+        for (int round = 0; round < 2; ++round) {
+            for (const auto k :
+                 {occ::train::Conv3dKernel::kNative, occ::train::Conv3dKernel::kOneDnn}) {
+                occ::train::SetConv3dKernel(k);
+                const double t = StepSeconds(torch::kCPU, x, y, z, batch, steps);
+                double& best = k == occ::train::Conv3dKernel::kOneDnn ? onednn : native;
+                if (round == 0 || t < best) best = t;
+            }
+        }
         occ::train::SetConv3dKernel(occ::train::Conv3dKernel::kOneDnn);
         const double py_tc = have_python ? python_step(x, y, z, true) : 0.0;
         const double py_glibc = have_python ? python_step(x, y, z, false) : 0.0;

@@ -6,8 +6,6 @@
 // fusion and ray casting only, not on reading the scans, so the ratio is a lower bound.
 //   bench_voxelize_command [--points 60000,123000] [--frames 4] [--reference-frames 1]
 //                          [--runs 3] [--threads 2] [--keep]
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -18,11 +16,10 @@
 #include <string>
 #include <vector>
 
+#include "BenchTimer.hpp"
 #include "occ/fusion/Voxelizer.hpp"
 #include "occ/synth/Scenario.hpp"
 #include "occ/synth/SequenceWriter.hpp"
-
-extern char** environ;
 
 namespace fs = std::filesystem;
 
@@ -31,26 +28,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Since(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-// Wall seconds of one run of argv, output to /dev/null; negative if it failed.
-double Run(std::vector<std::string> argv) {
-    std::vector<char*> args;
-    for (std::string& s : argv) args.push_back(s.data());
-    args.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", 1 /* O_WRONLY */, 0);
-    posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", 1, 0);
-    const auto t0 = Clock::now();
-    pid_t pid = 0;
-    const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    if (rc != 0) return -1;
-    int status = 0;
-    waitpid(pid, &status, 0);
-    const double s = Since(t0);
-    return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? s : -1;
 }
 
 // Seconds per frame of the naive official path (fusion + ray casting) on `frames`.
@@ -81,23 +58,6 @@ double Reference(const occ::io::KittiSequence& seq, const occ::fusion::FusionCon
         seconds += Since(t0);
     }
     return seconds / static_cast<double>(frames.size());
-}
-
-std::string Cpu() {
-    std::string model = "unknown";
-    if (FILE* f = std::fopen("/proc/cpuinfo", "r")) {
-        char line[512];
-        while (std::fgets(line, sizeof line, f) != nullptr) {
-            if (std::strncmp(line, "model name", 10) == 0) {
-                const char* v = std::strchr(line, ':');
-                if (v != nullptr) model = v + 2;
-                model.erase(model.find_last_not_of("\n ") + 1);
-                break;
-            }
-        }
-        std::fclose(f);
-    }
-    return model;
 }
 
 }  // namespace
@@ -139,11 +99,11 @@ int main(int argc, char** argv) {
     std::printf(
         "occnl voxelize --preset mild --frames 0:%d --threads %d (%d frames), whole "
         "process, %d runs; CPU %s\n",
-        last, threads, frames, runs, Cpu().c_str());
+        last, threads, frames, runs, occ::bench::CpuModel().c_str());
     std::printf(
         "reference: the official algorithm's naive path, 1 thread, fusion + ray casting "
-        "of %d frame(s), reading excluded\n\n",
-        ref_frames);
+        "of %d frame(s), reading excluded, median of %d runs\n\n",
+        ref_frames, std::min(runs, 3));
     std::printf("%-26s %28s %14s %8s\n", "sequence", "command s/frame (med min-max)",
                 "reference s/fr", "ratio");
     int failed = 0;
@@ -158,9 +118,9 @@ int main(int argc, char** argv) {
         std::vector<double> wall;
         for (int r = 0; r < runs; ++r) {
             const fs::path out = root / ("vox-" + std::to_string(points) + "-" + std::to_string(r));
-            const double s = Run({OCCNL_TOOL_PATH, "voxelize", seq_dir.string(), out.string(),
-                                  "--preset", "mild", "--frames", "0:" + std::to_string(last),
-                                  "--threads", std::to_string(threads)});
+            const double s = occ::bench::ProcessSeconds(
+                {OCCNL_TOOL_PATH, "voxelize", seq_dir.string(), out.string(), "--preset", "mild",
+                 "--frames", "0:" + std::to_string(last), "--threads", std::to_string(threads)});
             if (s < 0) {
                 std::fprintf(stderr, "bench_voxelize_command: occnl voxelize failed on %s\n",
                              seq_dir.c_str());
@@ -175,7 +135,12 @@ int main(int argc, char** argv) {
         const occ::io::KittiSequence seq = occ::io::KittiSequence::Open(seq_dir);
         std::vector<int> picked;
         for (int f = 0; f <= 5 * (ref_frames - 1); f += 5) picked.push_back(f);
-        const double ref = Reference(seq, mild, picked);
+        // The reference alone varies by about 20 % from run to run here: its median of `runs`
+        // (at most 3) runs.
+        std::vector<double> refs;
+        for (int r = 0; r < std::min(runs, 3); ++r) refs.push_back(Reference(seq, mild, picked));
+        std::sort(refs.begin(), refs.end());
+        const double ref = refs[refs.size() / 2];
         char name[64];
         std::snprintf(name, sizeof name, "%lld points/scan",
                       static_cast<long long>(sum.points / std::max(1, sum.scans)));
