@@ -63,7 +63,7 @@ TEST(ReadExactInChunks, PiecesInOrderCoverTheFileAndSizesAreChecked) {
     EXPECT_EQ(seen, bytes);
     ASSERT_EQ(offsets.size(), 16u);  // 15 pieces of 64 and one of 40
     EXPECT_EQ(offsets.back(), 960u);
-    EXPECT_EQ(buffer.size(), 64u);
+    EXPECT_GE(buffer.capacity(), 64u);  // one piece, kept for the next file
     const std::string msg = test::ErrorOf([&] {
         ReadExactInChunks(d / "f.bin", 1002, "2 bytes per voxel", 64, buffer,
                           [](const std::uint8_t*, std::size_t, std::size_t) {});

@@ -11,6 +11,7 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 
 #include "common/GridJson.hpp"
@@ -212,28 +213,47 @@ EvalReport Evaluate(const GroundTruth& gt, const fs::path& pred_root, const Clas
             Local& local = locals.local();
             for (std::size_t t = r.begin(); t < r.end(); ++t) {
                 const FrameKey& key = todo[t];
-                gt.LoadTarget(key, local.buffers);
                 const fs::path path = PredictionPath(pred_root, key);
                 std::string problem;
                 ConfusionMatrix frame;
-                const std::uint8_t* target = local.buffers.target.data();
                 std::int64_t bad = 0;
+                // The prediction read in step with the target's pieces; a broken ground truth
+                // throws out of StreamTarget (an error of the run), a prediction that changed
+                // since the layout check is a problem of the submission.
+                std::optional<io::ExactReader> pred;
                 try {
-                    io::ReadExactInChunks(
-                        path, 2 * n, "uint16 raw id per voxel", kEvalChunkBytes, local.buffers.pred,
-                        [&](const std::uint8_t* data, std::size_t offset, std::size_t size) {
-                            bad += AccumulateRaw(reinterpret_cast<const std::uint16_t*>(data),
-                                                 target + offset / 2, size / 2, lut, frame);
+                    pred.emplace(path, 2 * n, "uint16 raw id per voxel");
+                } catch (const Error& e) {
+                    problem = e.what();
+                    gt.LoadTarget(key, local.buffers);  // the ground truth is still checked
+                }
+                if (pred) {
+                    gt.StreamTarget(
+                        key, local.buffers,
+                        [&](const std::uint8_t* target, std::size_t, std::size_t count) {
+                            if (!problem.empty()) return;
+                            const std::uint8_t* p = nullptr;
+                            try {
+                                p = pred->Next(local.buffers.pred, 2 * count);
+                            } catch (const Error& e) {
+                                problem = e.what();
+                                return;
+                            }
+                            bad += AccumulateRaw(reinterpret_cast<const std::uint16_t*>(p), target,
+                                                 count, lut, frame);
                         });
-                    if (bad > 0) {  // the whole frame again, to say what is wrong with it
+                }
+                if (problem.empty() && bad > 0) {  // the whole frame again, to say what is wrong
+                    gt.LoadTarget(key, local.buffers);
+                    try {
                         io::ReadExactInto(path, 2 * n, "uint16 raw id per voxel",
                                           local.buffers.pred);
                         problem = BadValues(
                             reinterpret_cast<const std::uint16_t*>(local.buffers.pred.data()),
-                            target, n, lut, classes);
+                            local.buffers.target.data(), n, lut, classes);
+                    } catch (const Error& e) {
+                        problem = e.what();
                     }
-                } catch (const Error& e) {
-                    problem = e.what();  // changed since the layout check
                 }
                 if (problem.empty()) {
                     local.conf.Merge(frame);

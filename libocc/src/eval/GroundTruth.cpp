@@ -13,6 +13,12 @@ namespace occ::eval {
 
 std::vector<int> GroundTruth::FramesOfSequence(const std::string&) const { return {}; }
 
+void GroundTruth::StreamTarget(const FrameKey& key, FrameBuffers& buffers,
+                               const TargetPiece& piece) const {
+    LoadTarget(key, buffers);
+    piece(buffers.target.data(), 0, buffers.target.size());
+}
+
 namespace {
 
 bool HasLabelFiles(const fs::path& dir) {
@@ -57,33 +63,39 @@ class VoxelDirs final : public GroundTruth {
     std::string Describe() const override { return describe_; }
 
     void LoadTarget(const FrameKey& key, FrameBuffers& b) const override {
+        b.target.resize(static_cast<std::size_t>(grid_.NumVoxels()));
+        StreamTarget(key, b, [&](const std::uint8_t* t, std::size_t first, std::size_t count) {
+            std::copy(t, t + count, b.target.begin() + static_cast<std::ptrdiff_t>(first));
+        });
+    }
+
+    void StreamTarget(const FrameKey& key, FrameBuffers& b,
+                      const TargetPiece& piece) const override {
         const fs::path dir = dirs_.at(key.sequence);
         const std::string name = io::FrameName(key.frame);
         const auto n = static_cast<std::size_t>(grid_.NumVoxels());
         const fs::path label_path = dir / (name + ".label");
         io::ReadExactInto(dir / (name + ".invalid"), grid_.PackedBytes(), "1 bit per voxel",
                           b.invalid);
-        b.target.resize(n);
         // The labels in pieces of kEvalChunkBytes (a multiple of 16 bytes: 8 voxels, one byte of
-        // .invalid bits), each mapped straight into the target.
-        TargetCheck check;
+        // .invalid bits), each mapped into a piece of the target and handed on.
         io::ReadExactInChunks(
             label_path, 2 * n, "uint16 raw id per voxel", kEvalChunkBytes, b.labels,
             [&](const std::uint8_t* data, std::size_t offset, std::size_t size) {
                 const std::size_t first = offset / 2;
-                const TargetCheck c = MakeTarget(reinterpret_cast<const std::uint16_t*>(data),
-                                                 b.invalid.data() + first / 8, size / 2, lut_,
-                                                 b.target.data() + first);
-                if (c.unknown_voxel >= 0 && check.unknown_voxel < 0) {
-                    check = c;
-                    check.unknown_voxel += static_cast<std::int64_t>(first);
+                const std::size_t count = size / 2;
+                b.piece.resize(count);
+                const TargetCheck c =
+                    MakeTarget(reinterpret_cast<const std::uint16_t*>(data),
+                               b.invalid.data() + first / 8, count, lut_, b.piece.data());
+                if (c.unknown_voxel >= 0) {  // the first in the frame: pieces come in order
+                    const std::int64_t at = c.unknown_voxel + static_cast<std::int64_t>(first);
+                    const VoxelIndex v = grid_.Unravel(at);
+                    Fail(io::ShortPath(label_path), ": voxel ", at, " (", v[0], ",", v[1], ",",
+                         v[2], ") has unknown raw id ", c.unknown_value);
                 }
+                piece(b.piece.data(), first, count);
             });
-        if (check.unknown_voxel >= 0) {
-            const VoxelIndex v = grid_.Unravel(check.unknown_voxel);
-            Fail(io::ShortPath(label_path), ": voxel ", check.unknown_voxel, " (", v[0], ",", v[1],
-                 ",", v[2], ") has unknown raw id ", check.unknown_value);
-        }
     }
 
     std::vector<int> FramesOfSequence(const std::string& sequence) const override {

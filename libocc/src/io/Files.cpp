@@ -62,35 +62,50 @@ void ReadExactInto(const fs::path& path, std::size_t expected, const char* what,
     ::close(fd);
 }
 
+ExactReader::ExactReader(const fs::path& path, std::size_t expected, const char* what)
+    : path_(path) {
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd_ < 0) Fail(ShortPath(path), ": cannot open (", std::strerror(errno), ")");
+    struct stat st {};
+    if (::fstat(fd_, &st) != 0) {
+        const int err = errno;
+        ::close(fd_);
+        Fail(ShortPath(path), ": cannot stat (", std::strerror(err), ")");
+    }
+    size_ = static_cast<std::size_t>(st.st_size);
+    if (size_ != expected) {
+        ::close(fd_);
+        Fail(ShortPath(path), ": ", size_, " bytes, expected ", expected, " (", what, ")");
+    }
+}
+
+ExactReader::~ExactReader() { ::close(fd_); }
+
+const std::uint8_t* ExactReader::Next(std::vector<std::uint8_t>& buffer, std::size_t bytes) {
+    const std::size_t want = std::min(bytes, size_ - offset_);
+    buffer.resize(want);
+    std::size_t done = 0;
+    while (done < want) {
+        const ::ssize_t n = ::read(fd_, buffer.data() + done, want - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0)
+            Fail(ShortPath(path_), ": read error after ", offset_ + done, " of ", size_, " bytes");
+        done += static_cast<std::size_t>(n);
+    }
+    offset_ += want;
+    return buffer.data();
+}
+
 void ReadExactInChunks(const fs::path& path, std::size_t expected, const char* what,
                        std::size_t chunk, std::vector<std::uint8_t>& buffer,
                        const std::function<void(const std::uint8_t* data, std::size_t offset,
                                                 std::size_t size)>& consume) {
     if (chunk == 0) Fail("ReadExactInChunks: chunk must be positive");
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) Fail(ShortPath(path), ": cannot open (", std::strerror(errno), ")");
-    struct Closer {
-        int fd;
-        ~Closer() { ::close(fd); }
-    } closer{fd};
-    struct stat st {};
-    if (::fstat(fd, &st) != 0) Fail(ShortPath(path), ": cannot stat (", std::strerror(errno), ")");
-    const auto size = static_cast<std::size_t>(st.st_size);
-    if (size != expected)
-        Fail(ShortPath(path), ": ", size, " bytes, expected ", expected, " (", what, ")");
-    buffer.resize(std::min(chunk, size));
-    for (std::size_t offset = 0; offset < size;) {
-        const std::size_t want = std::min(chunk, size - offset);
-        std::size_t done = 0;
-        while (done < want) {
-            const ::ssize_t n = ::read(fd, buffer.data() + done, want - done);
-            if (n < 0 && errno == EINTR) continue;
-            if (n <= 0)
-                Fail(ShortPath(path), ": read error after ", offset + done, " of ", size, " bytes");
-            done += static_cast<std::size_t>(n);
-        }
-        consume(buffer.data(), offset, want);
-        offset += want;
+    ExactReader file(path, expected, what);
+    while (file.Offset() < file.Size()) {
+        const std::size_t offset = file.Offset();
+        const std::uint8_t* data = file.Next(buffer, chunk);
+        consume(data, offset, file.Offset() - offset);
     }
 }
 

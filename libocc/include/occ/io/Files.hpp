@@ -21,6 +21,27 @@ std::string ReadText(const fs::path& path);
 void ReadExactInto(const fs::path& path, std::size_t expected, const char* what,
                    std::vector<std::uint8_t>& buffer);
 
+/// A file that must be exactly `expected` bytes, read front to back in pieces (for reading two
+/// files in step). The constructor opens it and checks its size (the messages of ReadExactInto).
+class ExactReader {
+  public:
+    ExactReader(const fs::path& path, std::size_t expected, const char* what);
+    ~ExactReader();
+    ExactReader(const ExactReader&) = delete;
+    ExactReader& operator=(const ExactReader&) = delete;
+    /// The next `bytes` bytes (fewer at the end of the file), read into `buffer` (resized to
+    /// them, capacity kept); throws occ::Error naming the file on a read error.
+    const std::uint8_t* Next(std::vector<std::uint8_t>& buffer, std::size_t bytes);
+    std::size_t Size() const { return size_; }
+    std::size_t Offset() const { return offset_; }
+
+  private:
+    fs::path path_;
+    int fd_ = -1;
+    std::size_t size_ = 0;
+    std::size_t offset_ = 0;
+};
+
 /// The same size check, then the file in pieces of at most `chunk` bytes through `buffer` (resized
 /// to one piece, capacity kept): consume(data, offset, size) for each, in order. Streaming keeps
 /// the memory a frame touches small: on a virtual machine a page of fresh memory costs more than
