@@ -66,6 +66,15 @@ int main(int argc, char** argv) {
             return 2;
         }
     }
+    {
+        // Its own directory only: it is removed at the end (unless --keep).
+        std::error_code ec;
+        if (fs::exists(dir, ec)) {
+            std::fprintf(stderr, "bench_startup: %s exists; give a directory that does not\n",
+                         dir.c_str());
+            return 2;
+        }
+    }
     const std::string occnl = OCCNL_TOOL_PATH;
     const std::string plugin = OCCNL_VIZ_PLUGIN_PATH;
     // One frame to score: a tiny synthetic sequence 08, voxelized at frame 0, its own labels as
