@@ -45,7 +45,7 @@ endif()
 if(TARGET occnl_train_config)
     add_library(occnl_bench STATIC
         runner/Util.cpp runner/YamlUtil.cpp runner/Spec.cpp runner/Plan.cpp runner/Runs.cpp runner/Report.cpp
-        runner/Findings.cpp runner/Leaderboard.cpp)
+        runner/Findings.cpp runner/Leaderboard.cpp runner/Stats.cpp)
     target_include_directories(occnl_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runner)
     target_link_libraries(occnl_bench
         PUBLIC occnl_train_config occ::pack occ::eval yaml-cpp

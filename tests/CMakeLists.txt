@@ -71,6 +71,7 @@ if(TARGET occnl_bench)
     # below (benchmark/leaderboard/plugin-example and tests/benchmark/escape-plugin).
     occnl_add_test(benchmark
         SOURCES benchmark/ReferenceTest.cpp benchmark/PlanTest.cpp benchmark/RunnerTest.cpp
+                benchmark/StatsTest.cpp
                 benchmark/LeaderboardTest.cpp
         DEPS occnl_bench occ::synth occ::pack)
     occnl_add_test(benchmark_plugins

@@ -13,4 +13,5 @@ epoch_scale: 2.0
 device: cpu
 method_defaults:
   dpr-occ: {warmup_epochs: 12}   # paper units: 24 of 40 epochs
+seeds: [1, 2, 3]                 # every row three times; the report gives means and t-intervals
 data_note: a coarse grid (the pack grid / 4) and few frames; on the synthetic default, not SemanticKITTI

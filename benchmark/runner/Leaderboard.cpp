@@ -13,6 +13,7 @@
 #include "Report.hpp"
 #include "Runs.hpp"
 #include "Spec.hpp"
+#include "Stats.hpp"
 #include "Util.hpp"
 #include "YamlUtil.hpp"
 #include "methods/MethodYaml.hpp"
@@ -52,6 +53,28 @@ json Numbers(double iou, double miou, const std::array<double, 20>& classes) {
             c[eval::OfficialClassName(io::DefaultClassTable(), k)] =
                 classes[static_cast<std::size_t>(k)];
     return {{"iou", iou}, {"miou", miou}, {"classes", c}};
+}
+
+// A setting's numbers over its seeds: the means (iou, miou, classes), each seed's own numbers,
+// and the t-intervals' half-widths (null with one seed).
+json SeedSet(const std::vector<RunResult>& runs) {
+    std::vector<double> iou, miou;
+    std::array<std::vector<double>, 20> cls;
+    json seeds = json::array();
+    for (const RunResult& r : runs) {
+        iou.push_back(r.iou);
+        miou.push_back(r.miou);
+        for (std::size_t c = 0; c < 20; ++c) cls[c].push_back(r.classes[c]);
+        seeds.push_back({{"seed", r.seed}, {"iou", r.iou}, {"miou", r.miou}, {"run_id", r.run_id}});
+    }
+    std::array<double, 20> mean{};
+    for (std::size_t c = 0; c < 20; ++c) mean[c] = MeanInterval(cls[c]).mean;
+    const Interval i = MeanInterval(iou), m = MeanInterval(miou);
+    json out = Numbers(i.mean, m.mean, mean);
+    out["seeds"] = seeds;
+    out["iou_half_width"] = i.has_interval ? json(i.half_width) : json(nullptr);
+    out["miou_half_width"] = m.has_interval ? json(m.half_width) : json(nullptr);
+    return out;
 }
 
 // The method section of a submission YAML: {method: {name: ..., keys...}, description: ...}.
@@ -152,7 +175,7 @@ int Submit(const SubmitOptions& o) {
             if (!fs::is_directory(dir, ec))
                 Fail(dir.string(), ": missing (one SemanticKITTI-layout folder per setting)");
             const RunResult r = ScorePredictions(dir, v, base, o.pack);
-            settings[v] = Numbers(r.iou, r.miou, r.classes);
+            settings[v] = SeedSet({r});
         }
         entry["device"] = "n/a (predictions)";
     } else {
@@ -197,35 +220,45 @@ int Submit(const SubmitOptions& o) {
         }
         if (!description.empty()) entry["description"] = description;
         std::vector<PlannedRow> rows;
+        const std::vector<std::uint64_t> seeds = SeedsOf(profile, {});
         for (const std::string& v : spec.settings) {
-            PlannedRow r;
-            r.table = "leaderboard";
-            r.row = o.name + "/" + v;
-            r.key = "leaderboard/" + r.row;
-            r.variant = v;
-            r.method = method;
-            r.config_yaml = ResolveConfig(
-                profile, v, method, params,
-                (o.method_yaml.empty() ? o.plugin : o.method_yaml).string(), o.plugin.empty());
-            r.run_id = RunId(r.config_yaml, pack_id, profile.device, extra);
-            rows.push_back(std::move(r));
+            for (const std::uint64_t seed : seeds) {
+                PlannedRow r;
+                r.table = "leaderboard";
+                r.row = o.name + "/" + v;
+                r.key = "leaderboard/" + r.row;
+                r.variant = v;
+                r.method = method;
+                r.seed = seed;
+                r.row_seeds = static_cast<int>(seeds.size());
+                r.config_yaml =
+                    ResolveConfig(profile, v, method, params,
+                                  (o.method_yaml.empty() ? o.plugin : o.method_yaml).string(), seed,
+                                  o.plugin.empty());
+                r.run_id = RunId(r.config_yaml, pack_id, profile.device, extra);
+                rows.push_back(std::move(r));
+            }
         }
         const std::vector<std::string> failed = RunRows(profile, rows, ro);
         if (!failed.empty())
             Fail(failed.size(), " of ", rows.size(),
                  " settings failed (RESULTS/runs/<run>/failed.json); the entry was not added");
-        json configs = json::object();
+        std::map<std::string, std::vector<RunResult>> per_setting;
+        std::map<std::string, json> config_sha;
         for (const PlannedRow& r : rows) {
             const auto res = LoadResult(o.results, r.run_id);
-            if (!res) Fail(r.key, ": no result");
-            json n = Numbers(res->iou, res->miou, res->classes);
-            n["run_id"] = r.run_id;
-            n["config_sha256"] = HashText(r.config_yaml);
-            settings[r.variant] = n;
+            if (!res) Fail(r.Label(), ": no result");
+            per_setting[r.variant].push_back(*res);
+            config_sha[r.run_id] = HashText(r.config_yaml);
             entry["device"] = res->device;
         }
+        for (auto& [v, runs] : per_setting) {
+            settings[v] = SeedSet(runs);
+            for (json& s : settings[v]["seeds"])
+                s["config_sha256"] = config_sha.at(s.at("run_id").get<std::string>());
+        }
         entry["method"] = method;
-        entry["seed"] = base.seed;
+        entry["seeds"] = seeds;
     }
     entry["settings"] = settings;
     io::MakeDirectories(entries);
@@ -263,20 +296,20 @@ void RenderLeaderboard(const fs::path& results) {
                  {"settings", e.at("settings")}});
         }
     }
-    // In-tree methods run under the same profile by the table rows.
+    // In-tree methods run under the same profile by the table rows, every seed the plan had.
     if (fs::exists(results / "rows.json", ec)) {
-        const json index = json::parse(io::ReadText(results / "rows.json"));
+        const RowIndex index = LoadRowIndex(results);
         for (const auto& [m, label] : kInTree) {
             json s = json::object();
             for (const std::string& v : spec.settings) {
                 const std::string table = spec.reference_rows.at(v).first;
                 const std::string key =
                     m == "base" ? (table == "II" ? "I/" + v : "") : table + "/" + v + "/" + m;
-                if (key.empty() || !index.contains(key)) continue;
-                if (const auto r = LoadResult(results, index.at(key))) {
-                    s[v] = Numbers(r->iou, r->miou, r->classes);
-                    s[v]["run_id"] = r->run_id;
-                }
+                if (key.empty()) continue;
+                std::vector<RunResult> runs;
+                for (const std::string& id : RowRunIds(index, key))
+                    if (const auto r = LoadResult(results, id)) runs.push_back(*r);
+                if (!runs.empty()) s[v] = SeedSet(runs);
             }
             if (!s.empty())
                 rows.push_back({{"name", label},
@@ -308,17 +341,63 @@ void RenderLeaderboard(const fs::path& results) {
                          "profile's numbers"},
                         {"settings", s}});
     }
-    // The mean mIoU over the settings a row has.
+    // The mean mIoU over the settings a row has, and its t-interval over the seeds that every
+    // one of those settings ran (each seed's mean over the settings, then the mean over seeds).
     for (json& r : rows) {
         double sum = 0;
         int n = 0;
+        std::map<std::uint64_t, std::pair<double, int>> by_seed;
         for (const std::string& v : spec.settings)
             if (r.at("settings").contains(v)) {
-                sum += r.at("settings").at(v).at("miou").get<double>();
+                const json& sv = r.at("settings").at(v);
+                sum += sv.at("miou").get<double>();
                 ++n;
+                if (sv.contains("seeds"))
+                    for (const json& x : sv.at("seeds")) {
+                        auto& acc = by_seed[x.at("seed").get<std::uint64_t>()];
+                        acc.first += x.at("miou").get<double>();
+                        ++acc.second;
+                    }
             }
+        std::vector<double> per_seed;
+        for (const auto& [seed, acc] : by_seed)
+            if (acc.second == n) per_seed.push_back(acc.first / n);
+        const Interval i = MeanInterval(per_seed);
         r["mean_miou"] = n > 0 ? sum / n : 0.0;
+        r["mean_miou_half_width"] = i.has_interval ? json(i.half_width) : json(nullptr);
+        r["seeds_n"] = static_cast<int>(per_seed.size());
         r["settings_done"] = n;
+    }
+    // Ranks: by the mean; a row's rank is 1 + the number of rows (with as many settings) whose
+    // interval lies wholly above its own, so rows whose intervals overlap tie.
+    const auto interval_of = [](const json& r) {
+        Interval i;
+        i.mean = r.at("mean_miou").get<double>();
+        i.has_interval = !r.at("mean_miou_half_width").is_null();
+        i.half_width = i.has_interval ? r.at("mean_miou_half_width").get<double>() : 0.0;
+        return i;
+    };
+    for (json& r : rows) {
+        if (r.at("group") == "paper") continue;
+        const Interval mine = interval_of(r);
+        int above = 0;
+        for (const json& o : rows) {
+            if (o.at("group") == "paper" || &o == &r) continue;
+            if (o.at("settings_done") != r.at("settings_done")) {
+                if (o.at("settings_done").get<int>() > r.at("settings_done").get<int>()) ++above;
+                continue;
+            }
+            const Interval theirs = interval_of(o);
+            if (theirs.mean > mine.mean && !theirs.Overlaps(mine)) ++above;
+        }
+        r["rank"] = above + 1;
+    }
+    for (json& r : rows) {
+        if (!r.contains("rank")) continue;
+        int same = 0;
+        for (const json& o : rows)
+            if (o.contains("rank") && o.at("rank") == r.at("rank")) ++same;
+        r["tied"] = same > 1;
     }
 
     const fs::path dir = results / "leaderboard";
@@ -330,7 +409,10 @@ void RenderLeaderboard(const fs::path& results) {
           "mIoU over the settings. Submissions and in-tree methods ran under the profile `"
        << profile
        << "`; the paper's rows (ProtoOcc on SemanticKITTI) are another setting, listed for "
-          "reference only.\n\n| # | name | kind | mean mIoU |";
+          "reference only. With several seeds a cell is the mean over them ± the half-width of "
+          "its 95 % Student t-interval; rows are ranked by the mean, and a row's rank is one "
+          "more than the number of rows whose interval lies wholly above its own, so rows whose "
+          "intervals overlap share a rank (marked =).\n\n| # | name | kind | mean mIoU |";
     for (const std::string& v : spec.settings) md << " " << v << " |";
     md << " provenance |\n|---:|---|---|---:|";
     for (std::size_t i = 0; i < spec.settings.size(); ++i) md << "---:|";
@@ -345,22 +427,31 @@ void RenderLeaderboard(const fs::path& results) {
         if (na != nb) return na > nb;
         return a.at("mean_miou").get<double>() > b.at("mean_miou").get<double>();
     });
-    int rank = 0;
+    const auto pm = [&](const json& v, const json& hw) {
+        return hw.is_null() ? F(v) : F(v) + " ± " + F(hw);
+    };
     for (const json& r : sorted) {
         const bool paper_row = r.at("group") == "paper";
-        md << "| " << (paper_row ? std::string("-") : std::to_string(++rank)) << " | "
-           << r.at("name").get<std::string>() << " | " << r.at("kind").get<std::string>() << " | "
-           << F(r.at("mean_miou"))
+        md << "| "
+           << (paper_row ? std::string("-")
+                         : (r.at("tied").get<bool>() ? "=" : "") +
+                               std::to_string(r.at("rank").get<int>()))
+           << " | " << r.at("name").get<std::string>() << " | " << r.at("kind").get<std::string>()
+           << " | " << pm(r.at("mean_miou"), r.at("mean_miou_half_width"))
+           << (r.at("seeds_n").get<int>() > 1 ? Str(" (", r.at("seeds_n").get<int>(), " seeds)")
+                                              : "")
            << (r.at("settings_done").get<std::size_t>() < spec.settings.size()
                    ? Str(" (", r.at("settings_done").get<int>(), " of ", spec.settings.size(),
                          " settings)")
                    : "")
            << " |";
         for (const std::string& v : spec.settings) {
-            if (r.at("settings").contains(v))
-                md << " " << F(r.at("settings").at(v).at("miou")) << " ("
-                   << F(r.at("settings").at(v).at("iou")) << ") |";
-            else
+            if (r.at("settings").contains(v)) {
+                const json& sv = r.at("settings").at(v);
+                const json none;
+                md << " " << pm(sv.at("miou"), sv.value("miou_half_width", none)) << " ("
+                   << pm(sv.at("iou"), sv.value("iou_half_width", none)) << ") |";
+            } else
                 md << " - |";
         }
         md << " " << r.at("provenance").get<std::string>() << " |\n";
@@ -385,7 +476,8 @@ td.l,th.l{text-align:left}tr.paper{color:#777}tr.submission{background:#eef6ff}
 <h1>OccNL leaderboard</h1>
 <p id="about"></p>
 <table id="board"><thead><tr id="head"></tr></thead><tbody id="rows"></tbody></table>
-<p>Click a column to sort. mIoU (IoU) in percent. The paper's rows come from another backbone and
+<p>Click a column to sort. mIoU (IoU) in percent; with several seeds, the mean &plusmn; the
+half-width of its 95 % Student t-interval, and rows whose intervals overlap share a rank (=). The paper's rows come from another backbone and
 data (ProtoOcc on SemanticKITTI) and are listed for reference only.</p>
 <script id="data" type="application/json">)"
          << payload << R"(</script>
@@ -393,16 +485,21 @@ data (ProtoOcc on SemanticKITTI) and are listed for reference only.</p>
 const data = JSON.parse(document.getElementById('data').textContent);
 document.getElementById('about').textContent =
   'Profile ' + data.profile + ': submissions and in-tree methods trained and scored under it.';
+const pm = (v, hw) => v.toFixed(2) + (hw === null || hw === undefined ? '' : ' \u00b1 ' + hw.toFixed(2));
 const cols = [
+  {key: 'rank', label: '#', num: r => r.rank === undefined ? 1e9 : -r.rank,
+   text: r => r.rank === undefined ? '-' : (r.tied ? '=' : '') + r.rank},
   {key: 'name', label: 'name', text: r => r.name, cls: 'l'},
   {key: 'kind', label: 'kind', text: r => r.kind, cls: 'l'},
   {key: 'mean', label: 'mean mIoU', num: r => r.mean_miou,
-   text: r => r.mean_miou.toFixed(2) + (r.settings_done < data.settings.length ?
+   text: r => pm(r.mean_miou, r.mean_miou_half_width) +
+     (r.seeds_n > 1 ? ' (' + r.seeds_n + ' seeds)' : '') +
+     (r.settings_done < data.settings.length ?
      ' (' + r.settings_done + ' of ' + data.settings.length + ')' : '')}];
 for (const s of data.settings)
   cols.push({key: s, label: s, num: r => r.settings[s] ? r.settings[s].miou : -1,
-             text: r => r.settings[s] ? r.settings[s].miou.toFixed(2) + ' (' +
-                                        r.settings[s].iou.toFixed(2) + ')' : '-'});
+             text: r => r.settings[s] ? pm(r.settings[s].miou, r.settings[s].miou_half_width) +
+               ' (' + pm(r.settings[s].iou, r.settings[s].iou_half_width) + ')' : '-'});
 cols.push({key: 'provenance', label: 'provenance', text: r => r.provenance, cls: 'l'});
 let sortKey = 'mean', descending = true;
 function render() {

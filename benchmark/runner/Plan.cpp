@@ -48,9 +48,11 @@ void Apply(YAML::Node& node, const train::MethodParams& params, double scale) {
 
 std::string ResolveConfig(const Profile& profile, const std::string& variant,
                           const std::string& method, const train::MethodParams& overrides,
-                          const std::string& what, bool resolve_method) {
+                          const std::string& what, std::optional<std::uint64_t> seed,
+                          bool resolve_method) {
     YAML::Node root = yaml::LoadText(profile.base_yaml, profile.trainer_config.string());
     root["name"] = "occnl-bench";
+    if (seed) root["train"]["seed"] = *seed;
     root["data"]["train_variant"] = variant;
     YAML::Node m(YAML::NodeType::Map);
     m["name"] = method;
@@ -76,21 +78,45 @@ std::string RunId(const std::string& config_yaml, const std::string& pack_id,
         .substr(0, 16);
 }
 
+std::vector<std::uint64_t> SeedsOf(const Profile& profile, const std::vector<std::uint64_t>& row) {
+    if (!row.empty()) return row;
+    if (!profile.seeds.empty()) return profile.seeds;
+    return {train::ParseTrainConfig(profile.base_yaml, profile.trainer_config.string()).seed};
+}
+
+std::string PlannedRow::IndexKey() const { return key + "/seed-" + std::to_string(seed); }
+
+std::string PlannedRow::Label() const { return row_seeds > 1 ? IndexKey() : key; }
+
+std::optional<std::uint64_t> SeedOfIndexKey(const std::string& index_key, const std::string& key) {
+    const std::string prefix = key + "/seed-";
+    if (index_key.rfind(prefix, 0) != 0) return std::nullopt;
+    const std::string digits = index_key.substr(prefix.size());
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos)
+        return std::nullopt;
+    return std::stoull(digits);
+}
+
 std::vector<PlannedRow> PlanRows(const Profile& profile, const std::vector<TableSpec>& tables,
                                  const std::string& pack_id) {
     std::vector<PlannedRow> out;
     for (const TableSpec& t : tables) {
         for (const RowSpec& r : t.rows) {
-            PlannedRow p;
-            p.table = t.table;
-            p.row = r.id;
-            p.key = t.table + "/" + r.id;
-            p.variant = r.variant;
-            p.method = r.method;
-            p.config_yaml = ResolveConfig(profile, r.variant, r.method, r.overrides,
-                                          t.source.string() + ": row " + r.id);
-            p.run_id = RunId(p.config_yaml, pack_id, profile.device);
-            out.push_back(std::move(p));
+            const std::vector<std::uint64_t> seeds = SeedsOf(profile, r.seeds);
+            for (const std::uint64_t seed : seeds) {
+                PlannedRow p;
+                p.table = t.table;
+                p.row = r.id;
+                p.key = t.table + "/" + r.id;
+                p.variant = r.variant;
+                p.method = r.method;
+                p.seed = seed;
+                p.row_seeds = static_cast<int>(seeds.size());
+                p.config_yaml = ResolveConfig(profile, r.variant, r.method, r.overrides,
+                                              t.source.string() + ": row " + r.id, seed);
+                p.run_id = RunId(p.config_yaml, pack_id, profile.device);
+                out.push_back(std::move(p));
+            }
         }
     }
     return out;

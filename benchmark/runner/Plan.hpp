@@ -4,6 +4,8 @@
 // (the profile's, with the row's variant and method), and its run id is a hash of that
 // configuration, the pack id, the device and the tool version. Rows that resolve to the same
 // configuration (the paper's "Ours at 70 %" is in five tables) share one run.
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,28 +21,45 @@ const std::vector<std::string>& EpochValuedKeys();
 /// paper's units) under `profile`: the profile's trainer configuration, the variant as training
 /// targets, the method section = the profile's method defaults, then the overrides, epoch-valued
 /// keys scaled. Checked and resolved by the trainer's own parser (every default written out).
-/// `resolve_method` false leaves the method section unresolved (a plugin's method, which the
-/// trainer resolves after loading the plugin).
+/// `seed`, when given, is the training seed (train.seed). `resolve_method` false leaves the
+/// method section unresolved (a plugin's method, which the trainer resolves after loading the
+/// plugin).
 std::string ResolveConfig(const Profile& profile, const std::string& variant,
                           const std::string& method, const train::MethodParams& overrides,
-                          const std::string& what, bool resolve_method = true);
+                          const std::string& what, std::optional<std::uint64_t> seed = {},
+                          bool resolve_method = true);
+
+/// The seeds a row runs with: its own, else the profile's, else the profile configuration's
+/// train.seed (one run).
+std::vector<std::uint64_t> SeedsOf(const Profile& profile, const std::vector<std::uint64_t>& row);
 
 /// 16 hex digits of SHA-256 over the configuration text, the pack id, the device and the tool
 /// version (occ::Version(), not the commit: a rebuild does not invalidate results).
 std::string RunId(const std::string& config_yaml, const std::string& pack_id,
                   const std::string& device, const std::string& extra = "");
 
+/// One seed of one table row: a run.
 struct PlannedRow {
     std::string table;    ///< I .. VII
     std::string row;      ///< the row id
     std::string key;      ///< "II/asym-50/agce"
     std::string variant;  ///< training variant
     std::string method;
+    std::uint64_t seed = 1;  ///< the training seed (train.seed)
+    int row_seeds = 1;       ///< how many seeds the row has
     std::string config_yaml;
     std::string run_id;
+    /// The key of this seed in RESULTS/rows.json: "II/asym-50/agce/seed-2".
+    std::string IndexKey() const;
+    /// How progress and errors name it: the key, with "/seed-N" when the row has several seeds.
+    std::string Label() const;
 };
 
-/// Every row of `tables` under `profile` for the pack `pack_id`.
+/// The seed of an index key ("II/asym-50/agce/seed-2" -> 2); nullopt for a key without one (a
+/// results directory written before seeds).
+std::optional<std::uint64_t> SeedOfIndexKey(const std::string& index_key, const std::string& key);
+
+/// Every row of `tables` under `profile` for the pack `pack_id`, one PlannedRow per seed.
 std::vector<PlannedRow> PlanRows(const Profile& profile, const std::vector<TableSpec>& tables,
                                  const std::string& pack_id);
 

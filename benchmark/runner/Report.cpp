@@ -27,6 +27,34 @@ using json = nlohmann::json;
 namespace {
 
 constexpr const char* kReportFormat = "occnl-bench-report";
+constexpr const char* kStatistics =
+    "Each row ran once per seed. A cell is the mean over the seeds done, ± the half-width of "
+    "its 95 % Student t-interval (t at n - 1 degrees of freedom times the sample standard "
+    "deviation over sqrt(n)); one seed gives the value alone. Paired comparisons take the "
+    "difference of two rows seed by seed, on the seeds both ran, with its 95 % t-interval and a "
+    "two-sided paired t-test. A finding holds only when every difference it claims has an "
+    "interval wholly above zero, does not hold when one lies wholly below, and is not resolved "
+    "at S seeds otherwise.";
+
+std::string SignedDiff(const PairedTest& t) {
+    const Interval& d = t.difference;
+    char buf[64];
+    if (d.has_interval)
+        std::snprintf(buf, sizeof buf, "%+.2f [%+.2f, %+.2f]", d.mean, d.Low(), d.High());
+    else
+        std::snprintf(buf, sizeof buf, "%+.2f", d.mean);
+    return buf;
+}
+
+std::string TestCells(const PairedTest& t) {
+    if (!std::isfinite(t.p)) return "- | -";
+    char buf[64];
+    if (std::isfinite(t.t))
+        std::snprintf(buf, sizeof buf, "%.2f | %.3g", t.t, t.p);
+    else
+        std::snprintf(buf, sizeof buf, "%s | %.3g", t.t > 0 ? "+inf" : "-inf", t.p);
+    return buf;
+}
 
 // Train ids in the paper's column order.
 std::vector<int> PaperOrder(const Reference& ref) {
@@ -82,10 +110,22 @@ std::string TexEscape(const std::string& s) {
 
 struct ReportRow {
     const RowSpec* spec = nullptr;
-    std::string run_id, state;
-    std::optional<RowNumbers> ours;
+    std::vector<std::string> run_ids;  ///< one per seed of the plan
+    std::string state;                 ///< "done", or what the runs not done are
+    std::optional<RowNumbers> ours;    ///< over the seeds done
+    int seeds_planned = 0;
     const RowNumbers* paper = nullptr;
+    std::string Runs() const {
+        std::string o;
+        for (const std::string& id : run_ids) o += (o.empty() ? "" : " ") + id;
+        return o;
+    }
 };
+
+// "12.34 ± 0.56" over several seeds; "12.34" over one.
+std::string Cell(double mean, const Interval& ci) {
+    return ci.has_interval ? MeanPm(ci) : Fixed2(mean);
+}
 
 struct ReportTable {
     const TableSpec* spec = nullptr;
@@ -93,7 +133,7 @@ struct ReportTable {
 };
 
 struct Provenance {
-    std::string profile, description, data_note, model, grid, frames, devices, tools, packs;
+    std::string profile, description, data_note, model, grid, frames, devices, tools, packs, seeds;
     int runs_done = 0, runs_total = 0;
     double seconds = 0;
 };
@@ -104,20 +144,14 @@ std::string JoinSet(const std::set<std::string>& s) {
     return o.empty() ? "none" : o;
 }
 
-RowNumbers FromResult(const RunResult& r) {
-    RowNumbers n;
-    n.iou = r.iou;
-    n.miou = r.miou;
-    n.classes = r.classes;
-    n.has_classes = true;
-    return n;
-}
+RowSample SampleOf(const RunResult& r) { return {r.iou, r.miou, r.classes}; }
 
 // --- Markdown -----------------------------------------------------------------------------------
 
 std::string Markdown(const std::vector<ReportTable>& tables, const std::vector<Finding>& ours,
-                     const std::vector<Finding>& paper, const Provenance& p,
-                     const std::vector<int>& order, const std::vector<std::string>& plots) {
+                     const std::vector<Finding>& paper, const std::vector<Comparison>& comparisons,
+                     const Provenance& p, const std::vector<int>& order,
+                     const std::vector<std::string>& plots) {
     const ClassTable& classes = io::DefaultClassTable();
     std::ostringstream o;
     o << "# OccNL benchmark report: profile `" << p.profile << "`\n\n";
@@ -134,7 +168,9 @@ std::string Markdown(const std::vector<ReportTable>& tables, const std::vector<F
     o << "| device | " << p.devices << " |\n";
     o << "| tool | " << p.tools << " |\n";
     o << "| runs | " << p.runs_done << " of " << p.runs_total << " done, " << Fixed2(p.seconds / 60)
-      << " min of training |\n\n";
+      << " min of training |\n";
+    o << "| seeds | " << p.seeds << " |\n\n";
+    o << "**Statistics.** " << kStatistics << "\n\n";
     o << "## Findings\n\nEach qualitative claim of the paper, tested on our numbers and, as a "
          "check of the test, on the paper's (docs/benchmark.md gives each test).\n\n";
     o << "| claim | ours | evidence (ours) | paper |\n|---|---|---|---|\n";
@@ -142,6 +178,19 @@ std::string Markdown(const std::vector<ReportTable>& tables, const std::vector<F
         o << "| " << ours[i].claim << " | **" << ours[i].verdict << "** | " << ours[i].evidence
           << " | " << paper[i].verdict << " |\n";
     o << "\n";
+    if (!comparisons.empty()) {
+        o << "## Paired comparisons\n\nEach method against the base method, and DPR-Occ against "
+             "each baseline, at the same setting and on the same seeds: the mean difference "
+             "(first minus second) with its 95 % t-interval, and the two-sided paired t-test "
+             "(Student's t, n - 1 degrees of freedom) of the mIoU difference.\n\n";
+        o << "| setting | method | against | seeds | mIoU diff [95 % CI] | t | p | IoU diff [95 % "
+             "CI] | finding |\n|---|---|---|---:|---:|---:|---:|---:|---|\n";
+        for (const Comparison& c : comparisons)
+            o << "| " << c.setting << " | " << c.a << " | " << c.b << " | " << c.seeds.size()
+              << " | " << SignedDiff(c.miou) << " | " << TestCells(c.miou) << " | "
+              << SignedDiff(c.iou) << " | " << c.finding << " |\n";
+        o << "\n";
+    }
     for (const ReportTable& t : tables) {
         o << "## Table " << t.spec->table << ": " << t.spec->title << "\n\n";
         std::string head = "|", rule = "|";
@@ -149,21 +198,23 @@ std::string Markdown(const std::vector<ReportTable>& tables, const std::vector<F
             head += " " + c + " |";
             rule += "---|";
         }
-        o << head << " IoU | paper | diff | mIoU | paper | diff | run |\n"
-          << rule << "---:|---:|---:|---:|---:|---:|---|\n";
+        o << head << " seeds | IoU | paper | diff | mIoU | paper | diff | runs |\n"
+          << rule << "---:|---:|---:|---:|---:|---:|---:|---|\n";
         for (const ReportRow& r : t.rows) {
             o << "|";
             for (const std::string& c : r.spec->cells) o << " " << c << " |";
+            o << " " << (r.ours ? static_cast<int>(r.ours->samples.size()) : 0) << " of "
+              << r.seeds_planned << " |";
             if (r.ours) {
-                o << " " << Fixed2(r.ours->iou) << " |";
+                o << " " << Cell(r.ours->iou, r.ours->iou_ci) << " |";
             } else {
                 o << " " << r.state << " |";
             }
             o << " " << (r.paper ? Fixed2(r.paper->iou) : "") << " | "
               << (r.ours && r.paper ? Delta(r.ours->iou, r.paper->iou) : "") << " | "
-              << (r.ours ? Fixed2(r.ours->miou) : "") << " | "
+              << (r.ours ? Cell(r.ours->miou, r.ours->miou_ci) : "") << " | "
               << (r.paper ? Fixed2(r.paper->miou) : "") << " | "
-              << (r.ours && r.paper ? Delta(r.ours->miou, r.paper->miou) : "") << " | `" << r.run_id
+              << (r.ours && r.paper ? Delta(r.ours->miou, r.paper->miou) : "") << " | `" << r.Runs()
               << "` |\n";
         }
         o << "\n";
@@ -179,7 +230,7 @@ std::string Markdown(const std::vector<ReportTable>& tables, const std::vector<F
                 for (const std::string& c : r.spec->cells) o << " " << c << " |";
                 for (const int c : order) {
                     const std::size_t k = static_cast<std::size_t>(c);
-                    o << " " << (r.ours ? Fixed2(r.ours->classes[k]) : "-");
+                    o << " " << (r.ours ? Cell(r.ours->classes[k], r.ours->class_ci[k]) : "-");
                     if (r.paper && r.paper->has_classes)
                         o << " (" << Fixed2(r.paper->classes[k]) << ")";
                     o << " |";
@@ -199,8 +250,9 @@ std::string Markdown(const std::vector<ReportTable>& tables, const std::vector<F
 // --- HTML ---------------------------------------------------------------------------------------
 
 std::string Html(const std::vector<ReportTable>& tables, const std::vector<Finding>& ours,
-                 const std::vector<Finding>& paper, const Provenance& p,
-                 const std::vector<int>& order, const std::vector<std::string>& plots) {
+                 const std::vector<Finding>& paper, const std::vector<Comparison>& comparisons,
+                 const Provenance& p, const std::vector<int>& order,
+                 const std::vector<std::string>& plots) {
     const ClassTable& classes = io::DefaultClassTable();
     std::ostringstream o;
     o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>OccNL report: "
@@ -229,7 +281,9 @@ std::string Html(const std::vector<ReportTable>& tables, const std::vector<Findi
     kv("tool", p.tools);
     kv("runs", Str(p.runs_done, " of ", p.runs_total, " done, ", Fixed2(p.seconds / 60),
                    " min of training"));
-    o << "</table>\n<h2>Findings</h2>\n<table>\n<tr><th class=\"l\">claim</th><th>ours</th>"
+    kv("seeds", p.seeds);
+    o << "</table>\n<p>" << HtmlEscape(kStatistics)
+      << "</p>\n<h2>Findings</h2>\n<table>\n<tr><th class=\"l\">claim</th><th>ours</th>"
          "<th class=\"l\">evidence</th><th>paper</th></tr>\n";
     for (std::size_t i = 0; i < ours.size(); ++i) {
         const char* cls = ours[i].verdict == "holds" ? "holds" : "fails";
@@ -238,35 +292,56 @@ std::string Html(const std::vector<ReportTable>& tables, const std::vector<Findi
           << "</td><td>" << paper[i].verdict << "</td></tr>\n";
     }
     o << "</table>\n";
+    if (!comparisons.empty()) {
+        o << "<h2>Paired comparisons</h2>\n<table class=\"comparisons\">\n<tr><th "
+             "class=\"l\">setting</th><th class=\"l\">method</th><th class=\"l\">against</th>"
+             "<th>seeds</th><th>mIoU diff [95 % CI]</th><th>t</th><th>p</th><th>IoU diff [95 % "
+             "CI]</th><th class=\"l\">finding</th></tr>\n";
+        for (const Comparison& c : comparisons) {
+            std::string tp = TestCells(c.miou);
+            const std::size_t bar = tp.find(" | ");
+            o << "<tr><td class=\"l\">" << c.setting << "</td><td class=\"l\">" << c.a
+              << "</td><td class=\"l\">" << c.b << "</td><td>" << c.seeds.size() << "</td><td>"
+              << SignedDiff(c.miou) << "</td><td>" << tp.substr(0, bar) << "</td><td>"
+              << tp.substr(bar + 3) << "</td><td>" << SignedDiff(c.iou) << "</td><td class=\"l\">"
+              << HtmlEscape(c.finding) << "</td></tr>\n";
+        }
+        o << "</table>\n";
+    }
     for (const ReportTable& t : tables) {
         o << "<h2>Table " << t.spec->table << ": " << HtmlEscape(t.spec->title) << "</h2>\n";
         o << "<table class=\"results\" data-table=\"" << t.spec->table << "\">\n<tr>";
         for (const std::string& c : t.spec->columns)
             o << "<th class=\"l\">" << HtmlEscape(c) << "</th>";
-        o << "<th>IoU</th><th>mIoU</th>";
+        o << "<th>seeds</th><th>IoU</th><th>mIoU</th>";
         if (t.spec->layout == "classes")
             for (const int c : order) o << "<th>" << eval::OfficialClassName(classes, c) << "</th>";
-        o << "<th class=\"l\">run</th></tr>\n";
+        o << "<th class=\"l\">runs</th></tr>\n";
         for (const ReportRow& r : t.rows) {
             o << "<tr data-row=\"" << HtmlEscape(r.spec->id) << "\">";
             for (const std::string& c : r.spec->cells)
                 o << "<td class=\"l\">" << HtmlEscape(c) << "</td>";
-            const auto cell = [&](double ours_v, bool have, double paper_v, bool have_paper) {
-                o << "<td>" << (have ? Fixed2(ours_v) : r.state);
+            const auto cell = [&](double ours_v, const Interval& ci, bool have, double paper_v,
+                                  bool have_paper) {
+                o << "<td>" << (have ? HtmlEscape(Cell(ours_v, ci)) : r.state);
                 if (have_paper) o << "<br><span class=\"paper\">" << Fixed2(paper_v) << "</span>";
                 o << "</td>";
             };
-            cell(r.ours ? r.ours->iou : 0, r.ours.has_value(), r.paper ? r.paper->iou : 0,
-                 r.paper != nullptr);
-            cell(r.ours ? r.ours->miou : 0, r.ours.has_value(), r.paper ? r.paper->miou : 0,
-                 r.paper != nullptr);
+            const Interval none;
+            o << "<td>" << (r.ours ? static_cast<int>(r.ours->samples.size()) : 0) << " of "
+              << r.seeds_planned << "</td>";
+            cell(r.ours ? r.ours->iou : 0, r.ours ? r.ours->iou_ci : none, r.ours.has_value(),
+                 r.paper ? r.paper->iou : 0, r.paper != nullptr);
+            cell(r.ours ? r.ours->miou : 0, r.ours ? r.ours->miou_ci : none, r.ours.has_value(),
+                 r.paper ? r.paper->miou : 0, r.paper != nullptr);
             if (t.spec->layout == "classes")
                 for (const int c : order) {
                     const std::size_t k = static_cast<std::size_t>(c);
-                    cell(r.ours ? r.ours->classes[k] : 0, r.ours.has_value(),
-                         r.paper ? r.paper->classes[k] : 0, r.paper && r.paper->has_classes);
+                    cell(r.ours ? r.ours->classes[k] : 0, r.ours ? r.ours->class_ci[k] : none,
+                         r.ours.has_value(), r.paper ? r.paper->classes[k] : 0,
+                         r.paper && r.paper->has_classes);
                 }
-            o << "<td class=\"l\"><code>" << r.run_id << "</code></td></tr>\n";
+            o << "<td class=\"l\"><code>" << r.Runs() << "</code></td></tr>\n";
         }
         o << "</table>\n";
     }
@@ -301,21 +376,25 @@ std::string Latex(const std::vector<ReportTable>& tables, const Provenance& p,
         o << " \\\\\n\\midrule\n";
         for (const ReportRow& r : t.rows) {
             for (const std::string& c : r.spec->cells) o << TexEscape(c) << " & ";
-            const auto cell = [&](double v, bool have, double pv, bool have_p) {
-                o << (have ? Fixed2(v) : "--");
+            const auto cell = [&](double v, const Interval& ci, bool have, double pv, bool have_p) {
+                o << (have ? (ci.has_interval ? Fixed2(v) + " $\\pm$ " + Fixed2(ci.half_width)
+                                              : Fixed2(v))
+                           : "--");
                 if (have_p) o << " {\\color{gray}" << Fixed2(pv) << "}";
             };
-            cell(r.ours ? r.ours->iou : 0, r.ours.has_value(), r.paper ? r.paper->iou : 0,
-                 r.paper != nullptr);
+            const Interval none;
+            cell(r.ours ? r.ours->iou : 0, r.ours ? r.ours->iou_ci : none, r.ours.has_value(),
+                 r.paper ? r.paper->iou : 0, r.paper != nullptr);
             o << " & ";
-            cell(r.ours ? r.ours->miou : 0, r.ours.has_value(), r.paper ? r.paper->miou : 0,
-                 r.paper != nullptr);
+            cell(r.ours ? r.ours->miou : 0, r.ours ? r.ours->miou_ci : none, r.ours.has_value(),
+                 r.paper ? r.paper->miou : 0, r.paper != nullptr);
             if (cls)
                 for (const int c : order) {
                     const std::size_t k = static_cast<std::size_t>(c);
                     o << " & ";
-                    cell(r.ours ? r.ours->classes[k] : 0, r.ours.has_value(),
-                         r.paper ? r.paper->classes[k] : 0, r.paper && r.paper->has_classes);
+                    cell(r.ours ? r.ours->classes[k] : 0, r.ours ? r.ours->class_ci[k] : none,
+                         r.ours.has_value(), r.paper ? r.paper->classes[k] : 0,
+                         r.paper && r.paper->has_classes);
                 }
             o << " \\\\\n";
         }
@@ -388,19 +467,42 @@ std::vector<std::string> Plots(const fs::path& dir, const NumbersOf& ours, const
 
 }  // namespace
 
+RowNumbers Summarize(std::vector<std::uint64_t> seeds, std::vector<RowSample> samples,
+                     bool has_classes) {
+    RowNumbers n;
+    std::vector<double> iou, miou;
+    std::array<std::vector<double>, 20> cls;
+    for (const RowSample& x : samples) {
+        iou.push_back(x.iou);
+        miou.push_back(x.miou);
+        for (std::size_t c = 0; c < 20; ++c) cls[c].push_back(x.classes[c]);
+    }
+    n.iou_ci = MeanInterval(iou);
+    n.miou_ci = MeanInterval(miou);
+    n.iou = n.iou_ci.mean;
+    n.miou = n.miou_ci.mean;
+    for (std::size_t c = 0; c < 20; ++c) {
+        n.class_ci[c] = MeanInterval(cls[c]);
+        n.classes[c] = n.class_ci[c].mean;
+    }
+    n.has_classes = has_classes;
+    n.seeds = std::move(seeds);
+    n.samples = std::move(samples);
+    return n;
+}
+
 std::map<std::string, std::map<std::string, RowNumbers>> PaperNumbers(const Reference& ref) {
     const std::vector<int> order = PaperOrder(ref);
     std::map<std::string, std::map<std::string, RowNumbers>> out;
     for (const auto& [table, rows] : ref.tables) {
         for (const auto& [id, r] : rows) {
-            RowNumbers n;
-            n.iou = r.iou;
-            n.miou = r.miou;
-            n.classes.fill(NAN);
-            n.has_classes = !r.classes.empty();
+            RowSample x;
+            x.iou = r.iou;
+            x.miou = r.miou;
+            x.classes.fill(NAN);
             for (std::size_t i = 0; i < r.classes.size(); ++i)
-                n.classes[static_cast<std::size_t>(order[i])] = r.classes[i];
-            out[table][id] = n;
+                x.classes[static_cast<std::size_t>(order[i])] = r.classes[i];
+            out[table][id] = Summarize({}, {x}, !r.classes.empty());
         }
     }
     return out;
@@ -425,7 +527,7 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
     std::error_code ec;
     if (!fs::exists(results / "rows.json", ec)) Fail(results.string(), ": no rows have run yet");
     viz::LoadVizPlugin();  // the report's plots: fail before writing anything
-    const json index = json::parse(io::ReadText(results / "rows.json"));
+    const RowIndex index = LoadRowIndex(results);
     const Reference ref = LoadPaperReference();
     const auto paper = PaperNumbers(ref);
     const std::vector<int> order = PaperOrder(ref);
@@ -439,6 +541,7 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
     p.description = info.at("description");
     p.data_note = info.at("data_note");
     std::set<std::string> models, grids, frames, devices, tools, packs, runs_seen, runs_done;
+    std::set<int> seed_counts;
     json jtables = json::object();
     for (const TableSpec& t : specs) {
         ReportTable rt;
@@ -446,17 +549,36 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
         json jrows = json::array();
         for (const RowSpec& r : t.rows) {
             const std::string key = t.table + "/" + r.id;
-            if (!index.contains(key)) continue;
+            const std::vector<std::string> ids = RowRunIds(index, key);
+            if (ids.empty()) continue;
             ReportRow row;
             row.spec = &r;
-            row.run_id = index.at(key);
-            runs_seen.insert(row.run_id);
-            const fs::path dir = RunDir(results, row.run_id);
-            if (const auto res = LoadResult(results, row.run_id)) {
-                row.ours = FromResult(*res);
-                row.state = "done";
-                ours[t.table][r.id] = *row.ours;
-                if (runs_done.insert(row.run_id).second) p.seconds += res->seconds;
+            row.run_ids = ids;
+            row.seeds_planned = static_cast<int>(ids.size());
+            std::vector<std::uint64_t> seeds;
+            std::vector<RowSample> samples;
+            std::map<std::string, int> not_done;
+            json per_seed = json::array();
+            for (const std::string& id : ids) {
+                runs_seen.insert(id);
+                const fs::path dir = RunDir(results, id);
+                const auto res = LoadResult(results, id);
+                if (!res) {
+                    PlannedRow planned;
+                    planned.key = key;
+                    planned.run_id = id;
+                    planned.row_seeds = 2;  // rows.json keys each seed; no legacy lookup
+                    ++not_done[StateName(StateOf(results, planned))];
+                    continue;
+                }
+                seeds.push_back(res->seed);
+                samples.push_back(SampleOf(*res));
+                per_seed.push_back({{"seed", res->seed},
+                                    {"run_id", id},
+                                    {"iou", res->iou},
+                                    {"miou", res->miou},
+                                    {"class_iou", res->classes}});
+                if (runs_done.insert(id).second) p.seconds += res->seconds;
                 devices.insert(Str(res->device, ", threads per run: ", res->threads));
                 tools.insert(Str("occnl ", res->tool_version, " (", res->tool_commit, ")"));
                 packs.insert(res->pack_id);
@@ -473,11 +595,18 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
                 frames.insert(Str(log.at("train_frames").get<int>(), " training frames, ",
                                   log.at("valid_frames").get<int>(),
                                   " valid frames (refined labels)"));
+            }
+            if (!samples.empty()) {
+                row.ours = Summarize(seeds, samples, true);
+                ours[t.table][r.id] = *row.ours;
+                seed_counts.insert(static_cast<int>(samples.size()));
+            }
+            if (not_done.empty()) {
+                row.state = "done";
             } else {
-                PlannedRow planned;
-                planned.key = key;
-                planned.run_id = row.run_id;
-                row.state = StateName(StateOf(results, planned));
+                for (const auto& [state, count] : not_done)
+                    row.state += (row.state.empty() ? "" : ", ") +
+                                 (ids.size() > 1 ? Str(count, " ", state) : state);
             }
             const auto pt = paper.find(t.table);
             if (pt != paper.end()) {
@@ -485,17 +614,35 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
                 if (pr != pt->second.end()) row.paper = &pr->second;
             }
             json jr = {
-                {"id", r.id}, {"cells", r.cells}, {"run_id", row.run_id}, {"state", row.state}};
-            const auto nums = [&](const RowNumbers& n) {
-                json c = json::object();
-                for (int k = 1; k < 20; ++k)
-                    if (std::isfinite(n.classes[static_cast<std::size_t>(k)]))
-                        c[eval::OfficialClassName(io::DefaultClassTable(), k)] =
-                            n.classes[static_cast<std::size_t>(k)];
-                return json{{"iou", n.iou}, {"miou", n.miou}, {"classes", c}};
+                {"id", r.id}, {"cells", r.cells}, {"run_ids", row.run_ids}, {"state", row.state}};
+            const auto interval = [](const Interval& i) {
+                return json{{"mean", i.mean},
+                            {"n", i.n},
+                            {"sd", i.has_interval ? json(i.sd) : json(nullptr)},
+                            {"half_width", i.has_interval ? json(i.half_width) : json(nullptr)}};
             };
-            if (row.ours) jr["ours"] = nums(*row.ours);
-            if (row.paper) jr["paper"] = nums(*row.paper);
+            const auto nums = [&](const RowNumbers& n, bool with_intervals) {
+                json c = json::object(), ci = json::object();
+                for (int k = 1; k < 20; ++k) {
+                    const std::size_t u = static_cast<std::size_t>(k);
+                    const std::string name = eval::OfficialClassName(io::DefaultClassTable(), k);
+                    if (std::isfinite(n.classes[u])) c[name] = n.classes[u];
+                    if (with_intervals) ci[name] = interval(n.class_ci[u]);
+                }
+                json j = {{"iou", n.iou}, {"miou", n.miou}, {"classes", c}};
+                if (with_intervals) {
+                    j["seeds"] = n.seeds;
+                    j["iou_interval"] = interval(n.iou_ci);
+                    j["miou_interval"] = interval(n.miou_ci);
+                    j["class_intervals"] = ci;
+                }
+                return j;
+            };
+            if (row.ours) {
+                jr["ours"] = nums(*row.ours, true);
+                jr["ours"]["per_seed"] = per_seed;
+            }
+            if (row.paper) jr["paper"] = nums(*row.paper, false);
             jrows.push_back(jr);
             rt.rows.push_back(std::move(row));
         }
@@ -524,8 +671,13 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
         };
     };
     const NumbersOf ours_of = lookup(ours), paper_of = lookup(paper);
-    const std::vector<Finding> f_ours = CheckFindings(ours_of);
-    const std::vector<Finding> f_paper = CheckFindings(paper_of);
+    const std::vector<Finding> f_ours = CheckFindings(ours_of, Decide::kInterval);
+    const std::vector<Finding> f_paper = CheckFindings(paper_of, Decide::kPoint);
+    const std::vector<Comparison> comparisons = PairedComparisons(ours_of);
+    p.seeds = seed_counts.empty() ? "none done"
+              : seed_counts.size() == 1
+                  ? Str(*seed_counts.begin(), " per row")
+                  : Str(*seed_counts.begin(), " to ", *seed_counts.rbegin(), " per row");
 
     // Everything is written into a fresh directory beside `out`, then renamed into place.
     if (fs::exists(out, ec)) {
@@ -545,8 +697,26 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
     const fs::path tmp = staged.Dir();
     {
         const std::vector<std::string> plots = Plots(tmp / "plots", ours_of, paper_of, order);
-        io::WriteAtomic(tmp / "report.md", Markdown(tables, f_ours, f_paper, p, order, plots));
-        io::WriteAtomic(tmp / "report.html", Html(tables, f_ours, f_paper, p, order, plots));
+        io::WriteAtomic(tmp / "report.md",
+                        Markdown(tables, f_ours, f_paper, comparisons, p, order, plots));
+        io::WriteAtomic(tmp / "report.html",
+                        Html(tables, f_ours, f_paper, comparisons, p, order, plots));
+        json jc = json::array();
+        const auto test = [](const PairedTest& t) {
+            const Interval& d = t.difference;
+            return json{{"mean_difference", d.mean},
+                        {"half_width", d.has_interval ? json(d.half_width) : json(nullptr)},
+                        {"t", std::isfinite(t.t) ? json(t.t) : json(nullptr)},
+                        {"p", std::isfinite(t.p) ? json(t.p) : json(nullptr)}};
+        };
+        for (const Comparison& c : comparisons)
+            jc.push_back({{"setting", c.setting},
+                          {"a", c.a},
+                          {"b", c.b},
+                          {"seeds", c.seeds},
+                          {"miou", test(c.miou)},
+                          {"iou", test(c.iou)},
+                          {"finding", c.finding}});
         io::WriteAtomic(tmp / "report.tex", Latex(tables, p, order));
         json jf = json::array();
         for (std::size_t i = 0; i < f_ours.size(); ++i)
@@ -564,10 +734,13 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
                                                     {"pack", p.packs},
                                                     {"device", p.devices},
                                                     {"tool", p.tools},
+                                                    {"seeds", p.seeds},
                                                     {"runs_done", p.runs_done},
                                                     {"runs_total", p.runs_total},
                                                     {"training_seconds", p.seconds}}},
                                                   {"findings", jf},
+                                                  {"statistics", kStatistics},
+                                                  {"comparisons", jc},
                                                   {"tables", jtables}}
                                                      .dump(1) +
                                                  "\n");

@@ -162,6 +162,35 @@ void OpenResults(const fs::path& root, const Profile& profile, bool create) {
 
 fs::path RunDir(const fs::path& root, const std::string& run_id) { return root / "runs" / run_id; }
 
+RowIndex LoadRowIndex(const fs::path& root) {
+    RowIndex index;
+    std::error_code ec;
+    if (!fs::exists(root / "rows.json", ec)) return index;
+    const json rows = json::parse(io::ReadText(root / "rows.json"));
+    for (const auto& [k, v] : rows.items()) index[k] = v.get<std::string>();
+    return index;
+}
+
+std::vector<std::string> RowRunIds(const RowIndex& index, const std::string& key) {
+    std::vector<std::pair<std::uint64_t, std::string>> seeds;
+    for (auto it = index.lower_bound(key + "/seed-"); it != index.end(); ++it) {
+        const auto seed = SeedOfIndexKey(it->first, key);
+        if (!seed) {
+            if (it->first.rfind(key + "/seed-", 0) == 0) continue;
+            break;
+        }
+        seeds.emplace_back(*seed, it->second);
+    }
+    std::sort(seeds.begin(), seeds.end());
+    std::vector<std::string> ids;
+    for (const auto& s : seeds) ids.push_back(s.second);
+    if (ids.empty()) {
+        const auto legacy = index.find(key);
+        if (legacy != index.end()) ids.push_back(legacy->second);
+    }
+    return ids;
+}
+
 std::optional<RunResult> LoadResult(const fs::path& root, const std::string& run_id) {
     const fs::path f = RunDir(root, run_id) / "result.json";
     std::error_code ec;
@@ -186,6 +215,14 @@ std::optional<RunResult> LoadResult(const fs::path& root, const std::string& run
     r.threads = j.at("threads");
     r.tool_version = j.at("tool").at("version");
     r.tool_commit = j.at("tool").at("commit");
+    if (j.contains("seed")) {
+        r.seed = j.at("seed");
+    } else {
+        // Written before result.json recorded the seed: the run's own configuration says it.
+        YAML::Node recorded = yaml::LoadFile(RunDir(root, run_id) / "config.yaml");
+        recorded.remove("method");
+        r.seed = train::ParseTrainConfig(yaml::Dump(recorded), f.string()).seed;
+    }
     return r;
 }
 
@@ -197,8 +234,11 @@ RunState StateOf(const fs::path& root, const PlannedRow& row) {
     if (fs::exists(dir / "train" / "checkpoints" / "last.pt", ec)) return RunState::kPartial;
     if (fs::exists(root / "rows.json", ec)) {
         const json rows = json::parse(io::ReadText(root / "rows.json"));
-        if (rows.contains(row.key)) {
-            const std::string old = rows.at(row.key);
+        // A directory written before seeds keys its rows without one (a single seed's run).
+        const std::string key =
+            rows.contains(row.IndexKey()) || row.row_seeds > 1 ? row.IndexKey() : row.key;
+        if (rows.contains(key)) {
+            const std::string old = rows.at(key);
             if (old != row.run_id && fs::exists(RunDir(root, old) / "result.json", ec))
                 return RunState::kStale;
         }
@@ -331,12 +371,14 @@ RunResult ScoreRun(const fs::path& run_dir, const PlannedRow& row, const Profile
     r.threads = threads;
     r.tool_version = Version();
     r.tool_commit = GitCommit();
+    r.seed = config.seed;
     const std::string cfg = io::ReadText(run_dir / "config.yaml");
     WriteJson(run_dir / "result.json",
               {{"format", "occnl-bench-run"},
                {"run_id", r.run_id},
                {"variant", r.variant},
                {"method", r.method},
+               {"seed", r.seed},
                {"iou", r.iou},
                {"miou", r.miou},
                {"precision", r.precision},
@@ -372,7 +414,13 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
     json index = json::object();
     std::error_code ec;
     if (fs::exists(root / "rows.json", ec)) index = json::parse(io::ReadText(root / "rows.json"));
-    for (const PlannedRow& r : rows) index[r.key] = r.run_id;
+    // Each planned row's entries are replaced whole: its seeds now, no older key or seed.
+    for (const PlannedRow& r : rows) {
+        index.erase(r.key);
+        for (auto it = index.begin(); it != index.end();)
+            it = SeedOfIndexKey(it.key(), r.key) ? index.erase(it) : std::next(it);
+    }
+    for (const PlannedRow& r : rows) index[r.IndexKey()] = r.run_id;
     WriteJson(root / "rows.json", index);
 
     // The distinct runs still to do, and the rows that use each.
@@ -381,7 +429,7 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
     std::set<std::string> seen;
     int already = 0;
     for (const PlannedRow& r : rows) {
-        keys_of[r.run_id].push_back(r.key);
+        keys_of[r.run_id].push_back(r.Label());
         if (!seen.insert(r.run_id).second) continue;
         if (StateOf(root, r) == RunState::kDone) {
             ++already;
@@ -480,7 +528,7 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
         if (!options.quiet) {
             std::printf("occnl-bench: [%d/%zu] %s %s (run %s)%s\n",
                         finished + static_cast<int>(running.size()), todo.size(),
-                        resume ? "resuming" : "starting", row.key.c_str(), row.run_id.c_str(),
+                        resume ? "resuming" : "starting", row.Label().c_str(), row.run_id.c_str(),
                         resume ? Str(" from epoch ", epochs_before + 1).c_str() : "");
             std::fflush(stdout);
         }
@@ -535,7 +583,7 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
                 eta = ", ETA " + Minutes(per * left);
             }
             std::printf("occnl-bench: [%d/%zu] %s %s in %s: %s (%d left%s)\n", finished,
-                        todo.size(), problem.empty() ? "done" : "failed", c.row->key.c_str(),
+                        todo.size(), problem.empty() ? "done" : "failed", c.row->Label().c_str(),
                         Minutes(seconds).c_str(), line.c_str(), left, eta.c_str());
             std::fflush(stdout);
         }

@@ -12,6 +12,7 @@
 // Each run is one `occnl-train` process; a run is done when result.json exists, written last and
 // atomically.
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -35,6 +36,7 @@ struct RunResult {
     int epochs = 0;
     std::string variant, method, pack_id, profile, device, tool_version, tool_commit;
     int threads = 0;
+    std::uint64_t seed = 1;  ///< the training seed
 };
 
 /// Opens (or, with `create`, makes) a results directory for `profile`. Refuses a directory that
@@ -46,6 +48,13 @@ std::string ResultsProfile(const fs::path& root);
 std::map<std::string, std::string> ResultsProfileInfo(const fs::path& root);
 
 fs::path RunDir(const fs::path& root, const std::string& run_id);
+
+/// RESULTS/rows.json: index key ("II/asym-50/agce/seed-2") -> run id; empty when absent.
+using RowIndex = std::map<std::string, std::string>;
+RowIndex LoadRowIndex(const fs::path& root);
+/// The run ids a table row's plan recorded, one per seed (in seed order), or the one run of a
+/// directory written before seeds ("II/asym-50/agce" itself).
+std::vector<std::string> RowRunIds(const RowIndex& index, const std::string& key);
 std::optional<RunResult> LoadResult(const fs::path& root, const std::string& run_id);
 /// The state of a planned row in `root`.
 RunState StateOf(const fs::path& root, const PlannedRow& row);

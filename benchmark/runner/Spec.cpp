@@ -43,6 +43,30 @@ train::MethodParams ReadMethodParams(const YAML::Node& node, const std::string& 
     return m.params;
 }
 
+std::vector<std::uint64_t> ReadSeeds(const YAML::Node& node, const std::string& where) {
+    std::vector<std::uint64_t> seeds;
+    if (!node) return seeds;
+    if (!node.IsSequence() || node.size() == 0)
+        Fail(where, ": seeds must be a non-empty list of integers, e.g. [1, 2, 3]");
+    std::set<std::uint64_t> seen;
+    for (std::size_t i = 0; i < node.size(); ++i) {
+        const std::string text = node[i].IsScalar() ? node[i].Scalar() : "";
+        std::size_t used = 0;
+        unsigned long long v = 0;
+        try {
+            if (text.empty() || text[0] == '-') throw std::invalid_argument(text);
+            v = std::stoull(text, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        if (used == 0 || used != text.size())
+            Fail(where, ": seeds[", i, "]: '", text, "' is not a non-negative integer");
+        if (!seen.insert(v).second) Fail(where, ": seeds[", i, "]: seed ", v, " repeats");
+        seeds.push_back(v);
+    }
+    return seeds;
+}
+
 namespace {
 
 const std::vector<std::string>& TableOrder() {
@@ -97,7 +121,7 @@ TableSpec LoadTable(const fs::path& path) {
     for (std::size_t i = 0; i < rows.size(); ++i) {
         const YAML::Node r = rows[i];
         const std::string where = Str(what, ": rows[", i, "]");
-        yaml::OnlyKeys(r, {"id", "cells", "variant", "method", "overrides"}, where);
+        yaml::OnlyKeys(r, {"id", "cells", "variant", "method", "overrides", "seeds"}, where);
         RowSpec row;
         row.id = yaml::Required<std::string>(r, "id", where);
         if (!ids.insert(row.id).second) Fail(where, ": id '", row.id, "' repeats");
@@ -107,6 +131,7 @@ TableSpec LoadTable(const fs::path& path) {
         row.variant = yaml::Required<std::string>(r, "variant", where);
         row.method = yaml::Required<std::string>(r, "method", where);
         row.overrides = ReadMethodParams(r["overrides"], where + ".overrides");
+        row.seeds = ReadSeeds(r["seeds"], where);
         t.rows.push_back(std::move(row));
     }
     return t;
@@ -171,7 +196,7 @@ Profile LoadProfile(const std::string& name_or_path) {
     const YAML::Node root = yaml::LoadFile(path);
     yaml::OnlyKeys(root,
                    {"name", "description", "trainer_config", "overrides", "epoch_scale",
-                    "method_defaults", "device", "predict_ema", "data_note"},
+                    "method_defaults", "device", "predict_ema", "data_note", "seeds"},
                    what);
     Profile p;
     p.source = path;
@@ -185,6 +210,7 @@ Profile LoadProfile(const std::string& name_or_path) {
     if (!(p.epoch_scale > 0)) Fail(what, ": epoch_scale must be positive");
     p.device = yaml::Optional<std::string>(root, "device", what, "cpu");
     p.predict_ema = yaml::Optional<bool>(root, "predict_ema", what, false);
+    p.seeds = ReadSeeds(root["seeds"], what);
     YAML::Node base = yaml::LoadFile(p.trainer_config);
     if (const YAML::Node o = root["overrides"]) {
         if (!o.IsMap()) Fail(what, ": overrides must be a mapping");

@@ -5,6 +5,7 @@
 // (benchmark/reference/paper.yaml) and the leaderboard's settings. All YAML, read at run time and
 // checked strictly: an unknown key or a bad value is an error naming the file and the key.
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -29,11 +30,12 @@ fs::path TrainerConfigDir();
 
 /// One row of a table: which training variant, which method with which overrides.
 struct RowSpec {
-    std::string id;                  ///< unique in its table; the key in paper.yaml
-    std::vector<std::string> cells;  ///< the row's label cells, one per table column
-    std::string variant;             ///< the pack variant of the training targets
-    std::string method;              ///< a registered method name
-    train::MethodParams overrides;   ///< method keys (the paper's epochs for epoch-valued keys)
+    std::string id;                    ///< unique in its table; the key in paper.yaml
+    std::vector<std::string> cells;    ///< the row's label cells, one per table column
+    std::string variant;               ///< the pack variant of the training targets
+    std::string method;                ///< a registered method name
+    train::MethodParams overrides;     ///< method keys (the paper's epochs for epoch-valued keys)
+    std::vector<std::uint64_t> seeds;  ///< training seeds; empty: the profile's
 };
 
 struct TableSpec {
@@ -60,6 +62,9 @@ struct Profile {
     std::string device = "cpu";
     bool predict_ema = false;  ///< score the EMA teacher instead of the trained model
     std::string data_note;     ///< what the data is (printed in every report)
+    /// The training seeds every row runs with (each seed its own run); empty: the trainer
+    /// configuration's own train.seed, once.
+    std::vector<std::uint64_t> seeds;
     fs::path source;
 };
 
@@ -82,6 +87,9 @@ struct LeaderboardSpec {
     /// For each setting, the reference rows: table and the row-id prefix (e.g. II, asym-50/).
     std::map<std::string, std::pair<std::string, std::string>> reference_rows;
 };
+
+/// A `seeds` list (distinct non-negative integers, at least one) from `node`; empty if absent.
+std::vector<std::uint64_t> ReadSeeds(const YAML::Node& node, const std::string& where);
 
 /// Method keys from a YAML mapping (scalars or lists of scalars); `where` names it in messages.
 train::MethodParams ReadMethodParams(const YAML::Node& node, const std::string& where);

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <exception>
 #include <map>
+#include <set>
 
 #include "Leaderboard.hpp"
 #include "Plan.hpp"
@@ -18,12 +19,14 @@ namespace {
 
 using namespace occ::bench;
 
-// "II/asym-90/dpr-occ" matches "II/asym-90/dpr-occ", "II/asym-90/*" and "II/*".
-bool Matches(const std::string& key, const std::vector<std::string>& patterns) {
+// Seed 2 of "II/asym-90/dpr-occ" matches "II/asym-90/dpr-occ" (all its seeds),
+// "II/asym-90/dpr-occ/seed-2", "II/asym-90/*" and "II/*".
+bool Matches(const PlannedRow& row, const std::vector<std::string>& patterns) {
     if (patterns.empty()) return true;
     for (const std::string& p : patterns) {
-        if (p == key) return true;
-        if (!p.empty() && p.back() == '*' && key.rfind(p.substr(0, p.size() - 1), 0) == 0)
+        if (p == row.key || p == row.IndexKey()) return true;
+        if (!p.empty() && p.back() == '*' &&
+            row.IndexKey().rfind(p.substr(0, p.size() - 1), 0) == 0)
             return true;
     }
     return false;
@@ -32,7 +35,7 @@ bool Matches(const std::string& key, const std::vector<std::string>& patterns) {
 std::vector<PlannedRow> Filter(std::vector<PlannedRow> rows, const std::vector<std::string>& pats) {
     std::vector<PlannedRow> out;
     for (PlannedRow& r : rows)
-        if (Matches(r.key, pats)) out.push_back(std::move(r));
+        if (Matches(r, pats)) out.push_back(std::move(r));
     if (out.empty()) occ::Fail("--rows matches no row of the selected tables");
     return out;
 }
@@ -55,19 +58,27 @@ int List(const std::vector<std::string>& tables, const std::string& profile_name
     std::map<std::string, int> count;
     std::printf("profile %s, pack %s%s\n", profile.name.c_str(), pack_id.c_str(),
                 results.empty() ? "" : (", results " + results).c_str());
-    std::printf("%-5s %-28s %-10s %-12s %-16s %s\n", "table", "row", "variant", "method", "run",
-                "state");
+    std::printf("%-5s %-28s %-10s %-12s %-5s %-16s %s\n", "table", "row", "variant", "method",
+                "seed", "run", "state");
     std::map<std::string, int> uses;
     for (const PlannedRow& r : rows) ++uses[r.run_id];
     for (const PlannedRow& r : rows) {
         const std::string state = results.empty() ? "missing" : StateName(StateOf(results, r));
         ++count[state];
         std::printf(
-            "%-5s %-28s %-10s %-12s %-16s %s%s\n", r.table.c_str(), r.row.c_str(),
-            r.variant.c_str(), r.method.c_str(), r.run_id.c_str(), state.c_str(),
+            "%-5s %-28s %-10s %-12s %-5llu %-16s %s%s\n", r.table.c_str(), r.row.c_str(),
+            r.variant.c_str(), r.method.c_str(), static_cast<unsigned long long>(r.seed),
+            r.run_id.c_str(), state.c_str(),
             uses[r.run_id] > 1 ? occ::Str("  (shared by ", uses[r.run_id], " rows)").c_str() : "");
     }
-    std::printf("%zu rows, %zu distinct runs:", rows.size(), DistinctRuns(rows).size());
+    std::set<std::string> row_keys;
+    for (const PlannedRow& r : rows) row_keys.insert(r.key);
+    if (row_keys.size() == rows.size()) {
+        std::printf("%zu rows, %zu distinct runs:", rows.size(), DistinctRuns(rows).size());
+    } else {
+        std::printf("%zu rows x seeds = %zu, %zu distinct runs:", row_keys.size(), rows.size(),
+                    DistinctRuns(rows).size());
+    }
     for (const auto& [s, n] : count) std::printf(" %d %s", n, s.c_str());
     std::printf("\n");
     return 0;

@@ -68,10 +68,13 @@ TEST(Leaderboard, AMethodYamlAndAPredictionSetAreScoredAndRendered) {
     for (const char* s :
          {"asym-50", "asym-70", "asym-90", "trail-mild", "trail-moderate", "trail-severe"}) {
         ASSERT_TRUE(e.at("settings").contains(s)) << s;
-        EXPECT_EQ(e.at("settings").at(s).at("config_sha256").get<std::string>().size(), 64u);
+        ASSERT_EQ(e.at("settings").at(s).at("seeds").size(), 1u) << s;  // the profile's one seed
+        EXPECT_EQ(
+            e.at("settings").at(s).at("seeds")[0].at("config_sha256").get<std::string>().size(),
+            64u);
     }
     // The resolved configuration of a run has the submitted key.
-    const std::string run = e.at("settings").at("asym-90").at("run_id");
+    const std::string run = e.at("settings").at("asym-90").at("seeds")[0].at("run_id");
     EXPECT_NE(io::ReadText(results / "runs" / run / "config.yaml").find("q: 1.2"),
               std::string::npos);
 

@@ -116,7 +116,7 @@ NumbersOf Lookup(const std::map<std::string, std::map<std::string, RowNumbers>>&
 
 TEST(Findings, EveryClaimHoldsOnThePapersNumbers) {
     const auto paper = PaperNumbers(LoadPaperReference());
-    const std::vector<Finding> f = CheckFindings(Lookup(paper));
+    const std::vector<Finding> f = CheckFindings(Lookup(paper), Decide::kPoint);
     ASSERT_EQ(f.size(), 15u);
     for (const Finding& x : f) EXPECT_EQ(x.verdict, "holds") << x.claim << ": " << x.evidence;
 }
@@ -124,11 +124,11 @@ TEST(Findings, EveryClaimHoldsOnThePapersNumbers) {
 TEST(Findings, AChangedNumberOrAMissingRowChangesTheVerdict) {
     auto paper = PaperNumbers(LoadPaperReference());
     // AGCE's 90 % row better than DPR-Occ's: "best mIoU at 90 %" no longer holds.
-    paper["II"]["asym-90/agce"].miou = 9.0;
+    paper["II"]["asym-90/agce"].samples[0].miou = 9.0;
     // SNTD no longer collapses.
-    paper["II"]["asym-90/sntd"].iou = 30.0;
+    paper["II"]["asym-90/sntd"].samples[0].iou = 30.0;
     paper["VI"].erase("proto");
-    const std::vector<Finding> f = CheckFindings(Lookup(paper));
+    const std::vector<Finding> f = CheckFindings(Lookup(paper), Decide::kPoint);
     const auto verdict = [&](const std::string& start) {
         for (const Finding& x : f)
             if (x.claim.rfind(start, 0) == 0) return x.verdict;
@@ -138,6 +138,89 @@ TEST(Findings, AChangedNumberOrAMissingRowChangesTheVerdict) {
     EXPECT_EQ(verdict("Table II: DPR-Occ has the best mIoU at 70 %"), "holds");
     EXPECT_EQ(verdict("Table II: SNTD collapses"), "does not hold");
     EXPECT_EQ(verdict("Table VI:"), "not run");
+}
+
+// The paper's numbers as three "seeds" each: the value and the value -+ `spread`, with DPR-Occ
+// `shift` above its own numbers at 70 %, paired seed by seed.
+std::map<std::string, std::map<std::string, RowNumbers>> Seeded(double spread, double shift) {
+    auto paper = PaperNumbers(LoadPaperReference());
+    for (auto& [table, rows] : paper)
+        for (auto& [id, n] : rows) {
+            RowSample x = n.samples[0];
+            if (table == "II" && id == "asym-70/dpr-occ") x.miou += shift;
+            std::vector<RowSample> s = {x, x, x};
+            s[1].miou -= spread;
+            s[1].iou -= spread;
+            s[2].miou += spread;
+            s[2].iou += spread;
+            n = Summarize({1, 2, 3}, s, n.has_classes);
+        }
+    return paper;
+}
+
+std::string VerdictOf(const std::vector<Finding>& f, const std::string& start) {
+    for (const Finding& x : f)
+        if (x.claim.rfind(start, 0) == 0) return x.verdict;
+    return "absent";
+}
+
+TEST(Findings, OnSeedsAClaimHoldsOnlyWhenEveryIntervalExcludesZero) {
+    // The same spread on every row, paired by seed: a difference of two rows is the same on
+    // each seed (an interval of no width), the scaled ones vary a little, and the paper's
+    // verdicts stand.
+    const auto same = Seeded(1.0, 0.0);
+    for (const Finding& x : CheckFindings(Lookup(same), Decide::kInterval))
+        EXPECT_EQ(x.verdict, "holds") << x.claim << ": " << x.evidence;
+    // DPR-Occ at 70 % raised by 3 on seed 1 only: its lead over AGCE and JAL (11.47 vs 10.32)
+    // is +4.15 on seed 1 and +1.15 on seeds 2 and 3: mean +2.15, sd sqrt(3), standard error 1,
+    // t(0.975, 2) = 4.303, so the interval +2.15 -+ 4.30 contains zero.
+    auto one = Seeded(1.0, 0.0);
+    RowNumbers& dpr = one["II"]["asym-70/dpr-occ"];
+    std::vector<RowSample> s = dpr.samples;
+    s[0].miou += 3.0;
+    dpr = Summarize({1, 2, 3}, s, true);
+    const std::vector<Finding> f = CheckFindings(Lookup(one), Decide::kInterval);
+    EXPECT_EQ(VerdictOf(f, "Table II: DPR-Occ has the best mIoU at 70 %"),
+              "not resolved at 3 seeds");
+    EXPECT_EQ(VerdictOf(f, "Table II: DPR-Occ has the best mIoU at 90 %"), "holds");
+    // Seeds a row does not share are left out: with only seed 2 in common, one seed is left.
+    auto partial = Seeded(1.0, 0.0);
+    RowNumbers& agce = partial["II"]["asym-90/agce"];
+    agce = Summarize({2}, {agce.samples[1]}, true);
+    EXPECT_EQ(VerdictOf(CheckFindings(Lookup(partial), Decide::kInterval),
+                        "Table II: DPR-Occ has the best mIoU at 90 %"),
+              "not resolved at 1 seed");
+    // A method clearly behind on every seed: does not hold.
+    auto behind = Seeded(1.0, -3.0);
+    EXPECT_EQ(VerdictOf(CheckFindings(Lookup(behind), Decide::kInterval),
+                        "Table II: DPR-Occ has the best mIoU at 70 %"),
+              "does not hold");
+}
+
+TEST(PairedComparisons, AMethodAgainstItselfDiffersByZeroAndTheIntervalContainsZero) {
+    const auto seeded = Seeded(1.0, 0.0);
+    const RowNumbers& dpr = seeded.at("II").at("asym-70/dpr-occ");
+    const Comparison self = Compare("asym-70", "dpr-occ", dpr, "dpr-occ", dpr);
+    EXPECT_EQ(self.seeds.size(), 3u);
+    EXPECT_EQ(self.miou.difference.mean, 0.0);
+    EXPECT_LE(self.miou.difference.Low(), 0.0);
+    EXPECT_GE(self.miou.difference.High(), 0.0);
+    EXPECT_EQ(self.miou.p, 1.0);
+    EXPECT_EQ(self.finding, "not resolved at 3 seeds");
+    // Every Table II / III setting: 6 methods against base where Table I has the variant (the
+    // three asymmetric rates), and DPR-Occ against 5 baselines everywhere.
+    const std::vector<Comparison> all = PairedComparisons(Lookup(seeded));
+    EXPECT_EQ(all.size(), 3u * 6u + 6u * 5u);
+    // DPR-Occ against SNTD at 70 %: 11.47 - 7.20 on every seed.
+    int found = 0;
+    for (const Comparison& c : all)
+        if (c.setting == "asym-70" && c.a == "dpr-occ" && c.b == "sntd") {
+            ++found;
+            EXPECT_NEAR(c.miou.difference.mean, 4.27, 1e-9);
+            EXPECT_NEAR(c.iou.difference.mean, 35.86 - 19.89, 1e-9);
+            EXPECT_EQ(c.finding, "dpr-occ better");
+        }
+    EXPECT_EQ(found, 1);
 }
 
 }  // namespace

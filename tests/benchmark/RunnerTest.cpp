@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <thread>
 
 #include "BenchFixture.hpp"
@@ -133,7 +134,7 @@ TEST(Runner, KeepsGoingPastAFailedRowDedupsAndReports) {
     EXPECT_NE(md.find("profile `t`"), std::string::npos);
     EXPECT_NE(md.find("(a test profile): a test."), std::string::npos) << md;
     EXPECT_NE(md.find(bench::PackId(BenchData::Get().Pack())), std::string::npos);
-    EXPECT_NE(md.find("| 33 % | AGCE | failed |"), std::string::npos) << md;
+    EXPECT_NE(md.find("| 33 % | AGCE | 0 of 1 | failed |"), std::string::npos) << md;
     EXPECT_NE(md.find("| 90 % | AGCE | "), std::string::npos);
     EXPECT_NE(io::ReadText(report / "report.tex").find("\\begin{tabular}"), std::string::npos);
     EXPECT_NE(io::ReadText(report / "report.html").find("data-row=\"asym-90/agce\""),
@@ -160,6 +161,52 @@ TEST(Runner, KeepsGoingPastAFailedRowDedupsAndReports) {
     SmokeProfile(d.path(), "t", "{epochs: 2, lr_steps: [2], validate_every: 0, lr: 0.002}");
     const RunResult stale = Bench(b, "list" + common + " --results " + results.string());
     EXPECT_NE(stale.output.find("stale"), std::string::npos) << stale.output;
+}
+
+TEST(Runner, SeedsAreRunsOfTheirOwnAndTheReportGivesTheirIntervals) {
+    TempDir d;
+    const fs::path b = BenchDirWith(d.path(),
+                                    "  - {id: asym-90/base, cells: [\"90 %\", base], variant: "
+                                    "asym-90, method: base, seeds: [1, 2]}\n");
+    const fs::path profile = SmokeProfile(d.path(), "s");
+    const fs::path results = d / "results";
+    const std::string common = " II --profile " + profile.string() + BenchData::Get().Data();
+    const RunResult run = Bench(b, "run" + common + " --results " + results.string());
+    ASSERT_EQ(run.code, 0) << run.output;
+    EXPECT_NE(run.output.find("starting II/asym-90/base/seed-1"), std::string::npos) << run.output;
+    EXPECT_NE(run.output.find("starting II/asym-90/base/seed-2"), std::string::npos) << run.output;
+    // Two runs with their own ids, each recording its seed, in its configuration too.
+    const nlohmann::json index = ReadJson(results / "rows.json");
+    ASSERT_EQ(index.size(), 2u) << index.dump();
+    const std::string one = index.at("II/asym-90/base/seed-1"),
+                      two = index.at("II/asym-90/base/seed-2");
+    EXPECT_NE(one, two);
+    EXPECT_EQ(ReadJson(results / "runs" / one / "result.json").at("seed").get<int>(), 1);
+    EXPECT_EQ(ReadJson(results / "runs" / two / "result.json").at("seed").get<int>(), 2);
+    EXPECT_NE(io::ReadText(results / "runs" / two / "config.yaml").find("seed: 2"),
+              std::string::npos);
+    const double m1 = ReadJson(results / "runs" / one / "result.json").at("miou");
+    const double m2 = ReadJson(results / "runs" / two / "result.json").at("miou");
+    // One seed alone can be selected; done seeds are not run again.
+    const RunResult sel = Bench(
+        b, "list" + common + " --results " + results.string() + " --rows II/asym-90/base/seed-2");
+    EXPECT_NE(sel.output.find("1 rows, 1 distinct runs: 1 done"), std::string::npos) << sel.output;
+
+    const fs::path report = d / "report";
+    const RunResult rep = Bench(b, "report " + results.string() + " --out " + report.string());
+    ASSERT_EQ(rep.code, 0) << rep.output;
+    const nlohmann::json row = ReadJson(report / "report.json").at("tables").at("II").at("rows")[0];
+    const nlohmann::json& mi = row.at("ours").at("miou_interval");
+    EXPECT_EQ(mi.at("n").get<int>(), 2);
+    EXPECT_NEAR(mi.at("mean").get<double>(), (m1 + m2) / 2, 1e-9);
+    // Two seeds: t(0.975, 1) = 12.706 times |m1 - m2| / sqrt(2) / sqrt(2).
+    EXPECT_NEAR(mi.at("half_width").get<double>(), 12.7062 * std::fabs(m1 - m2) / 2, 1e-3);
+    EXPECT_EQ(row.at("ours").at("per_seed").size(), 2u);
+    EXPECT_EQ(row.at("ours").at("class_intervals").at("car").at("n").get<int>(), 2);
+    const std::string md = io::ReadText(report / "report.md");
+    EXPECT_NE(md.find("| 90 % | base | 2 of 2 | "), std::string::npos) << md;
+    EXPECT_NE(md.find(" ± "), std::string::npos) << md;
+    EXPECT_NE(md.find("95 % Student t-interval"), std::string::npos);
 }
 
 TEST(Runner, StopsWhenTheTrainerCannotBeStarted) {
