@@ -5,12 +5,19 @@
     pack = occnl_pack.Pack("/data/occnl-v1")
     labels, invalid = pack.frame("asym-50", "00", 0)   # uint8 (256, 256, 32) each
     pack.verify_frame("asym-50", "00", 0)              # raises ValueError on any mismatch
+    T = pack.transitions("asym-50", "train")           # int64 (20, 20): refined -> asym-50
 
 Labels are train ids (0 empty, 1..19 classes, 255 ignored); invalid is 0/1; both are indexed
 [x][y][z] like SemanticKITTI's voxel files. The format is docs/pack-format.md.
 
+transitions(variant, split) is the realised clean -> noisy count matrix the manifest records:
+T[c, n] voxels with refined train id c and noisy train id n, over the voxels evaluated on both
+sides; with ignored=True it returns (T, clean_only, noisy_only), the per-class voxels ignored on
+the other side. Row sums plus clean_only are the refined frames' class counts.
+
 Command line:
     occnl_pack.py PACK [--variant refined] [--sequence 08] [--frame 0] [--npy OUT.npy] [--verify]
+    occnl_pack.py PACK --variant asym-50 --transitions train [--npy T.npy]
 """
 import argparse
 import hashlib
@@ -75,6 +82,27 @@ class Pack:
                 return [(s, e["frame"]) for s, es in sorted(v["frames"].items()) for e in es]
         raise KeyError(variant)
 
+    def transitions(self, variant, split="train", ignored=False):
+        for v in self.manifest["variants"]:
+            if v["name"] != variant:
+                continue
+            t = v.get("transitions")
+            if t is None:
+                raise KeyError("%s: variant %s records no transitions (the clean side, or a pack built "
+                               "before they were recorded: occnl pack stats --transitions counts them)"
+                               % (self.path, variant))
+            if split not in t:
+                raise KeyError("%s: variant %s has no %s split (it has %s)"
+                               % (self.path, variant, split, ", ".join(sorted(t))))
+            s = t[split]
+            m = np.array(s["matrix"], dtype=np.int64)
+            if m.shape != (20, 20):
+                raise ValueError("%s: %s %s transition matrix has shape %s" % (self.path, variant, split, m.shape))
+            if ignored:
+                return m, np.array(s["clean_only"], dtype=np.int64), np.array(s["noisy_only"], dtype=np.int64)
+            return m
+        raise KeyError("%s: no variant %s" % (self.path, variant))
+
     def frame(self, variant, sequence, frame):
         e = self.entry(variant, sequence, frame)
         with open(os.path.join(self.path, e["file"]), "rb") as f:
@@ -107,8 +135,16 @@ def main():
     ap.add_argument("--npy", help="save the labels as .npy (invalid as <name>.invalid.npy)")
     ap.add_argument("--raw", help="write labels then invalid bytes, flat, to this file")
     ap.add_argument("--verify", action="store_true", help="check hashes and counts against the manifest")
+    ap.add_argument("--transitions", metavar="SPLIT",
+                    help="print the variant's clean -> noisy matrix of this split (with --npy: save it)")
     args = ap.parse_args()
     pack = Pack(args.pack)
+    if args.transitions:
+        m = pack.transitions(args.variant, args.transitions)
+        if args.npy:
+            np.save(args.npy, m)
+        np.savetxt(sys.stdout, m, fmt="%d")
+        return 0
     labels, invalid = pack.frame(args.variant, args.sequence, args.frame)
     if args.verify:
         pack.verify_frame(args.variant, args.sequence, args.frame)

@@ -1,13 +1,18 @@
 // occnl pack build | verify | info | diff | export: versioned, verifiable OccNL label packs.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <tuple>
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
 #include "OutputOption.hpp"
 #include "Progress.hpp"
 #include "occ/core/Error.hpp"
+#include "occ/io/Files.hpp"
 #include "occ/io/OutputDir.hpp"
 #include "occ/pack/Builder.hpp"
 #include "occ/pack/Tools.hpp"
@@ -136,6 +141,59 @@ void RunInfo(const std::string& dir, const ClassTable& classes) {
     }
 }
 
+// A transition matrix (slots 0..19 and 20 = ignored) as row-normalised percentages, the voxels
+// that changed, the largest changes, and with `raw` the counts themselves.
+void PrintTransitions(const pack::TransitionCounts& t, const ClassTable& classes, bool raw) {
+    const auto name = [&](std::size_t c) {
+        return c == ClassTable::kNumTrain ? std::string("ignored")
+                                          : classes.TrainName(static_cast<int>(c));
+    };
+    std::printf("row-normalised transition rates in %%%s\n%-14s", raw ? " (raw counts below)" : "",
+                "");
+    for (std::size_t c = 0; c < pack::kCountSlots; ++c) std::printf(" %6.6s", name(c).c_str());
+    std::printf("\n");
+    std::int64_t changed = 0, total = 0;
+    std::vector<std::tuple<std::int64_t, std::size_t, std::size_t>> moves;
+    for (std::size_t x = 0; x < pack::kCountSlots; ++x) {
+        std::int64_t row = 0;
+        for (const std::int64_t n : t[x]) row += n;
+        total += row;
+        std::printf("%-14.14s", name(x).c_str());
+        for (std::size_t y = 0; y < pack::kCountSlots; ++y) {
+            if (y != x) {
+                changed += t[x][y];
+                if (t[x][y] > 0) moves.emplace_back(t[x][y], x, y);
+            }
+            if (row == 0)
+                std::printf(" %6s", "-");
+            else
+                std::printf(" %6.2f",
+                            100.0 * static_cast<double>(t[x][y]) / static_cast<double>(row));
+        }
+        std::printf("\n");
+    }
+    std::printf(
+        "changed voxels: %lld of %lld (%.4f %%)\n", static_cast<long long>(changed),
+        static_cast<long long>(total),
+        total == 0 ? 0.0 : 100.0 * static_cast<double>(changed) / static_cast<double>(total));
+    std::sort(moves.begin(), moves.end(), [](const auto& p, const auto& q) { return p > q; });
+    if (!moves.empty()) std::printf("largest changes:");
+    for (std::size_t i = 0; i < moves.size() && i < 5; ++i) {
+        const auto& [n, x, y] = moves[i];
+        std::printf("%s %s -> %s %lld (%.1f %%)", i == 0 ? "" : ",", name(x).c_str(),
+                    name(y).c_str(), static_cast<long long>(n),
+                    100.0 * static_cast<double>(n) / static_cast<double>(changed));
+    }
+    if (!moves.empty()) std::printf("\n");
+    if (!raw) return;
+    std::printf("counts:\n");
+    for (std::size_t x = 0; x < pack::kCountSlots; ++x) {
+        for (std::size_t y = 0; y < pack::kCountSlots; ++y)
+            std::printf("%s%lld", y ? " " : "", static_cast<long long>(t[x][y]));
+        std::printf("\n");
+    }
+}
+
 void RunDiff(const std::string& a, const std::string& b, int threads, const ClassTable& classes) {
     const auto [pa, va] = pack::ParseVariantRef(a);
     const auto [pb, vb] = pack::ParseVariantRef(b);
@@ -147,38 +205,102 @@ void RunDiff(const std::string& a, const std::string& b, int threads, const Clas
     std::printf("%s (rows) -> %s (columns): %d common frames", va.c_str(), vb.c_str(), t.frames);
     if (t.only_a + t.only_b > 0)
         std::printf(" (%d only in %s, %d only in %s)", t.only_a, va.c_str(), t.only_b, vb.c_str());
-    std::printf("\nrow-normalised transition rates in %% (raw counts below)\n%-14s", "");
+    std::printf("\n");
+    PrintTransitions(t.counts, classes, true);
+}
+
+// pack stats --transitions: each noisy variant's refined -> noisy matrix per split, printed, and
+// with `out` written as transitions.json, VARIANT.SPLIT.csv and a log-scale VARIANT.SPLIT.png.
+void RunTransitions(const std::string& dir, std::vector<std::string> variants,
+                    const std::string& out, bool force, int threads, const ClassTable& classes) {
+    const pack::Pack p = pack::Pack::Open(dir);
+    pack::CheckClassTable(p, classes);
+    const pack::Manifest& m = p.GetManifest();
+    if (variants.empty())
+        for (const pack::VariantEntry& v : m.variants)
+            if (pack::IsNoisy(v.spec)) variants.push_back(v.spec.name);
+    if (variants.empty()) Fail(dir, ": pack ", m.pack_id, " has no noisy variant");
+    std::vector<std::string> files;
+    for (const std::string& v : variants) {
+        if (!pack::IsNoisy(m.Variant(v).spec))
+            Fail(dir, ": ", v, " is the clean side of the transitions, not a noisy variant");
+        for (const char* split : {"train", "valid"}) {
+            files.push_back(v + "." + std::string(split) + ".csv");
+            files.push_back(v + "." + std::string(split) + ".png");
+        }
+    }
+    const io::OutputKind kind{"occnl pack stats --transitions-out", "transitions.json", {}, files};
+    if (!out.empty()) {
+        io::CheckOutput(out, kind, {dir}, force);
+        viz::LoadVizPlugin();  // the heat maps: fail before anything is written
+    }
     const auto name = [&](std::size_t c) {
         return c == ClassTable::kNumTrain ? std::string("ignored")
                                           : classes.TrainName(static_cast<int>(c));
     };
-    for (std::size_t c = 0; c < pack::kCountSlots; ++c) std::printf(" %6.6s", name(c).c_str());
-    std::printf("\n");
-    std::uint64_t changed = 0, total = 0;
-    for (std::size_t x = 0; x < pack::kCountSlots; ++x) {
-        std::uint64_t row = 0;
-        for (const std::uint64_t n : t.counts[x]) row += n;
-        total += row;
-        std::printf("%-14.14s", name(x).c_str());
-        for (std::size_t y = 0; y < pack::kCountSlots; ++y) {
-            if (y != x) changed += t.counts[x][y];
-            if (row == 0)
-                std::printf(" %6s", "-");
-            else
-                std::printf(" %6.2f",
-                            100.0 * static_cast<double>(t.counts[x][y]) / static_cast<double>(row));
+    nlohmann::json all = {{"format", "occnl-pack-transitions"},
+                          {"pack_id", m.pack_id},
+                          {"clean_variant", "refined"},
+                          {"layout",
+                           "matrix[clean][noisy], train ids 0..19, over the voxels evaluated on "
+                           "both sides; clean_only / noisy_only: per class, ignored on the other "
+                           "side"},
+                          {"variants", nlohmann::json::object()}};
+    std::map<std::string, pack::TransitionCounts> tables;  // "VARIANT.SPLIT"
+    for (const std::string& v : variants) {
+        bool computed = false;
+        const auto per_split = pack::VariantTransitions(p, v, threads, &computed);
+        for (const auto& [split, t] : per_split) {
+            std::int64_t both = 0, clean_only = 0, noisy_only = 0;
+            for (std::size_t a = 0; a + 1 < pack::kCountSlots; ++a) {
+                for (std::size_t b = 0; b + 1 < pack::kCountSlots; ++b) both += t[a][b];
+                clean_only += t[a][pack::kCountSlots - 1];
+                noisy_only += t[pack::kCountSlots - 1][a];
+            }
+            std::printf(
+                "\n%s, %s split: refined (rows) -> %s (columns); %lld voxels evaluated on both "
+                "sides, %lld only in refined, %lld only in %s%s\n",
+                v.c_str(), split.c_str(), v.c_str(), static_cast<long long>(both),
+                static_cast<long long>(clean_only), static_cast<long long>(noisy_only), v.c_str(),
+                computed ? " (counted from the frames: the manifest predates recorded transitions)"
+                         : "");
+            PrintTransitions(t, classes, false);
+            nlohmann::json j = nlohmann::json::parse(pack::TransitionJsonText(t));
+            j["counted_from_frames"] = computed;
+            all["variants"][v][split] = j;
+            tables[v + "." + split] = t;
         }
-        std::printf("\n");
     }
-    std::printf(
-        "changed voxels: %llu of %llu (%.4f %%)\ncounts:\n",
-        static_cast<unsigned long long>(changed), static_cast<unsigned long long>(total),
-        total == 0 ? 0.0 : 100.0 * static_cast<double>(changed) / static_cast<double>(total));
-    for (std::size_t x = 0; x < pack::kCountSlots; ++x) {
-        for (std::size_t y = 0; y < pack::kCountSlots; ++y)
-            std::printf("%s%llu", y ? " " : "", static_cast<unsigned long long>(t.counts[x][y]));
-        std::printf("\n");
-    }
+    if (out.empty()) return;
+    WriteStaged(out, kind, {dir}, force, [&](const fs::path& stage) {
+        for (const auto& [key, t] : tables) {
+            std::string csv = "clean/noisy";
+            for (std::size_t b = 0; b < pack::kCountSlots; ++b) csv += "," + name(b);
+            csv += "\n";
+            for (std::size_t a = 0; a < pack::kCountSlots; ++a) {
+                csv += name(a);
+                for (std::size_t b = 0; b < pack::kCountSlots; ++b)
+                    csv += "," + std::to_string(t[a][b]);
+                csv += "\n";
+            }
+            io::WriteAtomic(stage / (key + ".csv"), csv);
+            std::vector<std::string> labels;
+            std::vector<std::vector<double>> counts;
+            for (std::size_t a = 0; a + 1 < pack::kCountSlots; ++a) {
+                labels.push_back(name(a));
+                counts.emplace_back();
+                for (std::size_t b = 0; b + 1 < pack::kCountSlots; ++b)
+                    counts.back().push_back(static_cast<double>(t[a][b]));
+            }
+            const std::string variant = key.substr(0, key.rfind('.'));
+            viz::PlotHeatmap(labels, labels, counts, "refined", variant,
+                             "OccNL " + m.pack_id + ": " + key + " voxel transitions",
+                             stage / (key + ".png"));
+        }
+        io::WriteAtomic(stage / "transitions.json", all.dump(1) + "\n");
+    });
+    std::printf("\ntransitions: %s/transitions.json and %zu CSV / PNG pairs\n", out.c_str(),
+                tables.size());
 }
 
 void RunStats(const std::string& dir, std::vector<std::string> variants, const std::string& plot,
@@ -295,9 +417,10 @@ void RegisterPack(CLI::App& app) {
     diff->callback([=] { RunDiff(*diff_a, *diff_b, *diff_threads, diff_classes->Get()); });
 
     struct StatsCli {
-        std::string dir, plot;
+        std::string dir, plot, transitions_out;
         std::vector<std::string> variants;
-        bool force = false;
+        bool force = false, transitions = false;
+        int threads = 0;
         ClassesOption classes;
     };
     auto st = std::make_shared<StatsCli>();
@@ -310,10 +433,34 @@ void RegisterPack(CLI::App& app) {
         ->add_option("--variants", st->variants,
                      "Series to show (default: the asymmetric-noise variants)")
         ->delimiter(',');
-    stats->add_flag("--force", st->force, "Replace the PNG when it exists");
+    stats->add_flag("--transitions", st->transitions,
+                    "Each noisy variant's refined -> noisy transition matrix per split");
+    stats->add_option("--transitions-out", st->transitions_out,
+                      "With --transitions: write transitions.json, VARIANT.SPLIT.csv and a "
+                      "log-scale heat map VARIANT.SPLIT.png into this directory (all at once)");
+    stats
+        ->add_option("--threads", st->threads,
+                     "Threads for a pack whose manifest has no transitions (0 = all cores)")
+        ->check(CLI::NonNegativeNumber);
+    stats->add_flag("--force", st->force,
+                    "Replace the PNG, or an earlier --transitions-out directory");
     st->classes.AddTo(stats);
-    stats->callback(
-        [st] { RunStats(st->dir, st->variants, st->plot, st->force, st->classes.Get()); });
+    stats->footer(
+        "Examples:\n  occnl pack stats /data/occnl-v1 --plot class-distribution.png\n"
+        "  occnl pack stats /data/occnl-v1 --transitions --variants asym-50,trail-severe "
+        "--transitions-out transitions/");
+    stats->callback([st] {
+        if (!st->transitions_out.empty() && !st->transitions)
+            throw CLI::ValidationError("--transitions-out", "needs --transitions");
+        if (st->transitions && !st->plot.empty())
+            throw CLI::ValidationError("--plot",
+                                       "is the class-distribution figure; not with --transitions");
+        if (st->transitions)
+            RunTransitions(st->dir, st->variants, st->transitions_out, st->force, st->threads,
+                           st->classes.Get());
+        else
+            RunStats(st->dir, st->variants, st->plot, st->force, st->classes.Get());
+    });
 
     struct ExportCli {
         std::string dir, out, layout = "semantickitti", variant = "refined", dataset;

@@ -12,29 +12,48 @@
 namespace occ::bench {
 namespace {
 
+// Rows by key, each row's first seed (the profile's seeds come in order).
 std::map<std::string, PlannedRow> ByKey(const std::vector<PlannedRow>& rows) {
     std::map<std::string, PlannedRow> m;
-    for (const PlannedRow& r : rows) m[r.key] = r;
+    for (const PlannedRow& r : rows) m.emplace(r.key, r);
     return m;
 }
 
 YAML::Node MethodOf(const PlannedRow& r) { return yaml::LoadText(r.config_yaml, r.key)["method"]; }
 
 TEST(Plan, IdenticalRowsAcrossTablesShareOneRun) {
+    // cpu-small runs every row with seeds 1, 2 and 3.
     const auto rows = PlanRows(LoadProfile("cpu-small"), LoadTables(), "occnl-v1-test");
-    EXPECT_EQ(rows.size(), 62u);
-    EXPECT_EQ(DistinctRuns(rows).size(), 56u);
-    const auto k = ByKey(rows);
-    // The paper's "Ours at 70 %" is in five tables.
-    const std::string ours70 = k.at("II/asym-70/dpr-occ").run_id;
-    for (const char* key : {"IV/ew-12", "V/asym-70/linear", "VI/both", "VII/pll-nl-sntd"})
-        EXPECT_EQ(k.at(key).run_id, ours70) << key;
-    EXPECT_EQ(k.at("V/asym-50/linear").run_id, k.at("II/asym-50/dpr-occ").run_id);
-    EXPECT_EQ(k.at("VII/standard").run_id, k.at("I/asym-70").run_id);
-    // Different rows differ.
-    EXPECT_NE(k.at("IV/ew-14").run_id, ours70);
-    EXPECT_NE(k.at("II/asym-50/agce").run_id, k.at("II/asym-70/agce").run_id);
-    EXPECT_NE(k.at("VI/pred").run_id, ours70);
+    EXPECT_EQ(rows.size(), 3u * 62u);
+    EXPECT_EQ(DistinctRuns(rows).size(), 3u * 56u);
+    std::map<std::string, PlannedRow> k;
+    for (const PlannedRow& r : rows) k.emplace(r.IndexKey(), r);
+    for (const char* seed : {"/seed-1", "/seed-2", "/seed-3"}) {
+        const auto at = [&](const std::string& key) { return k.at(key + seed).run_id; };
+        // The paper's "Ours at 70 %" is in five tables.
+        const std::string ours70 = at("II/asym-70/dpr-occ");
+        for (const char* key : {"IV/ew-12", "V/asym-70/linear", "VI/both", "VII/pll-nl-sntd"})
+            EXPECT_EQ(at(key), ours70) << key << seed;
+        EXPECT_EQ(at("V/asym-50/linear"), at("II/asym-50/dpr-occ"));
+        EXPECT_EQ(at("VII/standard"), at("I/asym-70"));
+        // Different rows differ.
+        EXPECT_NE(at("IV/ew-14"), ours70);
+        EXPECT_NE(at("II/asym-50/agce"), at("II/asym-70/agce"));
+        EXPECT_NE(at("VI/pred"), ours70);
+    }
+    // Each seed is its own run, its seed in its configuration.
+    EXPECT_NE(k.at("I/asym-0/seed-1").run_id, k.at("I/asym-0/seed-2").run_id);
+    EXPECT_EQ(yaml::LoadText(k.at("I/asym-0/seed-3").config_yaml, "t")["train"]["seed"].as<int>(),
+              3);
+    // A profile without seeds runs its configuration's own seed once: the same run as seed 1
+    // (a results directory made before seeds keeps its runs).
+    Profile one = LoadProfile("cpu-small");
+    one.seeds.clear();
+    const auto single = PlanRows(one, LoadTables(), "occnl-v1-test");
+    EXPECT_EQ(single.size(), 62u);
+    EXPECT_EQ(ByKey(single).at("I/asym-0").run_id, k.at("I/asym-0/seed-1").run_id);
+    EXPECT_EQ(ByKey(single).at("I/asym-0").Label(), "I/asym-0");
+    EXPECT_EQ(k.at("I/asym-0/seed-2").Label(), "I/asym-0/seed-2");
 }
 
 TEST(Plan, RowsResolveToCompleteConfigurationsWithEpochsScaled) {
@@ -117,6 +136,31 @@ TEST(Plan, BadTablesAndProfilesAreErrorsNamingTheFileAndKey) {
     EXPECT_NE(
         test::ErrorOf([] { LoadProfile("nonesuch"); }).find("profiles: cpu-small, paper, smoke"),
         std::string::npos);
+    // Seeds: a non-empty list of distinct non-negative integers.
+    for (const auto& [seeds, what] : std::vector<std::pair<std::string, std::string>>{
+             {"[1, 2, 1]", "seeds[2]: seed 1 repeats"},
+             {"[1, -2]", "seeds[1]: '-2' is not a non-negative integer"},
+             {"[1, two]", "seeds[1]: 'two' is not a non-negative integer"},
+             {"[]", "seeds must be a non-empty list"},
+             {"3", "seeds must be a non-empty list"}}) {
+        test::WriteText(d / "s.yaml",
+                        "name: s\ntrainer_config: tiny-cpu.yaml\nseeds: " + seeds + "\n");
+        const std::string err = test::ErrorOf([&] { LoadProfile((d / "s.yaml").string()); });
+        EXPECT_NE(err.find("s.yaml: " + what), std::string::npos) << seeds << ": " << err;
+    }
+    test::WriteText(d / "w.yaml",
+                    "table: II\ntitle: t\nlayout: summary\ncolumns: [m]\nrows:\n"
+                    "  - {id: a, cells: [x], variant: asym-50, method: agce, seeds: [4, 4]}\n");
+    EXPECT_NE(test::ErrorOf([&] { LoadTable(d / "w.yaml"); }).find("rows[0]: seeds[1]: seed 4"),
+              std::string::npos);
+    // A row's own seeds win over the profile's.
+    test::WriteText(d / "x.yaml",
+                    "table: II\ntitle: t\nlayout: summary\ncolumns: [m]\nrows:\n"
+                    "  - {id: a, cells: [x], variant: asym-50, method: agce, seeds: [7]}\n");
+    const auto own = PlanRows(LoadProfile("cpu-small"), {LoadTable(d / "x.yaml")}, "p");
+    ASSERT_EQ(own.size(), 1u);
+    EXPECT_EQ(own[0].seed, 7u);
+    EXPECT_EQ(own[0].Label(), "II/a");
 }
 
 }  // namespace

@@ -33,7 +33,7 @@ TEST(Plugins, TheExampleGceMethodTrainsInTheSandboxAndIsRanked) {
     EXPECT_EQ(e.at("kind"), "plugin (sandboxed)");
     EXPECT_EQ(e.at("plugin").at("sha256").get<std::string>().size(), 64u);
     EXPECT_EQ(e.at("settings").size(), 6u);
-    const std::string run = e.at("settings").at("asym-50").at("run_id");
+    const std::string run = e.at("settings").at("asym-50").at("seeds")[0].at("run_id");
     const std::string log = io::ReadText(results / "runs" / run / "train.log");
     EXPECT_NE(log.find("bwrap"), std::string::npos);
     EXPECT_NE(log.find("methods: gce"), std::string::npos) << log;
@@ -85,7 +85,7 @@ TEST(Plugins, TheSandboxStopsWritesOutsideTheRunAndSockets) {
                      (sandbox ? " --sandbox" : " --yes") + Common(profile, results));
         ASSERT_EQ(r.code, 0) << r.output;
         const nlohmann::json e = ReadJson(results / "leaderboard/entries" / (name + ".json"));
-        const std::string run = e.at("settings").at("asym-50").at("run_id");
+        const std::string run = e.at("settings").at("asym-50").at("seeds")[0].at("run_id");
         const std::string log = io::ReadText(results / "runs" / run / "train.log");
         if (sandbox) {
             EXPECT_NE(log.find("escape: write refused"), std::string::npos) << log;

@@ -3,6 +3,7 @@
 // across threads, shards and resumption, verification of every corruption, export, evaluation.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 
 #include "PackFixture.hpp"
@@ -242,6 +243,122 @@ TEST(PackVerify, DetectsEveryKindOfDamage) {
     only("manifest.json", "no manifest.json");
 }
 
+// The transitions each noisy variant records, against counts made here from the frames; the
+// asymmetric matrices against the protocol's probabilities; the trailing ones' noise where the
+// moving objects were.
+TEST(PackTransitions, RecordedPerSplitTheyAddUpToTheClassCountsAndFollowTheProtocol) {
+    const Pack p = Pack::Open(ReferencePack());
+    const Manifest& m = p.GetManifest();
+    constexpr std::size_t kIgnored = 20;
+    int noisy = 0;
+    for (const VariantEntry& v : m.variants) {
+        if (v.spec.kind == VariantKind::kRefined) {
+            EXPECT_TRUE(v.transitions.empty());
+            continue;
+        }
+        ++noisy;
+        // Only the train split: the recipe builds noisy labels for training.
+        ASSERT_EQ(v.transitions.size(), 1u) << v.spec.name;
+        ASSERT_EQ(v.transitions.count("train"), 1u) << v.spec.name;
+        const TransitionCounts& t = v.transitions.at("train");
+        // Counted here, voxel by voxel, and the class counts of both sides.
+        std::int64_t want[21][21] = {};
+        ClassCounts clean{}, noisy_counts{};
+        for (const FrameEntry& f : v.frames.at("00")) {
+            const PackFrame a = p.ReadFrame("refined", "00", f.frame);
+            const PackFrame b = p.ReadFrame(v.spec.name, "00", f.frame);
+            for (std::size_t i = 0; i < a.labels.size(); ++i) {
+                const std::size_t x = a.labels[i] == 255 ? kIgnored : a.labels[i];
+                const std::size_t y = b.labels[i] == 255 ? kIgnored : b.labels[i];
+                ++want[x][y];
+                ++clean[x];
+                ++noisy_counts[y];
+            }
+        }
+        for (std::size_t x = 0; x <= kIgnored; ++x)
+            for (std::size_t y = 0; y <= kIgnored; ++y)
+                ASSERT_EQ(t[x][y], want[x][y]) << v.spec.name << " " << x << " -> " << y;
+        // Row sums (with the voxels ignored on the noisy side) are the clean class counts, column
+        // sums (with those ignored on the clean side) the noisy class counts.
+        for (std::size_t c = 0; c < kIgnored; ++c) {
+            std::int64_t row = 0, col = 0;
+            for (std::size_t k = 0; k < kIgnored; ++k) {
+                row += t[c][k];
+                col += t[k][c];
+            }
+            EXPECT_EQ(row + t[c][kIgnored], clean[c]) << v.spec.name << " class " << c;
+            EXPECT_EQ(col + t[kIgnored][c], noisy_counts[c]) << v.spec.name << " class " << c;
+            EXPECT_EQ(col + t[kIgnored][c], v.counts[c]) << v.spec.name << " class " << c;
+        }
+        if (v.spec.kind == VariantKind::kAsymmetric) {
+            // Noise never touches an ignored voxel and never makes one.
+            for (std::size_t c = 0; c < kIgnored; ++c) {
+                EXPECT_EQ(t[c][kIgnored], 0) << v.spec.name;
+                EXPECT_EQ(t[kIgnored][c], 0) << v.spec.name;
+            }
+            // Each cell against Binomial(n_row, p) of shared/spec/protocol.md: occupied y stays
+            // with 1 - eta, else a uniform one of the 19 others (empty included); empty stays
+            // with 1 - 1e-3 eta, else a uniform one of the 19 classes. Within 5 standard
+            // deviations (+1 for rows of a few voxels); the RNG is fixed, so this cannot flake.
+            const double eta = v.spec.rate;
+            for (std::size_t c = 0; c < kIgnored; ++c) {
+                std::int64_t n = 0;
+                for (std::size_t k = 0; k < kIgnored; ++k) n += t[c][k];
+                if (n == 0) continue;
+                const double flip = c == 0 ? 1e-3 * eta : eta;
+                for (std::size_t k = 0; k < kIgnored; ++k) {
+                    const double prob = k == c ? 1 - flip : flip / 19.0;
+                    const double mean = static_cast<double>(n) * prob;
+                    const double sd = std::sqrt(mean * (1 - prob));
+                    EXPECT_LE(std::fabs(static_cast<double>(t[c][k]) - mean), 5 * sd + 1)
+                        << v.spec.name << ": " << c << " -> " << k << " (" << n << " voxels)";
+                }
+            }
+            // Pooled over the occupied rows, the voxels that kept their class: Binomial(n, 1 -
+            // eta), a bound tight enough to tell a draw that may return y itself (1 - eta +
+            // eta / 20) apart.
+            std::int64_t occupied = 0, kept = 0;
+            for (std::size_t c = 1; c < kIgnored; ++c) {
+                for (std::size_t k = 0; k < kIgnored; ++k) occupied += t[c][k];
+                kept += t[c][c];
+            }
+            ASSERT_GT(occupied, 10000);
+            const double n = static_cast<double>(occupied);
+            EXPECT_LE(std::fabs(static_cast<double>(kept) - n * (1 - eta)),
+                      5 * std::sqrt(n * eta * (1 - eta)) + 1)
+                << v.spec.name << ": " << kept << " of " << occupied << " kept";
+        } else {
+            // Trailing: the clean classes mostly stay, and the largest change of an evaluated
+            // voxel is empty -> a dynamic class (the trail of a moving object).
+            std::int64_t best = 0;
+            std::size_t bx = 0, by = 0;
+            for (std::size_t x = 0; x < kIgnored; ++x)
+                for (std::size_t y = 0; y < kIgnored; ++y)
+                    if (x != y && t[x][y] > best) {
+                        best = t[x][y];
+                        bx = x;
+                        by = y;
+                    }
+            EXPECT_EQ(bx, 0u) << v.spec.name << ": largest change " << bx << " -> " << by;
+            EXPECT_TRUE(by >= 1 && by <= 8) << v.spec.name << ": empty -> " << by;
+        }
+    }
+    EXPECT_EQ(noisy, 8);
+    // The verifier checks the recorded matrices against the frames' class counts.
+    test::TempDir dir;
+    fs::copy(ReferencePack(), dir / "p", fs::copy_options::recursive);
+    std::string text = io::ReadText(dir / "p" / "manifest.json");
+    const std::size_t at = text.find("\"matrix\"");
+    ASSERT_NE(at, std::string::npos);
+    const std::size_t digit = text.find_first_of("123456789", at);
+    text[digit] = text[digit] == '9' ? '8' : static_cast<char>(text[digit] + 1);
+    test::WriteText(dir / "p" / "manifest.json", text);
+    const VerifyReport r = VerifyPack(dir / "p");
+    ASSERT_EQ(r.problems.size(), 1u);
+    EXPECT_NE(r.problems[0].what.find("transitions disagree"), std::string::npos)
+        << r.problems[0].what;
+}
+
 TEST(PackFrameFile, DecodeRejectsBadHeadersAndValues) {
     const GridSpec g = test::PackTestGrid();
     PackFrame f;
@@ -321,7 +438,7 @@ TEST(PackDiff, TransitionsMatchTheRecordedFlips) {
     EXPECT_EQ(t.frames, 5);
     EXPECT_EQ(t.only_a, 5);  // the valid frames have no noisy variant
     const labels::NoiseStats& n = p.GetManifest().Variant("asym-50").noise;
-    std::uint64_t occ_changed = 0, empty_changed = 0;
+    std::int64_t occ_changed = 0, empty_changed = 0;
     for (std::size_t x = 0; x < 21; ++x) {
         for (std::size_t y = 0; y < 21; ++y) {
             if (x == y) continue;
@@ -330,12 +447,12 @@ TEST(PackDiff, TransitionsMatchTheRecordedFlips) {
             else if (x < 20)
                 occ_changed += t.counts[x][y];
             if (x == 20 || y == 20) {
-                EXPECT_EQ(t.counts[x][y], 0u) << "ignored voxels never change";
+                EXPECT_EQ(t.counts[x][y], 0) << "ignored voxels never change";
             }
         }
     }
-    EXPECT_EQ(occ_changed, static_cast<std::uint64_t>(n.occupied_flipped));
-    EXPECT_EQ(empty_changed, static_cast<std::uint64_t>(n.empty_flipped));
+    EXPECT_EQ(occ_changed, n.occupied_flipped);
+    EXPECT_EQ(empty_changed, n.empty_flipped);
     EXPECT_EQ(ParseVariantRef(ReferencePack().string() + "/asym-50").second, "asym-50");
     EXPECT_EQ(ParseVariantRef("/x/p:refined").second, "refined");
 }

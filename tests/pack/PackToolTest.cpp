@@ -6,6 +6,8 @@
 #include <sys/wait.h>
 
 #include <chrono>
+#include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 
 #include "PackFixture.hpp"
@@ -106,6 +108,66 @@ TEST(PackTool, InfoDiffExportStatsRenderAndEval) {
     const std::vector<std::uint8_t> png = test::ReadRaw(d / "fig.png");
     ASSERT_GT(png.size(), 1000u);
     EXPECT_EQ(std::string(png.begin() + 1, png.begin() + 4), "PNG");
+    // The transition matrices: printed, and written as CSV, PNG and JSON equal to the manifest's.
+    const fs::path tr = d / "tr";
+    const test::RunResult trans =
+        test::RunTool("pack stats " + p + " --transitions --transitions-out " + tr.string());
+    ASSERT_EQ(trans.code, 0) << trans.output;
+    EXPECT_NE(trans.output.find("trail-severe, train split: refined (rows) -> trail-severe"),
+              std::string::npos)
+        << trans.output;
+    EXPECT_NE(trans.output.find("largest changes: empty -> "), std::string::npos);
+    const Pack pk = Pack::Open(p);
+    for (const char* v : {"asym-50", "asym-0", "trail-mild", "trail-severe"}) {
+        const TransitionCounts& want = pk.GetManifest().Variant(v).transitions.at("train");
+        // VARIANT.train.csv: a header, then one line per clean slot (20 classes, then ignored).
+        std::istringstream csv(io::ReadText(tr / (std::string(v) + ".train.csv")));
+        std::string line;
+        std::getline(csv, line);
+        EXPECT_EQ(line.substr(0, 21), "clean/noisy,empty,car") << line;
+        for (std::size_t a = 0; a < 21; ++a) {
+            ASSERT_TRUE(std::getline(csv, line)) << v;
+            std::istringstream cells(line);
+            std::string cell;
+            std::getline(cells, cell, ',');
+            for (std::size_t b = 0; b < 21; ++b) {
+                ASSERT_TRUE(std::getline(cells, cell, ',')) << v << " row " << a;
+                EXPECT_EQ(std::stoll(cell), want[a][b]) << v << " " << a << " -> " << b;
+            }
+        }
+        const std::vector<std::uint8_t> heat = test::ReadRaw(tr / (std::string(v) + ".train.png"));
+        ASSERT_GT(heat.size(), 1000u);
+        EXPECT_EQ(std::string(heat.begin() + 1, heat.begin() + 4), "PNG");
+    }
+    const nlohmann::json tj = nlohmann::json::parse(io::ReadText(tr / "transitions.json"));
+    EXPECT_EQ(tj.at("variants").at("asym-90").at("train").at("matrix")[3][0].get<std::int64_t>(),
+              pk.GetManifest().Variant("asym-90").transitions.at("train")[3][0]);
+    EXPECT_FALSE(tj.at("variants").at("asym-90").at("train").at("counted_from_frames").get<bool>());
+    // An earlier output is replaced only with --force; the refined variant has no matrix.
+    EXPECT_EQ(
+        test::RunTool("pack stats " + p + " --transitions --transitions-out " + tr.string()).code,
+        1);
+    EXPECT_EQ(test::RunTool("pack stats " + p + " --transitions --transitions-out " + tr.string() +
+                            " --force")
+                  .code,
+              0);
+    const test::RunResult clean =
+        test::RunTool("pack stats " + p + " --transitions --variants refined");
+    EXPECT_EQ(clean.code, 1);
+    EXPECT_NE(clean.output.find("refined is the clean side"), std::string::npos) << clean.output;
+    // A pack whose manifest predates recorded transitions: counted from its frames, the same.
+    fs::copy(p, d / "old", fs::copy_options::recursive);
+    nlohmann::json old = nlohmann::json::parse(io::ReadText(d / "old" / "manifest.json"));
+    for (nlohmann::json& v : old.at("variants")) v.erase("transitions");
+    test::WriteText(d / "old" / "manifest.json", old.dump(1));
+    const test::RunResult counted = test::RunTool("pack stats " + (d / "old").string() +
+                                                  " --transitions --variants trail-moderate "
+                                                  "--transitions-out " +
+                                                  (d / "tr-old").string());
+    ASSERT_EQ(counted.code, 0) << counted.output;
+    EXPECT_NE(counted.output.find("counted from the frames"), std::string::npos);
+    EXPECT_EQ(io::ReadText(d / "tr-old" / "trail-moderate.train.csv"),
+              io::ReadText(tr / "trail-moderate.train.csv"));
     const test::RunResult render =
         test::RunTool("render " + p + " --sequence 0 --frame 10 --variant asym-50 --bev " +
                       (d / "bev.png").string() + " --mesh " + (d / "m.glb").string());
@@ -149,6 +211,25 @@ TEST(PackTool, PythonReaderAgreesWithTheCppReader) {
         want.insert(want.end(), f.invalid.begin(), f.invalid.end());
         EXPECT_EQ(test::ReadRaw(d / "frame.raw"), want) << variant;
     }
+    // Its transition matrix is the manifest's, as a (20, 20) numpy array.
+    const std::string tcmd = "/usr/bin/python3 -c 'import sys; sys.path.insert(0, \"" +
+                             std::string(OCCNL_SOURCE_DIR_FOR_TESTS) +
+                             "/scripts\"); import occnl_pack; m = occnl_pack.Pack(\"" + p +
+                             "\").transitions(\"asym-50\", \"train\"); print(m.shape, m.dtype); "
+                             "print(\" \".join(str(x) for x in m.ravel()))' > " +
+                             (d / "t.txt").string();
+    ASSERT_EQ(std::system(tcmd.c_str()), 0) << tcmd;
+    std::istringstream got(io::ReadText(d / "t.txt"));
+    std::string shape_line;
+    std::getline(got, shape_line);
+    EXPECT_EQ(shape_line, "(20, 20) int64");
+    const TransitionCounts& want = pack.GetManifest().Variant("asym-50").transitions.at("train");
+    for (std::size_t a = 0; a < 20; ++a)
+        for (std::size_t b = 0; b < 20; ++b) {
+            long long x = -1;
+            got >> x;
+            EXPECT_EQ(x, want[a][b]) << a << " -> " << b;
+        }
     // The Python verifier catches a damaged file too.
     const FrameEntry& e = pack.Entry("asym-50", "00", 5);
     std::vector<std::uint8_t> bytes = test::ReadRaw(d / "p" / e.file);

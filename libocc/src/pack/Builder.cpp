@@ -268,6 +268,18 @@ FrameEntry EntryOf(const std::vector<std::uint8_t>& bytes, const PackFrame& f, i
     return e;
 }
 
+labels::NoiseStats Flips(const PackFrame& clean, const PackFrame& noisy);
+
+// What a noisy variant's frame records against its clean (refined) frame: the voxel transitions,
+// and for an asymmetric variant the flips.
+void NoiseAgainstClean(const VariantSpec& v, const PackFrame& clean, const PackFrame& noisy,
+                       FrameEntry& e) {
+    auto t = std::make_shared<TransitionCounts>();
+    CountTransitions(clean.labels, noisy.labels, *t);
+    e.transitions = std::move(t);
+    if (v.kind == VariantKind::kAsymmetric) e.noise = Flips(clean, noisy);
+}
+
 labels::NoiseStats Flips(const PackFrame& clean, const PackFrame& noisy) {
     labels::NoiseStats s;
     for (std::size_t v = 0; v < clean.labels.size(); ++v) {
@@ -287,17 +299,17 @@ labels::NoiseStats Flips(const PackFrame& clean, const PackFrame& noisy) {
 }
 
 // Phase 1. The recipe restricted to what is asked for: it is what the manifest records.
-// Asymmetric variants bring the refined one along (noise is applied to the refined labels, and
-// its realised rates are measured against them).
+// Noisy variants bring the refined one along: noise is applied to the refined labels, and every
+// noisy variant's realised rates and transitions are measured against them.
 Recipe RestrictRecipe(const Recipe& full, const BuildOptions& opt) {
     Recipe recipe = full;
     if (!opt.variants.empty()) {
         std::set<std::string> want(opt.variants.begin(), opt.variants.end());
-        bool asym = false;
+        bool noisy = false;
         for (const std::string& v : opt.variants)  // Variant() throws for unknown names
-            asym = asym || full.Variant(v).kind == VariantKind::kAsymmetric;
+            noisy = noisy || IsNoisy(full.Variant(v));
         for (const VariantSpec& v : full.variants) {
-            if (asym && v.kind == VariantKind::kRefined) want.insert(v.name);
+            if (noisy && v.kind == VariantKind::kRefined) want.insert(v.name);
         }
         recipe.variants.clear();
         for (const VariantSpec& v : full.variants) {
@@ -315,13 +327,19 @@ Recipe RestrictRecipe(const Recipe& full, const BuildOptions& opt) {
         keep(recipe.train);
         keep(recipe.valid);
     }
-    bool has_refined = false;
+    const VariantSpec* refined = nullptr;
     for (const VariantSpec& v : recipe.variants)
-        has_refined = has_refined || v.kind == VariantKind::kRefined;
+        if (v.kind == VariantKind::kRefined) refined = &v;
     for (const VariantSpec& v : recipe.variants) {
-        if (v.kind == VariantKind::kAsymmetric && !has_refined)
-            Fail(recipe.source, ": asymmetric variant ", v.name,
-                 " needs a refined variant in the recipe");
+        if (!IsNoisy(v)) continue;
+        if (refined == nullptr)
+            Fail(recipe.source, ": ", v.name,
+                 " needs a refined variant in the recipe (its clean side)");
+        for (const std::string& split : v.splits)
+            if (std::find(refined->splits.begin(), refined->splits.end(), split) ==
+                refined->splits.end())
+                Fail(recipe.source, ": ", v.name, " is built for the ", split, " split, but ",
+                     refined->name, " (its clean side) is not");
     }
     return recipe;
 }
@@ -544,7 +562,7 @@ class FrameBuilder {
         io::WriteAtomic(ctx_.out_dir / rel, bytes);
         FrameEntry& e = made_[rel] = EntryOf(bytes, f, frame_, rel);
         ctx_.journal.Append(rel, e.sha256);
-        if (v.kind == VariantKind::kAsymmetric) e.noise = Flips(*refined_, f);
+        if (IsNoisy(v)) NoiseAgainstClean(v, Refined(), f, e);
     }
 
     const BuildContext& ctx_;
@@ -599,10 +617,11 @@ std::vector<VariantEntry> AssembleVariants(const BuildContext& ctx,
                      "...); the pack directory was changed: remove the file and build again");
             const PackFrame f = DecodeFrame(bytes, recipe.grid, rel);
             s.entry = EntryOf(bytes, f, s.frame, rel);
-            if (s.variant->kind == VariantKind::kAsymmetric) {
+            if (IsNoisy(*s.variant)) {
                 const std::string clean = RelFile(*refined_spec, s.sequence, s.frame);
-                s.entry.noise =
-                    Flips(DecodeFrame(io::ReadBytes(ctx.out_dir / clean), recipe.grid, clean), f);
+                NoiseAgainstClean(
+                    *s.variant, DecodeFrame(io::ReadBytes(ctx.out_dir / clean), recipe.grid, clean),
+                    f, s.entry);
             }
         });
     });
@@ -616,6 +635,12 @@ std::vector<VariantEntry> AssembleVariants(const BuildContext& ctx,
             for (std::size_t c = 0; c < static_cast<std::size_t>(kCountSlots); ++c)
                 e.counts[c] += s.entry.counts[c];
             e.noise.Merge(s.entry.noise);
+            if (s.entry.transitions) {
+                TransitionCounts& t = e.transitions[SplitOf(recipe, s.sequence)];
+                for (std::size_t a = 0; a < static_cast<std::size_t>(kCountSlots); ++a)
+                    for (std::size_t b = 0; b < static_cast<std::size_t>(kCountSlots); ++b)
+                        t[a][b] += (*s.entry.transitions)[a][b];
+            }
             e.bytes += s.entry.bytes;
         }
         variants.push_back(std::move(e));

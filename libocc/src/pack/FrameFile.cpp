@@ -162,4 +162,20 @@ ClassCounts CountClasses(const std::vector<std::uint8_t>& labels) {
     return c;
 }
 
+void CountTransitions(const std::vector<std::uint8_t>& clean,
+                      const std::vector<std::uint8_t>& noisy, TransitionCounts& into) {
+    if (clean.size() != noisy.size())
+        Fail("transitions: frames of ", clean.size(), " and ", noisy.size(), " voxels");
+    constexpr std::uint8_t kTrain = ClassTable::kNumTrain;  // slot kTrain: ignored
+    // Counted in a flat table of 32-bit counters (a frame has fewer than 2^32 voxels), then added.
+    std::vector<std::uint32_t> local(kCountSlots * kCountSlots, 0);
+    for (std::size_t v = 0; v < clean.size(); ++v) {
+        const std::uint8_t a = clean[v] < kTrain ? clean[v] : kTrain;
+        const std::uint8_t b = noisy[v] < kTrain ? noisy[v] : kTrain;
+        ++local[static_cast<std::size_t>(a) * kCountSlots + b];
+    }
+    for (std::size_t a = 0; a < kCountSlots; ++a)
+        for (std::size_t b = 0; b < kCountSlots; ++b) into[a][b] += local[a * kCountSlots + b];
+}
+
 }  // namespace occ::pack

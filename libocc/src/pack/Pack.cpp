@@ -14,6 +14,16 @@ namespace occ::pack {
 
 using nlohmann::json;
 
+bool IsNoisy(const VariantSpec& v) { return v.kind != VariantKind::kRefined; }
+
+std::string SplitOf(const Recipe& recipe, const std::string& sequence) {
+    if (std::find(recipe.train.begin(), recipe.train.end(), sequence) != recipe.train.end())
+        return "train";
+    if (std::find(recipe.valid.begin(), recipe.valid.end(), sequence) != recipe.valid.end())
+        return "valid";
+    Fail("sequence ", sequence, " is in neither split of recipe ", recipe.Label());
+}
+
 std::size_t VariantEntry::NumFrames() const {
     std::size_t n = 0;
     for (const auto& [seq, f] : frames) n += f.size();
@@ -37,6 +47,40 @@ json NoiseJson(const labels::NoiseStats& s) {
             {"empty", s.empty},
             {"empty_flipped", s.empty_flipped},
             {"to_empty", s.to_empty}};
+}
+
+// A split's transitions: the 20 x 20 clean -> noisy matrix over the voxels evaluated on both
+// sides, and what was ignored on one side (docs/pack-format.md "Transitions").
+json TransitionJson(const TransitionCounts& t) {
+    constexpr std::size_t kIgnored = kCountSlots - 1;
+    json matrix = json::array(), clean_only = json::array(), noisy_only = json::array();
+    for (std::size_t a = 0; a < kIgnored; ++a) {
+        json row = json::array();
+        for (std::size_t b = 0; b < kIgnored; ++b) row.push_back(t[a][b]);
+        matrix.push_back(row);
+        clean_only.push_back(t[a][kIgnored]);
+        noisy_only.push_back(t[kIgnored][a]);
+    }
+    return {{"matrix", matrix},
+            {"clean_only", clean_only},
+            {"noisy_only", noisy_only},
+            {"both_ignored", t[kIgnored][kIgnored]}};
+}
+
+TransitionCounts TransitionFromJson(const json& j, const std::string& what) {
+    constexpr std::size_t kIgnored = kCountSlots - 1;
+    TransitionCounts t{};
+    const json& m = j.at("matrix");
+    if (m.size() != kIgnored) Fail(what, ": a transition matrix has ", m.size(), " rows, not 20");
+    for (std::size_t a = 0; a < kIgnored; ++a) {
+        if (m[a].size() != kIgnored)
+            Fail(what, ": transition matrix row ", a, " has ", m[a].size(), " entries, not 20");
+        for (std::size_t b = 0; b < kIgnored; ++b) t[a][b] = m[a][b].get<std::int64_t>();
+        t[a][kIgnored] = j.at("clean_only").at(a).get<std::int64_t>();
+        t[kIgnored][a] = j.at("noisy_only").at(a).get<std::int64_t>();
+    }
+    t[kIgnored][kIgnored] = j.at("both_ignored").get<std::int64_t>();
+    return t;
 }
 
 labels::NoiseStats NoiseFromJson(const json& j) {
@@ -112,6 +156,8 @@ Recipe RecipeFromJson(const json& j, const std::string& what) {
 
 std::string RecipeJsonText(const Recipe& recipe) { return RecipeJson(recipe).dump(); }
 
+std::string TransitionJsonText(const TransitionCounts& t) { return TransitionJson(t).dump(); }
+
 std::string ManifestJson(const Manifest& m) {
     json variants = json::array();
     for (const VariantEntry& v : m.variants) {
@@ -140,6 +186,11 @@ std::string ManifestJson(const Manifest& m) {
             j["noise"]["rate"] = v.spec.rate;
             j["noise"]["realised_occupied_rate"] = v.noise.OccupiedRate();
             j["noise"]["realised_empty_rate"] = v.noise.EmptyRate();
+        }
+        if (!v.transitions.empty()) {
+            json t = json::object();
+            for (const auto& [split, counts] : v.transitions) t[split] = TransitionJson(counts);
+            j["transitions"] = t;
         }
         variants.push_back(j);
     }
@@ -183,6 +234,10 @@ Manifest ParseManifest(const std::string& text, const std::string& what) {
             e.bytes = v.at("bytes").get<std::uint64_t>();
             e.counts = v.at("counts").get<ClassCounts>();
             if (v.contains("noise")) e.noise = NoiseFromJson(v.at("noise"));
+            if (v.contains("transitions"))
+                for (const auto& [split, t] : v.at("transitions").items())
+                    e.transitions[split] =
+                        TransitionFromJson(t, what + ": " + e.spec.name + " " + split);
             for (const auto& [seq, list] : v.at("frames").items()) {
                 for (const json& f : list) {
                     FrameEntry fe;

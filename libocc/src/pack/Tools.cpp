@@ -52,6 +52,35 @@ VerifyReport VerifyPack(const fs::path& dir, int threads) {
             report.problems.push_back(
                 {"manifest.json", "variant " + v.spec.name + ": totals disagree with its frames"});
         }
+        // Transitions: per split, the columns sum to this variant's class counts and the rows to
+        // the refined frames' counts (the clean side) of the same frames.
+        for (const auto& [split, t] : v.transitions) {
+            ClassCounts noisy{}, clean{}, rows{}, cols{};
+            for (const auto& [seq, frames] : v.frames) {
+                if (SplitOf(m.recipe, seq) != split) continue;
+                for (const FrameEntry& f : frames) {
+                    for (std::size_t c = 0; c < noisy.size(); ++c) noisy[c] += f.counts[c];
+                    for (const VariantEntry& r : m.variants) {
+                        if (r.spec.kind != VariantKind::kRefined || r.frames.count(seq) == 0)
+                            continue;
+                        for (const FrameEntry& g : r.frames.at(seq))
+                            if (g.frame == f.frame)
+                                for (std::size_t c = 0; c < clean.size(); ++c)
+                                    clean[c] += g.counts[c];
+                    }
+                }
+            }
+            for (std::size_t a = 0; a < rows.size(); ++a)
+                for (std::size_t b = 0; b < cols.size(); ++b) {
+                    rows[a] += t[a][b];
+                    cols[b] += t[a][b];
+                }
+            if (cols != noisy || rows != clean)
+                report.problems.push_back({"manifest.json", "variant " + v.spec.name + ": the " +
+                                                                split +
+                                                                " transitions disagree with the "
+                                                                "class counts of its frames"});
+        }
     }
     const GridSpec& grid = m.recipe.grid;
     tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
@@ -169,6 +198,55 @@ int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::
     return frames;
 }
 
+namespace {
+
+// The transitions a:va -> b:vb summed over `frames` (sequence, frame), read in parallel.
+TransitionCounts CountFrames(const Pack& a, const std::string& va, const Pack& b,
+                             const std::string& vb,
+                             const std::vector<std::pair<std::string, int>>& frames, int threads) {
+    TransitionCounts total{};
+    std::mutex mutex;
+    tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+    arena.execute([&] {
+        tbb::parallel_for(std::size_t{0}, frames.size(), [&](std::size_t i) {
+            const PackFrame fa = a.ReadFrame(va, frames[i].first, frames[i].second);
+            const PackFrame fb = b.ReadFrame(vb, frames[i].first, frames[i].second);
+            TransitionCounts local{};
+            CountTransitions(fa.labels, fb.labels, local);
+            std::lock_guard<std::mutex> lock(mutex);
+            for (std::size_t x = 0; x < kCountSlots; ++x)
+                for (std::size_t y = 0; y < kCountSlots; ++y) total[x][y] += local[x][y];
+        });
+    });
+    return total;
+}
+
+}  // namespace
+
+std::map<std::string, TransitionCounts> VariantTransitions(const Pack& pack,
+                                                           const std::string& variant, int threads,
+                                                           bool* computed) {
+    const Manifest& m = pack.GetManifest();
+    const VariantEntry& v = m.Variant(variant);
+    if (!IsNoisy(v.spec))
+        Fail("pack ", m.pack_id, ": ", variant, " is the clean side, not a noisy variant");
+    if (computed != nullptr) *computed = v.transitions.empty();
+    if (!v.transitions.empty()) return v.transitions;
+    std::string refined;
+    for (const VariantEntry& e : m.variants)
+        if (e.spec.kind == VariantKind::kRefined) refined = e.spec.name;
+    if (refined.empty())
+        Fail("pack ", m.pack_id, ": no refined variant to compare ", variant, " with");
+    std::map<std::string, std::vector<std::pair<std::string, int>>> by_split;
+    for (const auto& [seq, list] : v.frames)
+        for (const FrameEntry& f : list)
+            by_split[SplitOf(m.recipe, seq)].emplace_back(seq, f.frame);
+    std::map<std::string, TransitionCounts> out;
+    for (const auto& [split, frames] : by_split)
+        out[split] = CountFrames(pack, refined, pack, variant, frames, threads);
+    return out;
+}
+
 Transition DiffVariants(const Pack& a, const std::string& va, const Pack& b, const std::string& vb,
                         int threads) {
     if (a.Grid() != b.Grid()) Fail("pack diff: the packs have different grids");
@@ -190,25 +268,7 @@ Transition DiffVariants(const Pack& a, const std::string& va, const Pack& b, con
     }
     t.only_b = static_cast<int>(in_b.size());
     if (common.empty()) Fail("pack diff: ", va, " and ", vb, " have no frame in common");
-    std::mutex mutex;
-    constexpr std::size_t kTrain = ClassTable::kNumTrain;  // slot kTrain: ignored (255)
-    tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-    arena.execute([&] {
-        tbb::parallel_for(std::size_t{0}, common.size(), [&](std::size_t i) {
-            const PackFrame fa = a.ReadFrame(va, common[i].first, common[i].second);
-            const PackFrame fb = b.ReadFrame(vb, common[i].first, common[i].second);
-            Transition local;
-            for (std::size_t v = 0; v < fa.labels.size(); ++v) {
-                const std::size_t x = fa.labels[v] < kTrain ? fa.labels[v] : kTrain;
-                const std::size_t y = fb.labels[v] < kTrain ? fb.labels[v] : kTrain;
-                ++local.counts[x][y];
-            }
-            std::lock_guard<std::mutex> lock(mutex);
-            for (std::size_t x = 0; x < kCountSlots; ++x) {
-                for (std::size_t y = 0; y < kCountSlots; ++y) t.counts[x][y] += local.counts[x][y];
-            }
-        });
-    });
+    t.counts = CountFrames(a, va, b, vb, common, threads);
     t.frames = static_cast<int>(common.size());
     return t;
 }

@@ -31,13 +31,17 @@ void PlotLines(const std::vector<LineSeries>& series, const std::string& x_label
 void PlotGroupedBars(const std::vector<std::string>& groups, const std::vector<std::string>& series,
                      const std::vector<std::vector<double>>& values, const std::string& y_label,
                      const std::string& title, const std::filesystem::path& png);
+void PlotHeatmap(const std::vector<std::string>& rows, const std::vector<std::string>& cols,
+                 const std::vector<std::vector<double>>& counts, const std::string& row_label,
+                 const std::string& col_label, const std::string& title,
+                 const std::filesystem::path& png);
 
 }  // namespace occ::viz::backend
 
 namespace occ::viz::plugin {
 
 /// Bumped whenever Table changes; the loader refuses a module built with another value.
-inline constexpr int kAbi = 1;
+inline constexpr int kAbi = 2;
 /// The module's one exported symbol: `const Table* occnl_viz_plugin()`.
 inline constexpr const char* kEntry = "occnl_viz_plugin";
 
@@ -62,6 +66,10 @@ struct Table {
                                      const std::vector<std::string>&,
                                      const std::vector<std::vector<double>>&, const std::string&,
                                      const std::string&, const std::filesystem::path&);
+    std::string (*plot_heatmap)(const std::vector<std::string>&, const std::vector<std::string>&,
+                                const std::vector<std::vector<double>>&, const std::string&,
+                                const std::string&, const std::string&,
+                                const std::filesystem::path&);
 };
 
 }  // namespace occ::viz::plugin

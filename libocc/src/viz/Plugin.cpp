@@ -51,6 +51,12 @@ const Table kTable{
        const std::string& title, const std::filesystem::path& png) {
         return Guard([&] { backend::PlotGroupedBars(groups, names, values, y_label, title, png); });
     },
+    [](const std::vector<std::string>& rows, const std::vector<std::string>& cols,
+       const std::vector<std::vector<double>>& counts, const std::string& row_label,
+       const std::string& col_label, const std::string& title, const std::filesystem::path& png) {
+        return Guard(
+            [&] { backend::PlotHeatmap(rows, cols, counts, row_label, col_label, title, png); });
+    },
 };
 
 }  // namespace

@@ -307,4 +307,66 @@ void PlotGroupedBars(const std::vector<std::string>& groups, const std::vector<s
     WritePng(png, img);
 }
 
+void PlotHeatmap(const std::vector<std::string>& rows, const std::vector<std::string>& cols,
+                 const std::vector<std::vector<double>>& counts, const std::string& row_label,
+                 const std::string& col_label, const std::string& title,
+                 const std::filesystem::path& png) {
+    if (rows.empty() || cols.empty() || counts.size() != rows.size())
+        Fail(png.string(), ": heat map without data");
+    for (const auto& r : counts)
+        if (r.size() != cols.size()) Fail(png.string(), ": heat map rows of unequal length");
+    const int cell = 26, left = 140, top = 60, bottom = 130, bar_w = 18, right = 110;
+    const int nr = static_cast<int>(rows.size()), nc = static_cast<int>(cols.size());
+    const int width = left + nc * cell + 30 + bar_w + right, height = top + nr * cell + bottom;
+    cv::Mat img(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
+    double hi = 1;
+    for (const auto& r : counts)
+        for (const double v : r)
+            if (std::isfinite(v)) hi = std::max(hi, v);
+    const int decades = std::max(1, static_cast<int>(std::ceil(std::log10(hi))));
+    // 1 .. 10^decades -> 0 .. 255 of OpenCV's viridis map.
+    const auto colour = [&](double v) {
+        const double t = std::clamp(std::log10(std::max(v, 1.0)) / decades, 0.0, 1.0);
+        cv::Mat grey(1, 1, CV_8UC1, cv::Scalar(std::round(t * 255))), bgr;
+        cv::applyColorMap(grey, bgr, cv::COLORMAP_VIRIDIS);
+        const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
+        return cv::Scalar(c[0], c[1], c[2]);
+    };
+    const cv::Scalar black(0, 0, 0), grey(210, 210, 210);
+    for (int r = 0; r < nr; ++r) {
+        for (int c = 0; c < nc; ++c) {
+            const double v = counts[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
+            const cv::Point a(left + c * cell, top + r * cell), b(a.x + cell - 1, a.y + cell - 1);
+            if (std::isfinite(v) && v > 0) cv::rectangle(img, a, b, colour(v), cv::FILLED);
+            cv::rectangle(img, a, b, grey, 1);
+        }
+        Text(img, rows[static_cast<std::size_t>(r)], {8, top + r * cell + cell / 2 + 5}, 0.42);
+    }
+    for (int c = 0; c < nc; ++c) {
+        cv::Mat text(18, bottom - 30, CV_8UC3, cv::Scalar(255, 255, 255));
+        Text(text, cols[static_cast<std::size_t>(c)], {2, 13}, 0.42);
+        cv::Mat rotated;
+        cv::rotate(text, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
+        rotated.copyTo(img(cv::Rect(left + c * cell + cell / 2 - 9, top + nr * cell + 6,
+                                    rotated.cols, rotated.rows)));
+    }
+    cv::rectangle(img, {left, top}, {left + nc * cell - 1, top + nr * cell - 1}, black, 1);
+    // The colour bar, one tick per decade.
+    const int bx = left + nc * cell + 30, bh = nr * cell;
+    for (int y = 0; y < bh; ++y) {
+        const double v = std::pow(10.0, decades * (1.0 - static_cast<double>(y) / (bh - 1)));
+        cv::line(img, {bx, top + y}, {bx + bar_w, top + y}, colour(v), 1);
+    }
+    cv::rectangle(img, {bx, top}, {bx + bar_w, top + bh - 1}, black, 1);
+    for (int d = 0; d <= decades; ++d) {
+        const int y = top + bh - 1 - static_cast<int>(std::lround(double(d) / decades * (bh - 1)));
+        cv::line(img, {bx + bar_w, y}, {bx + bar_w + 4, y}, black, 1);
+        Text(img, d == 0 ? "1" : "1e" + std::to_string(d), {bx + bar_w + 7, y + 5}, 0.42);
+    }
+    Text(img, "voxels (log)", {bx - 10, top - 10}, 0.42);
+    Text(img, title, {8, 24}, 0.55);
+    Text(img, row_label + " (rows) -> " + col_label + " (columns)", {8, 46}, 0.45);
+    WritePng(png, img);
+}
+
 }  // namespace occ::viz::backend

@@ -118,4 +118,10 @@ void PlotGroupedBars(const std::vector<std::string>& groups, const std::vector<s
     Check(Api().plot_grouped_bars(groups, series, values, y_label, title, png));
 }
 
+void PlotHeatmap(const std::vector<std::string>& rows, const std::vector<std::string>& cols,
+                 const std::vector<std::vector<double>>& counts, const std::string& row_label,
+                 const std::string& col_label, const std::string& title, const fs::path& png) {
+    Check(Api().plot_heatmap(rows, cols, counts, row_label, col_label, title, png));
+}
+
 }  // namespace occ::viz

@@ -41,4 +41,13 @@ std::string ContentHash(const PackFrame& frame);
 /// Voxels per train id (index 20: 255).
 ClassCounts CountClasses(const std::vector<std::uint8_t>& labels);
 
+/// counts[clean][noisy]: voxels by their train id in two frames of the same grid, slots 0..19 and
+/// 20 (= 255). The evaluated block [0..19][0..19] is the clean -> noisy transition matrix; row 20
+/// and column 20 hold the voxels ignored on one side (or both).
+using TransitionCounts = std::array<std::array<std::int64_t, kCountSlots>, kCountSlots>;
+
+/// Adds the voxel transitions from `clean` to `noisy` (equal sizes) into `into`.
+void CountTransitions(const std::vector<std::uint8_t>& clean,
+                      const std::vector<std::uint8_t>& noisy, TransitionCounts& into);
+
 }  // namespace occ::pack

@@ -25,6 +25,9 @@ struct FrameEntry {
     std::string content_sha256;  ///< of the decompressed content (see ContentHash)
     ClassCounts counts{};        ///< voxels per train id (index 20: 255)
     labels::NoiseStats noise;    ///< asymmetric variants: flips against the refined frame
+    /// Noisy variants (asymmetric, trailing): refined -> this frame's voxel transitions, while a
+    /// build assembles its manifest (not written per frame; see VariantEntry::transitions).
+    std::shared_ptr<const TransitionCounts> transitions;
 };
 
 struct VariantEntry {
@@ -32,6 +35,10 @@ struct VariantEntry {
     std::map<std::string, std::vector<FrameEntry>> frames;  ///< sequence -> frames, sorted
     ClassCounts counts{};
     labels::NoiseStats noise;
+    /// Noisy variants: the realised refined -> noisy transitions per split ("train", "valid") of
+    /// the sequences the variant has, summed over their frames. Empty for the refined variant and
+    /// in packs built before transitions were recorded.
+    std::map<std::string, TransitionCounts> transitions;
     std::uint64_t bytes = 0;
     std::size_t NumFrames() const;
 };
@@ -50,6 +57,17 @@ struct Manifest {
 
     const VariantEntry& Variant(const std::string& name) const;
 };
+
+/// Whether a variant's labels are noisy (asymmetric or trailing), with transitions recorded.
+bool IsNoisy(const VariantSpec& v);
+
+/// The split ("train" or "valid") a sequence belongs to in `recipe`.
+std::string SplitOf(const Recipe& recipe, const std::string& sequence);
+
+/// A split's transitions as the manifest records them (JSON text): "matrix" (20 x 20, clean rows,
+/// noisy columns, over the voxels evaluated on both sides), "clean_only" and "noisy_only" (per
+/// class, the voxels ignored on the other side), "both_ignored".
+std::string TransitionJsonText(const TransitionCounts& t);
 
 /// The recipe as the manifest records it, as compact JSON (keys sorted): what the pack id hashes.
 std::string RecipeJsonText(const Recipe& recipe);

@@ -2,6 +2,7 @@
 
 #include <array>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -43,13 +44,21 @@ int ExportSemanticKitti(const Pack& pack, const std::string& variant,
 /// Voxel transitions between two variants over their common frames: counts[a][b], slots 0..19 and
 /// 20 (= 255).
 struct Transition {
-    std::array<std::array<std::uint64_t, kCountSlots>, kCountSlots> counts{};
+    TransitionCounts counts{};
     int frames = 0;
     int only_a = 0;  ///< frames in a but not b
     int only_b = 0;
 };
 Transition DiffVariants(const Pack& a, const std::string& variant_a, const Pack& b,
                         const std::string& variant_b, int threads = 0);
+
+/// A noisy variant's refined -> variant transitions per split (VariantEntry::transitions): the
+/// manifest's, or, for a pack built before they were recorded, counted from its frames (then
+/// `*computed` is set). Throws for a variant that is not noisy.
+std::map<std::string, TransitionCounts> VariantTransitions(const Pack& pack,
+                                                           const std::string& variant,
+                                                           int threads = 0,
+                                                           bool* computed = nullptr);
 
 /// "PACK:VARIANT" or PACK/VARIANT (a variant directory inside a pack) -> (pack dir, variant).
 std::pair<std::filesystem::path, std::string> ParseVariantRef(const std::string& text);

@@ -44,4 +44,13 @@ void PlotGroupedBars(const std::vector<std::string>& groups, const std::vector<s
                      const std::vector<std::vector<double>>& values, const std::string& y_label,
                      const std::string& title, const std::filesystem::path& png);
 
+/// A count matrix as a heat map on a log scale (counts[r][c] >= 0; 0 drawn white, the colours
+/// from 1 to the largest count by decade, with a colour bar), row labels down the left, column
+/// labels along the bottom, written as PNG (atomically). For transition matrices: rows clean,
+/// columns noisy.
+void PlotHeatmap(const std::vector<std::string>& rows, const std::vector<std::string>& cols,
+                 const std::vector<std::vector<double>>& counts, const std::string& row_label,
+                 const std::string& col_label, const std::string& title,
+                 const std::filesystem::path& png);
+
 }  // namespace occ::viz
