@@ -9,4 +9,5 @@ epoch_scale: 1.0                 # the paper's epochs
 device: cuda
 method_defaults:
   dpr-occ: {warmup_epochs: 12}
+seeds: [1, 2, 3]                 # every row three times (each a run); the report gives t-intervals
 data_note: the pack's data at the full 256 x 256 x 32 grid (LMSCNet-SS, not the paper's ProtoOcc)

@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include "BenchFixture.hpp"
+#include "Leaderboard.hpp"
 #include "Plan.hpp"
+#include "Runs.hpp"
+#include "Spec.hpp"
 
 namespace occ::test {
 namespace {
@@ -35,6 +38,64 @@ bool OraclePredictions(const fs::path& scratch, const fs::path& out) {
         fs::copy(scratch / "export/sequences/08/voxels", out / s / "sequences/08/predictions");
     }
     return true;
+}
+
+// A leaderboard entry whose six settings each have the given per-seed mIoU values (IoU 50).
+nlohmann::json EntryWithSeeds(const std::string& name, const std::vector<double>& miou) {
+    nlohmann::json settings = nlohmann::json::object();
+    for (const char* s :
+         {"asym-50", "asym-70", "asym-90", "trail-mild", "trail-moderate", "trail-severe"}) {
+        nlohmann::json seeds = nlohmann::json::array();
+        double sum = 0;
+        for (std::size_t i = 0; i < miou.size(); ++i) {
+            seeds.push_back({{"seed", i + 1}, {"iou", 50.0}, {"miou", miou[i]}, {"run_id", "r"}});
+            sum += miou[i];
+        }
+        settings[s] = {{"iou", 50.0},
+                       {"miou", sum / static_cast<double>(miou.size())},
+                       {"classes", nlohmann::json::object()},
+                       {"seeds", seeds},
+                       {"iou_half_width", nullptr},
+                       {"miou_half_width", nullptr}};
+    }
+    return {{"format", "occnl-leaderboard-entry"},
+            {"name", name},
+            {"kind", "method"},
+            {"profile", "smoke"},
+            {"pack_id", "p"},
+            {"tool", {{"version", "v"}, {"commit", "c"}}},
+            {"device", "cpu"},
+            {"submitted", "now"},
+            {"settings", settings}};
+}
+
+TEST(Leaderboard, RanksByTheMeanAndTiesRowsWhoseIntervalsOverlap) {
+    TempDir d;
+    const fs::path results = d / "results";
+    bench::OpenResults(results, bench::LoadProfile("smoke"), true);
+    fs::create_directories(results / "leaderboard/entries");
+    // Over 3 seeds the mean over the settings is each seed's value: a 20 21 22 (mean 21,
+    // sd 1, t(0.975, 2) = 4.303, interval 21 -+ 2.48), b 19 20 21 (20 -+ 2.48: overlaps a),
+    // c 10 10.5 11 (10.5 -+ 1.24: below both).
+    for (const auto& [name, v] : std::vector<std::pair<std::string, std::vector<double>>>{
+             {"a", {20, 21, 22}}, {"b", {19, 20, 21}}, {"c", {10, 10.5, 11}}})
+        WriteText(results / "leaderboard/entries" / (name + ".json"),
+                  EntryWithSeeds(name, v).dump());
+    bench::RenderLeaderboard(results);
+    const std::string md = io::ReadText(results / "leaderboard/leaderboard.md");
+    EXPECT_NE(md.find("| =1 | a | method | 21.00 ± 2.48 (3 seeds) |"), std::string::npos) << md;
+    EXPECT_NE(md.find("| =1 | b | method | 20.00 ± 2.48 (3 seeds) |"), std::string::npos) << md;
+    EXPECT_NE(md.find("| 3 | c | method | 10.50 ± 1.24 (3 seeds) |"), std::string::npos) << md;
+    EXPECT_LT(md.find("| a |"), md.find("| b |"));
+    // With one seed there is no interval: ranks follow the means alone.
+    for (const auto& [name, v] : std::vector<std::pair<std::string, std::vector<double>>>{
+             {"a", {21}}, {"b", {20}}, {"c", {10.5}}})
+        WriteText(results / "leaderboard/entries" / (name + ".json"),
+                  EntryWithSeeds(name, v).dump());
+    bench::RenderLeaderboard(results);
+    const std::string one = io::ReadText(results / "leaderboard/leaderboard.md");
+    EXPECT_NE(one.find("| 1 | a | method | 21.00 |"), std::string::npos) << one;
+    EXPECT_NE(one.find("| 2 | b | method | 20.00 |"), std::string::npos) << one;
 }
 
 std::string Submit(const fs::path& profile, const fs::path& results, const std::string& what) {
