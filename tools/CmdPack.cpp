@@ -368,7 +368,7 @@ void RegisterPack(CLI::App& app) {
     build->add_option("--recipe", b->recipe, "Pack recipe YAML")->capture_default_str();
     build
         ->add_option("--variants", b->variants,
-                     "Only these variants (asymmetric ones bring refined along)")
+                     "Only these variants (noisy ones bring refined along)")
         ->delimiter(',');
     build->add_option("--sequences", b->sequences, "Only these sequences")->delimiter(',');
     build->add_option("--shard", b->shard,
