@@ -261,7 +261,7 @@ std::string Html(const std::vector<ReportTable>& tables, const std::vector<Findi
          "table{border-collapse:collapse;margin:1em 0;font-size:90%}"
          "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
          "td.l,th.l{text-align:left}.paper{color:#777}.warn{background:#fff3cd;padding:1em;"
-         "border:1px solid #e0c060}.holds{color:#060}.fails{color:#a00}\n"
+         "border:1px solid #e0c060}.holds{color:#060}.fails{color:#a00}.open{color:#a60}\n"
       << "</style></head><body>\n";
     o << "<h1>OccNL benchmark report: profile <code>" << HtmlEscape(p.profile) << "</code></h1>\n";
     o << "<p class=\"warn\"><b>These are not the paper's numbers.</b> Profile <code>"
@@ -286,7 +286,9 @@ std::string Html(const std::vector<ReportTable>& tables, const std::vector<Findi
       << "</p>\n<h2>Findings</h2>\n<table>\n<tr><th class=\"l\">claim</th><th>ours</th>"
          "<th class=\"l\">evidence</th><th>paper</th></tr>\n";
     for (std::size_t i = 0; i < ours.size(); ++i) {
-        const char* cls = ours[i].verdict == "holds" ? "holds" : "fails";
+        const char* cls = ours[i].verdict == "holds"                     ? "holds"
+                          : ours[i].verdict.rfind("not resolved", 0) == 0 ? "open"
+                                                                          : "fails";
         o << "<tr><td class=\"l\">" << HtmlEscape(ours[i].claim) << "</td><td class=\"" << cls
           << "\">" << ours[i].verdict << "</td><td class=\"l\">" << HtmlEscape(ours[i].evidence)
           << "</td><td>" << paper[i].verdict << "</td></tr>\n";
