@@ -75,6 +75,12 @@ done
 "$occnl" render "$pack" --variant refined --sequence 00 --frame "${first:-0}" --mesh "$demo_dir/frame-00.glb" --force \
     | sed 's/^/demo:   /'
 echo "demo:   $demo_dir/class-distribution.png, $demo_dir/bev-00-{refined,asym-50,trail-severe}.png"
+# Where the noise lives: the realised clean -> noisy transition matrices the manifest records.
+"$occnl" pack stats "$pack" --transitions --variants asym-50,trail-severe \
+    --transitions-out "$demo_dir/transitions" --force > "$demo_dir/transitions.log"
+grep -E '^(asym-50|trail-severe), train|^largest changes' "$demo_dir/transitions.log" \
+    | sed 's/^/demo:   /'
+echo "demo:   $demo_dir/transitions/{transitions.json,*.csv,*.png} (clean -> noisy matrices, log-scale heat maps)"
 
 echo
 echo "demo: [6/8] scoring the 50 % noisy training labels against the clean (refined) ones with the"

@@ -162,7 +162,8 @@ void PrintTransitions(const pack::TransitionCounts& t, const ClassTable& classes
         for (std::size_t y = 0; y < pack::kCountSlots; ++y) {
             if (y != x) {
                 changed += t[x][y];
-                if (t[x][y] > 0) moves.emplace_back(t[x][y], x, y);
+                const bool evaluated = x < ClassTable::kNumTrain && y < ClassTable::kNumTrain;
+                if (evaluated && t[x][y] > 0) moves.emplace_back(t[x][y], x, y);
             }
             if (row == 0)
                 std::printf(" %6s", "-");
@@ -177,12 +178,14 @@ void PrintTransitions(const pack::TransitionCounts& t, const ClassTable& classes
         static_cast<long long>(total),
         total == 0 ? 0.0 : 100.0 * static_cast<double>(changed) / static_cast<double>(total));
     std::sort(moves.begin(), moves.end(), [](const auto& p, const auto& q) { return p > q; });
-    if (!moves.empty()) std::printf("largest changes:");
+    std::int64_t evaluated_changed = 0;
+    for (const auto& move : moves) evaluated_changed += std::get<0>(move);
+    if (!moves.empty()) std::printf("largest changes of evaluated voxels:");
     for (std::size_t i = 0; i < moves.size() && i < 5; ++i) {
         const auto& [n, x, y] = moves[i];
         std::printf("%s %s -> %s %lld (%.1f %%)", i == 0 ? "" : ",", name(x).c_str(),
                     name(y).c_str(), static_cast<long long>(n),
-                    100.0 * static_cast<double>(n) / static_cast<double>(changed));
+                    100.0 * static_cast<double>(n) / static_cast<double>(evaluated_changed));
     }
     if (!moves.empty()) std::printf("\n");
     if (!raw) return;

@@ -116,7 +116,9 @@ TEST(PackTool, InfoDiffExportStatsRenderAndEval) {
     EXPECT_NE(trans.output.find("trail-severe, train split: refined (rows) -> trail-severe"),
               std::string::npos)
         << trans.output;
-    EXPECT_NE(trans.output.find("largest changes: empty -> "), std::string::npos);
+    EXPECT_NE(trans.output.find("largest changes of evaluated voxels: empty -> "),
+              std::string::npos)
+        << trans.output;
     const Pack pk = Pack::Open(p);
     for (const char* v : {"asym-50", "asym-0", "trail-mild", "trail-severe"}) {
         const TransitionCounts& want = pk.GetManifest().Variant(v).transitions.at("train");
