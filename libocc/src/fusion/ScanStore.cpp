@@ -58,14 +58,16 @@ std::shared_ptr<const FilteredScan> ScanStore::Get(int t) {
     std::promise<std::shared_ptr<const FilteredScan>> mine;
     std::shared_future<std::shared_ptr<const FilteredScan>> scan;
     bool load = false;
+    std::uint64_t my_load = 0;
     {
         std::lock_guard<std::mutex> lock(mutex_);
         const auto it = scans_.find(t);
         if (it != scans_.end()) {
-            scan = it->second;
+            scan = it->second.scan;
         } else {
             scan = mine.get_future().share();
-            scans_.emplace(t, scan);
+            my_load = ++loads_;
+            scans_.emplace(t, Slot{scan, my_load});
             load = true;
         }
     }
@@ -78,8 +80,11 @@ std::shared_ptr<const FilteredScan> ScanStore::Get(int t) {
                 std::make_shared<const FilteredScan>(FilterScan(sequence_.Load(t), config_)));
         } catch (...) {
             mine.set_exception(std::current_exception());  // every waiter gets the error
+            // A later call reads the file again: the slot goes, unless it was dropped meanwhile
+            // and another load has made its own.
             std::lock_guard<std::mutex> lock(mutex_);
-            scans_.erase(t);  // and a later call reads the file again
+            const auto it = scans_.find(t);
+            if (it != scans_.end() && it->second.load == my_load) scans_.erase(it);
         }
     }
     return scan.get();

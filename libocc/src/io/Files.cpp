@@ -34,45 +34,44 @@ std::vector<std::uint8_t> ReadBytes(const fs::path& path) {
     return bytes;
 }
 
-void ReadExactInto(const fs::path& path, std::size_t expected, const char* what,
-                   std::vector<std::uint8_t>& buffer) {
+namespace {
+
+// Opens `path` for reading and returns its descriptor, its size in `size`. Throws naming the file.
+int OpenSized(const fs::path& path, std::size_t& size) {
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) Fail(ShortPath(path), ": cannot open (", std::strerror(errno), ")");
     struct stat st {};
     if (::fstat(fd, &st) != 0) {
+        const int err = errno;
         ::close(fd);
-        Fail(ShortPath(path), ": cannot stat (", std::strerror(errno), ")");
+        Fail(ShortPath(path), ": cannot stat (", std::strerror(err), ")");
     }
-    const auto size = static_cast<std::size_t>(st.st_size);
-    if (size != expected) {
-        ::close(fd);
-        Fail(ShortPath(path), ": ", size, " bytes, expected ", expected, " (", what, ")");
-    }
-    buffer.resize(size);
+    size = static_cast<std::size_t>(st.st_size);
+    return fd;
+}
+
+// Reads exactly `n` bytes into `out`; returns how many it read before an error or the end.
+std::size_t ReadFull(int fd, void* out, std::size_t n) {
     std::size_t done = 0;
-    while (done < size) {
-        const ::ssize_t n = ::read(fd, buffer.data() + done, size - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) {
-            ::close(fd);
-            Fail(ShortPath(path), ": read error after ", done, " of ", size, " bytes");
-        }
-        done += static_cast<std::size_t>(n);
+    while (done < n) {
+        const ::ssize_t got = ::read(fd, static_cast<char*>(out) + done, n - done);
+        if (got < 0 && errno == EINTR) continue;
+        if (got <= 0) break;
+        done += static_cast<std::size_t>(got);
     }
-    ::close(fd);
+    return done;
+}
+
+}  // namespace
+
+void ReadExactInto(const fs::path& path, std::size_t expected, const char* what,
+                   std::vector<std::uint8_t>& buffer) {
+    ExactReader(path, expected, what).Next(buffer, expected);
 }
 
 ExactReader::ExactReader(const fs::path& path, std::size_t expected, const char* what)
     : path_(path) {
-    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd_ < 0) Fail(ShortPath(path), ": cannot open (", std::strerror(errno), ")");
-    struct stat st {};
-    if (::fstat(fd_, &st) != 0) {
-        const int err = errno;
-        ::close(fd_);
-        Fail(ShortPath(path), ": cannot stat (", std::strerror(err), ")");
-    }
-    size_ = static_cast<std::size_t>(st.st_size);
+    fd_ = OpenSized(path, size_);
     if (size_ != expected) {
         ::close(fd_);
         Fail(ShortPath(path), ": ", size_, " bytes, expected ", expected, " (", what, ")");
@@ -84,14 +83,9 @@ ExactReader::~ExactReader() { ::close(fd_); }
 const std::uint8_t* ExactReader::Next(std::vector<std::uint8_t>& buffer, std::size_t bytes) {
     const std::size_t want = std::min(bytes, size_ - offset_);
     buffer.resize(want);
-    std::size_t done = 0;
-    while (done < want) {
-        const ::ssize_t n = ::read(fd_, buffer.data() + done, want - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0)
-            Fail(ShortPath(path_), ": read error after ", offset_ + done, " of ", size_, " bytes");
-        done += static_cast<std::size_t>(n);
-    }
+    const std::size_t done = ReadFull(fd_, buffer.data(), want);
+    if (done < want)
+        Fail(ShortPath(path_), ": read error after ", offset_ + done, " of ", size_, " bytes");
     offset_ += want;
     return buffer.data();
 }
@@ -133,37 +127,26 @@ void WriteAtomic(const fs::path& path, const void* data, std::size_t size) {
 
 void ReadSized(const fs::path& path, std::size_t unit, const char* what,
                const std::function<void*(std::size_t bytes)>& storage) {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) Fail(ShortPath(path), ": cannot open (", std::strerror(errno), ")");
-    struct stat st {};
-    if (::fstat(fd, &st) != 0) {
-        const int err = errno;
-        ::close(fd);
-        Fail(ShortPath(path), ": cannot open (", std::strerror(err), ")");
-    }
-    const auto size = static_cast<std::size_t>(st.st_size);
+    std::size_t size = 0;
+    const int fd = OpenSized(path, size);
     if (size % unit != 0) {
         ::close(fd);
         Fail(ShortPath(path), ": size ", size, " bytes is not a multiple of ", unit, " (", what,
              "); the file is truncated or not of this format");
     }
-    // Straight into the caller's storage, without a second copy.
-    auto* out = static_cast<char*>(size == 0 ? nullptr : storage(size));
-    std::size_t done = 0;
-    while (done < size) {
-        const ::ssize_t n = ::read(fd, out + done, size - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) {
-            ::close(fd);
-            Fail(ShortPath(path), ": read error (file changed while reading?)");
-        }
-        done += static_cast<std::size_t>(n);
+    // Straight into the caller's storage, without a second copy. One byte more than fstat said
+    // would mean the file grew while it was read.
+    bool ok = false;
+    try {
+        void* out = size == 0 ? nullptr : storage(size);
+        char extra = 0;
+        ok = ReadFull(fd, out, size) == size && ::read(fd, &extra, 1) == 0;
+    } catch (...) {
+        ::close(fd);
+        throw;
     }
-    // One byte more would mean the file grew since fstat.
-    char extra = 0;
-    const ::ssize_t more = ::read(fd, &extra, 1);
     ::close(fd);
-    if (more != 0) Fail(ShortPath(path), ": read error (file changed while reading?)");
+    if (!ok) Fail(ShortPath(path), ": read error (file changed while reading?)");
 }
 
 template <typename T>

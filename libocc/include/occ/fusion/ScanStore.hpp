@@ -52,7 +52,12 @@ class ScanStore {
     const io::KittiSequence& sequence_;
     FusionConfig config_;
     mutable std::mutex mutex_;
-    std::map<int, std::shared_future<std::shared_ptr<const FilteredScan>>> scans_;
+    struct Slot {
+        std::shared_future<std::shared_ptr<const FilteredScan>> scan;
+        std::uint64_t load = 0;  ///< which load made it (a failed load removes only its own)
+    };
+    std::map<int, Slot> scans_;
+    std::uint64_t loads_ = 0;  ///< guarded by mutex_
     std::atomic<std::int64_t> reads_{0};
 };
 
