@@ -4,8 +4,8 @@
 # With KITTI_ROOT (the dataset root holding sequences/00..21): builds the OccNL v1 packs from the
 # raw scans (the dataset is only read), trains every table row under the `paper` profile (a GPU:
 # profile device cuda) and writes the report. Without it: the `cpu-small` profile on the synthetic
-# default (two synthetic sequences made here, Tables I-III, about half an hour to an hour on 2
-# cores), and it says so. Re-running resumes: finished rows are kept, interrupted ones continue
+# default (two synthetic sequences made here, Tables I-III with three seeds each: 123 runs, the
+# wall time measured in docs/benchmark.md), and it says so. Re-running resumes: finished rows are kept, interrupted ones continue
 # from their checkpoints.
 #   OCCNL_REPRO_DIR      where everything goes (default <repo>/out/reproduce[-kitti])
 #   OCCNL_REPRO_PROFILE  profile (default paper with KITTI_ROOT, cpu-small without)

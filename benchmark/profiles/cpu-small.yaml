@@ -1,9 +1,10 @@
 # The synthetic default on 2 CPU cores: LMSCNet-SS on the pack grid coarsened 4x (64 x 64 x 8),
 # 40 epochs at lr 1e-3 (x0.1 from epoch 32), batch 2, EMA 0.97 (trainer/configs/cpu-methods.yaml,
 # whose comment explains the proportions), trained on sequence 00, validated on the refined labels
-# of 08. Sized so that Tables I-III (41 runs) finish within an hour on the demo's synthetic pack
-# (10 frames per sequence). The paper's 20 epochs are 40 here: epoch-valued keys (DPR-Occ's E_w)
-# are doubled. Not the paper's data, backbone or grid: every report says so.
+# of 08. Sized so that one seed of Tables I-III (41 runs) takes under half an hour on the demo's
+# synthetic pack (10 frames per sequence); with the three seeds below they are 123 runs (the
+# measured wall time is in docs/benchmark.md). The paper's 20 epochs are 40 here: epoch-valued
+# keys (DPR-Occ's E_w) are doubled. Not the paper's data, backbone or grid: every report says so.
 name: cpu-small
 description: synthetic default, LMSCNet-SS at 64 x 64 x 8, 40 epochs, 2 CPU cores
 trainer_config: cpu-methods.yaml
