@@ -286,7 +286,7 @@ std::string Html(const std::vector<ReportTable>& tables, const std::vector<Findi
       << "</p>\n<h2>Findings</h2>\n<table>\n<tr><th class=\"l\">claim</th><th>ours</th>"
          "<th class=\"l\">evidence</th><th>paper</th></tr>\n";
     for (std::size_t i = 0; i < ours.size(); ++i) {
-        const char* cls = ours[i].verdict == "holds"                     ? "holds"
+        const char* cls = ours[i].verdict == "holds"                      ? "holds"
                           : ours[i].verdict.rfind("not resolved", 0) == 0 ? "open"
                                                                           : "fails";
         o << "<tr><td class=\"l\">" << HtmlEscape(ours[i].claim) << "</td><td class=\"" << cls
