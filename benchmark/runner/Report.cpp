@@ -566,11 +566,8 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
                 const fs::path dir = RunDir(results, id);
                 const auto res = LoadResult(results, id);
                 if (!res) {
-                    PlannedRow planned;
-                    planned.key = key;
-                    planned.run_id = id;
-                    planned.row_seeds = 2;  // rows.json keys each seed; no legacy lookup
-                    ++not_done[StateName(StateOf(results, planned))];
+                    // The run rows.json names is the plan's own: never stale.
+                    ++not_done[StateName(StateOfRun(results, id))];
                     continue;
                 }
                 seeds.push_back(res->seed);

@@ -226,12 +226,19 @@ std::optional<RunResult> LoadResult(const fs::path& root, const std::string& run
     return r;
 }
 
-RunState StateOf(const fs::path& root, const PlannedRow& row) {
-    const fs::path dir = RunDir(root, row.run_id);
+RunState StateOfRun(const fs::path& root, const std::string& run_id) {
+    const fs::path dir = RunDir(root, run_id);
     std::error_code ec;
     if (fs::exists(dir / "result.json", ec)) return RunState::kDone;
     if (fs::exists(dir / "failed.json", ec)) return RunState::kFailed;
     if (fs::exists(dir / "train" / "checkpoints" / "last.pt", ec)) return RunState::kPartial;
+    return RunState::kMissing;
+}
+
+RunState StateOf(const fs::path& root, const PlannedRow& row) {
+    const RunState own = StateOfRun(root, row.run_id);
+    if (own != RunState::kMissing) return own;
+    std::error_code ec;
     if (fs::exists(root / "rows.json", ec)) {
         const json rows = json::parse(io::ReadText(root / "rows.json"));
         // A directory written before seeds keys its rows without one (a single seed's run).

@@ -56,8 +56,11 @@ RowIndex LoadRowIndex(const fs::path& root);
 /// directory written before seeds ("II/asym-50/agce" itself).
 std::vector<std::string> RowRunIds(const RowIndex& index, const std::string& key);
 std::optional<RunResult> LoadResult(const fs::path& root, const std::string& run_id);
-/// The state of a planned row in `root`.
+/// The state of a planned row in `root`: the state of its run, or stale when the run is missing
+/// and the row's recorded run (rows.json) is done.
 RunState StateOf(const fs::path& root, const PlannedRow& row);
+/// The state of a run by its files alone: done, failed, partial or missing (never stale).
+RunState StateOfRun(const fs::path& root, const std::string& run_id);
 
 struct RunnerOptions {
     fs::path pack, input, results;

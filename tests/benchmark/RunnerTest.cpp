@@ -207,6 +207,19 @@ TEST(Runner, SeedsAreRunsOfTheirOwnAndTheReportGivesTheirIntervals) {
     EXPECT_NE(md.find("| 90 % | base | 2 of 2 | "), std::string::npos) << md;
     EXPECT_NE(md.find(" ± "), std::string::npos) << md;
     EXPECT_NE(md.find("95 % Student t-interval"), std::string::npos);
+    // A seed not done yet: the row shows the seeds that are, and the other as missing (its
+    // run is the plan's own, so not stale although seed 1's run is done).
+    fs::remove(results / "runs" / two / "result.json");
+    fs::remove_all(results / "runs" / two / "train" / "checkpoints");
+    ASSERT_EQ(
+        Bench(b, "report " + results.string() + " --out " + report.string() + " --force").code, 0);
+    const nlohmann::json half =
+        ReadJson(report / "report.json").at("tables").at("II").at("rows")[0];
+    EXPECT_EQ(half.at("state"), "1 missing");
+    EXPECT_EQ(half.at("ours").at("miou_interval").at("n").get<int>(), 1);
+    EXPECT_NEAR(half.at("ours").at("miou").get<double>(), m1, 1e-12);
+    EXPECT_NE(io::ReadText(report / "report.md").find("| 90 % | base | 1 of 2 | "),
+              std::string::npos);
 }
 
 TEST(Runner, StopsWhenTheTrainerCannotBeStarted) {
