@@ -12,7 +12,7 @@ target_link_libraries(occnl_train_config PUBLIC occ::core PRIVATE occ::io yaml-c
 occnl_target_options(occnl_train_config)
 
 add_library(occnl_trainer STATIC
-    src/Downsample.cpp src/Model.cpp src/Losses.cpp src/Data.cpp src/Trainer.cpp
+    src/Downsample.cpp src/Model.cpp src/Losses.cpp src/Data.cpp src/Trainer.cpp src/Distributed.cpp
     src/methods/Method.cpp src/methods/RobustLosses.cpp src/methods/Sntd.cpp
     src/methods/dpr_occ/Prototypes.cpp src/methods/dpr_occ/CandidateSets.cpp
     src/methods/dpr_occ/DprOcc.cpp src/methods/Plugin.cpp)
@@ -21,6 +21,14 @@ target_link_libraries(occnl_trainer
     PUBLIC occnl_train_config occ::pack occ::eval occ::fusion ${TORCH_LIBRARIES}
     PRIVATE yaml-cpp nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 occnl_target_options(occnl_trainer)
+# Multi-process training (src/Distributed.cpp, the one file with c10d's headers): Debian's
+# libtorch_cpu.so has ProcessGroupGloo; its header wants USE_C10D_GLOO and Gloo's own headers
+# (libgloo-dev). The symbols are in the libraries LibTorch already links.
+find_path(OCCNL_GLOO_INCLUDE gloo/algorithm.h)
+if(NOT OCCNL_GLOO_INCLUDE)
+    message(FATAL_ERROR "Gloo headers not found: apt-get install libgloo-dev (scripts/setup.sh)")
+endif()
+set_source_files_properties(src/Distributed.cpp PROPERTIES COMPILE_DEFINITIONS USE_C10D_GLOO)
 # at::parallel_for is a header template over OpenMP (Debian's LibTorch backend): without -fopenmp
 # the CPU kernels of the methods would run on one thread.
 find_package(OpenMP REQUIRED)

@@ -1,6 +1,7 @@
 // occnl-train: train SSC models on OccNL packs (LibTorch). Exit codes: 0 success, 1 bad input or
 // failure, 2 usage error.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 
@@ -52,6 +53,11 @@ int main(int argc, char** argv) {
                    "repeatable. A plugin is code: it runs with your rights");
     app.add_flag("--list-methods", list_methods,
                  "List the methods (built-in and from --plugin) and exit");
+    app.add_option("--dist-timeout", options.dist_timeout,
+                   "Multi-process runs (torchrun's or Slurm's variables): seconds a process waits "
+                   "for the others before it fails")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
     app.add_option("--epochs", epochs,
                    "Override the configuration's number of epochs (with --resume: extend the run)")
         ->check(CLI::PositiveNumber);
@@ -107,12 +113,21 @@ int main(int argc, char** argv) {
         paths.input = input;
         paths.out = out;
         const occ::train::RunResult r = occ::train::RunTraining(c, paths, options);
+        if (r.rank != 0) {
+            std::printf("rank %d of %d: %zu epochs done (rank 0 writes %s)\n", r.rank, r.world,
+                        r.epochs.size(), out.c_str());
+            return 0;
+        }
         std::printf("model %s, method %s, %lld parameters; %zu epochs in %s/log.json\n",
                     c.model.c_str(), c.method.name.c_str(), static_cast<long long>(r.parameters),
                     r.epochs.size(), out.c_str());
         for (const occ::train::EpochRecord& e : r.epochs) {
             std::printf("epoch %3d  lr %.2e  loss %.4f  %.2f samples/s", e.epoch, e.lr, e.loss,
                         e.samples_per_second);
+            if (e.processes > 1)
+                std::printf(
+                    " (%d processes, all-reduce %.1f ms/step)", e.processes,
+                    1e3 * e.sync_seconds / static_cast<double>(std::max<std::int64_t>(1, e.steps)));
             if (e.validated)
                 std::printf("  valid IoU %.2f mIoU %.2f  (EMA %.2f / %.2f)", 100 * e.iou,
                             100 * e.miou, 100 * e.ema_iou, 100 * e.ema_miou);

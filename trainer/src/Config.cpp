@@ -92,6 +92,10 @@ void BindFields(TrainConfig& c, yaml::Fields& root) {
     root.Section("train", [&](yaml::Fields& f) {
         f("epochs", c.epochs, Is<int>(">= 1", [](const int& v) { return v >= 1; }));
         f("batch_size", c.batch_size, Is<int>(">= 1", [](const int& v) { return v >= 1; }));
+        // Written out only when set, so that every configuration from before it keeps its text
+        // (and the benchmark its run ids).
+        if (f.Reading() || c.accumulate != 1)
+            f("accumulate", c.accumulate, Is<int>(">= 1", [](const int& v) { return v >= 1; }));
         f("lr", c.lr, Is<double>("positive", Positive));
         f("weight_decay", c.weight_decay, Is<double>(">= 0", NonNegative));
         f("lr_steps", c.lr_steps,

@@ -29,7 +29,10 @@ struct TrainConfig {
     int max_valid_frames = 0;
     // optimisation
     int epochs = 20;
-    int batch_size = 16;
+    int batch_size = 16;  ///< per process
+    /// Batches whose gradients are averaged before each optimizer step (gradient accumulation):
+    /// one step sees batch_size x accumulate x processes samples.
+    int accumulate = 1;
     double lr = 4e-4;
     double weight_decay = 0.0;
     std::vector<int> lr_steps = {18};  ///< epochs (1-based) from which lr is multiplied by lr_gamma

@@ -93,11 +93,27 @@ EpochDataset::EpochDataset(std::shared_ptr<const FrameSource> source, std::uint6
             std::swap(order_[i - 1], order_[j]);
         }
     }
+    positions_.resize(order_.size());
+    for (std::size_t i = 0; i < positions_.size(); ++i) positions_[i] = i;
+}
+
+void EpochDataset::Shard(int rank, int world) {
+    if (world <= 1 || order_.empty()) return;
+    const std::size_t w = static_cast<std::size_t>(world);
+    const std::size_t total = (order_.size() + w - 1) / w * w;
+    std::vector<std::size_t> order, positions;
+    for (std::size_t p = static_cast<std::size_t>(rank); p < total; p += w) {
+        const std::size_t q = p % order_.size();  // padding repeats the first positions
+        order.push_back(order_[q]);
+        positions.push_back(q);
+    }
+    order_ = std::move(order);
+    positions_ = std::move(positions);
 }
 
 torch::data::Example<> EpochDataset::get(std::size_t index) {
-    const std::uint64_t h =
-        CounterHash(seed_, static_cast<std::uint64_t>(epoch_), index, 0x666c6970);  // "flip"
+    const std::uint64_t h = CounterHash(seed_, static_cast<std::uint64_t>(epoch_),
+                                        positions_.at(index), 0x666c6970);  // "flip"
     auto [input, target] =
         source_->Load(order_.at(index), flip_ && (h & 1u) != 0, flip_ && (h & 2u) != 0);
     return {input, target};

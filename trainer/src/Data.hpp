@@ -58,10 +58,16 @@ class EpochDataset : public torch::data::datasets::Dataset<EpochDataset> {
     torch::optional<std::size_t> size() const override { return order_.size(); }
     /// The frame (an index into the source) at each position of the epoch.
     const std::vector<std::size_t>& Order() const { return order_; }
+    /// Keeps rank `rank`'s share of `world`, as torch's DistributedSampler does: the order padded
+    /// to a multiple of `world` by repeating its first positions, then every world-th position
+    /// from `rank`. Every rank gets the same number; each sample keeps the flips of its position
+    /// in the whole epoch, so the samples do not depend on the number of processes.
+    void Shard(int rank, int world);
 
   private:
     std::shared_ptr<const FrameSource> source_;
     std::vector<std::size_t> order_;
+    std::vector<std::size_t> positions_;  ///< each sample's position in the whole epoch
     std::uint64_t seed_;
     int epoch_;
     bool flip_;

@@ -5,11 +5,15 @@
 #include <torch/torch.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
+#include <cstring>
+#include <exception>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "Data.hpp"
+#include "Distributed.hpp"
 #include "Downsample.hpp"
 #include "Losses.hpp"
 #include "Model.hpp"
@@ -37,6 +41,12 @@ std::string DeviceReport() {
 }
 
 namespace {
+
+// "cuda" in a multi-process run is the rank's own GPU (LOCAL_RANK / SLURM_LOCALID).
+std::string DeviceOfRank(const std::string& device, const DistEnv& env) {
+    if (device == "cuda" && env.world > 1) return Str("cuda:", env.local_rank);
+    return device;
+}
 
 torch::Device ParseDevice(const std::string& text) {
     if (text == "cpu") return torch::kCPU;
@@ -83,25 +93,42 @@ torch::Tensor PredictFrame(SscBackbone& model, const FrameSource& valid, std::si
 }
 
 // Scores `model` on the valid frames with occ::eval (argmax vs the targets at the training grid).
-eval::SscScores Validate(SscBackbone& model, const FrameSource& valid,
-                         const torch::Device& device) {
+// With several processes each scores every world-th frame and the confusion matrices are summed
+// (integer counts: the same scores as one process).
+eval::SscScores Validate(SscBackbone& model, const FrameSource& valid, const torch::Device& device,
+                         Collective& comm) {
     torch::NoGradGuard no_grad;
     model.eval();
     eval::ConfusionMatrix conf;
-    for (std::size_t i = 0; i < valid.Size(); ++i) {
+    const auto world = static_cast<std::size_t>(comm.World());
+    for (std::size_t i = static_cast<std::size_t>(comm.Rank()); i < valid.Size(); i += world) {
         const torch::Tensor pred = PredictFrame(model, valid, i, device);
         const torch::Tensor t = valid.Load(i).second.to(torch::kUInt8).contiguous();
         eval::AccumulateTrain(pred.data_ptr<std::uint8_t>(), t.data_ptr<std::uint8_t>(),
                               static_cast<std::size_t>(t.numel()), conf);
+    }
+    if (comm.World() > 1) {
+        torch::Tensor counts =
+            torch::from_blob(conf.Data(), {eval::kNumClasses * eval::kNumClasses}, torch::kLong)
+                .clone();
+        comm.AllReduceSum(counts);
+        std::memcpy(conf.Data(), counts.data_ptr<std::int64_t>(),
+                    sizeof(std::uint64_t) * static_cast<std::size_t>(counts.numel()));
     }
     model.train();
     return eval::Score(conf);
 }
 
 json RecordJson(const EpochRecord& r) {
-    json j = {{"epoch", r.epoch},     {"lr", r.lr},
-              {"loss", r.loss},       {"first_loss", r.first_loss},
-              {"seconds", r.seconds}, {"samples_per_second", r.samples_per_second},
+    json j = {{"epoch", r.epoch},
+              {"lr", r.lr},
+              {"loss", r.loss},
+              {"first_loss", r.first_loss},
+              {"seconds", r.seconds},
+              {"samples_per_second", r.samples_per_second},
+              {"processes", r.processes},
+              {"steps", r.steps},
+              {"sync_seconds", r.sync_seconds},
               {"terms", r.terms}};
     if (r.validated) {
         j["valid"] = {{"iou", r.iou}, {"miou", r.miou}};
@@ -118,6 +145,9 @@ EpochRecord RecordFromJson(const json& j) {
     r.first_loss = j.at("first_loss").get<double>();
     r.seconds = j.at("seconds").get<double>();
     r.samples_per_second = j.at("samples_per_second").get<double>();
+    r.processes = j.value("processes", 1);
+    r.steps = j.value("steps", std::int64_t{0});
+    r.sync_seconds = j.value("sync_seconds", 0.0);
     if (j.contains("terms")) r.terms = j["terms"].get<std::map<std::string, double>>();
     if (j.contains("valid")) {
         r.validated = true;
@@ -173,10 +203,15 @@ class Trainer {
         : config_(config),
           paths_(paths),
           options_(options),
-          device_(ParseDevice(options.device)),
+          env_(DistEnvFromEnvironment()),
+          device_(ParseDevice(DeviceOfRank(options.device, env_))),
           rule_(ParseLabelDownscale(config.label_downscale)) {
         ResolveMethod(config_.method);  // a no-op for parsed configurations
         if (config_.threads > 0) torch::set_num_threads(config_.threads);
+        comm_ = Connect(env_, std::chrono::seconds(options_.dist_timeout), device_);
+        lead_ = comm_->Rank() == 0;
+        result_.rank = comm_->Rank();
+        result_.world = comm_->World();
         SetUpData();
         SetUpModel();
         config_yaml_ = config_.ToYaml();
@@ -192,11 +227,15 @@ class Trainer {
                 (epoch % config_.validate_every == 0 || epoch == config_.epochs))
                 ValidateInto(rec);
             result_.epochs.push_back(rec);
-            SaveCheckpoint(paths_.out / "checkpoints" / Str("epoch-", epoch, ".pt"), epoch);
-            SaveCheckpoint(LastCheckpoint(), epoch);
-            WriteLog();
+            CheckSameState(Str("after epoch ", epoch));
+            if (lead_) {
+                SaveCheckpoint(paths_.out / "checkpoints" / Str("epoch-", epoch, ".pt"), epoch);
+                SaveCheckpoint(LastCheckpoint(), epoch);
+                WriteLog();
+            }
             ++ran;
         }
+        if (!lead_) return result_;  // rank 0 alone writes the log and the predictions
         WriteLog();
         if (options_.predict) result_.predictions = Predict();
         return result_;
@@ -236,6 +275,8 @@ class Trainer {
         setup.geo_scal = config_.geo_scal;
         setup.seed = config_.seed;
         setup.device = device_;
+        if (comm_->World() > 1)
+            setup.all_reduce_sum = [this](torch::Tensor& t) { comm_->AllReduceSum(t); };
         method_ = MakeMethod(config_.method, setup, *model_);
         weight_decay_ = method_->ForcesZeroWeightDecay() ? 0.0 : config_.weight_decay;
         opt_ = std::make_unique<torch::optim::AdamW>(
@@ -246,8 +287,72 @@ class Trainer {
 
     fs::path LastCheckpoint() const { return paths_.out / "checkpoints" / "last.pt"; }
 
-    // The first epoch to train: 1, or the one after the checkpoint with --resume.
+    // The first epoch to train, on every rank: rank 0 checks and prepares the run directory (and
+    // reads the checkpoint with --resume); once every rank knows that it succeeded, the others
+    // read the same checkpoint. Then all must hold the same configuration, data and state.
     int Start() {
+        int start = 1;
+        std::exception_ptr failure;
+        try {
+            if (lead_)
+                start = LeadStart();
+            else if (options_.resume)
+                start = LoadCheckpoint(LastCheckpoint()) + 1;
+        } catch (...) {
+            failure = std::current_exception();
+        }
+        AgreeNoFailure(*comm_, failure != nullptr, "to start the run");
+        if (failure) std::rethrow_exception(failure);
+        CheckSameOnAllRanks(*comm_,
+                            Str(config_yaml_, "\npack ", pack_->GetManifest().pack_id, "\nstart ",
+                                start, "\n", ToolString("occnl-train")),
+                            "the configuration, pack, first epoch or occnl-train build");
+        CheckSameState("at the start");
+        return start;
+    }
+
+    // Every rank must hold the same student, EMA teacher, optimizer and method state (they see
+    // the same averaged gradients); a difference is a bug or a mixed installation, and is fatal.
+    void CheckSameState(const std::string& when) {
+        if (comm_->World() == 1) return;
+        CheckSameOnAllRanks(*comm_, StateDigest(),
+                            "the model, EMA teacher, optimizer or method state " + when);
+    }
+
+    // SHA-256 over every tensor of the training state, and the method's own saved state.
+    std::string StateDigest() const {
+        Sha256 h;
+        const auto add = [&](const torch::Tensor& t) {
+            if (!t.defined()) return;
+            const torch::Tensor c = t.detach().to(torch::kCPU).contiguous();
+            h.Update(c.data_ptr(), static_cast<std::size_t>(c.numel() * c.element_size()));
+        };
+        for (const SscBackbone* m : {model_.get(), ema_.get()}) {
+            for (const torch::Tensor& p : m->parameters()) add(p);
+            for (const torch::Tensor& b : m->buffers()) add(b);
+        }
+        for (const auto& group : opt_->param_groups()) {
+            for (const torch::Tensor& p : group.params()) {
+                const auto it = opt_->state().find(c10::guts::to_string(p.unsafeGetTensorImpl()));
+                if (it == opt_->state().end()) continue;
+                const auto& st = static_cast<const torch::optim::AdamWParamState&>(*it->second);
+                add(st.exp_avg());
+                add(st.exp_avg_sq());
+                const std::int64_t step = st.step();
+                h.Update(&step, sizeof step);
+            }
+        }
+        torch::serialize::OutputArchive method;
+        method_->Save(method);
+        std::ostringstream bytes;
+        method.save_to(bytes);
+        const std::string m = bytes.str();
+        h.Update(m.data(), m.size());
+        return h.HexDigest();
+    }
+
+    // Rank 0's part of Start: the run directory's checks, and the checkpoint with --resume.
+    int LeadStart() {
         std::error_code ec;
         io::CheckOutsideInputs(paths_.out, {paths_.pack, paths_.input});
         // A run directory holds config.yaml and checkpoints/ (and the temporaries of a killed
@@ -285,7 +390,11 @@ class Trainer {
         rec.lr = config_.LearningRate(epoch);
         SetLearningRate(rec.lr);
         EpochDataset dataset(train_, config_.seed, epoch, true, config_.flip);
+        dataset.Shard(comm_->Rank(), comm_->World());
         const std::vector<std::size_t> order = dataset.Order();
+        const auto batch_size = static_cast<std::size_t>(config_.batch_size);
+        const std::size_t batches = (order.size() + batch_size - 1) / batch_size;
+        const auto accumulate = static_cast<std::size_t>(config_.accumulate);
         auto loader = torch::data::make_data_loader<torch::data::samplers::SequentialSampler>(
             std::move(dataset).map(torch::data::transforms::Stack<>()),
             torch::data::DataLoaderOptions()
@@ -294,34 +403,110 @@ class Trainer {
         model_->train();
         method_->OnEpochStart(epoch, *model_);
         terms_.Reset();
-        double sum = 0.0;
-        std::size_t steps = 0, samples = 0;
+        double sum = 0.0, group_sum = 0.0;
+        std::size_t steps = 0, samples = 0, batch_index = 0;
+        sync_seconds_ = 0.0;
+        const auto world = static_cast<std::size_t>(comm_->World());
         for (auto& batch : *loader) {
             std::vector<std::int64_t> frames;
             for (std::int64_t b = 0; b < batch.data.size(0); ++b)
                 frames.push_back(
                     static_cast<std::int64_t>(order.at(samples + static_cast<std::size_t>(b))));
-            const double l = Step(epoch, batch.data.to(device_), batch.target.to(device_), frames);
-            if (steps == 0) rec.first_loss = l;
-            sum += l;
-            ++steps;
+            // Batches are grouped `accumulate` at a time (the last group of the epoch may be
+            // shorter); each group is one optimizer step.
+            const std::size_t first = batch_index / accumulate * accumulate;
+            const std::size_t group = std::min(accumulate, batches - first);
+            const bool last = batch_index + 1 == first + group;
+            const double l = Step(epoch, batch.data.to(device_), batch.target.to(device_), frames,
+                                  batch_index == first, last, group, group_sum);
+            ++batch_index;
             samples += frames.size();
-            Progress(options_.quiet, epoch, config_.epochs, samples, train_->Size(),
-                     sum / static_cast<double>(steps),
-                     static_cast<double>(samples) / clock.Seconds());
+            if (last) {
+                if (steps == 0) rec.first_loss = l;
+                sum += l;
+                ++steps;
+            }
+            if (lead_)
+                Progress(options_.quiet, epoch, config_.epochs, samples * world,
+                         order.size() * world,
+                         sum / static_cast<double>(std::max<std::size_t>(1, steps)),
+                         static_cast<double>(samples * world) / clock.Seconds());
         }
-        if (!options_.quiet && ::isatty(2) != 0) std::fprintf(stderr, "\n");
+        if (lead_ && !options_.quiet && ::isatty(2) != 0) std::fprintf(stderr, "\n");
         rec.loss = sum / static_cast<double>(std::max<std::size_t>(1, steps));
-        rec.terms = terms_.Means();
+        rec.terms = AverageTerms(terms_.Means());
         rec.seconds = clock.Seconds();
-        rec.samples_per_second = static_cast<double>(samples) / rec.seconds;
+        rec.samples_per_second = static_cast<double>(samples * world) / rec.seconds;
+        rec.processes = comm_->World();
+        rec.steps = static_cast<std::int64_t>(steps);
+        rec.sync_seconds = sync_seconds_;
         return rec;
     }
 
-    // One optimizer step; returns the loss. A non-finite loss stops the run before it reaches
-    // the weights or the EMA teacher.
+    // The epoch means of the logged terms over every rank (each rank's mean is over the same
+    // number of steps).
+    std::map<std::string, double> AverageTerms(std::map<std::string, double> terms) {
+        if (comm_->World() == 1 || terms.empty()) return terms;
+        std::string keys;
+        for (const auto& [k, v] : terms) keys += k + "\n";
+        CheckSameOnAllRanks(*comm_, keys, "the method's logged terms");
+        torch::Tensor values =
+            torch::empty({static_cast<std::int64_t>(terms.size())}, torch::kDouble);
+        std::int64_t i = 0;
+        for (const auto& [k, v] : terms) values[i++] = v;
+        comm_->AllReduceSum(values);
+        i = 0;
+        for (auto& [k, v] : terms) v = values[i++].item<double>() / comm_->World();
+        return terms;
+    }
+
+    // Sums the gradients, the floating-point buffers (BatchNorm's running statistics) and the
+    // loss over the ranks in one all-reduce, and divides by the world size: every rank then
+    // holds the same averaged gradient, buffers and loss. Returns the averaged loss.
+    double Synchronise(double loss) {
+        if (comm_->World() == 1) return loss;
+        const Stopwatch clock;
+        torch::NoGradGuard no_grad;
+        std::vector<torch::Tensor> parts;
+        const std::vector<torch::Tensor> params = model_->parameters();
+        for (const torch::Tensor& p : params)
+            parts.push_back(p.grad().defined() ? p.grad().reshape({-1})
+                                               : torch::zeros({p.numel()}, p.options()));
+        std::vector<torch::Tensor> buffers;
+        for (const torch::Tensor& b : model_->buffers())
+            if (b.is_floating_point()) {
+                buffers.push_back(b);
+                parts.push_back(b.reshape({-1}).to(params.front().dtype()));
+            }
+        parts.push_back(torch::full({1}, loss, params.front().options()));
+        torch::Tensor flat = torch::cat(parts);
+        comm_->AllReduceSum(flat);
+        flat.div_(comm_->World());
+        std::int64_t at = 0;
+        for (const torch::Tensor& p : params) {
+            const torch::Tensor g = flat.narrow(0, at, p.numel()).view_as(p);
+            if (p.grad().defined())
+                p.mutable_grad().copy_(g);
+            else
+                p.mutable_grad() = g.clone();
+            at += p.numel();
+        }
+        for (torch::Tensor& b : buffers) {
+            b.copy_(flat.narrow(0, at, b.numel()).view_as(b));
+            at += b.numel();
+        }
+        const double mean = flat[at].item<double>();
+        sync_seconds_ += clock.Seconds();
+        return mean;
+    }
+
+    // One batch: its loss and gradient, added to the group's (`first` starts a group of `group`
+    // batches, `last` ends it with the optimizer step). Returns the group's loss, averaged over
+    // its batches and the ranks, at its last batch. A non-finite loss stops the run, on every
+    // rank, before it reaches the weights or the EMA teacher.
     double Step(int epoch, const torch::Tensor& input, const torch::Tensor& target,
-                const std::vector<std::int64_t>& frames) {
+                const std::vector<std::int64_t>& frames, bool first, bool last, std::size_t group,
+                double& group_sum) {
         const std::vector<torch::Tensor> aux = config_.multi_scale
                                                    ? AuxTargets(target, grid_, rule_, device_)
                                                    : std::vector<torch::Tensor>{};
@@ -333,24 +518,31 @@ class Trainer {
             terms_.Add("regulariser", reg);
             loss = loss + reg;
         }
-        const double l = loss.item<double>();  // the step's one host synchronisation
-        if (!std::isfinite(l))
-            Fail("epoch ", epoch, " step ", step_ + 1, ": the loss is ", l,
-                 " (nothing of this step was applied)");
-        opt_->zero_grad();
-        loss.backward();
+        const double l = loss.item<double>();  // the batch's one host synchronisation
+        if (first) {
+            opt_->zero_grad();
+            group_sum = 0.0;
+        }
+        if (std::isfinite(l)) (group > 1 ? loss / static_cast<double>(group) : loss).backward();
+        group_sum += l;
+        if (!last) return l;
+        const double mean = Synchronise(group_sum / static_cast<double>(group));
+        if (!std::isfinite(mean))
+            Fail("epoch ", epoch, " step ", step_ + 1, ": the loss is ", mean,
+                 comm_->World() > 1 ? " (averaged over the ranks; " : " (",
+                 "nothing of this step was applied)");
         if (config_.grad_clip > 0)
             torch::nn::utils::clip_grad_norm_(model_->parameters(), config_.grad_clip);
         opt_->step();
         UpdateEma(*ema_, *model_, config_.EmaMomentum(step_ + 1));
         method_->AfterStep(ctx);
         ++step_;
-        return l;
+        return mean;
     }
 
     void ValidateInto(EpochRecord& rec) {
-        const eval::SscScores s = Validate(*model_, *valid_, device_);
-        const eval::SscScores e = Validate(*ema_, *valid_, device_);
+        const eval::SscScores s = Validate(*model_, *valid_, device_, *comm_);
+        const eval::SscScores e = Validate(*ema_, *valid_, device_, *comm_);
         rec.validated = true;
         rec.iou = s.iou_completion;
         rec.miou = s.iou_mean;
@@ -477,6 +669,8 @@ class Trainer {
               {"voxel_size", grid_.voxel_size},
               {"downsample", config_.downsample},
               {"label_downscale", config_.label_downscale}}},
+            {"processes", comm_->World()},
+            {"accumulate", config_.accumulate},
             {"train_frames", train_->Size()},
             {"valid_frames", valid_ ? valid_->Size() : 0},
             {"epochs", epochs}};
@@ -511,7 +705,11 @@ class Trainer {
     TrainConfig config_;
     RunPaths paths_;
     RunOptions options_;
+    DistEnv env_;
     torch::Device device_;
+    std::unique_ptr<Collective> comm_;
+    bool lead_ = true;
+    double sync_seconds_ = 0.0;
     LabelDownscale rule_;
     std::shared_ptr<const pack::Pack> pack_;
     std::shared_ptr<const FrameSource> train_, valid_;

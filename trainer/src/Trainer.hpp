@@ -24,6 +24,9 @@ struct RunOptions {
     bool predict_ema = false;    ///< predict with the EMA teacher instead of the trained model
     int stop_after = 0;  ///< stop after this many epochs of this invocation (0 = all); for tests
     bool quiet = false;  ///< no progress line
+    /// Multi-process runs (docs/scale-out.md): seconds a rank waits for the others, at the
+    /// rendezvous and in every collective, before it gives up.
+    int dist_timeout = 1800;
 };
 
 /// What one epoch did (also in RUN/log.json).
@@ -33,7 +36,10 @@ struct EpochRecord {
     double loss = 0.0;        ///< mean training loss
     double first_loss = 0.0;  ///< loss of the epoch's first step
     double seconds = 0.0;
-    double samples_per_second = 0.0;
+    double samples_per_second = 0.0;  ///< of all processes together
+    int processes = 1;                ///< the world size the epoch ran with
+    std::int64_t steps = 0;           ///< optimizer steps
+    double sync_seconds = 0.0;        ///< time in the gradient all-reduce (multi-process runs)
     bool validated = false;
     double iou = 0.0, miou = 0.0;          ///< student on the valid frames
     double ema_iou = 0.0, ema_miou = 0.0;  ///< EMA teacher
@@ -44,12 +50,17 @@ struct RunResult {
     std::vector<EpochRecord> epochs;  ///< every epoch of the run so far (resumed ones included)
     std::int64_t parameters = 0;
     std::filesystem::path predictions;  ///< set when predictions were written
+    int rank = 0, world = 1;            ///< this process in a multi-process run
 };
 
 /// Trains (or resumes) the configured model with the configured method on the pack, validating
 /// through occ::eval, with a checkpoint and a log entry after every epoch. A resumed run may have a
 /// larger train.epochs than recorded (the schedule then extends); any other difference is refused.
 /// Throws occ::Error on bad input.
+///
+/// Run as N processes (torchrun's or Slurm's variables, DistEnvFromEnvironment), each trains on
+/// its share of every epoch with gradients averaged across them; rank 0 alone writes the run
+/// directory.
 RunResult RunTraining(const TrainConfig& config, const RunPaths& paths, const RunOptions& options);
 
 /// "LibTorch 1.13.1, CUDA available (1 device)".

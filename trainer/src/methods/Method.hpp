@@ -63,6 +63,10 @@ struct MethodSetup {
     bool geo_scal = false;
     std::uint64_t seed = 1;
     torch::Device device = torch::kCPU;
+    /// Multi-process runs: sums a tensor over the ranks in place (every rank calls it at the same
+    /// point of the same step), so that a method's state stays the same on every rank. Null in
+    /// a one-process run.
+    std::function<void(torch::Tensor&)> all_reduce_sum;
 };
 
 class Method {

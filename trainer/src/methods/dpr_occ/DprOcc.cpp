@@ -20,6 +20,7 @@ class DprOcc : public LossMethod {
               MakeBaseLoss(std::make_shared<WeightedCrossEntropy>(setup.class_weights), setup)),
           o_(std::move(o)),
           seed_(setup.seed),
+          all_reduce_sum_(setup.all_reduce_sum),
           bank_(ClassTable::kNumTrain, feature_dims, o_.proto_momentum, setup.device) {}
 
     torch::Tensor Loss(const StepContext& step, TermLog& log) override {
@@ -34,8 +35,10 @@ class DprOcc : public LossMethod {
             torch::NoGradGuard no_grad;
             probs = torch::softmax(teacher.logits, 1);
             if (protos) {
-                const dpr::ScenePrototypes scene = dpr::ComputeScenePrototypes(
+                dpr::ScenePrototypes scene = dpr::ComputeScenePrototypes(
                     teacher.features, probs, o_.proto_assign, o_.proto_margin);
+                // Several processes: the bank's update is the mean over all of their batches.
+                if (all_reduce_sum_) dpr::ReduceBatchPrototypes(scene, all_reduce_sum_);
                 // The bank before this batch: "accumulated across training samples" (the others).
                 if (robust) {
                     const auto [fused, valid] = bank_.Fuse(scene, o_.proto_mix);
@@ -108,6 +111,7 @@ class DprOcc : public LossMethod {
 
     DprOccOptions o_;
     std::uint64_t seed_;
+    std::function<void(torch::Tensor&)> all_reduce_sum_;
     dpr::PrototypeBank bank_;
 };
 

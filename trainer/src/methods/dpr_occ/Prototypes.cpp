@@ -82,10 +82,24 @@ ScenePrototypes ComputeScenePrototypes(const torch::Tensor& features, const torc
     out.scene = s / n.clamp_min(1).unsqueeze(2);
     out.scene_present = n > 0;
     const torch::Tensor bn = n.sum(0);
-    out.batch = s.sum(0) / bn.clamp_min(1).unsqueeze(1);
+    out.batch_sum = s.sum(0);
+    out.batch_count = bn;
+    out.batch = out.batch_sum / bn.clamp_min(1).unsqueeze(1);
     out.batch_present = bn > 0;
     out.argmax = top1;
     return out;
+}
+
+void ReduceBatchPrototypes(ScenePrototypes& p,
+                           const std::function<void(torch::Tensor&)>& all_reduce_sum) {
+    torch::NoGradGuard no_grad;
+    const std::int64_t f = p.batch_sum.size(1);
+    torch::Tensor both = torch::cat({p.batch_sum, p.batch_count.unsqueeze(1)}, 1).contiguous();
+    all_reduce_sum(both);
+    p.batch_sum = both.narrow(1, 0, f);
+    p.batch_count = both.select(1, f);
+    p.batch = p.batch_sum / p.batch_count.clamp_min(1).unsqueeze(1);
+    p.batch_present = p.batch_count > 0;
 }
 
 PrototypeBank::PrototypeBank(std::int64_t classes, std::int64_t dims, double momentum,

@@ -5,6 +5,7 @@
 // the scene-agnostic bank is their moving average across training steps.
 #include <torch/torch.h>
 
+#include <functional>
 #include <string>
 
 namespace occ::train::dpr {
@@ -15,6 +16,8 @@ struct ScenePrototypes {
     torch::Tensor scene_present;  ///< [B, K] bool: the class has an assigned voxel in the scene
     torch::Tensor batch;          ///< [K, F] mean over the batch's assigned voxels
     torch::Tensor batch_present;  ///< [K] bool
+    torch::Tensor batch_sum;      ///< [K, F] the sum behind `batch`
+    torch::Tensor batch_count;    ///< [K] its voxels
     torch::Tensor argmax;         ///< [B, V] the teacher's class of every voxel
 };
 
@@ -28,6 +31,11 @@ std::pair<torch::Tensor, torch::Tensor> TopTwoMargin(const torch::Tensor& probs)
 /// are still the teacher's view of the scene). `features` [B, F, ...], `probs` [B, K, ...].
 ScenePrototypes ComputeScenePrototypes(const torch::Tensor& features, const torch::Tensor& probs,
                                        const std::string& assign, double margin);
+
+/// Makes `p.batch` the mean over every rank's batch (a multi-process run): the sums and counts
+/// are summed by `all_reduce_sum`, so that every rank's bank sees the same update.
+void ReduceBatchPrototypes(ScenePrototypes& p,
+                           const std::function<void(torch::Tensor&)>& all_reduce_sum);
 
 /// The scene-agnostic bank: bank_c <- (1 - m) bank_c + m adaptive_c for the classes present in a
 /// batch, a class's first adaptive prototype initialising it (ProtoOcc's update, m = 0.01).
