@@ -29,7 +29,7 @@ target_compile_definitions(occ_core PRIVATE
 occ_add_module(io
     SOURCES src/io/Files.cpp src/io/TextParse.cpp src/io/PointCloudIo.cpp src/io/PoseIo.cpp src/io/StrictYaml.cpp
             src/io/VoxelIo.cpp src/io/ClassTableIo.cpp src/io/KittiSequence.cpp
-            src/io/OutputDir.cpp
+            src/io/OutputDir.cpp src/io/JobScript.cpp
     PUBLIC_DEPS occ::core yaml-cpp  # yaml-cpp: occ/io/StrictYaml.hpp
     PRIVATE_DEPS nlohmann_json::nlohmann_json)
 

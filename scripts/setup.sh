@@ -20,6 +20,8 @@ packages=(
     libeigen3-dev libpcl-dev libopencv-dev libassimp-dev      # the user's four
     libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libzstd-dev libtbb-dev libgtest-dev
     libtorch-dev                                               # trainer only
+    libgloo-dev                                                # multi-process training (c10d Gloo)
+    slurm-wlm munge                                            # the Slurm tests (a localhost cluster)
     python3 python3-numpy python3-yaml python3-zstandard       # interop helpers and their tests
     python3-torch                                              # independent loss oracles (tests)
     libopenblas0-pthread                                       # fast BLAS for LibTorch on CPU (4x)

@@ -22,7 +22,7 @@ occnl_add_test(core
 occnl_add_test(io
     SOURCES io/FilesTest.cpp io/TextParseTest.cpp io/PointCloudIoTest.cpp io/PoseIoTest.cpp
             io/VoxelIoTest.cpp io/ClassTableIoTest.cpp io/KittiSequenceTest.cpp io/ToolTest.cpp
-            io/OutputDirTest.cpp io/StrictYamlTest.cpp
+            io/OutputDirTest.cpp io/StrictYamlTest.cpp io/JobScriptTest.cpp
     DEPS occ::io)
 add_dependencies(occnl_io_tests occnl)
 occnl_add_test(synth
@@ -78,7 +78,13 @@ if(TARGET occnl_bench)
         SOURCES benchmark/PluginTest.cpp
         DEPS occnl_bench occ::synth occ::pack
         PROPERTIES FIXTURES_REQUIRED benchmark_plugins)
-    foreach(t occnl_benchmark_tests occnl_benchmark_plugins_tests)
+    # Scale-out on a localhost Slurm cluster that the test program starts (slurm-cluster.sh); one
+    # cluster at a time.
+    occnl_add_test(scaleout
+        SOURCES benchmark/ScaleOutTest.cpp
+        DEPS occnl_bench occ::synth occ::pack
+        PROPERTIES RESOURCE_LOCK slurm_cluster)
+    foreach(t occnl_benchmark_tests occnl_benchmark_plugins_tests occnl_scaleout_tests)
         target_compile_definitions(${t} PRIVATE
             OCCNL_BENCH_PATH="$<TARGET_FILE:occnl-bench>"
             OCCNL_TRAIN_PATH="$<TARGET_FILE:occnl-train>"

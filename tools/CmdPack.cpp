@@ -13,6 +13,7 @@
 #include "Progress.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/JobScript.hpp"
 #include "occ/io/OutputDir.hpp"
 #include "occ/pack/Builder.hpp"
 #include "occ/pack/Tools.hpp"
@@ -77,6 +78,72 @@ void RunBuild(BuildCli& o) {
             "--shard)\n",
             o.shard.c_str());
     }
+}
+
+struct PlanCli {
+    BuildCli build;
+    std::string to, scheduler = "slurm";
+    int shards = 4;
+    io::TaskResources task;
+    std::vector<std::string> sbatch;
+    bool force = false;
+};
+
+// The same build as `occnl pack build`, as N shard tasks and a merge step (docs/scale-out.md).
+void RunPlan(PlanCli& o) {
+    const io::Scheduler scheduler = io::ParseScheduler(o.scheduler);
+    const pack::Recipe recipe = pack::LoadRecipe(o.build.recipe);  // checked before any script
+    std::error_code ec;
+    if (!fs::is_directory(o.build.root, ec))
+        Fail(o.build.root, ": not a directory (the SemanticKITTI root)");
+    const fs::path self = io::SelfExecutable();
+    const auto abs = [](const std::string& p) {
+        return fs::absolute(p).lexically_normal().string();
+    };
+    std::vector<std::string> common = {self.string(),      "pack",           "build",
+                                       abs(o.build.root),  abs(o.build.out), "--recipe",
+                                       abs(o.build.recipe)};
+    const auto joined = [](const std::vector<std::string>& v) {
+        std::string s;
+        for (const std::string& x : v) s += (s.empty() ? "" : ",") + x;
+        return s;
+    };
+    if (!o.build.variants.empty())
+        common.insert(common.end(), {"--variants", joined(o.build.variants)});
+    if (!o.build.sequences.empty())
+        common.insert(common.end(), {"--sequences", joined(o.build.sequences)});
+    if (!o.build.classes.path.empty())
+        common.insert(common.end(), {"--classes", abs(o.build.classes.path)});
+    if (o.build.force) common.push_back("--force");
+    io::JobPlan plan;
+    plan.name = "occnl-pack";
+    plan.what = Str("pack ", recipe.Label(), " of ", abs(o.build.root), " into ", abs(o.build.out),
+                    " in ", o.shards, " shards");
+    plan.workdir = fs::current_path();
+    plan.task = o.task;
+    plan.merge_resources = o.task;
+    plan.sbatch = o.sbatch;
+    for (int i = 0; i < o.shards; ++i) {
+        std::vector<std::string> words = common;
+        words.insert(words.end(),
+                     {"--shard", Str(i, "/", o.shards), "--threads", Str(o.task.cpus)});
+        plan.tasks.push_back(io::CommandLine(words));
+    }
+    // The merge: a build without --shard writes the manifest if no shard could (it reuses every
+    // frame after verifying it), then the whole pack is checked against it.
+    std::vector<std::string> merge = common;
+    merge.insert(merge.end(), {"--threads", Str(o.task.cpus)});
+    plan.merge = io::CommandLine(merge) + " && " +
+                 io::CommandLine({self.string(), "pack", "verify", abs(o.build.out), "--threads",
+                                  Str(o.task.cpus)});
+    io::WriteJobPlan(plan, scheduler, o.to, {o.build.root, o.build.out}, o.force);
+    std::printf("%s: %d shard tasks and the merge step for %s (%s)\n", o.to.c_str(), o.shards,
+                o.scheduler.c_str(), plan.what.c_str());
+    if (scheduler == io::Scheduler::kSlurm)
+        std::printf("submit: %s/submit.sh   (--wait to wait for the merge)\n", o.to.c_str());
+    else
+        std::printf("run every line of %s/tasks.sh (anywhere, in any order), then %s/merge.sh\n",
+                    o.to.c_str(), o.to.c_str());
 }
 
 void RunVerify(const std::string& dir, int threads) {
@@ -387,6 +454,42 @@ void RegisterPack(CLI::App& app) {
         "Example:\n  occnl pack build /data/kitti /data/occnl-v1 --recipe "
         "benchmark/packs/occnl-v1.yaml");
     build->callback([b] { RunBuild(*b); });
+
+    auto pl = std::make_shared<PlanCli>();
+    CLI::App* plan = pack->add_subcommand(
+        "plan",
+        "Write a job script that builds a pack as shard tasks on a cluster (Slurm) or as a "
+        "list of commands");
+    plan->add_option("KITTI_ROOT", pl->build.root, "Dataset root")->required();
+    plan->add_option("OUT_DIR", pl->build.out, "The pack directory the tasks build")->required();
+    plan->add_option("--to", pl->to, "Where the scripts go (a new directory)")->required();
+    plan->add_option("--scheduler", pl->scheduler, "slurm (a job array) or shell (plain commands)")
+        ->check(CLI::IsMember({"slurm", "shell"}))
+        ->capture_default_str();
+    plan->add_option("--shards", pl->shards, "Tasks (each builds every N-th frame)")
+        ->check(CLI::Range(1, 100000))
+        ->capture_default_str();
+    plan->add_option("--recipe", pl->build.recipe, "Pack recipe YAML")->capture_default_str();
+    plan->add_option("--variants", pl->build.variants, "Only these variants")->delimiter(',');
+    plan->add_option("--sequences", pl->build.sequences, "Only these sequences")->delimiter(',');
+    plan->add_option("--cpus", pl->task.cpus, "CPUs per task (its --threads)")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    pl->task.memory = "4G";
+    pl->task.time = "02:00:00";
+    plan->add_option("--mem", pl->task.memory, "Memory per task (sbatch --mem)")
+        ->capture_default_str();
+    plan->add_option("--time", pl->task.time, "Time limit per task (sbatch --time)")
+        ->capture_default_str();
+    plan->add_option("--partition", pl->task.partition, "Slurm partition");
+    plan->add_option("--sbatch", pl->sbatch, "A further sbatch option for every job (repeatable)");
+    plan->add_flag("--build-force", pl->build.force, "Pass --force to every build task");
+    AddForce(plan, pl->force, "plan.json");
+    pl->build.classes.AddTo(plan);
+    plan->footer(
+        "Example:\n  occnl pack plan /data/kitti /data/occnl-v1 --shards 32 --to jobs/pack\n"
+        "  jobs/pack/submit.sh");
+    plan->callback([pl] { RunPlan(*pl); });
 
     auto verify_dir = std::make_shared<std::string>();
     auto verify_threads = std::make_shared<int>(0);

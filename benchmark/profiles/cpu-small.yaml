@@ -15,4 +15,5 @@ device: cpu
 method_defaults:
   dpr-occ: {warmup_epochs: 12}   # paper units: 24 of 40 epochs
 seeds: [1, 2, 3]                 # every row three times; the report gives means and t-intervals
+scheduler: {cpus: 2, memory: 4G, time: "01:00:00"}   # per run (occnl-bench plan); about 3 min each here
 data_note: a coarse grid (the pack grid / 4) and few frames; on the synthetic default, not SemanticKITTI

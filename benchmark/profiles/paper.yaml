@@ -10,4 +10,5 @@ device: cuda
 method_defaults:
   dpr-occ: {warmup_epochs: 12}
 seeds: [1, 2, 3]                 # every row three times (each a run); the report gives t-intervals
+scheduler: {cpus: 8, memory: 32G, time: "24:00:00", gpus: 1}   # per run (occnl-bench plan)
 data_note: the pack's data at the full 256 x 256 x 32 grid (LMSCNet-SS, not the paper's ProtoOcc)

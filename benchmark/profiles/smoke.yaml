@@ -10,4 +10,5 @@ epoch_scale: 0.1
 device: cpu
 method_defaults:
   dpr-occ: {warmup_epochs: 12}
+scheduler: {cpus: 1, memory: 2G, time: "00:10:00"}   # per run (occnl-bench plan)
 data_note: a smoke test, not a result

@@ -112,6 +112,7 @@ std::vector<PlannedRow> PlanRows(const Profile& profile, const std::vector<Table
                 p.method = r.method;
                 p.seed = seed;
                 p.row_seeds = static_cast<int>(seeds.size());
+                p.all_seeds = seeds;
                 p.config_yaml = ResolveConfig(profile, r.variant, r.method, r.overrides,
                                               t.source.string() + ": row " + r.id, seed);
                 p.run_id = RunId(p.config_yaml, pack_id, profile.device);

@@ -45,8 +45,9 @@ struct PlannedRow {
     std::string key;      ///< "II/asym-50/agce"
     std::string variant;  ///< training variant
     std::string method;
-    std::uint64_t seed = 1;  ///< the training seed (train.seed)
-    int row_seeds = 1;       ///< how many seeds the row has
+    std::uint64_t seed = 1;                ///< the training seed (train.seed)
+    int row_seeds = 1;                     ///< how many seeds the row has
+    std::vector<std::uint64_t> all_seeds;  ///< every seed of the row (this one among them)
     std::string config_yaml;
     std::string run_id;
     /// The key of this seed in RESULTS/rows.json: "II/asym-50/agce/seed-2".

@@ -1,6 +1,7 @@
 #include "Runs.hpp"
 
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/file.h>
 #include <sys/prctl.h>
@@ -36,6 +37,46 @@ namespace occ::bench {
 using json = nlohmann::json;
 
 namespace {
+
+// An flock(2) on `path` (created if missing), released on destruction. `wait`: block until it is
+// free; otherwise Held() says whether it was taken.
+class FileLock {
+  public:
+    FileLock(const fs::path& path, bool wait) {
+        fd_ = ::open(path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+        if (fd_ < 0) Fail(path.string(), ": cannot open the lock file: ", std::strerror(errno));
+        int rc = 0;
+        do {
+            rc = ::flock(fd_, LOCK_EX | (wait ? 0 : LOCK_NB));
+        } while (rc != 0 && errno == EINTR);
+        held_ = rc == 0;
+        if (!held_ && wait) Fail(path.string(), ": cannot lock: ", std::strerror(errno));
+    }
+    ~FileLock() {
+        if (fd_ >= 0) ::close(fd_);
+    }
+    FileLock(const FileLock&) = delete;
+    FileLock& operator=(const FileLock&) = delete;
+    bool Held() const { return held_; }
+
+  private:
+    int fd_ = -1;
+    bool held_ = false;
+};
+
+// The cores this process may use: Slurm's allocation (SLURM_CPUS_PER_TASK), else the CPUs of
+// its affinity mask (what taskset or a cgroup leaves it), else the machine's.
+unsigned AvailableCores() {
+    if (const char* s = std::getenv("SLURM_CPUS_PER_TASK")) {
+        const int n = std::atoi(s);
+        if (n > 0) return static_cast<unsigned>(n);
+    }
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    if (::sched_getaffinity(0, sizeof set, &set) == 0 && CPU_COUNT(&set) > 0)
+        return static_cast<unsigned>(CPU_COUNT(&set));
+    return std::max(1u, std::thread::hardware_concurrency());
+}
 
 constexpr const char* kMarker = "occnl-bench.json";
 
@@ -409,32 +450,44 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
                                  const RunnerOptions& options) {
     const fs::path root = options.results;
     OpenResults(root, profile, true);
-    // One runner per results directory at a time.
-    const int lock = ::open((root / ".lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
-    if (lock < 0 || ::flock(lock, LOCK_EX | LOCK_NB) != 0)
-        Fail(root.string(), ": another occnl-bench run is using this results directory");
     const fs::path trainer = FindTrainer(options.trainer);
     const fs::path pack = fs::absolute(options.pack);
     const fs::path input = fs::absolute(options.input);
 
-    // Record the plan (row -> run id) so that a later change shows as stale.
-    json index = json::object();
-    std::error_code ec;
-    if (fs::exists(root / "rows.json", ec)) index = json::parse(io::ReadText(root / "rows.json"));
-    // Each planned row's entries are replaced whole: its seeds now, no older key or seed.
-    for (const PlannedRow& r : rows) {
-        index.erase(r.key);
-        for (auto it = index.begin(); it != index.end();)
-            it = SeedOfIndexKey(it.key(), r.key) ? index.erase(it) : std::next(it);
+    // Record the plan (row -> run id) so that a later change shows as stale. Several runners may
+    // share a results directory (the tasks of a Slurm array): the index is read, changed and
+    // written under an exclusive lock, and each run is trained under its own (below).
+    {
+        const FileLock index_lock(root / ".lock", true);
+        json index = json::object();
+        std::error_code ec;
+        if (fs::exists(root / "rows.json", ec))
+            index = json::parse(io::ReadText(root / "rows.json"));
+        // Each planned row's entries are replaced: its seeds now; no plain key of a results
+        // directory from before seeds, and no seed that the row no longer has.
+        for (const PlannedRow& r : rows) {
+            index.erase(r.key);
+            for (auto it = index.begin(); it != index.end();) {
+                const std::optional<std::uint64_t> seed = SeedOfIndexKey(it.key(), r.key);
+                const bool gone = seed && std::find(r.all_seeds.begin(), r.all_seeds.end(),
+                                                    *seed) == r.all_seeds.end();
+                it = gone ? index.erase(it) : std::next(it);
+            }
+        }
+        for (const PlannedRow& r : rows) index[r.IndexKey()] = r.run_id;
+        WriteJson(root / "rows.json", index);
     }
-    for (const PlannedRow& r : rows) index[r.IndexKey()] = r.run_id;
-    WriteJson(root / "rows.json", index);
 
+    std::error_code ec;
     // The distinct runs still to do, and the rows that use each.
     std::vector<const PlannedRow*> todo;
     std::map<std::string, std::vector<std::string>> keys_of;
     std::set<std::string> seen;
     int already = 0;
+    // A run another runner holds (its lock) is left to it; this one's locks are kept until the
+    // end, so that no two processes ever train one run.
+    std::vector<std::unique_ptr<FileLock>> run_locks;
+    std::vector<std::string> busy;
     for (const PlannedRow& r : rows) {
         keys_of[r.run_id].push_back(r.Label());
         if (!seen.insert(r.run_id).second) continue;
@@ -442,10 +495,28 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
             ++already;
             continue;
         }
+        io::MakeDirectories(RunDir(root, r.run_id));
+        auto lock = std::make_unique<FileLock>(RunDir(root, r.run_id) / ".lock", false);
+        if (!lock->Held()) {
+            busy.push_back(r.Label());
+            continue;
+        }
+        // Done while this runner waited for the lock (another runner finished it).
+        if (StateOf(root, r) == RunState::kDone) {
+            ++already;
+            continue;
+        }
+        run_locks.push_back(std::move(lock));
         todo.push_back(&r);
     }
+    if (!busy.empty() && !options.quiet) {
+        std::printf("occnl-bench: %zu runs are being trained by another occnl-bench (left to it):",
+                    busy.size());
+        for (const std::string& b : busy) std::printf(" %s", b.c_str());
+        std::printf("\n");
+    }
     const int jobs = std::max(1, options.jobs);
-    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    const unsigned cores = AvailableCores();
     const unsigned threads = std::max(1u, cores / static_cast<unsigned>(jobs));
     if (!options.quiet)
         std::printf(
@@ -630,13 +701,11 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
         }
         sigaction(SIGINT, &old_int, nullptr);
         sigaction(SIGTERM, &old_term, nullptr);
-        ::close(lock);
         Fail("interrupted: ", todo.size() - static_cast<std::size_t>(finished),
              " runs not finished; the same command resumes them from their checkpoints");
     }
     sigaction(SIGINT, &old_int, nullptr);
     sigaction(SIGTERM, &old_term, nullptr);
-    ::close(lock);
     if (cannot_start)
         Fail("cannot run ", trainer.string(), " (see the failed run's train.log); ",
              todo.size() - next, " runs were not started");

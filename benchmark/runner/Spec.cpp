@@ -196,7 +196,7 @@ Profile LoadProfile(const std::string& name_or_path) {
     const YAML::Node root = yaml::LoadFile(path);
     yaml::OnlyKeys(root,
                    {"name", "description", "trainer_config", "overrides", "epoch_scale",
-                    "method_defaults", "device", "predict_ema", "data_note", "seeds"},
+                    "method_defaults", "device", "predict_ema", "data_note", "seeds", "scheduler"},
                    what);
     Profile p;
     p.source = path;
@@ -211,6 +211,16 @@ Profile LoadProfile(const std::string& name_or_path) {
     p.device = yaml::Optional<std::string>(root, "device", what, "cpu");
     p.predict_ema = yaml::Optional<bool>(root, "predict_ema", what, false);
     p.seeds = ReadSeeds(root["seeds"], what);
+    if (const YAML::Node s = root["scheduler"]) {
+        const std::string where = what + ": scheduler";
+        yaml::OnlyKeys(s, {"cpus", "memory", "time", "gpus", "partition"}, where);
+        p.task.cpus = yaml::Optional<int>(s, "cpus", where, 1);
+        p.task.memory = yaml::Optional<std::string>(s, "memory", where, "");
+        p.task.time = yaml::Optional<std::string>(s, "time", where, "");
+        p.task.gpus = yaml::Optional<int>(s, "gpus", where, 0);
+        p.task.partition = yaml::Optional<std::string>(s, "partition", where, "");
+        if (p.task.cpus < 1 || p.task.gpus < 0) Fail(where, ": cpus >= 1 and gpus >= 0");
+    }
     YAML::Node base = yaml::LoadFile(p.trainer_config);
     if (const YAML::Node o = root["overrides"]) {
         if (!o.IsMap()) Fail(what, ": overrides must be a mapping");

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "methods/MethodConfig.hpp"
+#include "occ/io/JobScript.hpp"
 
 namespace YAML {
 class Node;
@@ -65,6 +66,8 @@ struct Profile {
     /// The training seeds every row runs with (each seed its own run); empty: the trainer
     /// configuration's own train.seed, once.
     std::vector<std::uint64_t> seeds;
+    /// What one run asks of a cluster scheduler (`scheduler:` in the profile; occnl-bench plan).
+    io::TaskResources task;
     fs::path source;
 };
 

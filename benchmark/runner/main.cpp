@@ -2,6 +2,7 @@
 // paper, and the leaderboard (docs/benchmark.md). Exit codes: 0 success, 1 bad input or failed
 // rows, 2 usage error.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <map>
@@ -14,6 +15,7 @@
 #include "Spec.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Version.hpp"
+#include "occ/io/JobScript.hpp"
 
 namespace {
 
@@ -84,6 +86,79 @@ int List(const std::vector<std::string>& tables, const std::string& profile_name
     return 0;
 }
 
+// The missing runs of the selected rows as the tasks of a job array (one run each, through
+// `occnl-bench run --rows`), and the report as the merge step (docs/scale-out.md).
+int Plan(const std::vector<std::string>& tables, const std::string& profile_name,
+         const std::string& pack, const std::string& input, const std::string& results,
+         const std::vector<std::string>& row_patterns, const std::string& scheduler_name,
+         const std::string& to, const std::string& report, bool force) {
+    const occ::io::Scheduler scheduler = occ::io::ParseScheduler(scheduler_name);
+    const Profile profile = LoadProfile(profile_name);
+    const std::vector<PlannedRow> rows =
+        Filter(PlanRows(profile, SelectTables(tables), PackId(pack)), row_patterns);
+    std::error_code ec;
+    if (!fs::is_directory(input, ec))
+        occ::Fail(input, ": not a directory (the SemanticKITTI root)");
+    // The results directory exists before any task starts (tasks then only add runs to it).
+    OpenResults(results, profile, true);
+    const auto abs = [](const std::string& p) {
+        return fs::absolute(p).lexically_normal().string();
+    };
+    const fs::path self = occ::io::SelfExecutable();
+    std::vector<std::string> table_args = tables;
+    if (table_args.empty()) table_args = {"all"};
+    std::vector<std::string> common = {self.string(), "run"};
+    common.insert(common.end(), table_args.begin(), table_args.end());
+    for (const std::string& a :
+         {std::string("--profile"), fs::absolute(profile.source).string(), std::string("--pack"),
+          abs(pack), std::string("--input"), abs(input), std::string("--results"), abs(results)})
+        common.push_back(a);
+    // One task per distinct missing run, with every row key that shares it.
+    std::vector<std::string> order;
+    std::set<std::string> seen, missing;
+    int done = 0;
+    for (const PlannedRow& r : rows) {
+        if (!seen.insert(r.run_id).second) continue;
+        if (StateOf(results, r) == RunState::kDone) {
+            ++done;
+        } else {
+            order.push_back(r.run_id);
+            missing.insert(r.run_id);
+        }
+    }
+    std::map<std::string, std::string> keys_of;
+    for (const PlannedRow& r : rows) {
+        if (missing.count(r.run_id) == 0) continue;
+        std::string& k = keys_of[r.run_id];
+        k += (k.empty() ? "" : ",") + r.IndexKey();
+    }
+    occ::io::JobPlan plan;
+    plan.name = "occnl-bench";
+    plan.what = occ::Str("profile ", profile.name, ", ", order.size(), " missing runs of ",
+                         DistinctRuns(rows).size(), " into ", abs(results));
+    plan.workdir = fs::current_path();
+    plan.task = profile.task;
+    plan.merge_resources = occ::io::TaskResources{};
+    for (const std::string& id : order) {
+        std::vector<std::string> words = common;
+        words.insert(words.end(), {"--rows", keys_of[id], "--jobs", "1"});
+        plan.tasks.push_back(occ::io::CommandLine(words));
+    }
+    plan.merge = occ::io::CommandLine(
+        {self.string(), "report", abs(results), "--out", abs(report), "--force"});
+    WriteJobPlan(plan, scheduler, to, {pack, input}, force);
+    std::printf(
+        "%s: %zu tasks (one per missing run; %d of %zu done) and the report as the merge "
+        "step, for %s\n",
+        to.c_str(), order.size(), done, DistinctRuns(rows).size(), scheduler_name.c_str());
+    if (scheduler == occ::io::Scheduler::kSlurm)
+        std::printf("submit: %s/submit.sh   (--wait to wait for the report)\n", to.c_str());
+    else
+        std::printf("run every line of %s/tasks.sh (anywhere, in any order), then %s/merge.sh\n",
+                    to.c_str(), to.c_str());
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -124,6 +199,26 @@ int main(int argc, char** argv) {
 
     std::string report_out;
     bool force = false;
+
+    std::string scheduler = "slurm", plan_to;
+    CLI::App* plan = app.add_subcommand(
+        "plan",
+        "Write a job script: one task per missing run (Slurm job array, or plain "
+        "commands), the report once all succeeded");
+    plan->add_option("tables", tables, "Tables (I .. VII, table1 .. table7, all)")->required();
+    plan->add_option("--profile", profile, "Profile (its scheduler: section sizes each task)")
+        ->required();
+    plan->add_option("--pack", pack, "The OccNL pack")->required();
+    plan->add_option("--input", input, "SemanticKITTI root (input occupancy)")->required();
+    plan->add_option("--results", results, "Results directory (made now if new)")->required();
+    plan->add_option("--rows", rows, "Only these rows (II/asym-90/dpr-occ, II/asym-90/*, ...)")
+        ->delimiter(',');
+    plan->add_option("--scheduler", scheduler, "slurm (a job array) or shell (plain commands)")
+        ->check(CLI::IsMember({"slurm", "shell"}))
+        ->capture_default_str();
+    plan->add_option("--to", plan_to, "Where the scripts go (a new directory)")->required();
+    plan->add_option("--report", report_out, "The report the merge step writes")->required();
+    plan->add_flag("--force", force, "Replace an earlier plan (plan.json) at --to");
     CLI::App* report = app.add_subcommand("report", "Tables beside the paper's, plots, findings");
     report->add_option("results", results, "Results directory")->required();
     report->add_option("--out", report_out, "Report directory (written all at once)")->required();
@@ -158,6 +253,8 @@ int main(int argc, char** argv) {
         "  occnl-bench run I II III --profile cpu-small --pack out/demo/pack-occnl-v1 --input "
         "out/demo/kitti --results out/bench\n"
         "  occnl-bench report out/bench --out out/bench-report\n"
+        "  occnl-bench plan I II III --profile cpu-small --pack PACK --input KITTI --results "
+        "out/bench --report out/bench-report --to jobs/bench && jobs/bench/submit.sh\n"
         "  scripts/reproduce.sh [KITTI_ROOT]");
     try {
         app.parse(argc, argv);
@@ -167,6 +264,9 @@ int main(int argc, char** argv) {
     }
     try {
         if (*list) return List(tables, profile, pack, results, rows);
+        if (*plan)
+            return Plan(tables, profile, pack, input, results, rows, scheduler, plan_to, report_out,
+                        force);
         if (*run) {
             const Profile p = LoadProfile(profile);
             const std::vector<PlannedRow> planned =

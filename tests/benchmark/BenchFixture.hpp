@@ -6,6 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "Spec.hpp"
 #include "ToolRunner.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/pack/Builder.hpp"
@@ -36,6 +37,24 @@ class BenchData {
     }
     TempDir dir_;
 };
+
+/// A benchmark data directory with one small table II of `rows` (and the real reference and
+/// leaderboard), for OCCNL_BENCH_DIR.
+inline fs::path BenchDirWith(const fs::path& dir, const std::string& rows) {
+    const fs::path b = dir / "bench";
+    fs::create_directories(b / "tables");
+    fs::create_directories(b / "profiles");
+    fs::create_directories(b / "reference");
+    fs::create_directories(b / "leaderboard");
+    const fs::path src = bench::BenchDir();
+    fs::copy_file(src / "reference" / "paper.yaml", b / "reference" / "paper.yaml");
+    fs::copy_file(src / "leaderboard" / "leaderboard.yaml", b / "leaderboard" / "leaderboard.yaml");
+    WriteText(b / "tables" / "table2.yaml",
+              "table: II\ntitle: a test table\nlayout: classes\ncolumns: [noise rate, method]\n"
+              "rows:\n" +
+                  rows);
+    return b;
+}
 
 inline RunResult RunBench(const std::string& args) { return RunProgram(OCCNL_BENCH_PATH, args); }
 

@@ -17,23 +17,6 @@
 namespace occ::test {
 namespace {
 
-// A benchmark data directory with one small table (and the real reference and leaderboard).
-fs::path BenchDirWith(const fs::path& dir, const std::string& rows) {
-    const fs::path b = dir / "bench";
-    fs::create_directories(b / "tables");
-    fs::create_directories(b / "profiles");
-    fs::create_directories(b / "reference");
-    fs::create_directories(b / "leaderboard");
-    const fs::path src = bench::BenchDir();
-    fs::copy_file(src / "reference" / "paper.yaml", b / "reference" / "paper.yaml");
-    fs::copy_file(src / "leaderboard" / "leaderboard.yaml", b / "leaderboard" / "leaderboard.yaml");
-    WriteText(b / "tables" / "table2.yaml",
-              "table: II\ntitle: a test table\nlayout: classes\ncolumns: [noise rate, method]\n"
-              "rows:\n" +
-                  rows);
-    return b;
-}
-
 std::string Env(const fs::path& bench_dir) { return "OCCNL_BENCH_DIR=" + bench_dir.string() + " "; }
 
 RunResult Bench(const fs::path& bench_dir, const std::string& args) {

@@ -1,0 +1,102 @@
+// Job scripts (occ/io/JobScript.hpp): quoting that the shell reads back word for word, the
+// shell scheduler's task list run by bash, and the output rules (all at once, never into a
+// directory of someone else's, --force for an earlier plan only).
+#include <gtest/gtest.h>
+
+#include "TestUtil.hpp"
+#include "ToolRunner.hpp"
+#include "occ/core/Error.hpp"
+#include "occ/io/Files.hpp"
+#include "occ/io/JobScript.hpp"
+
+namespace occ::io {
+namespace {
+
+TEST(JobScript, QuotedWordsReachTheProgramUnchanged) {
+    test::TempDir d;
+    const std::vector<std::string> words = {"printf", "[%s]\\n", "plain",      "two words",
+                                            "it's",   "$HOME",   "a\"b",       "*",
+                                            "",       "x;y",     "--shard=1/3"};
+    EXPECT_EQ(ShellQuote("plain"), "plain");
+    EXPECT_EQ(ShellQuote("--shard=1/3"), "--shard=1/3");
+    EXPECT_EQ(ShellQuote("it's"), "'it'\\''s'");
+    test::WriteText(d / "cmd.sh", CommandLine(words) + "\n");
+    const test::RunResult r = test::RunProgram("bash", (d / "cmd.sh").string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_EQ(r.output,
+              "[plain]\n[two words]\n[it's]\n[$HOME]\n[a\"b]\n[*]\n[]\n[x;y]\n[--shard=1/3]\n");
+}
+
+JobPlan Plan(const fs::path& dir) {
+    JobPlan p;
+    p.name = "occnl-test";
+    p.what = "a test plan";
+    p.workdir = dir;
+    for (int i = 0; i < 3; ++i)
+        p.tasks.push_back(
+            CommandLine({"sh", "-c", "echo task " + std::to_string(i) + " >> out.txt"}));
+    p.merge = "echo merged >> out.txt";
+    p.task.cpus = 2;
+    p.task.memory = "3G";
+    p.task.time = "00:05:00";
+    p.task.gpus = 1;
+    p.sbatch = {"--account=lab"};
+    return p;
+}
+
+TEST(JobScript, TheShellPlanRunsEveryTaskThenTheMerge) {
+    test::TempDir d;
+    WriteJobPlan(Plan(d.path()), Scheduler::kShell, d / "plan", {}, false);
+    EXPECT_FALSE(fs::exists(d / "plan/submit.sh"));
+    ASSERT_EQ(test::RunProgram("bash", (d / "plan/tasks.sh").string()).code, 0);
+    ASSERT_EQ(test::RunProgram("bash", (d / "plan/merge.sh").string()).code, 0);
+    EXPECT_EQ(ReadText(d / "out.txt"), "task 0\ntask 1\ntask 2\nmerged\n");
+}
+
+TEST(JobScript, TheSlurmPlanAsksForTheResourcesAndPicksItsTaskByArrayIndex) {
+    test::TempDir d;
+    WriteJobPlan(Plan(d.path()), Scheduler::kSlurm, d / "plan", {}, false);
+    const std::string array = ReadText(d / "plan/array.sbatch");
+    for (const std::string line :
+         {"#SBATCH --array=0-2", "#SBATCH --cpus-per-task=2", "#SBATCH --mem=3G",
+          "#SBATCH --time=00:05:00", "#SBATCH --gres=gpu:1", "#SBATCH --account=lab",
+          "#SBATCH --job-name=occnl-test"})
+        EXPECT_NE(array.find(line + "\n"), std::string::npos) << line;
+    // Without Slurm, the script runs one task by its index (as an array task would) and refuses
+    // an index or a count outside the plan.
+    const auto task = [&](const std::string& env) {
+        return test::RunProgram("env " + env + " bash", (d / "plan/array.sbatch").string());
+    };
+    EXPECT_EQ(task("SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=3").code, 0);
+    EXPECT_EQ(ReadText(d / "out.txt"), "task 1\n");
+    EXPECT_NE(task("SLURM_ARRAY_TASK_ID=3 SLURM_ARRAY_TASK_COUNT=3").code, 0);
+    EXPECT_NE(task("SLURM_ARRAY_TASK_ID=0 SLURM_ARRAY_TASK_COUNT=4").code, 0);
+    EXPECT_NE(task("").code, 0);
+    EXPECT_EQ(ReadText(d / "out.txt"), "task 1\n");
+    const std::string submit = ReadText(d / "plan/submit.sh");
+    EXPECT_NE(submit.find("--dependency=afterok:"), std::string::npos);
+    EXPECT_NE(submit.find("--kill-on-invalid-dep=yes"), std::string::npos);
+}
+
+TEST(JobScript, APlanIsWrittenOnlyWhereNothingElseIs) {
+    test::TempDir d;
+    fs::create_directories(d / "theirs");
+    test::WriteText(d / "theirs/notes.txt", "mine");
+    EXPECT_THROW(WriteJobPlan(Plan(d.path()), Scheduler::kSlurm, d / "theirs", {}, true), Error);
+    EXPECT_EQ(ReadText(d / "theirs/notes.txt"), "mine");
+    EXPECT_FALSE(fs::exists(d / "theirs/plan.json"));
+    // Not into an input.
+    EXPECT_THROW(WriteJobPlan(Plan(d.path()), Scheduler::kSlurm, d / "in/plan", {d / "in"}, false),
+                 Error);
+    // An earlier plan: only with force.
+    WriteJobPlan(Plan(d.path()), Scheduler::kSlurm, d / "plan", {}, false);
+    EXPECT_THROW(WriteJobPlan(Plan(d.path()), Scheduler::kShell, d / "plan", {}, false), Error);
+    WriteJobPlan(Plan(d.path()), Scheduler::kShell, d / "plan", {}, true);
+    EXPECT_FALSE(fs::exists(d / "plan/array.sbatch"));
+    JobPlan bad = Plan(d.path());
+    bad.name = "no spaces";
+    EXPECT_THROW(WriteJobPlan(bad, Scheduler::kSlurm, d / "bad", {}, false), Error);
+}
+
+}  // namespace
+}  // namespace occ::io
