@@ -235,7 +235,7 @@ int Submit(const SubmitOptions& o) {
                     ResolveConfig(profile, v, method, params,
                                   (o.method_yaml.empty() ? o.plugin : o.method_yaml).string(), seed,
                                   o.plugin.empty());
-                r.run_id = RunId(r.config_yaml, pack_id, profile.device, extra);
+                r.run_id = RunId(r.config_yaml, pack_id, profile.RunDevice(), extra);
                 rows.push_back(std::move(r));
             }
         }

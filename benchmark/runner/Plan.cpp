@@ -115,7 +115,7 @@ std::vector<PlannedRow> PlanRows(const Profile& profile, const std::vector<Table
                 p.all_seeds = seeds;
                 p.config_yaml = ResolveConfig(profile, r.variant, r.method, r.overrides,
                                               t.source.string() + ": row " + r.id, seed);
-                p.run_id = RunId(p.config_yaml, pack_id, profile.device);
+                p.run_id = RunId(p.config_yaml, pack_id, profile.RunDevice());
                 out.push_back(std::move(p));
             }
         }

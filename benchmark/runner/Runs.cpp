@@ -1,11 +1,13 @@
 #include "Runs.hpp"
 
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <sched.h>
 #include <signal.h>
 #include <sys/file.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -37,6 +39,21 @@ namespace occ::bench {
 using json = nlohmann::json;
 
 namespace {
+
+// A TCP port on 127.0.0.1 that nobody listens on now (the kernel's pick), for the rendezvous of
+// a multi-process run.
+int FreePort() {
+    const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t n = sizeof a;
+    if (s < 0 || ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+        ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &n) != 0)
+        Fail("cannot find a free port for the ranks' rendezvous: ", std::strerror(errno));
+    ::close(s);
+    return ntohs(a.sin_port);
+}
 
 // An flock(2) on `path` (created if missing), released on destruction. `wait`: block until it is
 // free; otherwise Held() says whether it was taken.
@@ -114,7 +131,8 @@ volatile sig_atomic_t g_interrupted = 0;
 void OnSignal(int sig) { g_interrupted = sig; }
 
 struct Child {
-    pid_t pid = -1;
+    pid_t pid = -1;            // occnl-train, or its rank 0
+    std::vector<pid_t> ranks;  // ranks 1.. of a multi-process run (profile processes)
     std::string run_id;
     const PlannedRow* row = nullptr;
     Stopwatch clock;
@@ -537,6 +555,7 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
     std::vector<std::string> failed;
     bool cannot_start = false;
     std::vector<Child> running;
+    std::map<pid_t, int> reaped;  // statuses of ranks > 0 that ended before their rank 0
     std::size_t next = 0;
     int finished = 0;
     double finished_seconds = 0.0;
@@ -573,31 +592,51 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
         }
         const int epochs_before = EpochsRecorded(train_dir);
         std::fflush(stdout);
-        const pid_t pid = ::fork();
-        if (pid < 0) Fail("cannot start occnl-train: ", std::strerror(errno));
-        if (pid == 0) {
-            ::prctl(PR_SET_PDEATHSIG, SIGTERM);
-            const int fd = ::open(log.c_str(), O_WRONLY | O_APPEND | O_CREAT, 0644);
-            if (fd >= 0) {
-                ::dup2(fd, 1);
-                ::dup2(fd, 2);
-                ::close(fd);
-            }
-            ::setenv("OMP_NUM_THREADS", std::to_string(threads).c_str(), 1);
-            if (options.sandbox && options.sandbox_file_bytes > 0) {
-                struct rlimit lim {};
-                lim.rlim_cur = lim.rlim_max = static_cast<rlim_t>(options.sandbox_file_bytes);
-                ::setrlimit(RLIMIT_FSIZE, &lim);
-            }
-            std::vector<char*> args;
-            for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-            args.push_back(nullptr);
-            ::execvp(args[0], args.data());
-            std::fprintf(stderr, "occnl-bench: cannot run %s: %s\n", args[0], std::strerror(errno));
-            ::_exit(127);
-        }
+        const int processes = std::max(1, profile.processes);
+        const int port = processes > 1 ? FreePort() : 0;
         Child c;
-        c.pid = pid;
+        for (int rank = processes - 1; rank >= 0; --rank) {
+            const fs::path rank_log = rank == 0 ? log : dir / Str("train.rank", rank, ".log");
+            const pid_t pid = ::fork();
+            if (pid < 0) Fail("cannot start occnl-train: ", std::strerror(errno));
+            if (pid == 0) {
+                ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+                if (processes > 1) {
+                    // torchrun's variables: occnl-train joins the others on this machine.
+                    ::setenv("RANK", std::to_string(rank).c_str(), 1);
+                    ::setenv("LOCAL_RANK", std::to_string(rank).c_str(), 1);
+                    ::setenv("WORLD_SIZE", std::to_string(processes).c_str(), 1);
+                    ::setenv("MASTER_ADDR", "127.0.0.1", 1);
+                    ::setenv("MASTER_PORT", std::to_string(port).c_str(), 1);
+                }
+                const int fd = ::open(rank_log.c_str(), O_WRONLY | O_APPEND | O_CREAT, 0644);
+                if (fd >= 0) {
+                    ::dup2(fd, 1);
+                    ::dup2(fd, 2);
+                    ::close(fd);
+                }
+                ::setenv("OMP_NUM_THREADS",
+                         std::to_string(std::max(1u, threads / static_cast<unsigned>(processes)))
+                             .c_str(),
+                         1);
+                if (options.sandbox && options.sandbox_file_bytes > 0) {
+                    struct rlimit lim {};
+                    lim.rlim_cur = lim.rlim_max = static_cast<rlim_t>(options.sandbox_file_bytes);
+                    ::setrlimit(RLIMIT_FSIZE, &lim);
+                }
+                std::vector<char*> args;
+                for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+                args.push_back(nullptr);
+                ::execvp(args[0], args.data());
+                std::fprintf(stderr, "occnl-bench: cannot run %s: %s\n", args[0],
+                             std::strerror(errno));
+                ::_exit(127);
+            }
+            if (rank > 0)
+                c.ranks.push_back(pid);
+            else
+                c.pid = pid;
+        }
         c.run_id = row.run_id;
         c.row = &row;
         c.clock.Restart();
@@ -680,9 +719,28 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
         }
         const auto it = std::find_if(running.begin(), running.end(),
                                      [&](const Child& c) { return c.pid == pid; });
-        if (it == running.end()) continue;
-        const Child c = *it;
+        if (it == running.end()) {
+            reaped[pid] = status;  // a rank > 0 of a multi-process run, ended first
+            continue;
+        }
+        Child c = *it;
         running.erase(it);
+        // The other ranks end with rank 0 (or within their time-out when it failed: they are
+        // stopped); a rank that failed fails the run.
+        for (const pid_t r : c.ranks) {
+            if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) ::kill(r, SIGTERM);
+            int rs = 0;
+            if (const auto done = reaped.find(r); done != reaped.end()) {
+                rs = done->second;
+                reaped.erase(done);
+            } else {
+                while (::waitpid(r, &rs, 0) < 0 && errno == EINTR) {
+                }
+            }
+            if (WIFEXITED(status) && WEXITSTATUS(status) == 0 &&
+                !(WIFEXITED(rs) && WEXITSTATUS(rs) == 0))
+                status = rs;
+        }
         if (g_interrupted != 0) {
             // Interrupted while this one ran: its checkpoints stay, the next run resumes.
             io::WriteAtomic(RunDir(root, c.run_id) / "seconds",
@@ -692,10 +750,14 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
         finish(c, status);
     }
     if (g_interrupted != 0) {
-        for (const Child& c : running) ::kill(c.pid, SIGTERM);
+        for (const Child& c : running) {
+            ::kill(c.pid, SIGTERM);
+            for (const pid_t r : c.ranks) ::kill(r, SIGTERM);
+        }
         for (const Child& c : running) {
             int status = 0;
             ::waitpid(c.pid, &status, 0);
+            for (const pid_t r : c.ranks) ::waitpid(r, &status, 0);
             io::WriteAtomic(RunDir(root, c.run_id) / "seconds",
                             Str(c.previous_seconds + c.clock.Seconds(), "\n"));
         }

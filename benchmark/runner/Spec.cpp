@@ -178,6 +178,10 @@ std::vector<TableSpec> SelectTables(const std::vector<std::string>& names) {
     return out;
 }
 
+std::string Profile::RunDevice() const {
+    return processes > 1 ? Str(device, " x ", processes, " processes") : device;
+}
+
 Profile LoadProfile(const std::string& name_or_path) {
     const bool is_path = name_or_path.find('/') != std::string::npos ||
                          fs::path(name_or_path).extension() == ".yaml";
@@ -213,7 +217,9 @@ Profile LoadProfile(const std::string& name_or_path) {
     p.seeds = ReadSeeds(root["seeds"], what);
     if (const YAML::Node s = root["scheduler"]) {
         const std::string where = what + ": scheduler";
-        yaml::OnlyKeys(s, {"cpus", "memory", "time", "gpus", "partition"}, where);
+        yaml::OnlyKeys(s, {"cpus", "memory", "time", "gpus", "partition", "processes"}, where);
+        p.processes = yaml::Optional<int>(s, "processes", where, 1);
+        if (p.processes < 1) Fail(where, ": processes must be >= 1");
         p.task.cpus = yaml::Optional<int>(s, "cpus", where, 1);
         p.task.memory = yaml::Optional<std::string>(s, "memory", where, "");
         p.task.time = yaml::Optional<std::string>(s, "time", where, "");

@@ -68,6 +68,11 @@ struct Profile {
     std::vector<std::uint64_t> seeds;
     /// What one run asks of a cluster scheduler (`scheduler:` in the profile; occnl-bench plan).
     io::TaskResources task;
+    /// Processes per run (`scheduler: {processes: N}`): occnl-train as N data-parallel ranks on
+    /// the runner's machine, one per GPU with device cuda (docs/scale-out.md). Part of the run id.
+    int processes = 1;
+    /// What the run id hashes as the device: "cuda", or "cuda x 4 processes".
+    std::string RunDevice() const;
     fs::path source;
 };
 

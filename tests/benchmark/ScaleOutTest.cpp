@@ -231,6 +231,33 @@ TEST(SlurmScaleOut, ATableThroughSlurmEqualsTheLocalRunnerAndAScancelledTaskIsRe
     EXPECT_TRUE(resumed);
 }
 
+// No cluster needed: the runner itself starts each run as two ranks (scheduler.processes), and
+// the run id says so.
+TEST(ScaleOut, AProfileWithTwoProcessesTrainsEachRunAsTwoRanks) {
+    TempDir d;
+    const fs::path b = BenchDirWith(
+        d.path(),
+        "  - {id: asym-90/base, cells: [\"90 %\", Base], variant: asym-90, method: base}\n");
+    const fs::path one = SmokeProfile(d.path(), "one");
+    const fs::path two = SmokeProfile(d.path(), "two");
+    WriteText(two, io::ReadText(two) + "scheduler: {processes: 2}\n");
+    const std::string bench = BenchEnv(b) + OCCNL_BENCH_PATH;
+    const RunResult r =
+        RunProgram(bench, "run II --profile " + two.string() + BenchData::Get().Data() +
+                              " --results " + (d / "two").string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    const auto results = Results(d / "two");
+    ASSERT_EQ(results.size(), 1u);
+    const std::string id = results.begin()->first;
+    const nlohmann::json log = ReadJson(d / "two/runs" / id / "train/log.json");
+    EXPECT_EQ(log["processes"], 2);
+    EXPECT_TRUE(fs::exists(d / "two/runs" / id / "train.rank1.log"));
+    const RunResult listed =
+        RunProgram(bench, "list II --profile " + one.string() + BenchData::Get().Data());
+    ASSERT_EQ(listed.code, 0) << listed.output;
+    EXPECT_EQ(listed.output.find(id), std::string::npos) << "one process has another run id";
+}
+
 TEST(SlurmScaleOut, SrunWithTwoTasksTrainsAsTwoRanks) {
     OCCNL_NEEDS_CLUSTER();
     TempDir d;
