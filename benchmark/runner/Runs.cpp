@@ -502,10 +502,6 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
     std::map<std::string, std::vector<std::string>> keys_of;
     std::set<std::string> seen;
     int already = 0;
-    // A run another runner holds (its lock) is left to it; this one's locks are kept until the
-    // end, so that no two processes ever train one run.
-    std::vector<std::unique_ptr<FileLock>> run_locks;
-    std::vector<std::string> busy;
     for (const PlannedRow& r : rows) {
         keys_of[r.run_id].push_back(r.Label());
         if (!seen.insert(r.run_id).second) continue;
@@ -513,26 +509,24 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
             ++already;
             continue;
         }
+        todo.push_back(&r);
+    }
+    // Each run is trained under its lock (runs/ID/.lock), taken when it starts and held until it
+    // ends: a run that another runner holds is left to it, and one that another runner finished
+    // meanwhile is skipped, so that runners sharing a results directory share out the work.
+    std::map<std::string, std::unique_ptr<FileLock>> run_locks;
+    std::vector<std::string> busy;
+    const auto take = [&](const PlannedRow& r) {
         io::MakeDirectories(RunDir(root, r.run_id));
         auto lock = std::make_unique<FileLock>(RunDir(root, r.run_id) / ".lock", false);
         if (!lock->Held()) {
             busy.push_back(r.Label());
-            continue;
+            return false;
         }
-        // Done while this runner waited for the lock (another runner finished it).
-        if (StateOf(root, r) == RunState::kDone) {
-            ++already;
-            continue;
-        }
-        run_locks.push_back(std::move(lock));
-        todo.push_back(&r);
-    }
-    if (!busy.empty() && !options.quiet) {
-        std::printf("occnl-bench: %zu runs are being trained by another occnl-bench (left to it):",
-                    busy.size());
-        for (const std::string& b : busy) std::printf(" %s", b.c_str());
-        std::printf("\n");
-    }
+        if (StateOf(root, r) == RunState::kDone) return false;
+        run_locks[r.run_id] = std::move(lock);
+        return true;
+    };
     const int jobs = std::max(1, options.jobs);
     const unsigned cores = AvailableCores();
     const unsigned threads = std::max(1u, cores / static_cast<unsigned>(jobs));
@@ -561,7 +555,12 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
     double finished_seconds = 0.0;
     const Stopwatch run_clock;
 
+    int skipped = 0;
     const auto launch = [&](const PlannedRow& row) {
+        if (!take(row)) {
+            ++skipped;
+            return;
+        }
         const fs::path dir = fs::absolute(RunDir(root, row.run_id));
         io::MakeDirectories(dir);
         io::WriteAtomic(dir / "config.yaml", row.config_yaml);
@@ -653,6 +652,9 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
 
     const auto finish = [&](const Child& c, int status) {
         const fs::path dir = RunDir(root, c.run_id);
+        // The run's lock, released when this returns (after its result or failure is written).
+        const std::unique_ptr<FileLock> held = std::move(run_locks[c.run_id]);
+        run_locks.erase(c.run_id);
         const double seconds = c.previous_seconds + c.clock.Seconds();
         io::WriteAtomic(dir / "seconds", Str(seconds, "\n"));
         std::string line;
@@ -693,7 +695,7 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
             finished_seconds += seconds - c.previous_seconds;
         }
         if (!options.quiet) {
-            const int left = static_cast<int>(todo.size()) - finished;
+            const int left = static_cast<int>(todo.size()) - finished - skipped;
             std::string eta;
             if (left > 0 && finished_seconds > 0) {
                 const double per = run_clock.Seconds() / static_cast<double>(finished);
@@ -771,6 +773,12 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
     if (cannot_start)
         Fail("cannot run ", trainer.string(), " (see the failed run's train.log); ",
              todo.size() - next, " runs were not started");
+    if (!busy.empty() && !options.quiet) {
+        std::printf("occnl-bench: %zu runs were being trained by another occnl-bench (left to it):",
+                    busy.size());
+        for (const std::string& b : busy) std::printf(" %s", b.c_str());
+        std::printf("\n");
+    }
     if (!options.quiet)
         std::printf("occnl-bench: %d runs in %s, %zu rows failed\n", finished,
                     Minutes(run_clock.Seconds()).c_str(), failed.size());

@@ -258,6 +258,48 @@ TEST(ScaleOut, AProfileWithTwoProcessesTrainsEachRunAsTwoRanks) {
     EXPECT_EQ(listed.output.find(id), std::string::npos) << "one process has another run id";
 }
 
+// Two runners started together on one results directory (as array tasks on a shared file
+// system) share out the runs: both succeed, every run is trained exactly once, and rows.json has
+// every row.
+TEST(ScaleOut, TwoRunnersOnOneResultsDirectoryTrainEachRunOnce) {
+    TempDir d;
+    const fs::path b = BenchDirWith(
+        d.path(),
+        "  - {id: asym-90/base, cells: [\"90 %\", Base], variant: asym-90, method: base}\n"
+        "  - {id: asym-90/agce, cells: [\"90 %\", AGCE], variant: asym-90, method: agce}\n"
+        "  - {id: asym-90/anl, cells: [\"90 %\", ANL], variant: asym-90, method: anl}\n");
+    const fs::path profile = SmokeProfile(d.path(), "shared");
+    const std::string cmd = BenchEnv(b) + OCCNL_BENCH_PATH + " run II --profile " +
+                            profile.string() + BenchData::Get().Data() + " --results " +
+                            (d / "results").string();
+    // The directory exists first (as occnl-bench plan makes it), then both start at once.
+    ASSERT_EQ(RunProgram(BenchEnv(b) + OCCNL_BENCH_PATH,
+                         "plan II --profile " + profile.string() + BenchData::Get().Data() +
+                             " --results " + (d / "results").string() + " --report " +
+                             (d / "report").string() + " --to " + (d / "jobs").string())
+                  .code,
+              0);
+    const RunResult both = RunProgram(
+        "bash -c", "'(" + cmd + " > " + (d / "a.log").string() + " 2>&1; echo a=$?) & (" + cmd +
+                       " > " + (d / "b.log").string() + " 2>&1; echo b=$?) & wait'");
+    EXPECT_NE(both.output.find("a=0"), std::string::npos)
+        << both.output << io::ReadText(d / "a.log");
+    EXPECT_NE(both.output.find("b=0"), std::string::npos)
+        << both.output << io::ReadText(d / "b.log");
+    const auto results = Results(d / "results");
+    EXPECT_EQ(results.size(), 3u);
+    for (const auto& [id, r] : results) {
+        const std::string log = io::ReadText(d / "results/runs" / id / "train.log");
+        std::size_t starts = 0;
+        for (std::size_t at = log.find("# occnl-bench "); at != std::string::npos;
+             at = log.find("# occnl-bench ", at + 1))
+            ++starts;
+        EXPECT_EQ(starts, 1u) << id << " was trained " << starts << " times";
+    }
+    const nlohmann::json rows = ReadJson(d / "results/rows.json");
+    EXPECT_EQ(rows.size(), 3u) << rows.dump();
+}
+
 TEST(SlurmScaleOut, SrunWithTwoTasksTrainsAsTwoRanks) {
     OCCNL_NEEDS_CLUSTER();
     TempDir d;
