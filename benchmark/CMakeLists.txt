@@ -31,6 +31,7 @@ if(TARGET occnl_trainer)
     target_compile_definitions(bench_train_step PRIVATE OCCNL_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
         OCCNL_TCMALLOC_PATH="${OCCNL_TCMALLOC_LIBRARY}")
     occnl_add_benchmark(bench_methods SOURCES perf/BenchMethods.cpp DEPS occnl_trainer)
+    occnl_add_benchmark(bench_allreduce SOURCES perf/BenchAllReduce.cpp DEPS occnl_trainer)
     # bench_train_step allocates as occnl-train does; bench_methods preloads tcmalloc into the
     # children that measure it, and runs others on glibc's allocator for the comparison.
     target_link_libraries(bench_train_step PRIVATE occnl_allocator)

@@ -39,6 +39,9 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"onednn", "native"}))
         ->capture_default_str();
     app.add_flag("--resume", options.resume, "Continue from OUT/checkpoints/last.pt");
+    app.add_flag("--validate-only", options.validate_only,
+                 "With --resume: score the last checkpoint (student and EMA teacher) on the valid "
+                 "frames, write nothing");
     app.add_flag(
         "--predict", options.predict,
         "After training, write the model's predictions of the valid sequences to OUT/predictions "
@@ -90,6 +93,11 @@ int main(int argc, char** argv) {
     occ::train::SetConv3dKernel(occ::train::ParseConv3dKernel(conv3d));
     std::printf("%s\n", occ::train::DeviceReport().c_str());
     if (devices) return 0;
+    if (options.validate_only && (!options.resume || options.predict)) {
+        std::fprintf(stderr,
+                     "occnl-train: error: --validate-only needs --resume (and no --predict)\n");
+        return 2;
+    }
     if (options.predict_ema && !options.predict) {
         std::fprintf(stderr, "occnl-train: error: --predict-ema needs --predict\n");
         return 2;
@@ -113,6 +121,15 @@ int main(int argc, char** argv) {
         paths.input = input;
         paths.out = out;
         const occ::train::RunResult r = occ::train::RunTraining(c, paths, options);
+        if (r.validation) {
+            if (r.rank == 0)
+                std::printf(
+                    "epoch %d checkpoint on %d process(es): valid IoU %.4f mIoU %.4f  (EMA %.4f / "
+                    "%.4f)\n",
+                    r.validation->epoch, r.world, 100 * r.validation->iou, 100 * r.validation->miou,
+                    100 * r.validation->ema_iou, 100 * r.validation->ema_miou);
+            return 0;
+        }
         if (r.rank != 0) {
             std::printf("rank %d of %d: %zu epochs done (rank 0 writes %s)\n", r.rank, r.world,
                         r.epochs.size(), out.c_str());

@@ -190,6 +190,34 @@ TEST_F(Distributed, TwoProcessesEqualOneAveragingTheTwoPerSampleGradients) {
                     moved = std::max(moved, (t - initial.at(name)).abs().max().item<double>());
             EXPECT_GT(moved, 1e-5) << part;
         }
+        // Sharded validation: the same checkpoint scored by two ranks (one frame each, confusion
+        // matrices summed) and by one process gives the same numbers, to the last digit.
+        const auto validate = [&](int processes) {
+            const std::string args = Args(two, a) + " --resume --validate-only --dist-timeout 60";
+            if (processes == 1)
+                return test::RunProgram(std::string("env OMP_NUM_THREADS=1 ") + OCCNL_TRAIN_PATH,
+                                        args)
+                    .output;
+            const int vport = FreePort();
+            const pid_t v0 = Start(RankEnv(0, vport), args, d_ / "v0.log");
+            const pid_t v1 = Start(RankEnv(1, vport), args, d_ / "v1.log");
+            EXPECT_EQ(Wait(v1, 120), 0) << io::ReadText(d_ / "v1.log");
+            EXPECT_EQ(Wait(v0, 120), 0) << io::ReadText(d_ / "v0.log");
+            return io::ReadText(d_ / "v0.log");
+        };
+        const std::string before = io::ReadText(a / "log.json");
+        const auto line = [](const std::string& out) {
+            const auto at = out.find("epoch 2 checkpoint on ");
+            return at == std::string::npos ? out : out.substr(out.find(':', at));
+        };
+        const std::string v2 = validate(2), v1 = validate(1);
+        EXPECT_NE(v2.find("epoch 2 checkpoint on 2 process(es): valid IoU "), std::string::npos)
+            << v2;
+        EXPECT_NE(v1.find("epoch 2 checkpoint on 1 process(es): valid IoU "), std::string::npos)
+            << v1;
+        EXPECT_EQ(line(v2), line(v1));
+        EXPECT_EQ(io::ReadText(a / "log.json"), before);  // --validate-only wrote nothing
+
         // The logs agree: the averaged losses, two optimizer steps of 4 samples per epoch.
         const json la = json::parse(io::ReadText(a / "log.json")),
                    lc = json::parse(io::ReadText(c / "log.json"));

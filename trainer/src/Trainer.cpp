@@ -219,6 +219,15 @@ class Trainer {
 
     RunResult Run() {
         const int start = Start();
+        if (options_.validate_only) {
+            if (!valid_) Fail("--validate-only: the configuration has no valid_sequences");
+            EpochRecord rec;
+            rec.epoch = start - 1;
+            rec.processes = comm_->World();
+            ValidateInto(rec);
+            result_.validation = rec;
+            return result_;
+        }
         int ran = 0;
         for (int epoch = start; epoch <= config_.epochs; ++epoch) {
             if (options_.stop_after > 0 && ran == options_.stop_after) break;
@@ -373,6 +382,7 @@ class Trainer {
         } else if (exists) {
             Fail(paths_.out.string(), ": holds a run already (use --resume, or a fresh directory)");
         }
+        if (options_.validate_only) return start;  // writes nothing
         fs::create_directories(paths_.out / "checkpoints");
         io::WriteAtomic(paths_.out / "config.yaml", config_yaml_);
         return start;

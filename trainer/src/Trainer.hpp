@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,9 @@ struct RunOptions {
     bool resume = false;         ///< continue from RUN/checkpoints/last.pt
     bool predict = false;        ///< write predictions of the valid sequences (submission layout)
     bool predict_ema = false;    ///< predict with the EMA teacher instead of the trained model
+    /// With resume: score the checkpoint's student and EMA teacher on the valid frames (sharded
+    /// over the processes of a multi-process run), write nothing, stop.
+    bool validate_only = false;
     int stop_after = 0;  ///< stop after this many epochs of this invocation (0 = all); for tests
     bool quiet = false;  ///< no progress line
     /// Multi-process runs (docs/scale-out.md): seconds a rank waits for the others, at the
@@ -49,8 +53,9 @@ struct EpochRecord {
 struct RunResult {
     std::vector<EpochRecord> epochs;  ///< every epoch of the run so far (resumed ones included)
     std::int64_t parameters = 0;
-    std::filesystem::path predictions;  ///< set when predictions were written
-    int rank = 0, world = 1;            ///< this process in a multi-process run
+    std::filesystem::path predictions;      ///< set when predictions were written
+    int rank = 0, world = 1;                ///< this process in a multi-process run
+    std::optional<EpochRecord> validation;  ///< set by --validate-only
 };
 
 /// Trains (or resumes) the configured model with the configured method on the pack, validating
