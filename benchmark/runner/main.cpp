@@ -16,6 +16,7 @@
 #include "occ/core/Error.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/io/JobScript.hpp"
+#include "occ/io/OutputDir.hpp"
 
 namespace {
 
@@ -99,8 +100,10 @@ int Plan(const std::vector<std::string>& tables, const std::string& profile_name
     std::error_code ec;
     if (!fs::is_directory(input, ec))
         occ::Fail(input, ": not a directory (the SemanticKITTI root)");
-    // The results directory exists before any task starts (tasks then only add runs to it).
-    OpenResults(results, profile, true);
+    // A results directory of another profile or of someone else is refused before anything is
+    // written; it is made (when new) only once the plan is written.
+    if (fs::exists(results, ec) && !occ::io::IsEmptyDirectory(results))
+        OpenResults(results, profile, false);
     const auto abs = [](const std::string& p) {
         return fs::absolute(p).lexically_normal().string();
     };
@@ -147,6 +150,8 @@ int Plan(const std::vector<std::string>& tables, const std::string& profile_name
     plan.merge = occ::io::CommandLine(
         {self.string(), "report", abs(results), "--out", abs(report), "--force"});
     WriteJobPlan(plan, scheduler, to, {pack, input}, force);
+    // The results directory exists before any task starts (tasks then only add runs to it).
+    OpenResults(results, profile, true);
     std::printf(
         "%s: %zu tasks (one per missing run; %d of %zu done) and the report as the merge "
         "step, for %s\n",
