@@ -58,22 +58,23 @@ json Numbers(double iou, double miou, const std::array<double, 20>& classes) {
 // A setting's numbers over its seeds: the means (iou, miou, classes), each seed's own numbers,
 // and the t-intervals' half-widths (null with one seed).
 json SeedSet(const std::vector<RunResult>& runs) {
-    std::vector<double> iou, miou;
-    std::array<std::vector<double>, 20> cls;
+    std::vector<std::uint64_t> ids;
+    std::vector<RowSample> samples;
     json seeds = json::array();
     for (const RunResult& r : runs) {
-        iou.push_back(r.iou);
-        miou.push_back(r.miou);
-        for (std::size_t c = 0; c < 20; ++c) cls[c].push_back(r.classes[c]);
+        RowSample x;
+        x.iou = r.iou;
+        x.miou = r.miou;
+        for (std::size_t c = 0; c < 20; ++c) x.classes[c] = r.classes[c];
+        samples.push_back(x);
+        ids.push_back(r.seed);
         seeds.push_back({{"seed", r.seed}, {"iou", r.iou}, {"miou", r.miou}, {"run_id", r.run_id}});
     }
-    std::array<double, 20> mean{};
-    for (std::size_t c = 0; c < 20; ++c) mean[c] = MeanInterval(cls[c]).mean;
-    const Interval i = MeanInterval(iou), m = MeanInterval(miou);
-    json out = Numbers(i.mean, m.mean, mean);
+    const RowNumbers n = Summarize(std::move(ids), std::move(samples), true);
+    json out = Numbers(n.iou, n.miou, n.classes);
     out["seeds"] = seeds;
-    out["iou_half_width"] = i.has_interval ? json(i.half_width) : json(nullptr);
-    out["miou_half_width"] = m.has_interval ? json(m.half_width) : json(nullptr);
+    out["iou_half_width"] = n.iou_ci.has_interval ? json(n.iou_ci.half_width) : json(nullptr);
+    out["miou_half_width"] = n.miou_ci.has_interval ? json(n.miou_ci.half_width) : json(nullptr);
     return out;
 }
 

@@ -3,8 +3,10 @@
 // The benchmark tests' data: the pack tests' synthetic tree (tests/pack/PackFixture.hpp) with a
 // pack of every variant the tables and the leaderboard train on, built once per test program;
 // and helpers to run occnl-bench.
+#include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "Spec.hpp"
 #include "ToolRunner.hpp"
@@ -54,6 +56,19 @@ inline fs::path BenchDirWith(const fs::path& dir, const std::string& rows) {
               "rows:\n" +
                   rows);
     return b;
+}
+
+/// Waits (at most a minute) until some run of `results` has written `checkpoint`
+/// ("epoch-2.pt"); returns whether one did.
+inline bool WaitForCheckpoint(const fs::path& results, const std::string& checkpoint) {
+    for (int i = 0; i < 3000; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        std::error_code ec;
+        if (fs::exists(results / "runs", ec))
+            for (const auto& e : fs::directory_iterator(results / "runs", ec))
+                if (fs::exists(e.path() / "train" / "checkpoints" / checkpoint, ec)) return true;
+    }
+    return false;
 }
 
 inline RunResult RunBench(const std::string& args) { return RunProgram(OCCNL_BENCH_PATH, args); }

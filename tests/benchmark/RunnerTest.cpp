@@ -43,15 +43,7 @@ TEST(Runner, AKilledRowResumesToTheNumbersOfAnUninterruptedRun) {
         ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
         ::_exit(127);
     }
-    bool checkpointed = false;
-    for (int i = 0; i < 3000 && !checkpointed; ++i) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-        std::error_code ec;
-        if (fs::exists(results / "runs", ec))
-            for (const auto& e : fs::directory_iterator(results / "runs", ec))
-                if (fs::exists(e.path() / "train" / "checkpoints" / "epoch-2.pt", ec))
-                    checkpointed = true;
-    }
+    const bool checkpointed = WaitForCheckpoint(results, "epoch-2.pt");
     ::kill(pid, SIGKILL);
     int status = 0;
     ::waitpid(pid, &status, 0);

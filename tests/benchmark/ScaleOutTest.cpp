@@ -203,14 +203,7 @@ TEST(SlurmScaleOut, ATableThroughSlurmEqualsTheLocalRunnerAndAScancelledTaskIsRe
     ASSERT_NE(at, std::string::npos) << submitted.output;
     const std::string job =
         submitted.output.substr(at + 10, submitted.output.find(':', at) - at - 10);
-    bool checkpointed = false;
-    for (int i = 0; i < 3000 && !checkpointed; ++i) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-        std::error_code ec;
-        if (fs::exists(results / "runs", ec))
-            for (const auto& e : fs::directory_iterator(results / "runs", ec))
-                if (fs::exists(e.path() / "train/checkpoints/epoch-1.pt", ec)) checkpointed = true;
-    }
+    const bool checkpointed = WaitForCheckpoint(results, "epoch-1.pt");
     ASSERT_TRUE(checkpointed);
     const RunResult cancel = Slurm("scancel " + job + "_0");
     ASSERT_EQ(cancel.code, 0) << cancel.output;

@@ -134,6 +134,19 @@ class Distributed : public ::testing::Test {
         return "--config " + config.string() + " --pack " + (d_ / "pack").string() + " --input " +
                root_.string() + " --out " + out.string();
     }
+    /// Trains `config` as two ranks into `out0` (rank 0) and `out1`, and expects both to succeed;
+    /// their output goes to LOG.0 and LOG.1.
+    void TwoRanks(const fs::path& config, const fs::path& out0, const fs::path& out1,
+                  const std::string& log) {
+        const int port = FreePort();
+        const pid_t r0 =
+            Start(RankEnv(0, port), Args(config, out0) + " --dist-timeout 60", d_ / (log + ".0"));
+        const pid_t r1 =
+            Start(RankEnv(1, port), Args(config, out1) + " --dist-timeout 60", d_ / (log + ".1"));
+        const int c0 = Wait(r0, 300), c1 = Wait(r1, 300);
+        ASSERT_EQ(c0, 0) << io::ReadText(d_ / (log + ".0"));
+        ASSERT_EQ(c1, 0) << io::ReadText(d_ / (log + ".1"));
+    }
     static std::string RankEnv(int rank, int port) {
         return "RANK=" + std::to_string(rank) + " WORLD_SIZE=2 LOCAL_RANK=" + std::to_string(rank) +
                " MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " OMP_NUM_THREADS=1";
@@ -147,17 +160,11 @@ TEST_F(Distributed, TwoProcessesEqualOneAveragingTheTwoPerSampleGradients) {
         const std::string method = "base";
         const fs::path two = Config(method + "-two", 2, "", method);
         const fs::path one = Config(method + "-one", 2, ", accumulate: 2", method);
-        const int port = FreePort();
         const fs::path a = d_ / (method + "-a"), b = d_ / (method + "-b-rank1"),
                        c = d_ / (method + "-c");
-        const pid_t r0 =
-            Start(RankEnv(0, port), Args(two, a) + " --dist-timeout 60", d_ / "r0.log");
-        const pid_t r1 =
-            Start(RankEnv(1, port), Args(two, b) + " --dist-timeout 60", d_ / "r1.log");
-        const int c0 = Wait(r0, 300), c1 = Wait(r1, 300);
-        ASSERT_EQ(c0, 0) << io::ReadText(d_ / "r0.log");
-        ASSERT_EQ(c1, 0) << io::ReadText(d_ / "r1.log");
-        EXPECT_NE(io::ReadText(d_ / "r1.log").find("rank 1 of 2"), std::string::npos);
+        TwoRanks(two, a, b, "r");
+        if (HasFatalFailure()) return;
+        EXPECT_NE(io::ReadText(d_ / "r.1").find("rank 1 of 2"), std::string::npos);
         // Rank 1 was given its own --out: it wrote nothing there.
         EXPECT_FALSE(fs::exists(b)) << "rank 1 wrote its run directory";
 
@@ -247,15 +254,9 @@ TEST_F(Distributed, MethodStateStaysIdenticalAcrossRanks) {
     for (const std::string method : {"dpr-occ, warmup_epochs: 1", "sntd"}) {
         SCOPED_TRACE(method);
         const fs::path config = Config("state", 3, "", method);
-        const int port = FreePort();
-        const fs::path run = d_ / ("state-" + std::to_string(port));
-        const pid_t r0 =
-            Start(RankEnv(0, port), Args(config, run) + " --dist-timeout 60", d_ / "s0.log");
-        const pid_t r1 =
-            Start(RankEnv(1, port), Args(config, run) + " --dist-timeout 60", d_ / "s1.log");
-        const int c0 = Wait(r0, 300), c1 = Wait(r1, 300);
-        ASSERT_EQ(c0, 0) << io::ReadText(d_ / "s0.log");
-        ASSERT_EQ(c1, 0) << io::ReadText(d_ / "s1.log");
+        const fs::path run = d_ / ("state-" + std::to_string(FreePort()));
+        TwoRanks(config, run, run, "s");
+        if (HasFatalFailure()) return;
         const json l = json::parse(io::ReadText(run / "log.json"));
         ASSERT_EQ(l["epochs"].size(), 3u);
         EXPECT_EQ(l["epochs"][2]["processes"], 2);

@@ -37,6 +37,13 @@ VerifyReport VerifyPack(const fs::path& dir, int threads) {
     };
     std::vector<Item> items;
     std::set<std::string> listed = {"manifest.json", "build.json", "source-fingerprint.json"};
+    // The refined frames' counts by (sequence, frame): the clean side of every transition matrix.
+    std::multimap<std::pair<std::string, int>, const ClassCounts*> refined;
+    for (const VariantEntry& r : m.variants)
+        if (r.spec.kind == VariantKind::kRefined)
+            for (const auto& [seq, frames] : r.frames)
+                for (const FrameEntry& g : frames)
+                    refined.emplace(std::make_pair(seq, g.frame), &g.counts);
     for (const VariantEntry& v : m.variants) {
         ClassCounts total{};
         std::uint64_t bytes = 0;
@@ -60,14 +67,9 @@ VerifyReport VerifyPack(const fs::path& dir, int threads) {
                 if (SplitOf(m.recipe, seq) != split) continue;
                 for (const FrameEntry& f : frames) {
                     for (std::size_t c = 0; c < noisy.size(); ++c) noisy[c] += f.counts[c];
-                    for (const VariantEntry& r : m.variants) {
-                        if (r.spec.kind != VariantKind::kRefined || r.frames.count(seq) == 0)
-                            continue;
-                        for (const FrameEntry& g : r.frames.at(seq))
-                            if (g.frame == f.frame)
-                                for (std::size_t c = 0; c < clean.size(); ++c)
-                                    clean[c] += g.counts[c];
-                    }
+                    const auto [from, to] = refined.equal_range({seq, f.frame});
+                    for (auto g = from; g != to; ++g)
+                        for (std::size_t c = 0; c < clean.size(); ++c) clean[c] += (*g->second)[c];
                 }
             }
             for (std::size_t a = 0; a < rows.size(); ++a)
