@@ -157,6 +157,14 @@ int EpochsRecorded(const fs::path& train_dir) {
 
 }  // namespace
 
+bool RunIsTraining(const fs::path& root, const std::string& run_id) {
+    const int fd = ::open((RunDir(root, run_id) / ".lock").c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return false;
+    const bool held = ::flock(fd, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK;
+    ::close(fd);  // releases the lock if this call took it
+    return held;
+}
+
 const char* StateName(RunState s) {
     switch (s) {
         case RunState::kDone:

@@ -27,6 +27,9 @@ namespace occ::bench {
 enum class RunState { kDone, kMissing, kPartial, kFailed, kStale };
 const char* StateName(RunState s);
 
+/// Whether an occnl-bench runner is training the run now (it holds runs/ID/.lock). Reads only.
+bool RunIsTraining(const fs::path& root, const std::string& run_id);
+
 /// The numbers of a finished run (percent) and where they came from.
 struct RunResult {
     std::string run_id;

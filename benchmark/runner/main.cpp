@@ -66,7 +66,10 @@ int List(const std::vector<std::string>& tables, const std::string& profile_name
     std::map<std::string, int> uses;
     for (const PlannedRow& r : rows) ++uses[r.run_id];
     for (const PlannedRow& r : rows) {
-        const std::string state = results.empty() ? "missing" : StateName(StateOf(results, r));
+        std::string state = results.empty() ? "missing" : StateName(StateOf(results, r));
+        // A run another runner trains now (a Slurm task, say) shows as training.
+        if (!results.empty() && state != "done" && RunIsTraining(results, r.run_id))
+            state = "training";
         ++count[state];
         std::printf(
             "%-5s %-28s %-10s %-12s %-5llu %-16s %s%s\n", r.table.c_str(), r.row.c_str(),

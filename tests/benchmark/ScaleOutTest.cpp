@@ -205,10 +205,16 @@ TEST(SlurmScaleOut, ATableThroughSlurmEqualsTheLocalRunnerAndAScancelledTaskIsRe
         submitted.output.substr(at + 10, submitted.output.find(':', at) - at - 10);
     const bool checkpointed = WaitForCheckpoint(results, "epoch-1.pt");
     ASSERT_TRUE(checkpointed);
+    // While its task trains it, `list` says so.
+    const std::string list = "list" + long_common + " --results " + results.string();
+    const RunResult training = RunProgram(bench, list);
+    EXPECT_NE(training.output.find(" training"), std::string::npos) << training.output;
     const RunResult cancel = Slurm("scancel " + job + "_0");
     ASSERT_EQ(cancel.code, 0) << cancel.output;
     ASSERT_TRUE(Drained(60)) << Slurm("squeue").output;
-    EXPECT_TRUE(Results(results).empty());    // the row did not finish
+    EXPECT_TRUE(Results(results).empty());  // the row did not finish
+    const RunResult partial = RunProgram(bench, list);
+    EXPECT_NE(partial.output.find(" partial"), std::string::npos) << partial.output;
     EXPECT_FALSE(fs::exists(d / "report3"));  // and the merge did not run
 
     const RunResult resubmitted = RunProgram(BenchEnv(b) + Cluster::Get().Env() + "bash",
