@@ -41,6 +41,7 @@ struct BuildCli {
     std::vector<std::string> variants, sequences;
     int threads = 0;
     bool force = false;
+    bool prepare = false;
     ClassesOption classes;
 };
 
@@ -58,6 +59,7 @@ void RunBuild(BuildCli& o) {
     opt.sequences = o.sequences;
     opt.threads = o.threads;
     opt.force = o.force;
+    opt.prepare_only = o.prepare;
     std::unique_ptr<Progress> bar;
     opt.on_progress = [&](int done, int total, const std::string& what) {
         if (!bar) bar = std::make_unique<Progress>("pack " + recipe.Label(), total);
@@ -65,6 +67,13 @@ void RunBuild(BuildCli& o) {
     };
     const pack::BuildSummary s = pack::BuildPack(o.root, o.out, recipe, o.classes.Get(), opt);
     if (bar) bar->Finish();
+    if (o.prepare) {
+        std::printf(
+            "pack %s: inputs checked, sources hashed in %.1f s (cached in %s), ready for "
+            "its shards\n",
+            recipe.Label().c_str(), s.fingerprint_seconds, o.out.c_str());
+        return;
+    }
     std::printf(
         "pack %s: %d frames (%d files built, %d reused after verification) in %.1f s (source "
         "fingerprint %.1f s)\n",
@@ -128,6 +137,13 @@ void RunPlan(PlanCli& o) {
         words.insert(words.end(),
                      {"--shard", Str(i, "/", o.shards), "--threads", Str(o.task.cpus)});
         plan.tasks.push_back(io::CommandLine(words));
+    }
+    // First, once: the checks and the source hashes (cached in OUT), so that the shards do not
+    // each hash the whole dataset.
+    {
+        std::vector<std::string> words = common;
+        words.insert(words.end(), {"--prepare", "--threads", Str(o.task.cpus)});
+        plan.prepare = io::CommandLine(words);
     }
     // The merge: a build without --shard writes the manifest if no shard could (it reuses every
     // frame after verifying it), then the whole pack is checked against it.
@@ -449,6 +465,10 @@ void RegisterPack(CLI::App& app) {
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     AddForce(build, b->force, "build.json; a build of the same recipe and source always resumes");
+    build->add_flag(
+        "--prepare", b->prepare,
+        "Check the inputs, hash the sources (cached in OUT_DIR) and claim OUT_DIR, then "
+        "stop: the first job of a sharded build (occnl pack plan)");
     b->classes.AddTo(build);
     build->footer(
         "Example:\n  occnl pack build /data/kitti /data/occnl-v1 --recipe "

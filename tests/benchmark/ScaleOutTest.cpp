@@ -92,10 +92,11 @@ TEST(SlurmScaleOut, APackBuiltAsAJobArrayEqualsTheSingleProcessPackByteForByte) 
     const RunResult run = Slurm((d / "jobs/submit.sh").string() + " --wait");
     ASSERT_EQ(run.code, 0) << run.output << io::ReadText(d / "jobs/plan.json");
     EXPECT_NE(run.output.find("array job"), std::string::npos) << run.output;
-    // One log per task and one of the merge step.
+    // One log per task, one of the prepare step and one of the merge step.
     int logs = 0;
     for (const auto& e : fs::directory_iterator(d / "jobs/logs")) logs += e.is_regular_file();
-    EXPECT_EQ(logs, 4);
+    EXPECT_EQ(logs, 5);
+    EXPECT_NE(run.output.find("prepare job"), std::string::npos) << run.output;
 
     // The pack's files, manifest included, are those of the single-process build; only the
     // builds' own per-process records (journal/HOST.PID.log) differ.

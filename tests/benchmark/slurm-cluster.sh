@@ -79,6 +79,7 @@ SlurmdUser=root
 ReturnToService=2
 MinJobAge=600
 KillWait=5
+SchedulerParameters=sched_interval=1,sched_min_interval=100000
 NodeName=$host NodeAddr=127.0.0.1 CPUs=$cpus RealMemory=$mem State=UNKNOWN
 PartitionName=test Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF

@@ -35,6 +35,7 @@ JobPlan Plan(const fs::path& dir) {
     for (int i = 0; i < 3; ++i)
         p.tasks.push_back(
             CommandLine({"sh", "-c", "echo task " + std::to_string(i) + " >> out.txt"}));
+    p.prepare = "echo prepared >> out.txt";
     p.merge = "echo merged >> out.txt";
     p.task.cpus = 2;
     p.task.memory = "3G";
@@ -48,9 +49,11 @@ TEST(JobScript, TheShellPlanRunsEveryTaskThenTheMerge) {
     test::TempDir d;
     WriteJobPlan(Plan(d.path()), Scheduler::kShell, d / "plan", {}, false);
     EXPECT_FALSE(fs::exists(d / "plan/submit.sh"));
+    EXPECT_NE(ReadText(d / "plan/tasks.sh").find("Run prepare.sh first"), std::string::npos);
+    ASSERT_EQ(test::RunProgram("bash", (d / "plan/prepare.sh").string()).code, 0);
     ASSERT_EQ(test::RunProgram("bash", (d / "plan/tasks.sh").string()).code, 0);
     ASSERT_EQ(test::RunProgram("bash", (d / "plan/merge.sh").string()).code, 0);
-    EXPECT_EQ(ReadText(d / "out.txt"), "task 0\ntask 1\ntask 2\nmerged\n");
+    EXPECT_EQ(ReadText(d / "out.txt"), "prepared\ntask 0\ntask 1\ntask 2\nmerged\n");
 }
 
 TEST(JobScript, TheSlurmPlanAsksForTheResourcesAndPicksItsTaskByArrayIndex) {
@@ -76,6 +79,13 @@ TEST(JobScript, TheSlurmPlanAsksForTheResourcesAndPicksItsTaskByArrayIndex) {
     const std::string submit = ReadText(d / "plan/submit.sh");
     EXPECT_NE(submit.find("--dependency=afterok:"), std::string::npos);
     EXPECT_NE(submit.find("--kill-on-invalid-dep=yes"), std::string::npos);
+    // The array waits for the prepare job.
+    EXPECT_TRUE(fs::exists(d / "plan/prepare.sbatch"));
+    EXPECT_NE(submit.find("prepare=$(sbatch --parsable \"$here/prepare.sbatch\")"),
+              std::string::npos)
+        << submit;
+    EXPECT_NE(submit.find("--parsable \"${after[@]}\" \"$here/array.sbatch\""), std::string::npos)
+        << submit;
 }
 
 TEST(JobScript, APlanIsWrittenOnlyWhereNothingElseIs) {

@@ -83,6 +83,34 @@ TEST(PackTool, KilledBuildResumesToTheSameBytes) {
     EXPECT_NE(bad.output.find("occnl: error: "), std::string::npos) << bad.output;
 }
 
+// --prepare (the first job of a sharded build, occnl pack plan) checks, hashes the sources into
+// OUT's cache and claims OUT, but builds no frame; the build that follows completes the pack.
+TEST(PackTool, PrepareHashesTheSourcesAndBuildsNothing) {
+    test::TempDir d;
+    const std::string root = test::PackData::Get().Root().string();
+    const std::string recipe = test::RecipeFile(d.path());
+    const std::string out = (d / "p").string();
+    const test::RunResult prep = test::RunTool("pack build " + root + " " + out + " --recipe " +
+                                               recipe + " --variants refined --prepare");
+    ASSERT_EQ(prep.code, 0) << prep.output;
+    EXPECT_NE(prep.output.find("ready for its shards"), std::string::npos) << prep.output;
+    EXPECT_TRUE(fs::exists(d / "p/build.json"));
+    EXPECT_TRUE(fs::exists(d / "p/source-fingerprint.json"));
+    EXPECT_FALSE(fs::exists(d / "p/manifest.json"));
+    EXPECT_FALSE(fs::exists(d / "p/refined"));
+    const test::RunResult build = test::RunTool("pack build " + root + " " + out + " --recipe " +
+                                                recipe + " --variants refined");
+    ASSERT_EQ(build.code, 0) << build.output;
+    EXPECT_NE(build.output.find("complete: pack id"), std::string::npos) << build.output;
+    // Another recipe's prepare is refused like its build.
+    test::WriteText(d / "other.yaml", io::ReadText(recipe).replace(
+                                          io::ReadText(recipe).find("seed:"), 5, "seed: 9 #"));
+    EXPECT_EQ(test::RunTool("pack build " + root + " " + out + " --recipe " +
+                            (d / "other.yaml").string() + " --variants refined --prepare")
+                  .code,
+              1);
+}
+
 TEST(PackTool, InfoDiffExportStatsRenderAndEval) {
     test::TempDir d;
     const fs::path root = test::PackData::Get().Root();

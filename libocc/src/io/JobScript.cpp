@@ -15,11 +15,11 @@ namespace occ::io {
 namespace {
 
 const OutputKind& PlanOutput() {
-    static const OutputKind kind{
-        "an occnl plan",
-        "plan.json",
-        {},
-        {"tasks.sh", "merge.sh", "array.sbatch", "merge.sbatch", "submit.sh", "logs"}};
+    static const OutputKind kind{"an occnl plan",
+                                 "plan.json",
+                                 {},
+                                 {"prepare.sh", "tasks.sh", "merge.sh", "prepare.sbatch",
+                                  "array.sbatch", "merge.sbatch", "submit.sh", "logs"}};
     return kind;
 }
 
@@ -55,11 +55,30 @@ std::string Header(const JobPlan& plan, const std::string& role) {
 
 std::string TasksScript(const JobPlan& plan) {
     std::string s = Header(plan, Str(plan.tasks.size(), " independent tasks"));
+    if (!plan.prepare.empty()) s += "# Run prepare.sh first, once.\n";
     s += "# One command per line; run them anywhere, in any order or in parallel, then merge.sh.\n"
          "# Each skips what is already done, so running a line again redoes only what is "
          "missing.\n";
     s += Str("cd ", ShellQuote(plan.workdir.string()), " || exit 1\n");
     for (const std::string& t : plan.tasks) s += t + "\n";
+    return s;
+}
+
+std::string PrepareScript(const JobPlan& plan) {
+    return Header(plan, "the first step, before any task") + Str("set -euo pipefail\ncd ",
+                                                                 ShellQuote(plan.workdir.string()),
+                                                                 "\n", plan.prepare, "\n");
+}
+
+std::string PrepareBatch(const JobPlan& plan, const fs::path& dir) {
+    std::string s = Header(plan, "the first step (submit.sh makes the array wait for it)");
+    s += Str("#SBATCH --job-name=", plan.name, "-prepare\n");
+    s += ResourceLines(plan.merge_resources, plan.sbatch);
+    s += Str("#SBATCH --output=", (dir / "logs" / (plan.name + "-prepare-%j.out")).string(), "\n");
+    s += Str("#SBATCH --chdir=", plan.workdir.string(), "\n");
+    s += Str("set -euo pipefail\ncd ", ShellQuote(plan.workdir.string()),
+             "\nexport OMP_NUM_THREADS=${SLURM_CPUS_PER_TASK:-1}\n");
+    s += plan.prepare + "\n";
     return s;
 }
 
@@ -126,7 +145,16 @@ echo "merge job ${merge%%;*} done"
         return s;
     }
     s += Str("count=", plan.tasks.size(), "\n");
-    s += R"SH(array=$(sbatch --parsable "$here/array.sbatch")
+    if (!plan.prepare.empty()) {
+        s += R"SH(prepare=$(sbatch --parsable "$here/prepare.sbatch")
+prepare=${prepare%%;*}
+echo "prepare job $prepare: runs first"
+after=(--dependency=afterok:"$prepare" --kill-on-invalid-dep=yes)
+)SH";
+    } else {
+        s += "after=()\n";
+    }
+    s += R"SH(array=$(sbatch --parsable "${after[@]}" "$here/array.sbatch")
 array=${array%%;*}
 echo "array job $array: $count tasks, logs in $here/logs"
 if ((${#wait[@]} == 0)); then
@@ -181,11 +209,14 @@ void WriteJobPlan(const JobPlan& plan, Scheduler scheduler, const fs::path& dir,
     const fs::path final_dir = fs::absolute(dir).lexically_normal();
     out.Produce([&](const fs::path& stage) {
         WriteScript(stage / "tasks.sh", TasksScript(plan));
+        if (!plan.prepare.empty()) WriteScript(stage / "prepare.sh", PrepareScript(plan));
         WriteScript(stage / "merge.sh", MergeScript(plan));
         if (scheduler == Scheduler::kSlurm) {
             MakeDirectories(stage / "logs");
             if (!plan.tasks.empty())
                 WriteScript(stage / "array.sbatch", ArrayScript(plan, final_dir));
+            if (!plan.prepare.empty())
+                WriteScript(stage / "prepare.sbatch", PrepareBatch(plan, final_dir));
             WriteScript(stage / "merge.sbatch", MergeBatch(plan, final_dir));
             WriteScript(stage / "submit.sh", SubmitScript(plan));
         }
@@ -196,6 +227,7 @@ void WriteJobPlan(const JobPlan& plan, Scheduler scheduler, const fs::path& dir,
             {"what", plan.what},
             {"scheduler", scheduler == Scheduler::kSlurm ? "slurm" : "shell"},
             {"workdir", plan.workdir.string()},
+            {"prepare", plan.prepare},
             {"tasks", plan.tasks},
             {"merge", plan.merge},
             {"tool", ToolString("occnl")}};

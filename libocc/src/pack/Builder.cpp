@@ -693,6 +693,10 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
     sum.fingerprint_seconds = fingerprint_clock.Seconds();
     Manifest manifest = StartManifest(recipe, fp, classes);
     GuardBuild(root, out_dir, manifest, cache_file, opt.force);
+    if (opt.prepare_only) {
+        sum.seconds = clock.Seconds();
+        return sum;
+    }
     Journal journal(out_dir);
     const std::map<std::string, std::string> journaled = journal.Load();
 

@@ -35,6 +35,7 @@ struct JobPlan {
     std::string name;                 ///< the job name ("occnl-pack"), letters, digits, - and _
     std::string what;                 ///< one line for the scripts' header
     fs::path workdir;                 ///< where the commands run (absolute)
+    std::string prepare;              ///< a command line before every task (empty: none)
     std::vector<std::string> tasks;   ///< one command line per task
     std::string merge;                ///< the command line once every task succeeded
     TaskResources task;               ///< per task
@@ -53,8 +54,8 @@ fs::path SelfExecutable();
 
 /// Writes the plan's scripts for `scheduler` into `dir` (all at once; an earlier plan of the same
 /// command there is replaced only with `force`; `inputs` are never written). Files: plan.json (the
-/// record), tasks.sh and merge.sh (both schedulers), and for Slurm array.sbatch, merge.sbatch,
-/// submit.sh and logs/.
+/// record), prepare.sh (when the plan has one), tasks.sh and merge.sh (both schedulers), and for
+/// Slurm prepare.sbatch, array.sbatch, merge.sbatch, submit.sh and logs/.
 void WriteJobPlan(const JobPlan& plan, Scheduler scheduler, const fs::path& dir,
                   const std::vector<fs::path>& inputs, bool force);
 

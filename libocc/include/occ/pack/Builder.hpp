@@ -17,6 +17,9 @@ struct BuildOptions {
     int shard_count = 1;
     int threads = 0;     ///< 0 = all cores; the bytes do not depend on it
     bool force = false;  ///< replace a build of another recipe, source or class table in OUT
+    /// Check the inputs, hash the sources (cached in OUT) and claim OUT (build.json), then stop:
+    /// the first job of a sharded build, so that its shards find the hashes cached.
+    bool prepare_only = false;
     /// Called (one thread at a time) after each frame: done, total, and what is being built.
     std::function<void(int done, int total, const std::string& what)> on_progress;
 };
