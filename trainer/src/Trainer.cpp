@@ -42,10 +42,17 @@ std::string DeviceReport() {
 
 namespace {
 
-// "cuda" in a multi-process run is the rank's own GPU (LOCAL_RANK / SLURM_LOCALID).
+// "cuda" in a multi-process run is the rank's own GPU: cuda:LOCAL_RANK when the process sees
+// every GPU of its node, cuda:0 when it sees one (Slurm's --gpus-per-task=1 gives each task its
+// own as CUDA_VISIBLE_DEVICES).
 std::string DeviceOfRank(const std::string& device, const DistEnv& env) {
-    if (device == "cuda" && env.world > 1) return Str("cuda:", env.local_rank);
-    return device;
+    if (device != "cuda" || env.world == 1 || !torch::cuda::is_available()) return device;
+    const auto visible = static_cast<int>(torch::cuda::device_count());
+    if (visible == 1) return "cuda:0";
+    if (env.local_rank >= visible)
+        Fail("--device cuda: local rank ", env.local_rank, " but only ", visible,
+             " GPUs are visible; start one process per GPU");
+    return Str("cuda:", env.local_rank);
 }
 
 torch::Device ParseDevice(const std::string& text) {
