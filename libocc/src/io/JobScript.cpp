@@ -64,27 +64,24 @@ std::string TasksScript(const JobPlan& plan) {
     return s;
 }
 
-std::string PrepareScript(const JobPlan& plan) {
-    return Header(plan, "the first step, before any task") + Str("set -euo pipefail\ncd ",
-                                                                 ShellQuote(plan.workdir.string()),
-                                                                 "\n", plan.prepare, "\n");
+// A one-step script (prepare.sh, merge.sh): `command` in the plan's working directory.
+std::string StepScript(const JobPlan& plan, const std::string& role, const std::string& command) {
+    return Header(plan, role) +
+           Str("set -euo pipefail\ncd ", ShellQuote(plan.workdir.string()), "\n", command, "\n");
 }
 
-std::string PrepareBatch(const JobPlan& plan, const fs::path& dir) {
-    std::string s = Header(plan, "the first step (submit.sh makes the array wait for it)");
-    s += Str("#SBATCH --job-name=", plan.name, "-prepare\n");
+// A one-step Slurm job (prepare.sbatch, merge.sbatch) named NAME-`step`.
+std::string StepBatch(const JobPlan& plan, const fs::path& dir, const std::string& step,
+                      const std::string& role, const std::string& command) {
+    std::string s = Header(plan, role);
+    s += Str("#SBATCH --job-name=", plan.name, "-", step, "\n");
     s += ResourceLines(plan.merge_resources, plan.sbatch);
-    s += Str("#SBATCH --output=", (dir / "logs" / (plan.name + "-prepare-%j.out")).string(), "\n");
+    s += Str("#SBATCH --output=", (dir / "logs" / (plan.name + "-" + step + "-%j.out")).string(),
+             "\n");
     s += Str("#SBATCH --chdir=", plan.workdir.string(), "\n");
     s += Str("set -euo pipefail\ncd ", ShellQuote(plan.workdir.string()),
              "\nexport OMP_NUM_THREADS=${SLURM_CPUS_PER_TASK:-1}\n");
-    s += plan.prepare + "\n";
-    return s;
-}
-
-std::string MergeScript(const JobPlan& plan) {
-    return Header(plan, "the merge step, once every task succeeded") +
-           Str("set -euo pipefail\ncd ", ShellQuote(plan.workdir.string()), "\n", plan.merge, "\n");
+    return s + command + "\n";
 }
 
 std::string ArrayScript(const JobPlan& plan, const fs::path& dir) {
@@ -108,18 +105,6 @@ export OMP_NUM_THREADS=${SLURM_CPUS_PER_TASK:-1}
 echo "task $id ($count in this array) on $(hostname -s), job ${SLURM_JOB_ID:-?}: ${tasks[$id]}"
 eval "${tasks[$id]}"
 )SH";
-    return s;
-}
-
-std::string MergeBatch(const JobPlan& plan, const fs::path& dir) {
-    std::string s = Header(plan, "the merge step (submit.sh makes it wait for the array)");
-    s += Str("#SBATCH --job-name=", plan.name, "-merge\n");
-    s += ResourceLines(plan.merge_resources, plan.sbatch);
-    s += Str("#SBATCH --output=", (dir / "logs" / (plan.name + "-merge-%j.out")).string(), "\n");
-    s += Str("#SBATCH --chdir=", plan.workdir.string(), "\n");
-    s += Str("set -euo pipefail\ncd ", ShellQuote(plan.workdir.string()),
-             "\nexport OMP_NUM_THREADS=${SLURM_CPUS_PER_TASK:-1}\n");
-    s += plan.merge + "\n";
     return s;
 }
 
@@ -209,15 +194,24 @@ void WriteJobPlan(const JobPlan& plan, Scheduler scheduler, const fs::path& dir,
     const fs::path final_dir = fs::absolute(dir).lexically_normal();
     out.Produce([&](const fs::path& stage) {
         WriteScript(stage / "tasks.sh", TasksScript(plan));
-        if (!plan.prepare.empty()) WriteScript(stage / "prepare.sh", PrepareScript(plan));
-        WriteScript(stage / "merge.sh", MergeScript(plan));
+        if (!plan.prepare.empty())
+            WriteScript(stage / "prepare.sh",
+                        StepScript(plan, "the first step, before any task", plan.prepare));
+        WriteScript(stage / "merge.sh",
+                    StepScript(plan, "the merge step, once every task succeeded", plan.merge));
         if (scheduler == Scheduler::kSlurm) {
             MakeDirectories(stage / "logs");
             if (!plan.tasks.empty())
                 WriteScript(stage / "array.sbatch", ArrayScript(plan, final_dir));
             if (!plan.prepare.empty())
-                WriteScript(stage / "prepare.sbatch", PrepareBatch(plan, final_dir));
-            WriteScript(stage / "merge.sbatch", MergeBatch(plan, final_dir));
+                WriteScript(stage / "prepare.sbatch",
+                            StepBatch(plan, final_dir, "prepare",
+                                      "the first step (submit.sh makes the array wait for it)",
+                                      plan.prepare));
+            WriteScript(
+                stage / "merge.sbatch",
+                StepBatch(plan, final_dir, "merge",
+                          "the merge step (submit.sh makes it wait for the array)", plan.merge));
             WriteScript(stage / "submit.sh", SubmitScript(plan));
         }
         const nlohmann::json record = {
