@@ -48,10 +48,11 @@ int FreePort() {
     a.sin_family = AF_INET;
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     socklen_t n = sizeof a;
-    if (s < 0 || ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
-        ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &n) != 0)
-        Fail("cannot find a free port for the ranks' rendezvous: ", std::strerror(errno));
-    ::close(s);
+    const bool ok = s >= 0 && ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
+                    ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &n) == 0;
+    const int err = errno;
+    if (s >= 0) ::close(s);
+    if (!ok) Fail("cannot find a free port for the ranks' rendezvous: ", std::strerror(err));
     return ntohs(a.sin_port);
 }
 
