@@ -102,9 +102,10 @@ score "$run/predictions" 08 "$run/scores"
 
 echo
 echo "demo: [8/8] the paper's method under heavy noise: DPR-Occ against the base method on the 90 %"
-echo "demo:       noisy labels (trainer/configs/cpu-methods.yaml: 40 epochs, DPR-Occ warm-up 24), same"
-echo "demo:       steps and seed, each scored by occnl eval (the other baselines:"
-echo "demo:       benchmark/perf/methods_asym90.sh)"
+echo "demo:       noisy labels (trainer/configs/cpu-methods.yaml: the paper's schedule at twice its"
+echo "demo:       epochs, 40 with DPR-Occ's warm-up 24; the CE weighs 10 as in ProtoOcc), same steps and"
+echo "demo:       seed, each scored by occnl eval (the other baselines: benchmark/perf/methods_asym90.sh;"
+echo "demo:       what the comparison shows over seeds: docs/benchmark.md)"
 for method in base dpr-occ; do
     mrun="$demo_dir/run-asym90-$method"
     rm -rf "$mrun"

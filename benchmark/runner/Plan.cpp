@@ -13,29 +13,63 @@
 
 namespace occ::bench {
 
-const std::vector<std::string>& EpochValuedKeys() {
-    static const std::vector<std::string> keys = {"warmup_epochs"};
+const std::vector<std::pair<std::string, EpochRule>>& EpochValuedKeys() {
+    static const std::vector<std::pair<std::string, EpochRule>> keys = {
+        {"warmup_epochs", EpochRule::kCount},
+        {"gamma", EpochRule::kPerEpoch},
+        {"proto_horizon_epochs", EpochRule::kHorizon},
+    };
     return keys;
+}
+
+double ScaleEpochValue(const std::string& value, EpochRule rule, double scale,
+                       const std::string& where) {
+    double v = 0;
+    std::size_t used = 0;
+    try {
+        v = std::stod(value, &used);
+    } catch (const std::exception&) {
+        used = 0;
+    }
+    // Checked before scaling: a negative or huge value must not be rounded into range (#33).
+    if (used == 0 || used != value.size() || !std::isfinite(v) || v < 0 || v > 1e6)
+        Fail(where, ": '", value, "' is not a number of epochs in [0, 1e6]");
+    switch (rule) {
+        case EpochRule::kCount:
+            return v == 0 ? 0.0 : static_cast<double>(std::max<long>(1, std::lround(v * scale)));
+        case EpochRule::kPerEpoch:
+            return v / scale;
+        case EpochRule::kHorizon:
+            return v * scale;
+        case EpochRule::kFromEpoch:
+            if (v < 1) Fail(where, ": '", value, "' is not an epoch (>= 1)");
+            return static_cast<double>(std::lround((v - 1) * scale) + 1);
+    }
+    return v;
 }
 
 namespace {
 
+std::optional<EpochRule> RuleOf(const std::string& key) {
+    for (const auto& [k, rule] : EpochValuedKeys())
+        if (k == key) return rule;
+    return std::nullopt;
+}
+
+// The shortest text of a scaled value (integers without a fraction).
+YAML::Node ScaledNode(double v) {
+    if (v == std::floor(v) && std::fabs(v) < 1e15) return YAML::Node(static_cast<long long>(v));
+    return YAML::Node(v);
+}
+
 // Writes `params` into the YAML mapping `node`, epoch-valued keys scaled.
 void Apply(YAML::Node& node, const train::MethodParams& params, double scale) {
     for (const auto& [key, value] : params.Scalars()) {
-        const bool epochs = std::find(EpochValuedKeys().begin(), EpochValuedKeys().end(), key) !=
-                            EpochValuedKeys().end();
-        if (epochs && scale != 1.0) {
-            double v = 0;
-            try {
-                v = std::stod(value);
-            } catch (const std::exception&) {
-                Fail(params.where, ".", key, ": '", value, "' is not a number of epochs");
-            }
-            node[key] = std::max<long>(1, std::lround(v * scale));
-        } else {
+        const std::optional<EpochRule> rule = RuleOf(key);
+        if (rule)
+            node[key] = ScaledNode(ScaleEpochValue(value, *rule, scale, params.where + "." + key));
+        else
             node[key] = YAML::Load(value);
-        }
     }
     for (const auto& [key, items] : params.Lists()) {
         YAML::Node list(YAML::NodeType::Sequence);

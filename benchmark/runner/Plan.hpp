@@ -14,8 +14,21 @@
 
 namespace occ::bench {
 
-/// Method keys whose values are epochs (scaled by the profile's epoch_scale).
-const std::vector<std::string>& EpochValuedKeys();
+/// How a key given in the paper's epochs becomes a profile's (epoch_scale s).
+enum class EpochRule {
+    kCount,     ///< a number of epochs (E_w): lround(v s), 0 stays 0, else at least 1
+    kPerEpoch,  ///< an amount per epoch (gamma, K's step): v / s
+    kHorizon,   ///< a length in epochs, fractional (an EMA horizon): v s
+    kFromEpoch  ///< a 1-based epoch a change starts at (an lr step): lround((v - 1) s) + 1
+};
+
+/// The method keys given in epochs, with their rules (the profile's epoch_scale applies).
+const std::vector<std::pair<std::string, EpochRule>>& EpochValuedKeys();
+
+/// `value` (a key's text, paper units) under `scale`; throws naming `where` for a value that is
+/// not a finite number in [0, 1e6].
+double ScaleEpochValue(const std::string& value, EpochRule rule, double scale,
+                       const std::string& where);
 
 /// The complete training configuration text for `variant` and `method` with `overrides` (the
 /// paper's units) under `profile`: the profile's trainer configuration, the variant as training

@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cstdlib>
 #include <set>
+#include <sstream>
 
+#include "Plan.hpp"
 #include "YamlUtil.hpp"
 #include "methods/MethodYaml.hpp"
 #include "occ/core/Error.hpp"
@@ -182,6 +184,71 @@ std::string Profile::RunDevice() const {
     return processes > 1 ? Str(device, " x ", processes, " processes") : device;
 }
 
+namespace {
+
+std::string Number(double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+}
+
+// The profile's `schedule:` (the paper's epochs, lr steps and EMA horizon), scaled by
+// epoch_scale into the configuration's train section; each change noted in `p.scaled`.
+void ApplySchedule(const YAML::Node& sched, const std::string& what, Profile& p, YAML::Node& base) {
+    const std::string where = what + ": schedule";
+    if (!sched.IsMap()) Fail(where, " must be a mapping");
+    yaml::OnlyKeys(sched, {"epochs", "lr_steps", "ema_horizon_epochs"}, where);
+    YAML::Node train = base["train"];
+    const auto scalar = [&](const char* key, EpochRule rule) {
+        const YAML::Node n = sched[key];
+        if (!n) return;
+        if (!n.IsScalar()) Fail(where, ".", key, ": expected a number");
+        const double v = ScaleEpochValue(n.Scalar(), rule, p.epoch_scale, where + "." + key);
+        if (rule == EpochRule::kCount && v < 1) Fail(where, ".", key, ": must be >= 1");
+        train[key] =
+            rule == EpochRule::kCount ? YAML::Node(static_cast<long long>(v)) : YAML::Node(v);
+        p.scaled.push_back(Str("train.", key, " ", n.Scalar(), " -> ", Number(v)));
+    };
+    scalar("epochs", EpochRule::kCount);
+    scalar("ema_horizon_epochs", EpochRule::kHorizon);
+    if (const YAML::Node steps = sched["lr_steps"]) {
+        if (!steps.IsSequence()) Fail(where, ".lr_steps: expected a list of epochs");
+        YAML::Node out(YAML::NodeType::Sequence);
+        std::string from, to;
+        for (std::size_t i = 0; i < steps.size(); ++i) {
+            const std::string text = steps[i].IsScalar() ? steps[i].Scalar() : "";
+            const double v = ScaleEpochValue(text, EpochRule::kFromEpoch, p.epoch_scale,
+                                             where + ".lr_steps[" + std::to_string(i) + "]");
+            out.push_back(static_cast<long long>(v));
+            from += (i ? ", " : "") + text;
+            to += (i ? ", " : "") + Number(v);
+        }
+        out.SetStyle(YAML::EmitterStyle::Flow);
+        train["lr_steps"] = out;
+        p.scaled.push_back(Str("train.lr_steps [", from, "] -> [", to, "]"));
+    }
+}
+
+// Notes the epoch-valued keys of one method's defaults as the rows will see them.
+void NoteScaledMethodKeys(const std::string& method, const train::MethodParams& params,
+                          Profile& p) {
+    for (const auto& [key, rule] : EpochValuedKeys()) {
+        const auto it = params.Scalars().find(key);
+        if (it == params.Scalars().end()) continue;
+        const double v = ScaleEpochValue(it->second, rule, p.epoch_scale, params.where + "." + key);
+        p.scaled.push_back(Str(method, ".", key, " ", it->second, " -> ", Number(v)));
+    }
+}
+
+}  // namespace
+
+std::string ScaledSummary(const Profile& p) {
+    std::string s = Str("epoch_scale ", Number(p.epoch_scale));
+    if (p.scaled.empty()) return s + ": nothing scaled";
+    for (std::size_t i = 0; i < p.scaled.size(); ++i) s += (i ? ", " : ": ") + p.scaled[i];
+    return s;
+}
+
 Profile LoadProfile(const std::string& name_or_path) {
     const bool is_path = name_or_path.find('/') != std::string::npos ||
                          fs::path(name_or_path).extension() == ".yaml";
@@ -199,7 +266,7 @@ Profile LoadProfile(const std::string& name_or_path) {
     const std::string what = path.string();
     const YAML::Node root = yaml::LoadFile(path);
     yaml::OnlyKeys(root,
-                   {"name", "description", "trainer_config", "overrides", "epoch_scale",
+                   {"name", "description", "trainer_config", "overrides", "schedule", "epoch_scale",
                     "method_defaults", "device", "predict_ema", "data_note", "seeds", "scheduler"},
                    what);
     Profile p;
@@ -237,12 +304,14 @@ Profile LoadProfile(const std::string& name_or_path) {
     if (base["data"] && base["data"]["max_valid_frames"] &&
         base["data"]["max_valid_frames"].as<int>() != 0)
         Fail(what, ": data.max_valid_frames must be 0: every valid frame is scored");
+    if (const YAML::Node sched = root["schedule"]) ApplySchedule(sched, what, p, base);
     p.base_yaml = yaml::Dump(base);
     if (const YAML::Node d = root["method_defaults"]) {
         if (!d.IsMap()) Fail(what, ": method_defaults must be a mapping of method -> keys");
         for (const auto& e : d) {
             const std::string m = e.first.as<std::string>();
             p.method_defaults[m] = ReadMethodParams(e.second, what + ": method_defaults." + m);
+            NoteScaledMethodKeys(m, p.method_defaults[m], p);
         }
     }
     return p;

@@ -56,10 +56,14 @@ struct Profile {
     std::string description;
     fs::path trainer_config;  ///< the trainer configuration the rows start from
     std::string base_yaml;    ///< its text with the profile's overrides merged in
-    /// The paper's epochs -> this profile's (epoch-valued method keys such as warmup_epochs are
-    /// multiplied by it and rounded, at least 1).
+    /// The paper's epochs -> this profile's: `schedule:` (epochs, lr steps, EMA horizon) and the
+    /// epoch-valued method keys (warmup_epochs, gamma, proto_horizon_epochs) are scaled by it
+    /// (Plan.hpp's EpochRule says how each).
     double epoch_scale = 1.0;
     std::map<std::string, train::MethodParams> method_defaults;  ///< per method, paper units
+    /// What epoch_scale changed, one "key before -> after" each (`schedule:` and the method
+    /// defaults' epoch-valued keys), printed by occnl-bench list and run.
+    std::vector<std::string> scaled;
     std::string device = "cpu";
     bool predict_ema = false;  ///< score the EMA teacher instead of the trained model
     std::string data_note;     ///< what the data is (printed in every report)
@@ -75,6 +79,9 @@ struct Profile {
     std::string RunDevice() const;
     fs::path source;
 };
+
+/// "epoch_scale S: key a -> b, ..." for the user (what the profile scaled).
+std::string ScaledSummary(const Profile& p);
 
 /// The paper's numbers of one row (percent). `classes` in the paper's column order (ClassOrder).
 struct ReferenceRow {

@@ -61,6 +61,7 @@ int List(const std::vector<std::string>& tables, const std::string& profile_name
     std::map<std::string, int> count;
     std::printf("profile %s, pack %s%s\n", profile.name.c_str(), pack_id.c_str(),
                 results.empty() ? "" : (", results " + results).c_str());
+    std::printf("%s\n", ScaledSummary(profile).c_str());
     std::printf("%-5s %-28s %-10s %-12s %-5s %-16s %s\n", "table", "row", "variant", "method",
                 "seed", "run", "state");
     std::map<std::string, int> uses;
@@ -280,6 +281,8 @@ int main(int argc, char** argv) {
             const std::vector<PlannedRow> planned =
                 Filter(PlanRows(p, SelectTables(tables), PackId(pack)), rows);
             if (dry_run) return List(tables, profile, pack, results, rows);
+            std::fprintf(stderr, "occnl-bench: profile %s, %s\n", p.name.c_str(),
+                         ScaledSummary(p).c_str());
             ro.pack = pack;
             ro.input = input;
             ro.results = results;

@@ -8,6 +8,7 @@
 #include "Spec.hpp"
 #include "TestUtil.hpp"
 #include "YamlUtil.hpp"
+#include "occ/io/Files.hpp"
 
 namespace occ::bench {
 namespace {
@@ -77,6 +78,65 @@ TEST(Plan, RowsResolveToCompleteConfigurationsWithEpochsScaled) {
     EXPECT_EQ(MethodOf(s.at("IV/ew-12"))["warmup_epochs"].as<int>(), 1);
     EXPECT_EQ(MethodOf(s.at("IV/ew-6"))["warmup_epochs"].as<int>(), 1);
     EXPECT_EQ(MethodOf(s.at("IV/ew-18"))["warmup_epochs"].as<int>(), 2);
+}
+
+// Issue #28: epoch_scale scales every epoch-valued key, so that cpu-small's robust stage has the
+// paper's proportions (before, only E_w was scaled: K sat at its floor for 12 of 16 robust epochs
+// and 9 of them ran at the low lr).
+TEST(Plan, TheCpuSmallScheduleIsThePapersAtTwiceItsEpochs) {
+    const Profile p = LoadProfile("cpu-small");
+    const auto k = ByKey(PlanRows(p, LoadTables(), "p"));
+    const YAML::Node c = yaml::LoadText(k.at("II/asym-90/dpr-occ").config_yaml, "c");
+    EXPECT_EQ(c["train"]["epochs"].as<int>(), 40);
+    // The paper's lr drops for its last 3 of 20 epochs (from 18): here the last 6 of 40.
+    EXPECT_EQ(c["train"]["lr_steps"].as<std::vector<int>>(), (std::vector<int>{35}));
+    EXPECT_NEAR(c["train"]["ema_horizon_epochs"].as<double>(), 8.3334, 1e-9);
+    EXPECT_EQ(c["method"]["warmup_epochs"].as<int>(), 24);
+    EXPECT_DOUBLE_EQ(c["method"]["gamma"].as<double>(), 1.0);
+    EXPECT_NEAR(c["method"]["proto_horizon_epochs"].as<double>(), 0.83334, 1e-9);
+    // The baselines get the same schedule (not their method keys).
+    const YAML::Node agce = yaml::LoadText(k.at("II/asym-90/agce").config_yaml, "c");
+    EXPECT_EQ(agce["train"]["lr_steps"].as<std::vector<int>>(), (std::vector<int>{35}));
+    // What was scaled is said.
+    const std::string said = ScaledSummary(p);
+    for (const char* part :
+         {"epoch_scale 2", "train.epochs 20 -> 40", "train.lr_steps [18] -> [35]",
+          "dpr-occ.warmup_epochs 12 -> 24", "dpr-occ.gamma 2 -> 1"})
+        EXPECT_NE(said.find(part), std::string::npos) << part << " in " << said;
+    // cpu-methods.yaml, which the demo and methods_asym90.sh run directly, is the same schedule.
+    const YAML::Node own = yaml::LoadText(
+        io::ReadText(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/trainer/configs/cpu-methods.yaml"),
+        "cpu-methods");
+    EXPECT_EQ(own["train"]["epochs"].as<int>(), 40);
+    EXPECT_EQ(own["train"]["lr_steps"].as<std::vector<int>>(), (std::vector<int>{35}));
+    EXPECT_EQ(own["train"]["ema_horizon_epochs"].as<double>(),
+              c["train"]["ema_horizon_epochs"].as<double>());
+    for (const char* key : {"warmup_epochs", "gamma", "proto_horizon_epochs"})
+        EXPECT_EQ(own["method"][key].as<double>(), c["method"][key].as<double>()) << key;
+    // The rules, each on its own.
+    EXPECT_EQ(ScaleEpochValue("12", EpochRule::kCount, 0.1, "w"), 1.0);
+    EXPECT_EQ(ScaleEpochValue("0", EpochRule::kCount, 2, "w"), 0.0);
+    EXPECT_EQ(ScaleEpochValue("2", EpochRule::kPerEpoch, 4, "w"), 0.5);
+    EXPECT_EQ(ScaleEpochValue("18", EpochRule::kFromEpoch, 2, "w"), 35.0);
+    EXPECT_EQ(ScaleEpochValue("18", EpochRule::kFromEpoch, 1, "w"), 18.0);
+    EXPECT_EQ(ScaleEpochValue("1.5", EpochRule::kHorizon, 2, "w"), 3.0);
+}
+
+// Issue #33 (9): a value out of range is refused before scaling, not rounded into range.
+TEST(Plan, EpochValuesOutOfRangeAreRefusedBeforeScaling) {
+    for (const char* bad : {"-5", "1e300", "99999999999999999999", "nan", "inf", "3x", ""}) {
+        const std::string e = test::ErrorOf(
+            [&] { ScaleEpochValue(bad, EpochRule::kCount, 2.0, "m.yaml: method.warmup_epochs"); });
+        EXPECT_NE(e.find("m.yaml: method.warmup_epochs"), std::string::npos) << bad << ": " << e;
+        EXPECT_NE(e.find("not a number of epochs"), std::string::npos) << bad << ": " << e;
+    }
+    train::MethodParams row;
+    row.where = "t.yaml: row x.overrides";
+    row.Set("warmup_epochs", "-5");
+    const std::string e = test::ErrorOf([&] {
+        ResolveConfig(LoadProfile("cpu-small"), "asym-70", "dpr-occ", row, "t.yaml: row x");
+    });
+    EXPECT_NE(e.find("warmup_epochs: '-5' is not a number of epochs"), std::string::npos) << e;
 }
 
 TEST(Plan, TheRunIdFollowsTheConfigurationThePackAndTheDevice) {

@@ -57,6 +57,14 @@ TEST(Losses, BaseLossAddsItsTerms) {
     const WeightedCrossEntropy ce;
     EXPECT_NEAR(ms(z, y, {2 * z}, {y}).item<double>(),
                 (ce(z, y).item<double>() + ce(2 * z, y).item<double>()) / 2, 1e-6);
+    // loss.ce_weight (ProtoOcc's 10) multiplies the semantic term alone, not the scal terms.
+    BaseLoss ten{std::make_shared<WeightedCrossEntropy>(), true, true, 10.0};
+    EXPECT_NEAR(ten(z, y).item<double>(),
+                10 * WeightedCrossEntropy()(z, y).item<double>() + 0.9432598821 + 0.9502787007,
+                1e-4);
+    BaseLoss ten_ms{std::make_shared<WeightedCrossEntropy>(), false, false, 10.0};
+    EXPECT_NEAR(ten_ms(z, y, {2 * z}, {y}).item<double>(),
+                10 * (ce(z, y).item<double>() + ce(2 * z, y).item<double>()) / 2, 1e-5);
 }
 
 }  // namespace

@@ -230,6 +230,101 @@ TEST(DprOcc, UnionAndComplementOnAHandCase) {
     EXPECT_EQ(dpr::PartialLabelLoss(z, pl, torch::tensor({255}, torch::kLong)).item<double>(), 0);
 }
 
+TEST(DprOcc, ThePrototypeTopKTakesOnlyClassesThatHaveAPrototype) {
+    // One voxel, 5 classes, K = 2: the teacher's top-2 is {3, 4}; only class 0 has a prototype
+    // (the others get the similarity -2 of CosineSimilarity). Before #28 the top-2 similarity
+    // filled its second slot with the lowest invalid class: PL = {0, 1, 3, 4}.
+    const torch::Tensor probs = torch::tensor({0.05, 0.1, 0.05, 0.5, 0.3}, kF64).reshape({1, 5});
+    const torch::Tensor sim = torch::tensor({0.3, -2.0, -2.0, -2.0, -2.0}, kF64).reshape({1, 5});
+    const torch::Tensor valid = torch::tensor({true, false, false, false, false}).reshape({1, 5});
+    EXPECT_TRUE(torch::equal(dpr::CandidateMask(probs, sim, 2, valid)[0],
+                             torch::tensor({true, false, false, true, true})));
+    // (float32: the CPU selection, whose ties keep the lower class)
+    EXPECT_TRUE(
+        torch::equal(dpr::CandidateMask(probs.to(torch::kFloat), sim.to(torch::kFloat), 2)[0],
+                     torch::tensor({true, true, false, true, true})));  // proto_topk: all
+    // Fewer valid classes than K: the prototype source adds those it has, here {0, 2} of K = 3.
+    const torch::Tensor sim2 = torch::tensor({0.3, -2.0, 0.1, -2.0, -2.0}, kF64).reshape({1, 5});
+    const torch::Tensor valid2 = torch::tensor({true, false, true, false, false}).reshape({1, 5});
+    EXPECT_TRUE(torch::equal(dpr::CandidateMask({}, sim2, 3, valid2)[0],
+                             torch::tensor({true, false, true, false, false})));
+    // Through CosineSimilarity on a [B, F, X, Y, Z] grid, each scene with its own valid classes:
+    // no voxel of a scene ever has a class without that scene's prototype, and every voxel has
+    // min(K, n_valid) prototype candidates.
+    torch::manual_seed(4);
+    const torch::Tensor features = torch::randn({2, 3, 4, 2, 2});
+    const torch::Tensor protos = torch::randn({2, 6, 3});
+    const torch::Tensor v = torch::tensor({true, false, true, false, false, false, false, true,
+                                           true, true, false, true})
+                                .reshape({2, 6});
+    const torch::Tensor s = dpr::CosineSimilarity(features, protos, v);
+    for (const int k : {1, 2, 3, 5}) {
+        const torch::Tensor pl = dpr::CandidateMask({}, s, k, v);  // [2, 6, 4, 2, 2]
+        for (int b = 0; b < 2; ++b) {
+            const torch::Tensor invalid = ~v[b];
+            EXPECT_FALSE(pl[b].index({invalid}).any().item<bool>()) << k;
+            const auto n_valid = v[b].sum().item<std::int64_t>();
+            EXPECT_TRUE(torch::equal(
+                pl[b].sum(0),
+                torch::full({4, 2, 2}, std::min<std::int64_t>(k, n_valid), torch::kLong)))
+                << k;
+        }
+    }
+}
+
+TEST(DprOcc, NegativeLearningKeepsItsGradientForASaturatedClass) {
+    // log(1 - p_c) in both forms against the double formula where p is not saturated.
+    torch::manual_seed(5);
+    const torch::Tensor z = 3 * torch::randn({4, 20, 3}, kF64);
+    const torch::Tensor want = torch::log1p(-torch::softmax(z, 1));
+    EXPECT_TRUE(
+        torch::allclose(dpr::LogOneMinusSoftmax(z, dpr::NlForm::kLogSumExp), want, 1e-12, 1e-12));
+    EXPECT_TRUE(
+        torch::allclose(dpr::LogOneMinusSoftmax(z.to(torch::kFloat), dpr::NlForm::kLogSumExp),
+                        want.to(torch::kFloat), 1e-5, 1e-5));
+    // A memorised class, float32: z = [30, 0, 0, 0] (p_0 = 1 - 2.8e-13 rounds to 1), PL = {1, 2,
+    // 3}, NL = {0}. L_NL = -log(1 - p_0) = 30 - log 3 + log1p(3 e^-30) and dL/dz_0 = p_0 ~ 1; the
+    // clamped form stops at -log(1e-6) with no gradient at all.
+    const torch::Tensor pl = torch::tensor({false, true, true, true}).reshape({1, 4});
+    const torch::Tensor y = torch::tensor({1}, torch::kLong);
+    for (const auto form : {dpr::NlForm::kLogSumExp, dpr::NlForm::kClamp}) {
+        const torch::Tensor zs = torch::tensor({30.0f, 0.0f, 0.0f, 0.0f}).reshape({1, 4});
+        zs.requires_grad_(true);
+        const torch::Tensor l = dpr::NegativeLabelLoss(zs, pl, y, form);
+        l.backward();
+        const double g0 = zs.grad()[0][0].item<double>();
+        if (form == dpr::NlForm::kLogSumExp) {
+            EXPECT_NEAR(l.item<double>(), 30.0 - std::log(3.0), 1e-5);
+            EXPECT_NEAR(g0, 1.0, 1e-6);
+        } else {
+            // -log(1 - float(1 - 1e-6)) = 13.80 (1 - 1e-6 rounds in float32)
+            EXPECT_NEAR(l.item<double>(), -std::log(1e-6), 2e-2);
+            EXPECT_EQ(g0, 0.0);
+        }
+    }
+    EXPECT_EQ(dpr::ParseNlForm("clamp"), dpr::NlForm::kClamp);
+    EXPECT_NE(test::ErrorOf([] { dpr::ParseNlForm("log"); }).find("logsumexp or clamp"),
+              std::string::npos);
+}
+
+TEST(DprOcc, KScheduleWithAScaledGamma) {
+    // cpu-small: the paper's gamma 2 a epoch at epoch_scale 2 is 1 a epoch: K reaches 2 after 8
+    // of the 16 robust epochs, as the paper's after 4 of 8. A quarter step drops K every 4th
+    // epoch; an integer gamma keeps the paper's rule exactly.
+    DprOccOptions o;
+    o.warmup_epochs = 24;
+    o.gamma = 1;
+    std::vector<int> k;
+    for (int e = 25; e <= 40; ++e) k.push_back(dpr::CandidateK(o, e, 1));
+    EXPECT_EQ(k, (std::vector<int>{9, 8, 7, 6, 5, 4, 3, 2, 2, 2, 2, 2, 2, 2, 2, 2}));
+    o.gamma = 0.25;
+    k.clear();
+    for (int e = 25; e <= 33; ++e) k.push_back(dpr::CandidateK(o, e, 1));
+    EXPECT_EQ(k, (std::vector<int>{9, 9, 9, 9, 8, 8, 8, 8, 7}));
+    o.gamma = 2.0 / 3.0;  // 2/3 * 3 must drop exactly 2, not 1.9999
+    EXPECT_EQ(dpr::CandidateK(o, 24 + 4, 1), 7);
+}
+
 TEST(DprOcc, TheCpuSelectionAgreesWithTorchTopk) {
     // The float32 CPU paths (selection loops) against torch::topk on random scores.
     torch::manual_seed(9);
@@ -407,6 +502,35 @@ TEST(DprOcc, RobustTermsOnlyAfterTheWarmUp) {
     EXPECT_EQ(l.Means().count("sntd"), 0u);
 }
 
+TEST(DprOcc, RobustWeightAndTheLoggedSets) {
+    Fixture fx;
+    const SscOutput out = fx.model->Forward(fx.input);
+    const MethodSetup setup;
+    // proto_assign argmax: the random teacher's margins are below 0.1, so with ProtoOcc's rule no
+    // class would have a prototype at the first step.
+    auto unit =
+        MakeMethod(Resolved("dpr-occ", {{"warmup_epochs", "0"}, {"proto_assign", "argmax"}}), setup,
+                   *fx.model);
+    auto half = MakeMethod(
+        Resolved("dpr-occ",
+                 {{"warmup_epochs", "0"}, {"proto_assign", "argmax"}, {"robust_weight", "0.5"}}),
+        setup, *fx.model);
+    auto base = MakeMethod(Resolved("base"), setup, *fx.model);
+    TermLog lu, lh, lb;
+    const double b = base->Loss(fx.Step(1, out), lb).item<double>();
+    const double u = unit->Loss(fx.Step(1, out), lu).item<double>();
+    const double h = half->Loss(fx.Step(1, out), lh).item<double>();
+    EXPECT_NEAR(h - b, 0.5 * (u - b), 1e-5);
+    EXPECT_GT(u - b, 1e-3);
+    const std::map<std::string, double> t = lu.Means();
+    for (const char* name : {"pl_size", "nl_size", "proto_classes", "bank_classes"})
+        EXPECT_EQ(t.count(name), 1u) << name;
+    EXPECT_NEAR(t.at("pl_size") + t.at("nl_size"), 20.0, 1e-9);
+    // The first step's fused prototypes are the scene's own: the classes the teacher predicts.
+    EXPECT_GE(t.at("proto_classes"), 1.0);
+    EXPECT_LE(t.at("proto_classes"), 20.0);
+}
+
 TEST(DprOcc, TheTeacherForwardLeavesItsStatisticsAlone) {
     Fixture fx;
     const SscOutput out = fx.model->Forward(fx.input);
@@ -451,6 +575,13 @@ TEST(MethodConfig, DefaultsRangesAndUnknownKeys) {
     MethodConfig m = Resolved("dpr-occ");
     EXPECT_EQ(m.params.Scalars().at("warmup_epochs"), "12");
     EXPECT_EQ(m.params.Scalars().at("proto_momentum"), "0.01");
+    // The fixes of #28 are the defaults, each with the old behaviour one key away.
+    EXPECT_EQ(m.params.Scalars().at("proto_topk"), "valid");
+    EXPECT_EQ(m.params.Scalars().at("nl_form"), "logsumexp");
+    EXPECT_EQ(m.params.Scalars().at("robust_weight"), "1");
+    EXPECT_EQ(m.params.Scalars().at("proto_horizon_epochs"), "0");
+    EXPECT_EQ(m.params.Scalars().at("gamma"), "2");
+    EXPECT_EQ(Resolved("dpr-occ", {{"gamma", "0.5"}}).params.Scalars().at("gamma"), "0.5");
     EXPECT_EQ(m.params.Lists().at("components"), (std::vector<std::string>{"pll", "nl", "sntd"}));
     EXPECT_EQ(Resolved("agce").params.Scalars().at("q"), "1.5");
     const auto error = [](const std::string& name, std::map<std::string, std::string> keys) {

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "Model.hpp"
+#include "TestUtil.hpp"
 #include "occ/core/Error.hpp"
 
 namespace occ::train {
@@ -113,7 +114,7 @@ TEST(Lmscnet, OneDnnHeadsAgreeWithLibTorchsOwnKernels) {
     EXPECT_THROW(ParseConv3dKernel("mkl"), Error);
 }
 
-TEST(Ema, UpdatesParametersAndBatchNormBuffers) {
+TEST(Ema, AveragesParametersAndBatchNormBuffersWhenAsked) {
     const auto model = MakeLmscnet(8, 20, true);
     const auto ema = model->Copy(torch::kCPU);
     {
@@ -123,7 +124,7 @@ TEST(Ema, UpdatesParametersAndBatchNormBuffers) {
         for (auto& b : model->buffers()) b.fill_(b.is_floating_point() ? 2.0 : 9.0);
         for (auto& b : ema->buffers()) b.fill_(b.is_floating_point() ? 0.0 : 5.0);
     }
-    UpdateEma(*ema, *model, 0.75);
+    UpdateEma(*ema, *model, 0.75, EmaBuffers::kAverage);
     int params = 0, float_buffers = 0, int_buffers = 0;
     for (const auto& p : ema->named_parameters(true)) {
         EXPECT_TRUE(torch::allclose(p.value(), torch::full_like(p.value(), 1.5))) << p.key();
@@ -145,11 +146,38 @@ TEST(Ema, UpdatesParametersAndBatchNormBuffers) {
     for (const auto& p : model->parameters())
         EXPECT_TRUE(torch::equal(p, torch::full_like(p, 3.0)));
     // d = 1 keeps the teacher; d = 0 makes it the model.
-    UpdateEma(*ema, *model, 1.0);
+    UpdateEma(*ema, *model, 1.0, EmaBuffers::kAverage);
     for (const auto& p : ema->parameters())
         EXPECT_TRUE(torch::allclose(p, torch::full_like(p, 1.5)));
-    UpdateEma(*ema, *model, 0.0);
+    UpdateEma(*ema, *model, 0.0, EmaBuffers::kAverage);
     for (const auto& p : ema->parameters()) EXPECT_TRUE(torch::equal(p, torch::full_like(p, 3.0)));
+}
+
+TEST(Ema, CopiesTheStudentsBatchNormStatisticsByDefault) {
+    // The default since #28: the weights are averaged, BatchNorm's running statistics are the
+    // student's (an average would carry the initial running_var of 1 for 1 / (1 - d) steps).
+    const auto model = MakeLmscnet(8, 20, false);
+    const auto ema = model->Copy(torch::kCPU);
+    {
+        torch::NoGradGuard g;
+        for (auto& p : model->parameters()) p.fill_(3.0);
+        for (auto& p : ema->parameters()) p.fill_(1.0);
+        for (auto& b : model->buffers()) b.fill_(b.is_floating_point() ? 0.01 : 9.0);
+        for (auto& b : ema->buffers()) b.fill_(b.is_floating_point() ? 1.0 : 5.0);
+    }
+    UpdateEma(*ema, *model, 0.75);
+    int float_buffers = 0;
+    for (const auto& p : ema->parameters())
+        EXPECT_TRUE(torch::allclose(p, torch::full_like(p, 1.5)));
+    for (const auto& b : ema->named_buffers(true)) {
+        const double want = b.value().is_floating_point() ? 0.01 : 9.0;
+        EXPECT_TRUE(torch::allclose(b.value(), torch::full_like(b.value(), want))) << b.key();
+        float_buffers += b.value().is_floating_point() ? 1 : 0;
+    }
+    EXPECT_GT(float_buffers, 0);
+    EXPECT_EQ(ParseEmaBuffers("average"), EmaBuffers::kAverage);
+    EXPECT_NE(test::ErrorOf([] { ParseEmaBuffers("mean"); }).find("copy or average"),
+              std::string::npos);
 }
 
 }  // namespace

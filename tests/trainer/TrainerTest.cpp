@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <tuple>
 
 #include "Config.hpp"
 #include "Data.hpp"
@@ -112,6 +114,47 @@ TEST(Trainer, OverfitsOneFrame) {
     EXPECT_TRUE(fs::exists(d / "run/predictions/sequences/00/predictions/000000.label"));
     EXPECT_EQ(fs::file_size(d / "run/predictions/sequences/00/predictions/000000.label"),
               2u * static_cast<std::uint64_t>(test::PackTestGrid().NumVoxels()));
+}
+
+// Issue #28: the EMA teacher must be a working model by the end of a warm-up. Before #28 the
+// teacher averaged BatchNorm's statistics with the weights (d^t of the initial running_var of 1
+// while the student's variances became far smaller) and scored near 0 % IoU on the demo's run
+// while the student scored 76-84 %. Here the same kind of schedule on the test pack: lr 1e-3,
+// d = 0.97, 24 epochs (72 steps) on asym-50, scored on two valid frames, with the teacher as the
+// shipped configurations have it now (statistics copied, Mean Teacher's ramp) and as before
+// (averaged, no ramp). Measured when written: teacher / student IoU 59.2 / 54.7 % now, 0.0 / 54.7 %
+// before.
+TEST(Trainer, TheEmaTeacherScoresLikeTheStudentAfterAShortWarmUp) {
+    test::TempDir d;
+    TrainConfig c = SmallConfig();
+    c.epochs = 24;
+    c.lr = 0.001;
+    c.lr_steps = {};
+    c.sem_scal = c.geo_scal = true;
+    c.ema_momentum = 0.97;
+    c.validate_every = 24;
+    RunOptions o;
+    o.quiet = true;
+    std::map<std::string, EpochRecord> last;
+    for (const auto& [name, buffers, ramp] :
+         std::vector<std::tuple<std::string, std::string, bool>>{{"now", "copy", true},
+                                                                 {"before", "average", false}}) {
+        c.ema_buffers = buffers;
+        c.ema_ramp = ramp;
+        const RunResult r = RunTraining(c, Paths(d / name), o);
+        ASSERT_EQ(r.epochs.size(), 24u);
+        ASSERT_TRUE(r.epochs.back().validated);
+        last[name] = r.epochs.back();
+    }
+    const EpochRecord& now = last.at("now");
+    // The student has learnt the geometry (a stated floor for 72 steps on this pack) ...
+    EXPECT_GT(now.iou, 0.4);
+    // ... and the teacher is within a few points of it, ...
+    EXPECT_NEAR(now.ema_iou, now.iou, 0.06);
+    // ... while the teacher as it was predicts next to nothing for the same student.
+    const EpochRecord& before = last.at("before");
+    EXPECT_EQ(before.iou, now.iou);  // the student does not depend on the teacher (base method)
+    EXPECT_LT(before.ema_iou, 0.1);
 }
 
 TEST(Trainer, MultiScaleHeadsTrainOnDownscaledTargets) {
@@ -328,9 +371,10 @@ TEST(TrainConfig, EveryFieldRoundTripsWithANonDefaultValue) {
         "       valid_sequences: [8, 9], downsample: 4, label_downscale: monoscene, flip: false,\n"
         "       workers: 3, max_train_frames: 7, max_valid_frames: 5}\n"
         "train: {epochs: 7, batch_size: 3, lr: 0.0025, weight_decay: 0.01, lr_steps: [4, 6],\n"
-        "        lr_gamma: 0.5, grad_clip: 2.5, ema_momentum: 0.99, ema_ramp: true, seed: 77,\n"
+        "        lr_gamma: 0.5, grad_clip: 2.5, ema_momentum: 0.99, ema_ramp: true,\n"
+        "        ema_horizon_epochs: 3.5, ema_buffers: average, seed: 77,\n"
         "        validate_every: 2, threads: 2}\n"
-        "loss: {class_weights: none, sem_scal: true, geo_scal: true}\n"
+        "loss: {class_weights: none, sem_scal: true, geo_scal: true, ce_weight: 10}\n"
         "method: {name: agce, a: 0.7}\n";
     const TrainConfig d;  // the defaults, each of which the text changes
     const TrainConfig c = ParseTrainConfig(text, "every.yaml");
@@ -359,6 +403,9 @@ TEST(TrainConfig, EveryFieldRoundTripsWithANonDefaultValue) {
         EXPECT_DOUBLE_EQ(x->grad_clip, 2.5);
         EXPECT_DOUBLE_EQ(x->ema_momentum, 0.99);
         EXPECT_TRUE(x->ema_ramp);
+        EXPECT_DOUBLE_EQ(x->ema_horizon_epochs, 3.5);
+        EXPECT_EQ(x->ema_buffers, "average");
+        EXPECT_DOUBLE_EQ(x->ce_weight, 10.0);
         EXPECT_EQ(x->seed, 77u);
         EXPECT_EQ(x->validate_every, 2);
         EXPECT_EQ(x->threads, 2);
@@ -380,6 +427,9 @@ TEST(TrainConfig, EveryFieldRoundTripsWithANonDefaultValue) {
     EXPECT_NE(d.batch_size, 3);
     EXPECT_NE(d.lr_steps, (std::vector<int>{4, 6}));
     EXPECT_NE(d.ema_momentum, 0.99);
+    EXPECT_NE(d.ema_horizon_epochs, 3.5);
+    EXPECT_NE(d.ema_buffers, "average");
+    EXPECT_NE(d.ce_weight, 10.0);
     EXPECT_NE(d.seed, 77u);
     EXPECT_NE(d.validate_every, 2);
     EXPECT_NE(d.threads, 2);
@@ -395,13 +445,21 @@ TEST(TrainConfig, ScheduleAndErrors) {
     EXPECT_DOUBLE_EQ(paper.LearningRate(17), 4e-4);
     EXPECT_NEAR(paper.LearningRate(18), 4e-5, 1e-18);
     EXPECT_DOUBLE_EQ(paper.ema_momentum, 0.999);
-    // The protocol's constant d, or Mean Teacher's ramp 1 - 1 / (t + 1) until it reaches d.
-    EXPECT_DOUBLE_EQ(paper.EmaMomentum(1), 0.999);
-    TrainConfig ramp = paper;
-    ramp.ema_ramp = true;
-    EXPECT_DOUBLE_EQ(ramp.EmaMomentum(1), 0.5);
-    EXPECT_DOUBLE_EQ(ramp.EmaMomentum(9), 0.9);
-    EXPECT_DOUBLE_EQ(ramp.EmaMomentum(5000), 0.999);
+    EXPECT_DOUBLE_EQ(paper.ce_weight, 10.0);  // ProtoOcc's voxel CE weight
+    EXPECT_EQ(paper.ema_buffers, "copy");
+    // Mean Teacher's ramp 1 - 1 / (t + 1) until it reaches d (the paper reference ramps), or the
+    // protocol's constant d.
+    EXPECT_TRUE(paper.ema_ramp);
+    EXPECT_DOUBLE_EQ(paper.EmaMomentum(1), 0.5);
+    EXPECT_DOUBLE_EQ(paper.EmaMomentum(9), 0.9);
+    EXPECT_DOUBLE_EQ(paper.EmaMomentum(5000), 0.999);
+    TrainConfig flat = paper;
+    flat.ema_ramp = false;
+    EXPECT_DOUBLE_EQ(flat.EmaMomentum(1), 0.999);
+    // A horizon in epochs: d = 1 - 1 / (horizon x steps an epoch), whatever ema_momentum says.
+    flat.ema_horizon_epochs = 8.0;
+    EXPECT_DOUBLE_EQ(flat.EmaMomentum(1, 5), 1.0 - 1.0 / 40.0);
+    EXPECT_DOUBLE_EQ(flat.EmaMomentum(1, 240), 1.0 - 1.0 / 1920.0);
     // The recorded form parses back to the same configuration.
     EXPECT_EQ(ParseTrainConfig(paper.ToYaml(), "x").ToYaml(), paper.ToYaml());
     LoadTrainConfig(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) + "/trainer/configs/tiny-cpu.yaml");

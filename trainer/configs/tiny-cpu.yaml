@@ -24,6 +24,7 @@ train:
   grad_clip: 5.0
   ema_momentum: 0.9
   ema_ramp: false            # true: d_t = min(d, 1 - 1 / (t + 1)), Mean Teacher's ramp
+  ema_buffers: copy          # the teacher's BatchNorm statistics: copy | average (before #28)
   seed: 1
   validate_every: 1
 loss:

@@ -16,12 +16,19 @@
 
 namespace occ::train {
 
-double TrainConfig::EmaMomentum(std::int64_t step) const {
+double TrainConfig::EmaMomentum(std::int64_t step, std::int64_t steps_per_epoch) const {
+    // A horizon in epochs: the per-step d whose mean lag 1 / (1 - d) is that many epochs' steps
+    // (the paper's d = 0.999 is a horizon of 1,000 steps, 4.2 of its 240-step epochs).
+    const double d = ema_horizon_epochs > 0
+                         ? 1.0 - 1.0 / std::max(1.0, ema_horizon_epochs *
+                                                         static_cast<double>(std::max<std::int64_t>(
+                                                             1, steps_per_epoch)))
+                         : ema_momentum;
     // Mean Teacher's ramp (Tarvainen & Valpola 2017): d_t = min(d, 1 - 1 / (t + 1)), t the
     // number of steps taken, so the teacher starts as the student and never averages in the
     // random initialisation.
-    if (!ema_ramp) return ema_momentum;
-    return std::min(ema_momentum, 1.0 - 1.0 / static_cast<double>(step + 1));
+    if (!ema_ramp) return d;
+    return std::min(d, 1.0 - 1.0 / static_cast<double>(step + 1));
 }
 
 double TrainConfig::LearningRate(int epoch) const {
@@ -107,6 +114,11 @@ void BindFields(TrainConfig& c, yaml::Fields& root) {
         f("ema_momentum", c.ema_momentum,
           Is<double>("in [0, 1)", [](const double& d) { return d >= 0 && d < 1; }));
         f("ema_ramp", c.ema_ramp);
+        f("ema_horizon_epochs", c.ema_horizon_epochs,
+          Is<double>(">= 0 (0 = ema_momentum per step)", NonNegative));
+        f("ema_buffers", c.ema_buffers,
+          Is<std::string>("copy or average",
+                          [](const std::string& v) { return v == "copy" || v == "average"; }));
         f("seed", c.seed);
         f("validate_every", c.validate_every,
           Is<int>(">= 0 (0 = never)", [](const int& v) { return v >= 0; }));
@@ -119,6 +131,7 @@ void BindFields(TrainConfig& c, yaml::Fields& root) {
                           [](const std::string& v) { return v == "pack" || v == "none"; }));
         f("sem_scal", c.sem_scal);
         f("geo_scal", c.geo_scal);
+        f("ce_weight", c.ce_weight, Is<double>("positive", Positive));
     });
     root.Declare("method");
 }

@@ -40,6 +40,12 @@ struct TrainConfig {
     double grad_clip = 0.0;       ///< global gradient-norm clip (0 = off)
     double ema_momentum = 0.999;  ///< d: ema = d_t * ema + (1 - d_t) * model, every iteration
     bool ema_ramp = false;        ///< true: d_t = min(d, 1 - 1 / (t + 1)) (Mean Teacher); false: d
+    /// > 0: d = 1 - 1 / (horizon x steps per epoch), the teacher's averaging horizon in epochs
+    /// (so that it scales with a profile's epochs); 0: ema_momentum per step.
+    double ema_horizon_epochs = 0.0;
+    /// The teacher's BatchNorm statistics: copy (the student's, every update) | average (EMA'd
+    /// with the weights: the behaviour before issue #28, which carries the initial statistics).
+    std::string ema_buffers = "copy";
     std::uint64_t seed = 1;
     int validate_every = 1;  ///< epochs; 0 = never
     int threads = 0;         ///< intra-op threads (0 = LibTorch's default)
@@ -48,12 +54,16 @@ struct TrainConfig {
         "pack";  ///< pack: 1/ln(count + 0.001) of the training variant; none
     bool sem_scal = false;
     bool geo_scal = false;
+    /// Weight of the semantic (CE) term of L_base, or of the robust loss that replaces it
+    /// (ProtoOcc's voxel CE: 10); the scal terms keep weight 1.
+    double ce_weight = 1.0;
     // method (DPR-Occ, the baselines; `base` is L_base alone)
     MethodConfig method;
     std::string source;  ///< the file it came from
 
-    /// d_t after `step` optimizer steps (1 = the first step's update).
-    double EmaMomentum(std::int64_t step) const;
+    /// d_t after `step` optimizer steps (1 = the first step's update), with `steps_per_epoch`
+    /// optimizer steps an epoch (used by ema_horizon_epochs).
+    double EmaMomentum(std::int64_t step, std::int64_t steps_per_epoch = 1) const;
     /// Learning rate of epoch e (1-based).
     double LearningRate(int epoch) const;
     /// The configuration as YAML text (what the run records).

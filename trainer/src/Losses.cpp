@@ -159,7 +159,7 @@ torch::Tensor BaseLoss::operator()(const torch::Tensor& logits, const torch::Ten
     for (std::size_t s = 0; s < aux_logits.size(); ++s)
         loss = loss + (*semantic)(aux_logits[s], aux_targets[s]);
     // LMSCNet's compute_loss: (loss_1_1 + loss_1_2 + loss_1_4 + loss_1_8) / 4.
-    loss = loss / static_cast<double>(1 + aux_logits.size());
+    loss = loss * (semantic_weight / static_cast<double>(1 + aux_logits.size()));
     if (sem_scal) loss = loss + SemScalLoss(logits, target);
     if (geo_scal) loss = loss + GeoScalLoss(logits, target);
     return loss;

@@ -95,11 +95,13 @@ torch::Tensor SemScalLoss(const torch::Tensor& logits, const torch::Tensor& targ
 torch::Tensor ClassWeights(const std::array<std::int64_t, 20>& counts);
 
 /// L_base: the semantic term averaged over the heads (full scale, and the multi-scale heads when
-/// given, as LMSCNet's compute_loss), plus optional sem_scal / geo_scal on the full-scale output.
+/// given, as LMSCNet's compute_loss) times `semantic_weight`, plus optional sem_scal / geo_scal
+/// (weight 1) on the full-scale output.
 struct BaseLoss {
     std::shared_ptr<SemanticLoss> semantic;
     bool sem_scal = false;
     bool geo_scal = false;
+    double semantic_weight = 1.0;  ///< loss.ce_weight (ProtoOcc's voxel CE: 10)
     torch::Tensor operator()(const torch::Tensor& logits, const torch::Tensor& target,
                              const std::vector<torch::Tensor>& aux_logits = {},
                              const std::vector<torch::Tensor>& aux_targets = {}) const;

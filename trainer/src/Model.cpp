@@ -26,13 +26,23 @@ Conv3dKernel ParseConv3dKernel(const std::string& name) {
     Fail("--conv3d: expected onednn or native, got '", name, "'");
 }
 
-void UpdateEma(SscBackbone& ema, const SscBackbone& model, double d) {
+EmaBuffers ParseEmaBuffers(const std::string& name) {
+    if (name == "copy") return EmaBuffers::kCopy;
+    if (name == "average") return EmaBuffers::kAverage;
+    Fail("train.ema_buffers: expected copy or average, got '", name, "'");
+}
+
+void UpdateEma(SscBackbone& ema, const SscBackbone& model, double d, EmaBuffers mode) {
     torch::NoGradGuard no_grad;
     const auto params = model.named_parameters(true);
     for (auto& p : ema.named_parameters(true)) p.value().mul_(d).add_(params[p.key()], 1.0 - d);
+    // Averaging BatchNorm's statistics carries the initial running_var of 1 (d^t of it) long
+    // after the student's true variances have become far smaller: with d = 0.97 the teacher's
+    // bn1 variances were 44x the student's at epoch 10 of cpu-methods and its valid IoU 0.0
+    // (issue #28). Copying keeps them current; the weights they normalise are the average.
     const auto buffers = model.named_buffers(true);
     for (auto& b : ema.named_buffers(true)) {
-        if (b.value().is_floating_point())
+        if (b.value().is_floating_point() && mode == EmaBuffers::kAverage)
             b.value().mul_(d).add_(buffers[b.key()], 1.0 - d);
         else
             b.value().copy_(buffers[b.key()]);

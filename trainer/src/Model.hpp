@@ -53,10 +53,19 @@ Conv3dKernel GetConv3dKernel();
 /// "onednn" / "native"; throws occ::Error on anything else.
 Conv3dKernel ParseConv3dKernel(const std::string& name);
 
-/// The EMA teacher's update, as timm's ModelEmaV2: ema = d * ema + (1 - d) * model for the
-/// parameters and the floating-point buffers (BatchNorm statistics, so that they match the
-/// averaged weights); integer buffers (BatchNorm's step counters) are copied.
-void UpdateEma(SscBackbone& ema, const SscBackbone& model, double d);
+/// How the EMA teacher's buffers (BatchNorm's running statistics) follow the student.
+enum class EmaBuffers {
+    kCopy,     ///< the student's buffers, every update (the teacher's statistics are current)
+    kAverage,  ///< averaged with the parameters' momentum, as timm's ModelEmaV2 (before 0.9)
+};
+/// "copy" / "average"; throws occ::Error on anything else.
+EmaBuffers ParseEmaBuffers(const std::string& name);
+
+/// The EMA teacher's update: ema = d * ema + (1 - d) * model for the parameters; the
+/// floating-point buffers are copied from the model or averaged the same way (`buffers`);
+/// integer buffers (BatchNorm's step counters) are copied.
+void UpdateEma(SscBackbone& ema, const SscBackbone& model, double d,
+               EmaBuffers buffers = EmaBuffers::kCopy);
 
 /// Parameters of a module (for the published-size test and reports).
 std::int64_t CountParameters(const torch::nn::Module& m);

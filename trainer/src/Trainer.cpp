@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -279,6 +280,7 @@ class Trainer {
                              config_.head_width);
         model_->to(device_);
         ema_ = model_->Copy(device_);
+        ema_buffers_ = ParseEmaBuffers(config_.ema_buffers);
         MethodSetup setup;
         // Class weights from the training variant's own counts (losses.md).
         if (config_.class_weights == "pack") {
@@ -289,6 +291,8 @@ class Trainer {
         }
         setup.sem_scal = config_.sem_scal;
         setup.geo_scal = config_.geo_scal;
+        setup.ce_weight = config_.ce_weight;
+        setup.steps_per_epoch = StepsPerEpoch();
         setup.seed = config_.seed;
         setup.device = device_;
         if (comm_->World() > 1)
@@ -302,6 +306,18 @@ class Trainer {
     }
 
     fs::path LastCheckpoint() const { return paths_.out / "checkpoints" / "last.pt"; }
+
+    // Optimizer steps in one epoch of this process: its shard of the frames (padded to a
+    // multiple of the world, as EpochDataset::Shard), in batches, `accumulate` batches a step.
+    std::int64_t StepsPerEpoch() const {
+        const auto ceil_div = [](std::size_t a, std::size_t b) { return (a + b - 1) / b; };
+        const std::size_t per_rank =
+            ceil_div(train_->Size(), static_cast<std::size_t>(comm_->World()));
+        const std::size_t batches =
+            ceil_div(per_rank, static_cast<std::size_t>(config_.batch_size));
+        return static_cast<std::int64_t>(
+            ceil_div(batches, static_cast<std::size_t>(config_.accumulate)));
+    }
 
     // The first epoch to train, on every rank: rank 0 checks and prepares the run directory (and
     // reads the checkpoint with --resume); once every rank knows that it succeeded, the others
@@ -551,7 +567,7 @@ class Trainer {
         if (config_.grad_clip > 0)
             torch::nn::utils::clip_grad_norm_(model_->parameters(), config_.grad_clip);
         opt_->step();
-        UpdateEma(*ema_, *model_, config_.EmaMomentum(step_ + 1));
+        UpdateEma(*ema_, *model_, config_.EmaMomentum(step_ + 1, StepsPerEpoch()), ema_buffers_);
         method_->AfterStep(ctx);
         ++step_;
         return mean;
@@ -688,6 +704,10 @@ class Trainer {
               {"label_downscale", config_.label_downscale}}},
             {"processes", comm_->World()},
             {"accumulate", config_.accumulate},
+            // The teacher's per-step d once any ramp is over (ema_horizon_epochs resolved).
+            {"steps_per_epoch", StepsPerEpoch()},
+            {"ema_momentum",
+             config_.EmaMomentum(std::numeric_limits<std::int32_t>::max(), StepsPerEpoch())},
             {"train_frames", train_->Size()},
             {"valid_frames", valid_ ? valid_->Size() : 0},
             {"epochs", epochs}};
@@ -732,6 +752,7 @@ class Trainer {
     std::shared_ptr<const FrameSource> train_, valid_;
     GridSpec grid_;
     std::shared_ptr<SscBackbone> model_, ema_;
+    EmaBuffers ema_buffers_ = EmaBuffers::kCopy;
     std::unique_ptr<Method> method_;
     std::unique_ptr<torch::optim::AdamW> opt_;
     double weight_decay_ = 0.0;

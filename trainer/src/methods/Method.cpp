@@ -32,7 +32,7 @@ torch::Tensor LossMethod::Loss(const StepContext& step, TermLog& log) {
 }
 
 BaseLoss MakeBaseLoss(std::shared_ptr<SemanticLoss> semantic, const MethodSetup& setup) {
-    return BaseLoss{std::move(semantic), setup.sem_scal, setup.geo_scal};
+    return BaseLoss{std::move(semantic), setup.sem_scal, setup.geo_scal, setup.ce_weight};
 }
 
 SscOutput TeacherForward(SscBackbone& teacher, const torch::Tensor& input) {

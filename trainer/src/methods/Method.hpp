@@ -61,6 +61,8 @@ struct MethodSetup {
     torch::Tensor class_weights;  ///< [20] or undefined (unweighted)
     bool sem_scal = false;
     bool geo_scal = false;
+    double ce_weight = 1.0;            ///< loss.ce_weight: the semantic term of L_base (BaseLoss)
+    std::int64_t steps_per_epoch = 1;  ///< optimizer steps an epoch (horizons given in epochs)
     std::uint64_t seed = 1;
     torch::Device device = torch::kCPU;
     /// Multi-process runs: sums a tensor over the ranks in place (every rank calls it at the same

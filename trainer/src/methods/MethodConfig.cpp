@@ -166,7 +166,7 @@ DprOccOptions ParseDprOcc(MethodParams& p) {
     o.k_schedule = p.Choice("k_schedule", o.k_schedule, {"linear", "fixed", "random"});
     o.k_start = p.Integer("k_start", o.k_start, 1, 20);
     o.k_end = p.Integer("k_end", o.k_end, 1, 20);
-    o.gamma = p.Integer("gamma", o.gamma, 0, 20);
+    o.gamma = p.Number("gamma", o.gamma, 0, 20);
     o.k_fixed = p.Integer("k_fixed", o.k_fixed, 1, 20);
     if (o.k_end > o.k_start)
         Fail(p.where, ": k_end (", o.k_end, ") must not exceed k_start (", o.k_start, ")");
@@ -174,6 +174,10 @@ DprOccOptions ParseDprOcc(MethodParams& p) {
     o.components = p.Subset("components", o.components, {"pll", "nl", "sntd"});
     o.tau = p.Number("tau", o.tau, 1e-6, kInf);
     o.proto_momentum = p.Number("proto_momentum", o.proto_momentum, 0, 1);
+    o.proto_horizon_epochs = p.Number("proto_horizon_epochs", o.proto_horizon_epochs, 0, 1e6);
+    o.proto_topk = p.Choice("proto_topk", o.proto_topk, {"valid", "all"});
+    o.nl_form = p.Choice("nl_form", o.nl_form, {"logsumexp", "clamp"});
+    o.robust_weight = p.Number("robust_weight", o.robust_weight, 0, 1e6);
     o.proto_assign = p.Choice("proto_assign", o.proto_assign, {"argmax", "margin"});
     o.proto_margin = p.Number("proto_margin", o.proto_margin, 0, 1);
     o.proto_mix = p.Number("proto_mix", o.proto_mix, 0, 1);

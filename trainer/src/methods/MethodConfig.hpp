@@ -85,14 +85,25 @@ struct SntdOptions {
 
 /// DPR-Occ (paper IV, Alg. 1); defaults are the paper's (shared/spec/protocol.md "Training").
 struct DprOccOptions {
-    int warmup_epochs = 12;                 ///< E_w: L_base alone for epochs e <= E_w
-    std::string k_schedule = "linear";      ///< linear | fixed | random
-    int k_start = 9, k_end = 2, gamma = 2;  ///< Eq. (dynamic K)
-    int k_fixed = 5;                        ///< K for k_schedule: fixed
-    std::string evidence = "both";          ///< pred | proto | both (Table VI)
+    int warmup_epochs = 12;             ///< E_w: L_base alone for epochs e <= E_w
+    std::string k_schedule = "linear";  ///< linear | fixed | random
+    int k_start = 9, k_end = 2;         ///< Eq. (dynamic K)
+    double gamma = 2;                   ///< K's decrease per epoch (a fraction when scaled)
+    int k_fixed = 5;                    ///< K for k_schedule: fixed
+    std::string evidence = "both";      ///< pred | proto | both (Table VI)
     std::vector<std::string> components = {"pll", "nl", "sntd"};  ///< Table VII
     double tau = 3.0;                                             ///< tau_s of L_SNTD
-    double proto_momentum = 0.01;         ///< scene-agnostic EMA weight (ProtoOcc)
+    double proto_momentum = 0.01;  ///< scene-agnostic EMA weight (ProtoOcc)
+    /// > 0: the bank's weight is 1 / (horizon x steps per epoch) (a horizon that scales with a
+    /// profile's epochs); 0: proto_momentum per step.
+    double proto_horizon_epochs = 0.0;
+    /// valid: the prototype top-K is taken among the classes that have a prototype (fewer than K
+    /// when fewer have one); all: every class, those without one ranked last (before #28).
+    std::string proto_topk = "valid";
+    /// logsumexp: log(1 - p_c) = log sum_{j != c} e^z_j - log sum_j e^z_j, which keeps its
+    /// gradient for a saturated class; clamp: log1p(-min(p, 1 - 1e-6)) (before #28).
+    std::string nl_form = "logsumexp";
+    double robust_weight = 1.0;           ///< weight of L_PLL + L_NL + L_SNTD (the paper: 1)
     std::string proto_assign = "margin";  ///< argmax | margin: which voxels define a class mean
     double proto_margin = 0.1;            ///< top-1 minus top-2 teacher probability (ProtoOcc)
     double proto_mix = 0.5;    ///< fused p_c = (1 - mix) adaptive + mix agnostic (class in scene)

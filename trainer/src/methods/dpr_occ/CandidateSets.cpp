@@ -2,9 +2,11 @@
 
 #include <ATen/Parallel.h>
 
+#include <limits>
 #include <vector>
 
 #include "Losses.hpp"
+#include "occ/core/Error.hpp"
 
 namespace occ::train::dpr {
 
@@ -66,11 +68,21 @@ torch::Tensor TopKMask(const torch::Tensor& scores, int k) {
 }
 
 torch::Tensor CandidateMask(const torch::Tensor& teacher_probs, const torch::Tensor& similarity,
-                            int k) {
+                            int k, const torch::Tensor& proto_valid) {
     torch::Tensor mask;
     if (teacher_probs.defined()) mask = TopKMask(teacher_probs, k);
     if (similarity.defined()) {
-        const torch::Tensor s = TopKMask(similarity, k);
+        torch::Tensor s = TopKMask(similarity, k);
+        // Classes without a prototype rank below every cosine, so the top-K's valid members are
+        // the top min(k, n_valid) valid classes; the rest of the K slots are dropped, not filled
+        // with the lowest class ids (issue #28: {0..8} everywhere at the start of the robust
+        // stage, when the bank held class 0 alone).
+        if (proto_valid.defined()) {
+            std::vector<std::int64_t> shape(static_cast<std::size_t>(s.dim()), 1);
+            shape[0] = proto_valid.size(0);
+            shape[1] = proto_valid.size(1);
+            s = s & proto_valid.view(shape);
+        }
         mask = mask.defined() ? (mask | s) : s;
     }
     return mask;
@@ -93,11 +105,35 @@ torch::Tensor PartialLabelLoss(const torch::Tensor& logits, const torch::Tensor&
     return EvaluatedMean(per_voxel, target);
 }
 
+NlForm ParseNlForm(const std::string& name) {
+    if (name == "logsumexp") return NlForm::kLogSumExp;
+    if (name == "clamp") return NlForm::kClamp;
+    Fail("method.nl_form: expected logsumexp or clamp, got '", name, "'");
+}
+
+torch::Tensor LogOneMinusSoftmax(const torch::Tensor& logits, NlForm form) {
+    if (form == NlForm::kClamp)
+        return torch::log1p(-torch::softmax(logits, 1).clamp_max(1.0 - 1e-6));
+    // e_j = exp(z_j - max z) (the shift is a constant of the log ratio, so it carries no
+    // gradient); S = sum_j e_j. For c not the argmax, sum_{j != c} e_j = S - e_c >= 1 (it holds
+    // the argmax's 1): no cancellation. For the argmax class S - e_c would lose everything below
+    // float's epsilon, so its sum is taken over the other classes directly.
+    const torch::Tensor shift = std::get<0>(logits.detach().max(1, true));
+    const torch::Tensor e = torch::exp(logits - shift);
+    const torch::Tensor total = e.sum(1, true);
+    const torch::Tensor is_max = torch::zeros_like(e, e.options().dtype(torch::kBool))
+                                     .scatter_(1, std::get<1>(logits.detach().max(1, true)), true);
+    const torch::Tensor others = (e * (~is_max).to(e.scalar_type())).sum(1, true);
+    const torch::Tensor rest = torch::where(is_max, others.expand_as(e), total - e);
+    // The smallest normal float keeps the log finite where every other class underflowed.
+    return torch::log(rest.clamp_min(std::numeric_limits<float>::min())) - torch::log(total);
+}
+
 torch::Tensor NegativeLabelLoss(const torch::Tensor& logits, const torch::Tensor& candidates,
-                                const torch::Tensor& target) {
+                                const torch::Tensor& target, NlForm form) {
     const torch::Tensor out = (~candidates).to(logits.scalar_type());
-    const torch::Tensor p = torch::softmax(logits, 1).clamp_max(1.0 - 1e-6);
-    const torch::Tensor per_voxel = -(torch::log1p(-p) * out).sum(1) / out.sum(1).clamp_min(1);
+    const torch::Tensor per_voxel =
+        -(LogOneMinusSoftmax(logits, form) * out).sum(1) / out.sum(1).clamp_min(1);
     return EvaluatedMean(per_voxel, target);
 }
 

@@ -21,7 +21,9 @@ class DprOcc : public LossMethod {
           o_(std::move(o)),
           seed_(setup.seed),
           all_reduce_sum_(setup.all_reduce_sum),
-          bank_(ClassTable::kNumTrain, feature_dims, o_.proto_momentum, setup.device) {}
+          nl_form_(dpr::ParseNlForm(o_.nl_form)),
+          bank_(ClassTable::kNumTrain, feature_dims, BankMomentum(o_, setup.steps_per_epoch),
+                setup.device) {}
 
     torch::Tensor Loss(const StepContext& step, TermLog& log) override {
         const torch::Tensor base = Base(step);
@@ -30,7 +32,7 @@ class DprOcc : public LossMethod {
         const bool protos = o_.evidence != "pred";
         if (!robust && !(protos && o_.proto_warmup)) return base;
         const SscOutput teacher = TeacherForward(*step.teacher, *step.input);
-        torch::Tensor probs, similarity, argmax;
+        torch::Tensor probs, similarity, proto_valid, argmax;
         {
             torch::NoGradGuard no_grad;
             probs = torch::softmax(teacher.logits, 1);
@@ -43,13 +45,16 @@ class DprOcc : public LossMethod {
                 if (robust) {
                     const auto [fused, valid] = bank_.Fuse(scene, o_.proto_mix);
                     similarity = dpr::CosineSimilarity(teacher.features, fused, valid);
+                    proto_valid = valid;
                 }
                 bank_.Update(scene);
+                log.Add("bank_classes", bank_.Initialised().sum().to(torch::kFloat));
                 argmax = scene.argmax;
             }
         }
         if (!robust) return base;
-        return base + Robust(step, teacher, probs, similarity, argmax, log);
+        return base + o_.robust_weight *
+                          Robust(step, teacher, probs, similarity, proto_valid, argmax, log);
     }
 
     void Save(torch::serialize::OutputArchive& archive) const override { bank_.Save(archive); }
@@ -59,14 +64,28 @@ class DprOcc : public LossMethod {
     }
 
   private:
+    // The bank's weight per step: proto_momentum, or one step's share of a horizon in epochs.
+    static double BankMomentum(const DprOccOptions& o, std::int64_t steps_per_epoch) {
+        if (o.proto_horizon_epochs <= 0) return o.proto_momentum;
+        const double steps = o.proto_horizon_epochs *
+                             static_cast<double>(std::max<std::int64_t>(1, steps_per_epoch));
+        return std::min(1.0, 1.0 / steps);
+    }
+
+    // `proto_valid` [B, K]: the classes with a fused prototype in each scene (undefined without
+    // the prototype source).
     torch::Tensor Robust(const StepContext& step, const SscOutput& teacher,
                          const torch::Tensor& probs, const torch::Tensor& similarity,
-                         const torch::Tensor& argmax, TermLog& log) const {
+                         const torch::Tensor& proto_valid, const torch::Tensor& argmax,
+                         TermLog& log) const {
         const torch::Tensor& z = step.student->logits;
         const torch::Tensor& y = *step.target;
         const int k = dpr::CandidateK(o_, step.epoch, seed_);
         const torch::Tensor pl =
-            dpr::CandidateMask(o_.evidence == "proto" ? torch::Tensor() : probs, similarity, k);
+            dpr::CandidateMask(o_.evidence == "proto" ? torch::Tensor() : probs, similarity, k,
+                               o_.proto_topk == "valid" ? proto_valid : torch::Tensor());
+        if (proto_valid.defined())
+            log.Add("proto_classes", proto_valid.sum(1).to(torch::kFloat).mean());
         torch::Tensor robust = torch::zeros({}, z.options());
         if (o_.Has("pll")) {
             const torch::Tensor l = dpr::PartialLabelLoss(z, pl, y);
@@ -74,7 +93,7 @@ class DprOcc : public LossMethod {
             robust = robust + l;
         }
         if (o_.Has("nl")) {
-            const torch::Tensor l = dpr::NegativeLabelLoss(z, pl, y);
+            const torch::Tensor l = dpr::NegativeLabelLoss(z, pl, y, nl_form_);
             log.Add("nl", l);
             robust = robust + l;
         }
@@ -99,7 +118,9 @@ class DprOcc : public LossMethod {
         const torch::Tensor safe = SafeTarget(y);
         const torch::Tensor none;
         log.Add("k", torch::tensor(static_cast<double>(k)));
-        log.Add("pl_size", WeightedMean(pl.sum(1).to(torch::kFloat), y, none));
+        const torch::Tensor pl_size = WeightedMean(pl.sum(1).to(torch::kFloat), y, none);
+        log.Add("pl_size", pl_size);
+        log.Add("nl_size", static_cast<double>(pl.size(1)) - pl_size);
         // The argmax through TopTwoMargin: torch's argmax over the strided class axis is 5x slower.
         if (!argmax.defined()) argmax = dpr::TopTwoMargin(teacher_probs.flatten(2)).second;
         argmax = argmax.view(safe.sizes());
@@ -112,6 +133,7 @@ class DprOcc : public LossMethod {
     DprOccOptions o_;
     std::uint64_t seed_;
     std::function<void(torch::Tensor&)> all_reduce_sum_;
+    dpr::NlForm nl_form_;
     dpr::PrototypeBank bank_;
 };
 

@@ -1,6 +1,7 @@
 #include "methods/dpr_occ/KSchedule.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "occ/core/Random.hpp"
 
@@ -9,7 +10,11 @@ namespace occ::train::dpr {
 int CandidateK(const DprOccOptions& o, int epoch, std::uint64_t seed) {
     int k = o.k_fixed;
     if (o.k_schedule == "linear") {
-        k = std::max(o.k_end, o.k_start - o.gamma * (epoch - o.warmup_epochs - 1));
+        // gamma may be a fraction (a profile's epoch_scale divides it): K drops by the whole
+        // part of gamma x (robust epochs before this one), the integer rule when gamma is an
+        // integer.
+        const double drop = std::floor(o.gamma * (epoch - o.warmup_epochs - 1) + 1e-9);
+        k = static_cast<int>(std::max<double>(o.k_end, o.k_start - drop));
     } else if (o.k_schedule == "random") {
         // Counter-based: the same K for an epoch whatever the resumption ("kdrw").
         const std::uint64_t h = CounterHash(seed, static_cast<std::uint64_t>(epoch), 0x6b647277);
