@@ -307,6 +307,30 @@ TEST(DprOcc, NegativeLearningKeepsItsGradientForASaturatedClass) {
               std::string::npos);
 }
 
+TEST(DprOcc, TheFusedNegativeLabelKernelAgreesWithTheTensorForm) {
+    // The CPU float32 kernel (values and its own backward) against the tensor form in double
+    // through autograd, on random logits with saturated voxels, ties and empty NL sets.
+    torch::manual_seed(11);
+    torch::Tensor z = 4 * torch::randn({2, 20, 5, 3, 2});
+    z.index_put_({0, 3, 0}, 40.0);                           // a memorised class (p = 1 in float32)
+    z.index_put_({1, torch::indexing::Slice(), 1, 1}, 0.5);  // every class tied
+    torch::Tensor pl = torch::rand({2, 20, 5, 3, 2}) < 0.3;
+    pl.index_put_({1, torch::indexing::Slice(), 2}, true);  // NL empty: the voxel gives 0
+    const torch::Tensor y = torch::randint(0, 20, {2, 5, 3, 2}, torch::kLong);
+    const torch::Tensor zf = z.clone().requires_grad_(true);
+    const torch::Tensor zd = z.to(kF64).requires_grad_(true);
+    const torch::Tensor fused = dpr::NegativeLabelPerVoxel(zf, pl, dpr::NlForm::kLogSumExp);
+    const torch::Tensor want = dpr::NegativeLabelPerVoxel(zd, pl, dpr::NlForm::kLogSumExp);
+    ASSERT_EQ(fused.sizes(), want.sizes());
+    EXPECT_TRUE(torch::allclose(fused.to(kF64), want, 1e-4, 1e-5));
+    EXPECT_EQ(fused[1][2].abs().sum().item<double>(), 0.0);
+    const torch::Tensor w = torch::rand({2, 5, 3, 2}, kF64);
+    (fused.to(kF64) * w).sum().backward();
+    (want * w).sum().backward();
+    EXPECT_TRUE(torch::allclose(zf.grad().to(kF64), zd.grad(), 1e-4, 1e-6));
+    EXPECT_TRUE(torch::isfinite(zf.grad()).all().item<bool>());
+}
+
 TEST(DprOcc, KScheduleWithAScaledGamma) {
     // cpu-small: the paper's gamma 2 a epoch at epoch_scale 2 is 1 a epoch: K reaches 2 after 8
     // of the 16 robust epochs, as the paper's after 4 of 8. A quarter step drops K every 4th

@@ -2,6 +2,8 @@
 
 #include <ATen/Parallel.h>
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <vector>
 
@@ -129,12 +131,128 @@ torch::Tensor LogOneMinusSoftmax(const torch::Tensor& logits, NlForm form) {
     return torch::log(rest.clamp_min(std::numeric_limits<float>::min())) - torch::log(total);
 }
 
+namespace {
+
+// L_NL's log-sum-exp form on the CPU in float32, fused: the per-voxel loss and its gradient in
+// z in one pass over a block of voxels (the tensor form costs a dozen [B, 20, X, Y, Z] temporaries
+// and their backward: DPR-Occ's step went from 1.41x to 1.49x the base method's with it). Per
+// voxel, a the argmax, e_c = exp(z_c - z_a), S = sum e, S_o = sum_{c != a} e (summed directly),
+// rest_c = S - e_c (S_o for a), n = |NL|:
+//   L = -(1/n) sum_{c in NL} [log rest_c - log S]
+//   dL/dz_k = (1/n) ([k in NL] p_k - p_k sum_{c in NL, c != k} r_c),  r_c = e_c / rest_c,
+// from d(-log(1 - p_c))/dz_k = r_c (delta_ck - p_k) and r_k (1 - p_k) = p_k. The sum without k
+// is taken as R_o (over NL without a) adjusted by k's and a's own terms, so that a saturated a
+// (r_a ~ 1e13) never enters a difference.
+struct FusedNl {
+    torch::Tensor loss;  ///< [B, V]
+    torch::Tensor grad;  ///< [B, K, V]
+};
+
+FusedNl NegativeLabelCpu(const torch::Tensor& logits, const torch::Tensor& candidates) {
+    constexpr std::int64_t kBlock = 256;
+    const torch::Tensor z = logits.contiguous();
+    const torch::Tensor pl = candidates.contiguous();
+    const std::int64_t b_count = z.size(0), classes = z.size(1);
+    const std::int64_t voxels = z.numel() / std::max<std::int64_t>(1, b_count * classes);
+    const std::int64_t blocks_per_scene = (voxels + kBlock - 1) / kBlock;
+    FusedNl out{torch::empty({b_count, voxels}, z.options()), torch::empty(z.sizes(), z.options())};
+    const float* in = z.data_ptr<float>();
+    const bool* cand = pl.data_ptr<bool>();
+    float* loss = out.loss.data_ptr<float>();
+    float* grad = out.grad.data_ptr<float>();
+    constexpr float kTiny = std::numeric_limits<float>::min();
+    at::parallel_for(0, b_count * blocks_per_scene, 1, [&](std::int64_t first, std::int64_t last) {
+        std::vector<float> m(kBlock), sum(kBlock), sum_o(kBlock), n(kBlock), lsum(kBlock),
+            r_o(kBlock), r_a(kBlock), a_in(kBlock);
+        std::vector<std::int64_t> arg(kBlock);
+        for (std::int64_t blk = first; blk < last; ++blk) {
+            const std::int64_t scene = blk / blocks_per_scene;
+            const std::int64_t v0 = (blk % blocks_per_scene) * kBlock;
+            const std::int64_t n_v = std::min(kBlock, voxels - v0);
+            const std::int64_t base = scene * classes * voxels + v0;
+            const auto zc = [&](std::int64_t c) { return in + base + c * voxels; };
+            const auto ec = [&](std::int64_t c) { return grad + base + c * voxels; };
+            const auto nl = [&](std::int64_t c, std::int64_t v) {
+                return !cand[base + c * voxels + v];
+            };
+            for (std::int64_t v = 0; v < n_v; ++v) m[v] = zc(0)[v], arg[v] = 0;
+            for (std::int64_t c = 1; c < classes; ++c)
+                for (std::int64_t v = 0; v < n_v; ++v) {
+                    const bool up = zc(c)[v] > m[v];
+                    m[v] = up ? zc(c)[v] : m[v];
+                    arg[v] = up ? c : arg[v];
+                }
+            std::fill(sum.begin(), sum.end(), 0.0f);
+            std::fill(sum_o.begin(), sum_o.end(), 0.0f);
+            for (std::int64_t c = 0; c < classes; ++c)  // e_c, kept in the gradient's storage
+                for (std::int64_t v = 0; v < n_v; ++v) {
+                    const float e = std::exp(zc(c)[v] - m[v]);
+                    ec(c)[v] = e;
+                    sum[v] += e;
+                    sum_o[v] += arg[v] == c ? 0.0f : e;
+                }
+            std::fill(n.begin(), n.end(), 0.0f);
+            std::fill(lsum.begin(), lsum.end(), 0.0f);
+            std::fill(r_o.begin(), r_o.end(), 0.0f);
+            for (std::int64_t c = 0; c < classes; ++c)
+                for (std::int64_t v = 0; v < n_v; ++v) {
+                    const bool is_a = arg[v] == c, out_c = nl(c, v);
+                    const float rest = std::max(is_a ? sum_o[v] : sum[v] - ec(c)[v], kTiny);
+                    const float r = ec(c)[v] / rest;
+                    n[v] += out_c ? 1.0f : 0.0f;
+                    lsum[v] += out_c ? std::log(rest) : 0.0f;
+                    r_o[v] += (out_c && !is_a) ? r : 0.0f;
+                    if (is_a) r_a[v] = r, a_in[v] = out_c ? 1.0f : 0.0f;
+                }
+            for (std::int64_t v = 0; v < n_v; ++v)
+                loss[scene * voxels + v0 + v] =
+                    n[v] > 0 ? -(lsum[v] - n[v] * std::log(sum[v])) / n[v] : 0.0f;
+            for (std::int64_t c = 0; c < classes; ++c)
+                for (std::int64_t v = 0; v < n_v; ++v) {
+                    const bool is_a = arg[v] == c, out_c = nl(c, v);
+                    const float e = ec(c)[v], p = e / sum[v];
+                    const float r = is_a ? 0.0f : e / std::max(sum[v] - e, kTiny);
+                    const float others =
+                        is_a ? r_o[v] : r_o[v] - (out_c ? r : 0.0f) + a_in[v] * r_a[v];
+                    const float g = (out_c ? p : 0.0f) - p * others;
+                    ec(c)[v] = n[v] > 0 ? g / n[v] : 0.0f;
+                }
+        }
+    });
+    return out;
+}
+
+class FusedNegativeLabel : public torch::autograd::Function<FusedNegativeLabel> {
+  public:
+    static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& logits,
+                                 const torch::Tensor& candidates) {
+        FusedNl r = NegativeLabelCpu(logits, candidates);
+        ctx->save_for_backward({r.grad});
+        std::vector<std::int64_t> shape = logits.sizes().vec();
+        shape.erase(shape.begin() + 1);
+        return r.loss.view(shape);
+    }
+    static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::tensor_list grad_out) {
+        const torch::Tensor g = ctx->get_saved_variables()[0];
+        return {g * grad_out[0].unsqueeze(1), torch::Tensor()};
+    }
+};
+
+}  // namespace
+
+torch::Tensor NegativeLabelPerVoxel(const torch::Tensor& logits, const torch::Tensor& candidates,
+                                    NlForm form) {
+    if (form == NlForm::kLogSumExp && logits.device().is_cpu() &&
+        logits.scalar_type() == torch::kFloat && candidates.scalar_type() == torch::kBool)
+        return FusedNegativeLabel::apply(logits, candidates);
+    const torch::Tensor out = (~candidates).to(logits.scalar_type());
+    return -(LogOneMinusSoftmax(logits, form) * out).sum(1) / out.sum(1).clamp_min(1);
+}
+
 torch::Tensor NegativeLabelLoss(const torch::Tensor& logits, const torch::Tensor& candidates,
                                 const torch::Tensor& target, NlForm form) {
-    const torch::Tensor out = (~candidates).to(logits.scalar_type());
-    const torch::Tensor per_voxel =
-        -(LogOneMinusSoftmax(logits, form) * out).sum(1) / out.sum(1).clamp_min(1);
-    return EvaluatedMean(per_voxel, target);
+    return EvaluatedMean(NegativeLabelPerVoxel(logits, candidates, form), target);
 }
 
 }  // namespace occ::train::dpr

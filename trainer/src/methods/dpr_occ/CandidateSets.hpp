@@ -35,6 +35,12 @@ NlForm ParseNlForm(const std::string& name);
 /// log(1 - softmax(z)_c) for every class (dim 1), in the given form.
 torch::Tensor LogOneMinusSoftmax(const torch::Tensor& logits, NlForm form);
 
+/// -(1 / |NL_v|) sum_{c in NL_v} log(1 - p_stu(c)) per voxel ([B, ...]; 0 where NL_v is empty).
+/// The log-sum-exp form on CPU float32 is one fused kernel with its own backward; elsewhere
+/// (and for `clamp`) tensor operations.
+torch::Tensor NegativeLabelPerVoxel(const torch::Tensor& logits, const torch::Tensor& candidates,
+                                    NlForm form);
+
 /// L_NL = -mean_v (1 / |NL_v|) sum_{c in NL_v} log(1 - p_stu(c)), NL_v = not PL_v, the mean over
 /// evaluated voxels; a voxel whose NL_v is empty contributes 0.
 torch::Tensor NegativeLabelLoss(const torch::Tensor& logits, const torch::Tensor& candidates,
