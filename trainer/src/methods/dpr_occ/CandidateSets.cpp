@@ -162,9 +162,13 @@ FusedNl NegativeLabelCpu(const torch::Tensor& logits, const torch::Tensor& candi
     float* grad = out.grad.data_ptr<float>();
     constexpr float kTiny = std::numeric_limits<float>::min();
     at::parallel_for(0, b_count * blocks_per_scene, 1, [&](std::int64_t first, std::int64_t last) {
-        std::vector<float> m(kBlock), sum(kBlock), sum_o(kBlock), n(kBlock), lsum(kBlock),
-            r_o(kBlock), r_a(kBlock), a_in(kBlock);
-        std::vector<std::int64_t> arg(kBlock);
+        // Per-voxel accumulators of the block, as raw pointers (indexed by the voxel).
+        std::vector<float> store(8 * static_cast<std::size_t>(kBlock));
+        float* m = store.data();
+        float *sum = m + kBlock, *sum_o = sum + kBlock, *n = sum_o + kBlock;
+        float *lsum = n + kBlock, *r_o = lsum + kBlock, *r_a = r_o + kBlock, *a_in = r_a + kBlock;
+        std::vector<std::int64_t> arg_store(static_cast<std::size_t>(kBlock));
+        std::int64_t* arg = arg_store.data();
         for (std::int64_t blk = first; blk < last; ++blk) {
             const std::int64_t scene = blk / blocks_per_scene;
             const std::int64_t v0 = (blk % blocks_per_scene) * kBlock;
@@ -182,8 +186,8 @@ FusedNl NegativeLabelCpu(const torch::Tensor& logits, const torch::Tensor& candi
                     m[v] = up ? zc(c)[v] : m[v];
                     arg[v] = up ? c : arg[v];
                 }
-            std::fill(sum.begin(), sum.end(), 0.0f);
-            std::fill(sum_o.begin(), sum_o.end(), 0.0f);
+            std::fill(sum, sum + n_v, 0.0f);
+            std::fill(sum_o, sum_o + n_v, 0.0f);
             for (std::int64_t c = 0; c < classes; ++c)  // e_c, kept in the gradient's storage
                 for (std::int64_t v = 0; v < n_v; ++v) {
                     const float e = std::exp(zc(c)[v] - m[v]);
@@ -191,9 +195,9 @@ FusedNl NegativeLabelCpu(const torch::Tensor& logits, const torch::Tensor& candi
                     sum[v] += e;
                     sum_o[v] += arg[v] == c ? 0.0f : e;
                 }
-            std::fill(n.begin(), n.end(), 0.0f);
-            std::fill(lsum.begin(), lsum.end(), 0.0f);
-            std::fill(r_o.begin(), r_o.end(), 0.0f);
+            std::fill(n, n + n_v, 0.0f);
+            std::fill(lsum, lsum + n_v, 0.0f);
+            std::fill(r_o, r_o + n_v, 0.0f);
             for (std::int64_t c = 0; c < classes; ++c)
                 for (std::int64_t v = 0; v < n_v; ++v) {
                     const bool is_a = arg[v] == c, out_c = nl(c, v);
