@@ -22,13 +22,9 @@ pack=${1:-$root/out/demo/pack-occnl-v1}
 kitti=${2:-$root/out/demo/kitti}
 out=${3:-$root/out/bench-dpr-fixes}
 seed=${4:-1}
-marker="$out/.occnl-dpr-fixes"
-if [[ -d $out && -n $(ls -A "$out") && ! -f $marker ]]; then
-    echo "dpr_fixes_asym90.sh: $out holds files this script did not write; choose another OUT" >&2
-    exit 1
-fi
-mkdir -p "$out"
-touch "$marker"
+# OUT is this script's own: a non-empty folder without its marker is refused.
+source "$root/benchmark/perf/own_out.sh"
+own_out "$out" dpr-fixes
 
 # One configuration per step, each the previous one plus its fix (python3-yaml, a helper here).
 python3 - "$root/trainer/configs/cpu-methods.yaml" "$out" "$seed" <<'EOF'

@@ -12,14 +12,9 @@ kitti=${2:-$root/out/demo/kitti}
 out=${3:-$root/out/bench-methods}
 shift $(( $# < 3 ? $# : 3 ))
 seeds=("${@:-1}")
-# OUT is this script's own: a non-empty folder without its marker is someone else's, and refused.
-marker="$out/.occnl-methods-asym90"
-if [[ -d $out && -n $(ls -A "$out") && ! -f $marker ]]; then
-    echo "methods_asym90.sh: $out holds files this script did not write; choose another OUT" >&2
-    exit 1
-fi
-mkdir -p "$out"
-touch "$marker"
+# OUT is this script's own: a non-empty folder without its marker is refused.
+source "$root/benchmark/perf/own_out.sh"
+own_out "$out" methods-asym90
 printf '%-8s %4s %9s %9s %9s %8s\n' method seed "IoU %" "mIoU %" "wall s" "s/epoch"
 for seed in "${seeds[@]}"; do
     sed "s/^  seed: 1$/  seed: $seed/" "$root/trainer/configs/cpu-methods.yaml" > "$out/config-$seed.yaml"
