@@ -1,5 +1,6 @@
-// DPR-Occ (paper IV, Alg. 1): L_total = L_base + [e > E_w] (L_PLL + L_NL + L_SNTD), with the
-// candidate sets from the EMA teacher's top-K classes and the top-K prototype similarities.
+// DPR-Occ (paper IV, Alg. 1): L_total = L_base + [e > E_w] w (L_PLL + L_NL + L_SNTD), w the
+// robust_weight (the paper: 1), with the candidate sets from the EMA teacher's top-K classes and
+// the top-K prototype similarities.
 // The robust terms act on the full-scale head (the one whose features define the prototypes);
 // L_base keeps every head.
 #include "methods/Factories.hpp"
