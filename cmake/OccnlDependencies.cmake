@@ -15,6 +15,7 @@ occnl_require(nlohmann_json nlohmann-json3-dev 3.2)
 occnl_require(CLI11 libcli11-dev)
 occnl_require(zstd libzstd-dev)
 occnl_require(TBB libtbb-dev)
+occnl_require(PNG libpng-dev)
 occnl_require(assimp libassimp-dev)
 occnl_require(OpenCV libopencv-dev COMPONENTS core imgproc imgcodecs)
 # Debian's PCL pulls in VTK, whose VTK::mpi target names MPI::MPI_C: define it first.

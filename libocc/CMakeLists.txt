@@ -29,14 +29,21 @@ target_compile_definitions(occ_core PRIVATE
 occ_add_module(io
     SOURCES src/io/Files.cpp src/io/TextParse.cpp src/io/PointCloudIo.cpp src/io/PoseIo.cpp src/io/StrictYaml.cpp
             src/io/VoxelIo.cpp src/io/ClassTableIo.cpp src/io/KittiSequence.cpp
-            src/io/OutputDir.cpp src/io/JobScript.cpp
+            src/io/OutputDir.cpp src/io/JobScript.cpp src/io/Png.cpp
     PUBLIC_DEPS occ::core yaml-cpp  # yaml-cpp: occ/io/StrictYaml.hpp
-    PRIVATE_DEPS nlohmann_json::nlohmann_json)
+    PRIVATE_DEPS nlohmann_json::nlohmann_json PNG::PNG)  # libpng: image_2 (a small C library)
+
+# Camera geometry: KITTI's pinhole, what it sees of a voxel grid, ProtoOcc's augmentation and
+# depth targets. Eigen only, no image library beyond occ::io's PNG.
+occ_add_module(camera
+    SOURCES src/camera/Pinhole.cpp src/camera/Augment.cpp
+    PUBLIC_DEPS occ::core occ::io)
 
 occ_add_module(synth
     SOURCES src/synth/Geometry.cpp src/synth/Street.cpp src/synth/World.cpp src/synth/Lidar.cpp
             src/synth/Scenario.cpp src/synth/SynthConfig.cpp src/synth/SequenceWriter.cpp
-    PUBLIC_DEPS occ::core occ::io
+            src/synth/Camera.cpp
+    PUBLIC_DEPS occ::core occ::io occ::camera
     PRIVATE_DEPS yaml-cpp TBB::tbb)
 
 occ_add_module(fusion

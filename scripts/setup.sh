@@ -19,6 +19,7 @@ packages=(
     cmake ninja-build g++ pkg-config git
     libeigen3-dev libpcl-dev libopencv-dev libassimp-dev      # the user's four
     libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libzstd-dev libtbb-dev libgtest-dev
+    libpng-dev                                                 # image_2 (occ::io)
     libtorch-dev                                               # trainer only
     libgloo-dev                                                # multi-process training (c10d Gloo)
     slurm-wlm munge                                            # the Slurm tests (a localhost cluster)

@@ -21,12 +21,15 @@ struct SynthOptions {
     int threads = 0;
     bool force = false;
     int points_per_scan = 0;  // 0 = the preset's sensor
+    bool save_camera_truth = false;
+    bool no_camera = false;
 };
 
 void RunSynth(const SynthOptions& opt) {
     synth::SynthConfig config = synth::LoadSynthPreset(opt.preset);
     if (opt.points_per_scan > 0)
         config = synth::WithPointsPerScan(config, opt.seed, opt.points_per_scan);
+    if (opt.no_camera) config.camera.enabled = false;
     const int scans = opt.scans > 0 ? opt.scans : config.scans;
     const synth::Scenario scenario(config, opt.seed, scans);
     Progress bar("synth " + opt.sequence, scans);
@@ -34,12 +37,17 @@ void RunSynth(const SynthOptions& opt) {
     write.sequence = opt.sequence;
     write.threads = opt.threads;
     write.force = opt.force;
+    write.save_camera_truth = opt.save_camera_truth;
     const synth::SynthSummary sum = synth::WriteSyntheticSequence(
         opt.out_root, scenario, write, [&](int done) { bar.Update(done); });
     bar.Finish();
     std::printf("wrote %s: %d scans (preset %s, %d firings per revolution, seed %llu) in %.1f s\n",
                 sum.sequence_dir.string().c_str(), sum.scans, config.name.c_str(),
                 config.lidar.azimuth_steps, static_cast<unsigned long long>(opt.seed), sum.seconds);
+    if (sum.images > 0)
+        std::printf("images: %d in image_2/ (%d x %d, focal %.1f px)%s\n", sum.images,
+                    config.camera.width, config.camera.height, config.camera.focal,
+                    opt.save_camera_truth ? ", class and depth buffers in truth/camera/" : "");
     std::printf(
         "points: %lld (%lld..%lld per scan), %d objects with instance ids, %d of them moving\n",
         static_cast<long long>(sum.points), static_cast<long long>(sum.min_points),
@@ -74,11 +82,16 @@ void RegisterSynth(CLI::App& app) {
                     "Worker threads (0 = all cores; output is identical)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    cmd->add_flag("--save-camera-truth", opt->save_camera_truth,
+                  "Also write the camera's per-pixel class and depth buffers to truth/camera/");
+    cmd->add_flag("--no-camera", opt->no_camera,
+                  "Write no image_2/ (as the preset's camera.enabled: false)");
     cmd->add_flag("--force", opt->force,
                   "Replace the sequence directory when it is an earlier occnl synth output "
                   "(truth/scenario.yaml, only synth's own files); nothing else is replaced");
     cmd->footer(
-        "Writes velodyne/, labels/, poses.txt, calib.txt, times.txt and truth/ (true object boxes "
+        "Writes velodyne/, labels/, image_2/, poses.txt, calib.txt, times.txt and truth/ (true "
+        "object boxes "
         "per scan).\n"
         "Example:\n  occnl synth /tmp/synthkitti --sequence 08 --preset tiny --scans 50 --seed 7");
     cmd->callback([opt] { RunSynth(*opt); });

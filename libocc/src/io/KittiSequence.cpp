@@ -44,6 +44,7 @@ KittiSequence KittiSequence::Open(const fs::path& dir) {
         }
         seq.has_labels_ = true;
     }
+    seq.has_images_ = fs::is_directory(dir / "image_2", ec);
     const fs::path calib = dir / "calib.txt";
     if (!fs::is_regular_file(calib, ec)) Fail(ShortPath(calib), ": missing");
     seq.calib_ = ReadCalib(calib);
@@ -99,6 +100,17 @@ fs::path KittiSequence::ScanPath(int scan) const {
 
 fs::path KittiSequence::LabelPath(int scan) const {
     return dir_ / "labels" / (FrameName(static_cast<int>(CheckedIndex(scan))) + ".label");
+}
+
+const Matrix34f& KittiSequence::P2() const {
+    const auto it = calib_.matrices.find("P2");
+    if (it == calib_.matrices.end())
+        Fail(ShortPath(dir_ / "calib.txt"), ": no P2 line (the left colour camera's projection)");
+    return it->second;
+}
+
+fs::path KittiSequence::ImagePath(int scan) const {
+    return dir_ / "image_2" / (FrameName(static_cast<int>(CheckedIndex(scan))) + ".png");
 }
 
 fs::path KittiSequence::VoxelPath(int frame, const std::string& ext) const {

@@ -198,7 +198,7 @@ const OutputKind& SynthOutput() {
         "occnl synth",
         "truth/scenario.yaml",
         {},
-        {"velodyne", "labels", "truth", "poses.txt", "calib.txt", "times.txt"}};
+        {"velodyne", "labels", "image_2", "truth", "poses.txt", "calib.txt", "times.txt"}};
     return k;
 }
 

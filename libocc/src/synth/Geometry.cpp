@@ -112,6 +112,34 @@ std::optional<double> Intersect(const Primitive& p, const Ray& ray, double t_min
     return std::nullopt;
 }
 
+Eigen::Vector3d SurfaceNormal(const Primitive& p, const Eigen::Vector3d& x) {
+    const Eigen::Vector3d d = x - p.center;
+    switch (p.shape) {
+        case Shape::kBox: {
+            const double c = std::cos(p.yaw);
+            const double s = std::sin(p.yaw);
+            const Eigen::Vector3d q(c * d.x() + s * d.y(), -s * d.x() + c * d.y(), d.z());
+            int axis = 0;
+            (q.cwiseAbs().cwiseQuotient(p.half)).maxCoeff(&axis);
+            Eigen::Vector3d n = Eigen::Vector3d::Zero();
+            n[axis] = q[axis] < 0.0 ? -1.0 : 1.0;
+            return {c * n.x() - s * n.y(), s * n.x() + c * n.y(), n.z()};
+        }
+        case Shape::kCylinder: {
+            const double radial = std::hypot(d.x(), d.y()) / p.half.x();
+            const double vertical = std::abs(d.z()) / p.half.z();
+            if (vertical > radial && vertical > 0.999) return {0.0, 0.0, d.z() < 0.0 ? -1.0 : 1.0};
+            const Eigen::Vector3d n(d.x(), d.y(), 0.0);
+            return n.norm() > 1e-12 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d::UnitX();
+        }
+        case Shape::kEllipsoid: {
+            const Eigen::Vector3d n = d.cwiseQuotient(p.half.cwiseProduct(p.half));
+            return n.norm() > 1e-12 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d::UnitZ();
+        }
+    }
+    return Eigen::Vector3d::UnitZ();
+}
+
 bool Contains(const Primitive& p, const Eigen::Vector3d& x, double margin) {
     const Eigen::Vector3d d = x - p.center;
     switch (p.shape) {

@@ -4,51 +4,12 @@
 #include <cmath>
 
 #include "occ/core/Random.hpp"
+#include "synth/Culling.hpp"
 
 namespace occ::synth {
 
-namespace {
-
-constexpr double kTwoPi = 6.283185307179586;
-constexpr int kBins = 720;  // 0.5 degree azimuth buckets
-
-int BinOf(double azimuth) {
-    double a = std::fmod(azimuth, kTwoPi);
-    if (a < 0.0) a += kTwoPi;
-    return std::min(kBins - 1, static_cast<int>(a / kTwoPi * kBins));
-}
-
-// Per-scan culling: for each azimuth bucket, the primitives whose footprint circle it overlaps, as
-// seen from the sensor. A ray can only hit a primitive it passes over in xy, and its xy azimuth
-// then lies in the primitive's interval, whatever its elevation.
-struct AzimuthBins {
-    std::vector<std::vector<int>> bins = std::vector<std::vector<int>>(kBins);
-
-    AzimuthBins(const std::vector<Primitive>& prims, const Eigen::Vector3d& origin,
-                double max_range) {
-        const double bin_width = kTwoPi / kBins;
-        for (int i = 0; i < static_cast<int>(prims.size()); ++i) {
-            const Primitive& p = prims[static_cast<std::size_t>(i)];
-            const double dx = p.center.x() - origin.x();
-            const double dy = p.center.y() - origin.y();
-            const double dist = std::hypot(dx, dy);
-            const double r = p.FootprintRadius();
-            if (dist - r > max_range) continue;
-            if (dist <= r + 0.5) {
-                for (auto& b : bins) b.push_back(i);
-                continue;
-            }
-            const double centre = std::atan2(dy, dx);
-            const double half = std::asin(std::min(1.0, r / dist)) + bin_width;
-            const int n = static_cast<int>(std::ceil(2.0 * half / bin_width)) + 1;
-            const int first = BinOf(centre - half);
-            for (int k = 0; k < std::min(n, kBins); ++k)
-                bins[static_cast<std::size_t>((first + k) % kBins)].push_back(i);
-        }
-    }
-};
-
-}  // namespace
+using detail::AzimuthBins;
+using detail::kTwoPi;
 
 LidarSimulator::LidarSimulator(const SynthConfig& config, const Street& street)
     : lidar_(config.lidar), street_(&street), reflectivity_(65536, config.default_reflectivity) {
@@ -109,9 +70,7 @@ SimulatedScan LidarSimulator::Scan(const std::vector<Primitive>& prims,
                 }
             }
             const std::vector<int>& candidates =
-                mode == CastMode::kBinned ? bins.bins[static_cast<std::size_t>(
-                                                BinOf(std::atan2(ray.dir.y(), ray.dir.x())))]
-                                          : all;
+                mode == CastMode::kBinned ? bins.For(ray.dir) : all;
             for (const int i : candidates) {
                 const Primitive& p = prims[static_cast<std::size_t>(i)];
                 if (const auto t = Intersect(p, ray, 0.0, best)) {

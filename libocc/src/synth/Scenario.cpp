@@ -41,7 +41,8 @@ Scenario::Scenario(const SynthConfig& config, std::uint64_t seed, int num_scans)
       num_scans_(num_scans),
       street_(MakeStreet(config, Duration(config, num_scans))),
       world_(config, seed, street_, Duration(config, num_scans)),
-      lidar_(config, street_) {
+      lidar_(config, street_),
+      camera_(config, street_) {
     // Times: the nominal period plus a sub-millisecond jitter, as the real sensor's clock.
     for (int i = 0; i < num_scans; ++i) {
         const double jitter =
@@ -59,10 +60,13 @@ Scenario::Scenario(const SynthConfig& config, std::uint64_t seed, int num_scans)
     tr_ = Eigen::Matrix4d::Identity();
     tr_.topLeftCorner<3, 3>() = axes * tilt;
     tr_.topRightCorner<3, 1>() = Eigen::Vector3d(-0.0119846, -0.0540398, -0.2921969);
-    const double f = 718.856;
-    const double cx = 607.1928;
-    const double cy = 185.2157;
-    const double baselines[4] = {0.0, -386.1448, 45.38225, -337.2877};
+    // KITTI's four cameras share the intrinsics; the 4th column is f times each one's offset
+    // from cam0 (sequence 00's values at f = 718.856).
+    const double f = config.camera.focal;
+    const double cx = config.camera.cx;
+    const double cy = config.camera.cy;
+    const double baselines[4] = {0.0, -386.1448 / 718.856 * f, 45.38225 / 718.856 * f,
+                                 -337.2877 / 718.856 * f};
     for (int k = 0; k < 4; ++k) {
         Matrix34f p = Matrix34f::Zero();
         p(0, 0) = static_cast<float>(f);
@@ -103,6 +107,19 @@ Eigen::Matrix4d Scenario::CameraPose(int i) const {
 
 SimulatedScan Scenario::Scan(int i, CastMode mode) const {
     return lidar_.Scan(world_.PrimitivesAt(Time(i)), SensorToWorld(i), seed_, i, mode);
+}
+
+camera::Pinhole Scenario::Camera() const {
+    const Matrix34f& p2 = calib_.matrices.at("P2");
+    // The matrices as calib.txt stores them (float32), so that a reader of the files projects
+    // exactly as the renderer did.
+    return camera::Pinhole(Eigen::Matrix<double, 3, 4>(p2.cast<double>()),
+                           Eigen::Matrix4d(calib_.Tr().cast<double>()), config_.camera.width,
+                           config_.camera.height);
+}
+
+CameraFrame Scenario::Photograph(int i) const {
+    return camera_.Render(world_.PrimitivesAt(Time(i)), SensorToWorld(i), Camera(), seed_);
 }
 
 std::vector<TruthBox> Scenario::Truth(int i) const {

@@ -13,6 +13,7 @@
 #include "occ/core/Version.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/OutputDir.hpp"
+#include "occ/io/Png.hpp"
 
 namespace occ::synth {
 
@@ -31,6 +32,17 @@ std::string ScenarioYaml(const Scenario& sc, const SynthWriteOptions& opt) {
     y += "scans: " + std::to_string(sc.NumScans()) + "\n";
     y += "rate_hz: " + std::to_string(sc.Config().lidar.rate_hz) + "\n";
     y += "azimuth_steps: " + std::to_string(sc.Config().lidar.azimuth_steps) + "\n";
+    const CameraConfig& c = sc.Config().camera;
+    y += "camera: {enabled: " + std::string(c.enabled ? "true" : "false") +
+         ", width: " + std::to_string(c.width) + ", height: " + std::to_string(c.height) +
+         ", focal: " + std::to_string(c.focal) + ", cx: " + std::to_string(c.cx) +
+         ", cy: " + std::to_string(c.cy) +
+         ", sun_azimuth_deg: " + std::to_string(c.sun_azimuth_deg) +
+         ", sun_elevation_deg: " + std::to_string(c.sun_elevation_deg) +
+         ", ambient: " + std::to_string(c.ambient) + ", texture: " + std::to_string(c.texture) +
+         ", max_range: " + std::to_string(c.max_range) +
+         ", truth: " + std::string(opt.save_camera_truth && c.enabled ? "truth/camera" : "none") +
+         "}\n";
     y += "objects:\n";
     for (const Object& o : sc.GetWorld().Objects()) {
         const char* motion = o.motion == Motion::kStatic      ? "static"
@@ -43,6 +55,16 @@ std::string ScenarioYaml(const Scenario& sc, const SynthWriteOptions& opt) {
              ", start_time: " + std::to_string(o.start_time) + "}\n";
     }
     return y;
+}
+
+void WritePhotograph(const fs::path& dir, const std::string& name, const CameraFrame& frame,
+                     bool with_truth) {
+    io::WriteRgbPng(dir / "image_2" / (name + ".png"), frame.image);
+    if (!with_truth) return;
+    io::WriteAtomic(dir / "truth" / "camera" / (name + ".label"), frame.labels.data(),
+                    frame.labels.size() * sizeof(std::uint32_t));
+    io::WriteAtomic(dir / "truth" / "camera" / (name + ".depth"), frame.depth.data(),
+                    frame.depth.size() * sizeof(float));
 }
 
 bool EverMoves(const Object& o) {
@@ -67,6 +89,10 @@ SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc,
     fs::create_directories(tmp / "velodyne");
     fs::create_directories(tmp / "labels");
     fs::create_directories(tmp / "truth");
+    const bool photograph = sc.Config().camera.enabled;
+    const bool camera_truth = photograph && opt.save_camera_truth;
+    if (photograph) fs::create_directories(tmp / "image_2");
+    if (camera_truth) fs::create_directories(tmp / "truth" / "camera");
 
     SynthSummary sum;
     std::vector<std::int64_t> counts(static_cast<std::size_t>(sc.NumScans()), 0);
@@ -91,6 +117,7 @@ SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc,
             counts[u] = scan.points.rows();
             for (std::uint32_t l : scan.labels) ++classes[u][SemanticOf(l)];
             truth[u] = sc.Truth(i);
+            if (photograph) WritePhotograph(tmp, name, sc.Photograph(i), camera_truth);
             const int n = ++done;
             if (progress) {
                 std::lock_guard<std::mutex> lock(progress_mutex);
@@ -112,6 +139,7 @@ SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc,
     }
     sum.sequence_dir = final_dir;
     sum.scans = sc.NumScans();
+    sum.images = photograph ? sc.NumScans() : 0;
     sum.min_points = counts.empty() ? 0 : *std::min_element(counts.begin(), counts.end());
     sum.max_points = counts.empty() ? 0 : *std::max_element(counts.begin(), counts.end());
     for (std::size_t i = 0; i < counts.size(); ++i) {

@@ -54,6 +54,14 @@ void SynthConfig::Validate() const {
     unit(scenery.parked_car_prob, "scenery.parked_car_prob");
     unit(scenery.sign_prob, "scenery.sign_prob");
     unit(scenery.building_gap_prob, "scenery.building_gap_prob");
+    if (camera.width < 8 || camera.height < 8 || camera.width > 8192 || camera.height > 8192)
+        Fail("synth preset '", name, "': camera.width and camera.height must be in 8..8192");
+    positive(camera.focal, "camera.focal");
+    positive(camera.max_range, "camera.max_range");
+    unit(camera.ambient, "camera.ambient");
+    unit(camera.texture, "camera.texture");
+    if (!(camera.sun_elevation_deg > 0.0 && camera.sun_elevation_deg < 90.0))
+        Fail("synth preset '", name, "': camera.sun_elevation_deg must be in (0, 90)");
     for (const int* count :
          {&traffic.same_speed_cars, &traffic.overtaking_cars, &traffic.oncoming_cars,
           &traffic.starting_cars, &traffic.trucks, &traffic.buses, &traffic.other_vehicles,
@@ -65,7 +73,29 @@ void SynthConfig::Validate() const {
 
 namespace {
 
-using Field = std::variant<int*, double*>;
+using Field = std::variant<int*, double*, bool*>;
+
+// A mapping of class name to a value read by `read`, e.g. reflectivity: {road: 0.12}.
+template <typename Read>
+void ReadClassMap(const YAML::Node& node, const std::string& file, const std::string& section,
+                  Read&& read) {
+    if (!node) return;
+    if (!node.IsMap()) Fail(file, ": ", section, ": expected a mapping of class name to value");
+    const ClassTable& classes = io::DefaultClassTable();
+    for (const auto& entry : node) {
+        const std::string cls = entry.first.as<std::string>();
+        const auto it = std::find_if(classes.RawClasses().begin(), classes.RawClasses().end(),
+                                     [&](const RawClass& r) { return r.name == cls; });
+        if (it == classes.RawClasses().end())
+            Fail(file, ": ", section, ": unknown class '", cls, "'");
+        try {
+            read(it->raw, entry.second);
+        } catch (const YAML::Exception&) {
+            Fail(file, ": ", section, ".", cls, ": ill-typed value '", YAML::Dump(entry.second),
+                 "'");
+        }
+    }
+}
 
 // Reads a mapping into fields; any key not listed is an error (typos must not pass silently).
 void ReadSection(const YAML::Node& node, const std::string& file, const std::string& section,
@@ -94,7 +124,8 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
     c.name = path.stem().string();
     yaml::Fields top = yaml::Fields::Reader(root, {file, ""});
     top("name", c.name)("scans", c.scans)("default_reflectivity", c.default_reflectivity);
-    for (const char* section : {"lidar", "street", "ego", "traffic", "scenery", "reflectivity"})
+    for (const char* section :
+         {"lidar", "street", "ego", "traffic", "scenery", "reflectivity", "camera", "albedo"})
         top.Declare(section);
     top.Close();
     LidarConfig& l = c.lidar;
@@ -145,23 +176,29 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
                  {"sign_prob", &g.sign_prob},
                  {"building_gap_prob", &g.building_gap_prob},
                  {"other_object_spacing", &g.other_object_spacing}});
-    if (const YAML::Node refl = root["reflectivity"]) {
-        if (!refl.IsMap()) Fail(file, ": reflectivity: expected a mapping of class name to value");
-        const ClassTable& classes = io::DefaultClassTable();
-        for (const auto& entry : refl) {
-            const std::string cls = entry.first.as<std::string>();
-            const auto it = std::find_if(classes.RawClasses().begin(), classes.RawClasses().end(),
-                                         [&](const RawClass& r) { return r.name == cls; });
-            if (it == classes.RawClasses().end())
-                Fail(file, ": reflectivity: unknown class '", cls, "'");
-            try {
-                c.reflectivity[it->raw] = entry.second.as<double>();
-            } catch (const YAML::Exception&) {
-                Fail(file, ": reflectivity.", cls, ": ill-typed value '", YAML::Dump(entry.second),
-                     "'");
-            }
-        }
-    }
+    ReadClassMap(
+        root["reflectivity"], file, "reflectivity",
+        [&](std::uint16_t raw, const YAML::Node& v) { c.reflectivity[raw] = v.as<double>(); });
+    CameraConfig& cam = c.camera;
+    ReadSection(root["camera"], file, "camera",
+                {{"enabled", &cam.enabled},
+                 {"width", &cam.width},
+                 {"height", &cam.height},
+                 {"focal", &cam.focal},
+                 {"cx", &cam.cx},
+                 {"cy", &cam.cy},
+                 {"sun_azimuth_deg", &cam.sun_azimuth_deg},
+                 {"sun_elevation_deg", &cam.sun_elevation_deg},
+                 {"ambient", &cam.ambient},
+                 {"texture", &cam.texture},
+                 {"max_range", &cam.max_range}});
+    ReadClassMap(root["albedo"], file, "albedo", [&](std::uint16_t raw, const YAML::Node& v) {
+        const auto rgb = v.as<std::vector<int>>();
+        if (rgb.size() != 3 ||
+            std::any_of(rgb.begin(), rgb.end(), [](int x) { return x < 0 || x > 255; }))
+            Fail(file, ": albedo: expected [r, g, b] in 0..255, got '", YAML::Dump(v), "'");
+        cam.albedo[raw] = {rgb[0], rgb[1], rgb[2]};
+    });
     c.Validate();
     return c;
 }

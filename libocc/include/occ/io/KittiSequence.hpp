@@ -43,6 +43,14 @@ class KittiSequence {
     std::vector<int> VoxelFrames(int stride = 5) const;
 
     const Calib& GetCalib() const { return calib_; }
+    /// The full 3x4 P2 of calib.txt (left colour camera, image_2). Throws occ::Error naming
+    /// calib.txt when it has no P2 line.
+    const Matrix34f& P2() const;
+    /// Whether the sequence has an image_2/ directory (camera images; SemanticKITTI ships them in
+    /// a separate download, so a sequence may lack them).
+    bool HasImages() const { return has_images_; }
+    /// ROOT/sequences/XX/image_2/NNNNNN.png.
+    fs::path ImagePath(int scan) const;
     /// cam0 pose of a scan as in poses.txt (float32).
     const Eigen::Matrix4f& CameraPose(int scan) const {
         return camera_poses_.at(CheckedIndex(scan));
@@ -69,6 +77,7 @@ class KittiSequence {
     std::string identity_;
     int num_scans_ = 0;
     bool has_labels_ = false;
+    bool has_images_ = false;
     Calib calib_;
     std::vector<Eigen::Matrix4f> camera_poses_;
     std::vector<Eigen::Matrix4f> poses_;

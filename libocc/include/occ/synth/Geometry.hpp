@@ -36,6 +36,10 @@ struct Primitive {
 /// hits it at its exit point's opposite, i.e. not at all: solids are seen from outside only.
 std::optional<double> Intersect(const Primitive& p, const Ray& ray, double t_min, double t_max);
 
+/// Outward unit normal of p's surface at (or nearest to) the surface point x: the face of a box,
+/// the side or a cap of a cylinder, the gradient of an ellipsoid.
+Eigen::Vector3d SurfaceNormal(const Primitive& p, const Eigen::Vector3d& x);
+
 /// Whether point x (world) lies inside p, grown by `margin` metres (boxes and cylinders exactly;
 /// ellipsoids by scaled radii).
 bool Contains(const Primitive& p, const Eigen::Vector3d& x, double margin = 0.0);

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "occ/io/PoseIo.hpp"
+#include "occ/synth/Camera.hpp"
 #include "occ/synth/Lidar.hpp"
 #include "occ/synth/Street.hpp"
 #include "occ/synth/SynthConfig.hpp"
@@ -55,6 +56,10 @@ class Scenario {
     const Eigen::Matrix4d& Tr() const { return tr_; }
 
     SimulatedScan Scan(int i, CastMode mode = CastMode::kBinned) const;
+    /// The left colour camera: P2 of calib.txt, Tr, the preset's image size.
+    camera::Pinhole Camera() const;
+    /// The photograph of scan i's instant (image_2/NNNNNN.png) with its class and depth buffers.
+    CameraFrame Photograph(int i) const;
     /// Boxes of every object whose centre is within the LiDAR's range at scan i.
     std::vector<TruthBox> Truth(int i) const;
 
@@ -66,6 +71,7 @@ class Scenario {
     Street street_;
     World world_;
     LidarSimulator lidar_;
+    CameraRenderer camera_;
     Calib calib_;
     Eigen::Matrix4d tr_;
 };

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -65,6 +66,24 @@ struct SceneryConfig {
     double other_object_spacing = 35.0;  ///< mean metres between other-objects (bins, raw 99)
 };
 
+/// The left colour camera (image_2): a KITTI-like pinhole whose P2 is written to calib.txt, and
+/// how its pixels are shaded. The defaults are the real camera's: 1241 x 376, focal 718.856 px.
+struct CameraConfig {
+    bool enabled = true;  ///< false: no image_2/ (calib.txt keeps its P2)
+    int width = 1241;     ///< pixels
+    int height = 376;
+    double focal = 718.856;  ///< px (fx = fy)
+    double cx = 607.1928;    ///< principal point, px
+    double cy = 185.2157;
+    double sun_azimuth_deg = 140.0;   ///< world frame, from +x towards +y
+    double sun_elevation_deg = 38.0;  ///< above the horizon
+    double ambient = 0.38;     ///< share of light that reaches shadowed and back-facing surfaces
+    double texture = 0.22;     ///< amplitude of the per-surface texture noise (0: flat colours)
+    double max_range = 160.0;  ///< metres; farther rays see the sky
+    /// Base colour (sRGB 0..255) per raw semantic id; ids not listed use the built-in table.
+    std::map<std::uint16_t, std::array<int, 3>> albedo;
+};
+
 /// A synthetic sequence: everything `occnl synth` needs besides the seed. Presets are data files
 /// (libocc/data/synth/*.yaml).
 struct SynthConfig {
@@ -75,6 +94,7 @@ struct SynthConfig {
     EgoConfig ego;
     TrafficConfig traffic;
     SceneryConfig scenery;
+    CameraConfig camera;
     /// Base reflectivity (remission 0..1) per raw semantic id; ids not listed use
     /// `default_reflectivity`.
     std::map<std::uint16_t, double> reflectivity;

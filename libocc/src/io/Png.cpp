@@ -1,0 +1,116 @@
+#include "occ/io/Png.hpp"
+
+#include <png.h>
+
+#include <array>
+#include <cstring>
+#include <fstream>
+#include <memory>
+
+#include "occ/core/Error.hpp"
+#include "occ/io/Files.hpp"
+
+namespace occ::io {
+
+namespace {
+
+constexpr std::array<std::uint8_t, 8> kSignature = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+
+std::uint32_t BigEndian32(const std::uint8_t* p) {
+    return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) |
+           std::uint32_t{p[3]};
+}
+
+// Signature (8 bytes), then the IHDR chunk: length 13, "IHDR", width, height, depth, colour type.
+PngHeader ParseHeader(const std::uint8_t* data, std::size_t size, const std::string& what) {
+    if (size < 8 || std::memcmp(data, kSignature.data(), kSignature.size()) != 0)
+        Fail(what, ": not a PNG file (no PNG signature)");
+    if (size < 8 + 8 + 13) Fail(what, ": truncated PNG (", size, " bytes, no complete header)");
+    if (BigEndian32(data + 8) != 13 || std::memcmp(data + 12, "IHDR", 4) != 0)
+        Fail(what, ": corrupt PNG (the first chunk is not IHDR)");
+    PngHeader h;
+    const std::uint32_t w = BigEndian32(data + 16);
+    const std::uint32_t ht = BigEndian32(data + 20);
+    if (w == 0 || ht == 0 || w > 100000 || ht > 100000)
+        Fail(what, ": corrupt PNG (size ", w, " x ", ht, ")");
+    h.width = static_cast<int>(w);
+    h.height = static_cast<int>(ht);
+    h.bit_depth = data[24];
+    h.color_type = data[25];
+    return h;
+}
+
+struct ImageGuard {
+    png_image* image;
+    ~ImageGuard() { png_image_free(image); }
+};
+
+}  // namespace
+
+std::string PngHeader::Describe() const {
+    const char* kind = color_type == 0   ? "gray"
+                       : color_type == 2 ? "RGB"
+                       : color_type == 3 ? "palette"
+                       : color_type == 4 ? "gray + alpha"
+                       : color_type == 6 ? "RGBA"
+                                         : "unknown colour type";
+    return std::to_string(bit_depth) + "-bit " + kind;
+}
+
+PngHeader ReadPngHeader(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) Fail(ShortPath(path), ": cannot open (missing or unreadable)");
+    std::array<std::uint8_t, 33> buf{};
+    in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(buf.size()));
+    return ParseHeader(buf.data(), static_cast<std::size_t>(in.gcount()), ShortPath(path));
+}
+
+RgbImage DecodeRgbPng(const std::vector<std::uint8_t>& bytes, const std::string& what) {
+    const PngHeader h = ParseHeader(bytes.data(), bytes.size(), what);
+    if (!h.IsRgb8()) {
+        Fail(what, ": ", h.Describe(), " PNG (", h.width, " x ", h.height,
+             "); expected 8-bit RGB as SemanticKITTI's image_2");
+    }
+    png_image image;
+    std::memset(&image, 0, sizeof image);
+    image.version = PNG_IMAGE_VERSION;
+    const ImageGuard guard{&image};
+    if (png_image_begin_read_from_memory(&image, bytes.data(), bytes.size()) == 0)
+        Fail(what, ": corrupt PNG (", image.message, ")");
+    image.format = PNG_FORMAT_RGB;
+    RgbImage out(h.width, h.height);
+    if (png_image_finish_read(&image, nullptr, out.rgb.data(), 0, nullptr) == 0)
+        Fail(what, ": truncated or corrupt PNG data (", image.message, ")");
+    return out;
+}
+
+RgbImage ReadRgbPng(const fs::path& path) { return DecodeRgbPng(ReadBytes(path), ShortPath(path)); }
+
+std::vector<std::uint8_t> EncodeRgbPng(const RgbImage& img) {
+    if (img.width <= 0 || img.height <= 0 ||
+        img.rgb.size() !=
+            static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height) * 3)
+        Fail("PNG encoder: image ", img.width, " x ", img.height, " has ", img.rgb.size(),
+             " bytes");
+    png_image image;
+    std::memset(&image, 0, sizeof image);
+    image.version = PNG_IMAGE_VERSION;
+    image.width = static_cast<png_uint_32>(img.width);
+    image.height = static_cast<png_uint_32>(img.height);
+    image.format = PNG_FORMAT_RGB;
+    const ImageGuard guard{&image};
+    png_alloc_size_t size = 0;
+    if (png_image_write_to_memory(&image, nullptr, &size, 0, img.rgb.data(), 0, nullptr) == 0)
+        Fail("PNG encoder: ", image.message);
+    std::vector<std::uint8_t> out(size);
+    if (png_image_write_to_memory(&image, out.data(), &size, 0, img.rgb.data(), 0, nullptr) == 0)
+        Fail("PNG encoder: ", image.message);
+    out.resize(size);
+    return out;
+}
+
+void WriteRgbPng(const fs::path& path, const RgbImage& image) {
+    WriteAtomic(path, EncodeRgbPng(image));
+}
+
+}  // namespace occ::io
