@@ -22,9 +22,12 @@ occnl_add_test(core
 occnl_add_test(io
     SOURCES io/FilesTest.cpp io/TextParseTest.cpp io/PointCloudIoTest.cpp io/PoseIoTest.cpp
             io/VoxelIoTest.cpp io/ClassTableIoTest.cpp io/KittiSequenceTest.cpp io/ToolTest.cpp
-            io/OutputDirTest.cpp io/StrictYamlTest.cpp io/JobScriptTest.cpp
+            io/OutputDirTest.cpp io/StrictYamlTest.cpp io/JobScriptTest.cpp io/PngTest.cpp
     DEPS occ::io)
 add_dependencies(occnl_io_tests occnl)
+occnl_add_test(camera
+    SOURCES camera/PinholeTest.cpp camera/AugmentTest.cpp
+    DEPS occ::camera occ::synth)
 occnl_add_test(synth
     SOURCES synth/GeometryTest.cpp synth/StreetTest.cpp synth/ScenarioTest.cpp synth/SequenceWriterTest.cpp
     DEPS occ::synth)

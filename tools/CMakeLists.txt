@@ -10,7 +10,7 @@ add_executable(occnl
     CmdNoise.cpp
     CmdPack.cpp
     CmdRender.cpp)
-target_link_libraries(occnl PRIVATE occ::io occ::synth occ::fusion occ::labels occ::eval occ::pack occ::viz CLI11::CLI11)
+target_link_libraries(occnl PRIVATE occ::io occ::camera occ::synth occ::fusion occ::labels occ::eval occ::pack occ::viz CLI11::CLI11)
 occnl_target_options(occnl)
 install(TARGETS occnl)
 target_compile_definitions(occnl PRIVATE

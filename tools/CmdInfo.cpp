@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <optional>
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
@@ -11,6 +12,7 @@
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/KittiSequence.hpp"
+#include "occ/io/Png.hpp"
 #include "occ/io/VoxelIo.hpp"
 
 namespace occ::cli {
@@ -46,6 +48,79 @@ struct UnknownIds {
     }
 };
 
+// image_2/: how many images, and the size of the first (the reference the check compares with).
+struct ImageSummary {
+    int count = 0;
+    std::optional<io::PngHeader> first;
+    std::string first_error;
+};
+
+ImageSummary SummariseImages(const io::KittiSequence& seq) {
+    ImageSummary s;
+    if (!seq.HasImages()) return s;
+    const std::vector<int> frames = io::ListFrames(seq.Dir() / "image_2", ".png");
+    s.count = static_cast<int>(frames.size());
+    if (frames.empty()) return s;
+    try {
+        s.first = io::ReadPngHeader(seq.ImagePath(std::min(frames.front(), seq.NumScans() - 1)));
+    } catch (const Error& e) {
+        s.first_error = e.what();
+    }
+    return s;
+}
+
+void PrintImages(const io::KittiSequence& seq, const ImageSummary& s) {
+    if (!seq.HasImages()) {
+        std::printf("image_2/      absent (camera models need it)\n");
+        return;
+    }
+    std::printf("image_2/      %d of %d scans", s.count, seq.NumScans());
+    if (s.first) std::printf(", %d x %d %s", s.first->width, s.first->height, s.first->Describe().c_str());
+    std::printf("\n");
+    const auto p2 = seq.GetCalib().matrices.find("P2");
+    std::printf("P2            %s\n", p2 == seq.GetCalib().matrices.end()
+                                          ? "missing from calib.txt"
+                                          : Str("focal ", p2->second(0, 0), " px, principal point (",
+                                                p2->second(0, 2), ", ", p2->second(1, 2), ")")
+                                                .c_str());
+}
+
+// Decodes the image of every voxel frame and compares its size with the sequence's first image;
+// every problem is listed, then one error names them all.
+void CheckImages(const io::KittiSequence& seq, const ImageSummary& s, Progress& bar, int offset) {
+    if (!seq.HasImages()) return;
+    std::vector<std::string> problems;
+    if (!s.first_error.empty()) problems.push_back(s.first_error);
+    if (seq.GetCalib().matrices.count("P2") == 0)
+        problems.push_back(io::ShortPath(seq.Dir() / "calib.txt") + ": no P2 line");
+    const std::vector<int> frames = seq.VoxelFrames();
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+        const std::filesystem::path path = seq.ImagePath(frames[i]);
+        std::error_code ec;
+        if (!std::filesystem::is_regular_file(path, ec)) {
+            problems.push_back(io::ShortPath(path) + ": missing");
+        } else {
+            try {
+                const io::RgbImage img = io::ReadRgbPng(path);
+                if (s.first && (img.width != s.first->width || img.height != s.first->height))
+                    problems.push_back(Str(io::ShortPath(path), ": ", img.width, " x ", img.height,
+                                           ", but the sequence's images are ", s.first->width,
+                                           " x ", s.first->height));
+            } catch (const Error& e) {
+                problems.push_back(e.what());
+            }
+        }
+        bar.Update(offset + static_cast<int>(i) + 1);
+    }
+    if (problems.empty()) return;
+    std::string list;
+    for (std::size_t i = 0; i < problems.size() && i < 20; ++i)
+        list += (i ? "; " : "") + problems[i];
+    if (problems.size() > 20) list += Str("; and ", problems.size() - 20, " more");
+    Fail(seq.Name(), "/image_2: ", problems.size(), " bad image", problems.size() == 1 ? "" : "s",
+         " of ", frames.size(), " voxel frames: ", list);
+}
+
 void RunInfo(InfoOptions& opt) {
     const io::KittiSequence seq = io::KittiSequence::Open(opt.sequence_dir);
     const ClassTable& classes = opt.classes.Get();
@@ -62,6 +137,8 @@ void RunInfo(InfoOptions& opt) {
     std::error_code ec;
     std::printf("voxels/       %s\n",
                 std::filesystem::is_directory(seq.Dir() / "voxels", ec) ? "present" : "absent");
+    const ImageSummary images = SummariseImages(seq);
+    PrintImages(seq, images);
     if (!opt.check) return;
 
     long long points = 0;
@@ -71,7 +148,9 @@ void RunInfo(InfoOptions& opt) {
     const std::filesystem::path voxels = seq.Dir() / "voxels";
     std::vector<int> voxel_frames;
     if (std::filesystem::is_directory(voxels, ec)) voxel_frames = io::ListFrames(voxels, ".label");
-    Progress bar("checking", seq.NumScans() + static_cast<int>(voxel_frames.size()));
+    const int image_checks = seq.HasImages() ? static_cast<int>(seq.VoxelFrames().size()) : 0;
+    Progress bar("checking",
+                 seq.NumScans() + static_cast<int>(voxel_frames.size()) + image_checks);
     for (int s = 0; s < seq.NumScans(); ++s) {
         const io::LabeledScan scan = seq.Load(s);
         points += scan.points.rows();
@@ -96,6 +175,7 @@ void RunInfo(InfoOptions& opt) {
         }
         bar.Update(seq.NumScans() + static_cast<int>(i) + 1);
     }
+    CheckImages(seq, images, bar, seq.NumScans() + static_cast<int>(voxel_frames.size()));
     bar.Finish();
     unknown_points.Throw(seq.Name() + "/labels", "point");
     unknown_voxels.Throw(seq.Name() + "/voxels", "voxel");
@@ -115,7 +195,10 @@ void RunInfo(InfoOptions& opt) {
                 100.0 * static_cast<double>(per_class[c.raw]) / static_cast<double>(points));
         }
     }
-    std::printf("check         ok: every scan, label and voxel file is valid\n");
+    if (seq.HasImages())
+        std::printf("images        %zu voxel frames' images decoded, all %d x %d 8-bit RGB\n",
+                    seq.VoxelFrames().size(), images.first->width, images.first->height);
+    std::printf("check         ok: every scan, label, voxel file and image is valid\n");
 }
 
 }  // namespace

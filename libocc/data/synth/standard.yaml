@@ -46,6 +46,19 @@ scenery:
   sign_prob: 0.45
   building_gap_prob: 0.3
   other_object_spacing: 35.0
+camera:                     # the left colour camera, image_2 (KITTI's: 1241 x 376, sequence 00's P2)
+  enabled: true             # false: no image_2/ (calib.txt keeps P2)
+  width: 1241
+  height: 376
+  focal: 718.856            # px
+  cx: 607.1928
+  cy: 185.2157
+  sun_azimuth_deg: 140.0    # world frame
+  sun_elevation_deg: 38.0
+  ambient: 0.38             # light in shadow
+  texture: 0.22             # surface noise amplitude
+  max_range: 160.0          # m; farther rays see the sky
+# albedo: {car: [150, 40, 40]}   # base colours per class (sRGB); see docs/synthetic.md
 default_reflectivity: 0.25
 reflectivity:               # base remission per class (0..1)
   road: 0.12

@@ -51,3 +51,10 @@ reflectivity:
   lane-marking: 0.65
   traffic-sign: 0.9
   vegetation: 0.4
+camera:                     # a quarter of KITTI's left colour camera (1241 x 376 / 4)
+  enabled: true
+  width: 310
+  height: 94
+  focal: 179.714
+  cx: 151.798
+  cy: 46.304

@@ -28,6 +28,9 @@ void RenderBirdsEye(const std::vector<std::uint8_t>& labels, const GridSpec& gri
 void PlotLines(const std::vector<LineSeries>& series, const std::string& x_label,
                const std::string& y_label, const std::string& title,
                const std::filesystem::path& png);
+void RenderCameraOverlay(const io::RgbImage& photo, const std::vector<std::uint8_t>& pixel_classes,
+                         const ClassTable& classes, double alpha, const std::string& caption,
+                         const std::filesystem::path& png);
 void PlotGroupedBars(const std::vector<std::string>& groups, const std::vector<std::string>& series,
                      const std::vector<std::vector<double>>& values, const std::string& y_label,
                      const std::string& title, const std::filesystem::path& png);
@@ -41,7 +44,7 @@ void PlotHeatmap(const std::vector<std::string>& rows, const std::vector<std::st
 namespace occ::viz::plugin {
 
 /// Bumped whenever Table changes; the loader refuses a module built with another value.
-inline constexpr int kAbi = 2;
+inline constexpr int kAbi = 3;
 /// The module's one exported symbol: `const Table* occnl_viz_plugin()`.
 inline constexpr const char* kEntry = "occnl_viz_plugin";
 
@@ -70,6 +73,9 @@ struct Table {
                                 const std::vector<std::vector<double>>&, const std::string&,
                                 const std::string&, const std::string&,
                                 const std::filesystem::path&);
+    std::string (*render_camera)(const io::RgbImage&, const std::vector<std::uint8_t>&,
+                                 const ClassTable&, double, const std::string&,
+                                 const std::filesystem::path&);
 };
 
 }  // namespace occ::viz::plugin

@@ -57,6 +57,12 @@ const Table kTable{
         return Guard(
             [&] { backend::PlotHeatmap(rows, cols, counts, row_label, col_label, title, png); });
     },
+    [](const io::RgbImage& photo, const std::vector<std::uint8_t>& pixels,
+       const ClassTable& classes, double alpha, const std::string& caption,
+       const std::filesystem::path& png) {
+        return Guard(
+            [&] { backend::RenderCameraOverlay(photo, pixels, classes, alpha, caption, png); });
+    },
 };
 
 }  // namespace

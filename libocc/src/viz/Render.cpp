@@ -181,6 +181,48 @@ void Legend(cv::Mat& img, const std::vector<std::string>& names,
 
 }  // namespace
 
+void RenderCameraOverlay(const io::RgbImage& photo, const std::vector<std::uint8_t>& pixels,
+                         const ClassTable& classes, double alpha, const std::string& caption,
+                         const std::filesystem::path& png) {
+    const int w = photo.width;
+    const int h = photo.height;
+    if (pixels.size() != static_cast<std::size_t>(w) * static_cast<std::size_t>(h))
+        Fail("render --camera: ", pixels.size(), " pixel classes for a ", w, " x ", h, " image");
+    if (!(alpha >= 0.0 && alpha <= 1.0)) Fail("render --camera: alpha must be in [0, 1]");
+    std::vector<long long> shown(ClassTable::kNumTrain, 0);
+    const int strip = 26 + 20 * ((ClassTable::kNumTrain + 5) / 6);
+    cv::Mat img(h + strip, std::max(w, 640), CV_8UC3, cv::Scalar(255, 255, 255));
+    for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+            const std::uint8_t* p = photo.At(x, y);
+            const std::uint8_t l =
+                pixels[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) +
+                       static_cast<std::size_t>(x)];
+            std::array<double, 3> rgb = {double(p[0]), double(p[1]), double(p[2])};
+            if (l >= 1 && l < ClassTable::kNumTrain) {
+                ++shown[l];
+                const Rgb c = classes.TrainRgb(l);
+                for (std::size_t ch = 0; ch < 3; ++ch) rgb[ch] = alpha * c[ch] + (1.0 - alpha) * rgb[ch];
+            }
+            img.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<std::uint8_t>(std::lround(rgb[2])),
+                                                static_cast<std::uint8_t>(std::lround(rgb[1])),
+                                                static_cast<std::uint8_t>(std::lround(rgb[0])));
+        }
+    }
+    Text(img, caption, {6, h + 18}, 0.45);
+    int slot = 0;
+    for (int c = 1; c < ClassTable::kNumTrain; ++c) {
+        if (shown[static_cast<std::size_t>(c)] == 0) continue;
+        const int x = 6 + (slot % 6) * 105;
+        const int y = h + 28 + (slot / 6) * 20;
+        cv::rectangle(img, {x, y}, {x + 12, y + 12}, Bgr(classes.TrainRgb(static_cast<std::uint8_t>(c))),
+                      cv::FILLED);
+        Text(img, classes.TrainName(static_cast<std::uint8_t>(c)), {x + 16, y + 11}, 0.38);
+        ++slot;
+    }
+    WritePng(png, img);
+}
+
 void PlotLines(const std::vector<LineSeries>& series, const std::string& x_label,
                const std::string& y_label, const std::string& title,
                const std::filesystem::path& png) {

@@ -112,6 +112,12 @@ void PlotLines(const std::vector<LineSeries>& series, const std::string& x_label
     Check(Api().plot_lines(series, x_label, y_label, title, png));
 }
 
+void RenderCameraOverlay(const io::RgbImage& photo, const std::vector<std::uint8_t>& pixel_classes,
+                         const ClassTable& classes, double alpha, const std::string& caption,
+                         const fs::path& png) {
+    Check(Api().render_camera(photo, pixel_classes, classes, alpha, caption, png));
+}
+
 void PlotGroupedBars(const std::vector<std::string>& groups, const std::vector<std::string>& series,
                      const std::vector<std::vector<double>>& values, const std::string& y_label,
                      const std::string& title, const fs::path& png) {

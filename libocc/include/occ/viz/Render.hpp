@@ -7,6 +7,7 @@
 
 #include "occ/core/ClassTable.hpp"
 #include "occ/core/GridSpec.hpp"
+#include "occ/io/Png.hpp"
 #include "occ/pack/FrameFile.hpp"
 
 namespace occ::viz {
@@ -23,6 +24,15 @@ void PlotClassDistribution(const std::vector<std::pair<std::string, pack::ClassC
 /// nothing evaluated black. x (forward) points up, y (left) to the left. `scale` pixels per voxel.
 void RenderBirdsEye(const std::vector<std::uint8_t>& labels, const GridSpec& grid,
                     const ClassTable& classes, const std::filesystem::path& png, int scale = 3);
+
+/// A voxel frame over its photograph: `pixel_classes` (train ids per pixel of `photo`, row-major;
+/// 255 = nothing visible, as camera::VisibleVoxelClasses gives) blended over the photo with weight
+/// `alpha` per class colour, then a strip below with `caption` and a legend of the classes shown.
+/// The top photo.height rows hold the blend: round(alpha * colour + (1 - alpha) * photo) where a
+/// class is visible, the photo elsewhere. Written as PNG (atomically).
+void RenderCameraOverlay(const io::RgbImage& photo, const std::vector<std::uint8_t>& pixel_classes,
+                         const ClassTable& classes, double alpha, const std::string& caption,
+                         const std::filesystem::path& png);
 
 /// One named series of a line plot: y values at x positions (NaN: no point).
 struct LineSeries {
