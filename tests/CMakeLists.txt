@@ -22,14 +22,14 @@ occnl_add_test(core
 occnl_add_test(io
     SOURCES io/FilesTest.cpp io/TextParseTest.cpp io/PointCloudIoTest.cpp io/PoseIoTest.cpp
             io/VoxelIoTest.cpp io/ClassTableIoTest.cpp io/KittiSequenceTest.cpp io/ToolTest.cpp
-            io/OutputDirTest.cpp io/StrictYamlTest.cpp io/JobScriptTest.cpp io/PngTest.cpp
+            io/OutputDirTest.cpp io/StrictYamlTest.cpp io/JobScriptTest.cpp io/PngTest.cpp io/ImageToolTest.cpp
     DEPS occ::io)
 add_dependencies(occnl_io_tests occnl)
 occnl_add_test(camera
     SOURCES camera/PinholeTest.cpp camera/AugmentTest.cpp
     DEPS occ::camera occ::synth)
 occnl_add_test(synth
-    SOURCES synth/GeometryTest.cpp synth/StreetTest.cpp synth/ScenarioTest.cpp synth/SequenceWriterTest.cpp
+    SOURCES synth/GeometryTest.cpp synth/StreetTest.cpp synth/ScenarioTest.cpp synth/SequenceWriterTest.cpp synth/CameraTest.cpp
     DEPS occ::synth)
 add_dependencies(occnl_synth_tests occnl)
 occnl_add_test(fusion
@@ -50,7 +50,7 @@ occnl_add_test(pack
 add_dependencies(occnl_pack_tests occnl)
 
 occnl_add_test(viz
-    SOURCES viz/VizTest.cpp viz/PluginTest.cpp
+    SOURCES viz/VizTest.cpp viz/PluginTest.cpp viz/CameraOverlayTest.cpp
     DEPS occ::viz occ::io)
 add_dependencies(occnl_viz_tests occnl)
 if(TARGET occnl-bench)

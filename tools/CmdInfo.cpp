@@ -75,14 +75,16 @@ void PrintImages(const io::KittiSequence& seq, const ImageSummary& s) {
         return;
     }
     std::printf("image_2/      %d of %d scans", s.count, seq.NumScans());
-    if (s.first) std::printf(", %d x %d %s", s.first->width, s.first->height, s.first->Describe().c_str());
+    if (s.first)
+        std::printf(", %d x %d %s", s.first->width, s.first->height, s.first->Describe().c_str());
     std::printf("\n");
     const auto p2 = seq.GetCalib().matrices.find("P2");
-    std::printf("P2            %s\n", p2 == seq.GetCalib().matrices.end()
-                                          ? "missing from calib.txt"
-                                          : Str("focal ", p2->second(0, 0), " px, principal point (",
-                                                p2->second(0, 2), ", ", p2->second(1, 2), ")")
-                                                .c_str());
+    std::printf("P2            %s\n",
+                p2 == seq.GetCalib().matrices.end()
+                    ? "missing from calib.txt"
+                    : Str("focal ", p2->second(0, 0), " px, principal point (", p2->second(0, 2),
+                          ", ", p2->second(1, 2), ")")
+                          .c_str());
 }
 
 // Decodes the image of every voxel frame and compares its size with the sequence's first image;
@@ -149,8 +151,7 @@ void RunInfo(InfoOptions& opt) {
     std::vector<int> voxel_frames;
     if (std::filesystem::is_directory(voxels, ec)) voxel_frames = io::ListFrames(voxels, ".label");
     const int image_checks = seq.HasImages() ? static_cast<int>(seq.VoxelFrames().size()) : 0;
-    Progress bar("checking",
-                 seq.NumScans() + static_cast<int>(voxel_frames.size()) + image_checks);
+    Progress bar("checking", seq.NumScans() + static_cast<int>(voxel_frames.size()) + image_checks);
     for (int s = 0; s < seq.NumScans(); ++s) {
         const io::LabeledScan scan = seq.Load(s);
         points += scan.points.rows();

@@ -1,6 +1,6 @@
 // occnl render: a bird's-eye PNG of a voxel frame and a mesh of its occupied voxels.
-#include <cstdio>
 #include <algorithm>
+#include <cstdio>
 #include <memory>
 #include <optional>
 
@@ -62,7 +62,8 @@ void RenderCamera(const RenderCli& o, const io::KittiSequence& seq,
     const io::RgbImage photo = io::ReadRgbPng(seq.ImagePath(o.frame));
     const camera::Pinhole cam(seq.P2(), seq.GetCalib().Tr(), photo.width, photo.height);
     const std::vector<std::uint8_t> pixels = camera::VisibleVoxelClasses(labels, grid, cam);
-    const auto visible = std::count_if(pixels.begin(), pixels.end(), [](std::uint8_t l) { return l != 255; });
+    const auto visible =
+        std::count_if(pixels.begin(), pixels.end(), [](std::uint8_t l) { return l != 255; });
     viz::RenderCameraOverlay(photo, pixels, classes, o.alpha,
                              what + " over " + io::ShortPath(seq.ImagePath(o.frame)), o.camera);
     std::printf("%s: camera view (%d x %d, %.1f %% of pixels show a voxel) -> %s\n", what.c_str(),
@@ -94,7 +95,8 @@ void RunRender(RenderCli& o) {
         const std::string name = io::NormalizeSequence(o.sequence);
         labels = p.ReadFrame(o.variant, name, o.frame).labels;
         grid = p.Grid();
-        what = p.GetManifest().pack_id + " " + o.variant + " " + name + "/" + io::FrameName(o.frame);
+        what =
+            p.GetManifest().pack_id + " " + o.variant + " " + name + "/" + io::FrameName(o.frame);
     } else {
         // A SemanticKITTI voxel directory: raw labels through the evaluation LUT, invalid -> 255.
         grid = io::ListVoxelDir(o.source).grid;  // refuses unfinished or changed outputs
@@ -119,8 +121,8 @@ void RunRender(RenderCli& o) {
 
 void RegisterRender(CLI::App& app) {
     auto o = std::make_shared<RenderCli>();
-    CLI::App* cmd =
-        app.add_subcommand("render", "Bird's-eye PNG, mesh (PLY / glTF) and camera overlay of a voxel frame");
+    CLI::App* cmd = app.add_subcommand(
+        "render", "Bird's-eye PNG, mesh (PLY / glTF) and camera overlay of a voxel frame");
     cmd->add_option("SOURCE", o->source,
                     "An OccNL pack, or a directory of SemanticKITTI voxel frames")
         ->required();

@@ -1,5 +1,3 @@
-#include "occ/camera/Augment.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -7,6 +5,7 @@
 #include <map>
 
 #include "TestUtil.hpp"
+#include "occ/camera/Augment.hpp"
 #include "occ/io/PointCloudIo.hpp"
 #include "occ/synth/Scenario.hpp"
 
@@ -26,7 +25,8 @@ TEST(ImageAug, ComposesResizeCropFlipAndRotationAsBevdet) {
     a.flip = false;
     a.rotate_deg = 90.0;  // about the output's centre (50, 20), BEVDet's get_rot sense
     ComposeImageAug(a, 100, 40);
-    // (4, 2) relative to the centre is (-46, -18); get_rot(90 deg) = [[0, 1], [-1, 0]] -> (-18, 46).
+    // (4, 2) relative to the centre is (-46, -18); get_rot(90 deg) = [[0, 1], [-1, 0]] -> (-18,
+    // 46).
     EXPECT_NEAR((a.Apply({7.0, 3.0}) - Eigen::Vector2d(32.0, 66.0)).norm(), 0.0, 1e-9);
 }
 
@@ -75,9 +75,11 @@ TEST(Bda, TheMatrixMapsEachVoxelCentreToItsFlippedVoxel) {
     for (int mask = 0; mask < 8; ++mask) {
         const bool fx = mask & 1, fy = mask & 2, fz = mask & 4;
         const Eigen::Matrix4d m = BdaMatrix(g, fx, fy, fz);
-        for (const VoxelIndex& v : {VoxelIndex{0, 0, 0}, VoxelIndex{17, 200, 31}, VoxelIndex{255, 3, 9}}) {
+        for (const VoxelIndex& v :
+             {VoxelIndex{0, 0, 0}, VoxelIndex{17, 200, 31}, VoxelIndex{255, 3, 9}}) {
             const Eigen::Vector4d c(g.Center(v).x(), g.Center(v).y(), g.Center(v).z(), 1.0);
-            const VoxelIndex f{fx ? 255 - v[0] : v[0], fy ? 255 - v[1] : v[1], fz ? 31 - v[2] : v[2]};
+            const VoxelIndex f{fx ? 255 - v[0] : v[0], fy ? 255 - v[1] : v[1],
+                               fz ? 31 - v[2] : v[2]};
             const Eigen::Vector3d want = g.Center(f).cast<double>();
             EXPECT_NEAR(((m * c).head<3>() - want).norm(), 0.0, 1e-5) << mask;
         }
@@ -141,7 +143,8 @@ TEST(Augmentation, AVoxelCentreLandsOnTheSameContentBeforeAndAfterEachAugmentati
                     const long ua = std::lround(q.x()), va = std::lround(q.y());
                     if (u < 0 || v < 0 || u >= w_in || v >= h_in) continue;
                     if (ua < 0 || va < 0 || ua >= c.width || va >= c.height) continue;
-                    const std::uint8_t before = view.classes[static_cast<std::size_t>(v * w_in + u)];
+                    const std::uint8_t before =
+                        view.classes[static_cast<std::size_t>(v * w_in + u)];
                     const std::uint8_t after = warped[static_cast<std::size_t>(va * c.width + ua)];
                     if (after == 255) continue;  // outside the input after a rotation
                     ++compared;
@@ -181,20 +184,23 @@ TEST(DepthTargets, AgreeWithAnIndependentNumpyRestatement) {
             m << '\n';
             for (int r = 0; r < 3; ++r)
                 for (int q = 0; q < 3; ++q) m << aug.post_rot(r, q) << ' ';
-            m << '\n' << aug.post_tran.x() << ' ' << aug.post_tran.y() << ' ' << aug.post_tran.z() << '\n';
-            m << c.width << ' ' << c.height << ' ' << bins.patch << ' ' << bins.d_min << ' ' << bins.d_max
-              << ' ' << bins.step << '\n';
+            m << '\n'
+              << aug.post_tran.x() << ' ' << aug.post_tran.y() << ' ' << aug.post_tran.z() << '\n';
+            m << c.width << ' ' << c.height << ' ' << bins.patch << ' ' << bins.d_min << ' '
+              << bins.d_max << ' ' << bins.step << '\n';
         }
         const std::string cmd = "/usr/bin/python3 " + std::string(OCCNL_TESTS_DIR) +
                                 "/camera/depth_oracle.py " + (dir / "points.bin").string() + " " +
-                                (dir / "matrices.txt").string() + " " + (dir / "oracle.txt").string();
+                                (dir / "matrices.txt").string() + " " +
+                                (dir / "oracle.txt").string();
         ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
         std::ifstream in(dir / "oracle.txt");
         std::vector<std::int16_t> want;
         for (int v; in >> v;) want.push_back(static_cast<std::int16_t>(v));
         ASSERT_EQ(want.size(), ours.size());
         EXPECT_EQ(ours, want) << "key " << key;
-        EXPECT_GT(std::count_if(ours.begin(), ours.end(), [](std::int16_t t) { return t >= 0; }), 20);
+        EXPECT_GT(std::count_if(ours.begin(), ours.end(), [](std::int16_t t) { return t >= 0; }),
+                  20);
     }
 }
 

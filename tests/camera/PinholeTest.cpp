@@ -1,8 +1,8 @@
-#include "occ/camera/Pinhole.hpp"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+
+#include "occ/camera/Pinhole.hpp"
 
 namespace occ::camera {
 namespace {
@@ -88,9 +88,9 @@ TEST(VisibleVoxelClasses, TheNearestClassVoxelHidesTheOnesBehindIt) {
         return px[static_cast<std::size_t>(std::lround(q->uv.y())) * 100 +
                   static_cast<std::size_t>(std::lround(q->uv.x()))];
     };
-    EXPECT_EQ(pixel({5.1, 0.1, -0.1}), 1);    // the car, not the building behind it
-    EXPECT_EQ(pixel({9.1, 1.1, -0.1}), 13);   // the building where nothing is in front
-    EXPECT_EQ(pixel({9.1, -1.5, -0.1}), 255); // nothing
+    EXPECT_EQ(pixel({5.1, 0.1, -0.1}), 1);     // the car, not the building behind it
+    EXPECT_EQ(pixel({9.1, 1.1, -0.1}), 13);    // the building where nothing is in front
+    EXPECT_EQ(pixel({9.1, -1.5, -0.1}), 255);  // nothing
     const auto count = [&](std::uint8_t c) { return std::count(px.begin(), px.end(), c); };
     EXPECT_GT(count(1), 0);
     EXPECT_GT(count(13), 0);

@@ -1,9 +1,8 @@
-#include "occ/io/Png.hpp"
-
 #include <gtest/gtest.h>
 
 #include "TestUtil.hpp"
 #include "occ/core/Error.hpp"
+#include "occ/io/Png.hpp"
 
 namespace occ::io {
 namespace {
@@ -69,7 +68,8 @@ TEST(Png, RefusesEveryOtherKindWithTheFileAndTheReasonNamed) {
 TEST(Png, WritesWhatItReadsByteIdenticallyEveryTime) {
     const TempDir dir;
     RgbImage img(7, 4);
-    for (std::size_t i = 0; i < img.rgb.size(); ++i) img.rgb[i] = static_cast<std::uint8_t>(i * 37 % 256);
+    for (std::size_t i = 0; i < img.rgb.size(); ++i)
+        img.rgb[i] = static_cast<std::uint8_t>(i * 37 % 256);
     WriteRgbPng(dir / "out.png", img);
     const RgbImage back = ReadRgbPng(dir / "out.png");
     EXPECT_EQ(back.width, 7);

@@ -202,7 +202,8 @@ void RenderCameraOverlay(const io::RgbImage& photo, const std::vector<std::uint8
             if (l >= 1 && l < ClassTable::kNumTrain) {
                 ++shown[l];
                 const Rgb c = classes.TrainRgb(l);
-                for (std::size_t ch = 0; ch < 3; ++ch) rgb[ch] = alpha * c[ch] + (1.0 - alpha) * rgb[ch];
+                for (std::size_t ch = 0; ch < 3; ++ch)
+                    rgb[ch] = alpha * c[ch] + (1.0 - alpha) * rgb[ch];
             }
             img.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<std::uint8_t>(std::lround(rgb[2])),
                                                 static_cast<std::uint8_t>(std::lround(rgb[1])),
@@ -215,8 +216,8 @@ void RenderCameraOverlay(const io::RgbImage& photo, const std::vector<std::uint8
         if (shown[static_cast<std::size_t>(c)] == 0) continue;
         const int x = 6 + (slot % 6) * 105;
         const int y = h + 28 + (slot / 6) * 20;
-        cv::rectangle(img, {x, y}, {x + 12, y + 12}, Bgr(classes.TrainRgb(static_cast<std::uint8_t>(c))),
-                      cv::FILLED);
+        cv::rectangle(img, {x, y}, {x + 12, y + 12},
+                      Bgr(classes.TrainRgb(static_cast<std::uint8_t>(c))), cv::FILLED);
         Text(img, classes.TrainName(static_cast<std::uint8_t>(c)), {x + 16, y + 11}, 0.38);
         ++slot;
     }
