@@ -32,6 +32,7 @@ if(TARGET occnl_trainer)
         OCCNL_TCMALLOC_PATH="${OCCNL_TCMALLOC_LIBRARY}")
     occnl_add_benchmark(bench_methods SOURCES perf/BenchMethods.cpp DEPS occnl_trainer)
     occnl_add_benchmark(bench_allreduce SOURCES perf/BenchAllReduce.cpp DEPS occnl_trainer)
+    occnl_add_benchmark(bench_camera_loader SOURCES perf/BenchCameraLoader.cpp DEPS occnl_trainer occ::synth)
     # bench_train_step allocates as occnl-train does; bench_methods preloads tcmalloc into the
     # children that measure it, and runs others on glibc's allocator for the comparison.
     target_link_libraries(bench_train_step PRIVATE occnl_allocator)

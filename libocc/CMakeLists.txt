@@ -31,7 +31,7 @@ occ_add_module(io
             src/io/VoxelIo.cpp src/io/ClassTableIo.cpp src/io/KittiSequence.cpp
             src/io/OutputDir.cpp src/io/JobScript.cpp src/io/Png.cpp
     PUBLIC_DEPS occ::core yaml-cpp  # yaml-cpp: occ/io/StrictYaml.hpp
-    PRIVATE_DEPS nlohmann_json::nlohmann_json PNG::PNG)  # libpng: image_2 (a small C library)
+    PRIVATE_DEPS nlohmann_json::nlohmann_json PNG::PNG ZLIB::ZLIB)  # libpng, zlib: image_2
 
 # Camera geometry: KITTI's pinhole, what it sees of a voxel grid, ProtoOcc's augmentation and
 # depth targets. Eigen only, no image library beyond occ::io's PNG.

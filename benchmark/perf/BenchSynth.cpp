@@ -1,12 +1,13 @@
 // bench_synth: time to simulate one scan of a synthetic preset on one core, the fast path
 // (azimuth-bucketed ray casting) against the brute-force reference (every primitive for every
-// ray), measured in the same run.
+// ray), measured in the same run; and the camera's photograph of a scan against that scan.
 //   bench_synth [--preset standard] [--scans 5]
 #include <cstdio>
 #include <cstring>
 #include <string>
 
 #include "BenchTimer.hpp"
+#include "occ/io/Png.hpp"
 #include "occ/synth/Scenario.hpp"
 
 int main(int argc, char** argv) {
@@ -37,5 +38,21 @@ int main(int argc, char** argv) {
     std::printf("reference (brute force): %7.1f ms/scan  %6.2f Mpoints/s\n", 1e3 * slow,
                 per_scan / slow * 1e-6);
     std::printf("speed-up over the reference: %.1fx (one core)\n", slow / fast);
+    if (sc.Config().camera.enabled) {
+        const double photo = occ::bench::MedianSeconds(3,
+                                                       [&] {
+                                                           for (int i = 0; i < scans; ++i)
+                                                               sc.Photograph(i);
+                                                       }) /
+                             scans;
+        const double png =
+            occ::bench::MedianSeconds(3, [&] { occ::io::EncodeRgbPng(sc.Photograph(0).image); }) -
+            photo;
+        const auto& c = sc.Config().camera;
+        std::printf(
+            "camera (%d x %d): %8.1f ms/scan to render, %.1f ms to encode the PNG; "
+            "%.2fx the LiDAR scan\n",
+            c.width, c.height, 1e3 * photo, 1e3 * png, photo / fast);
+    }
     return 0;
 }

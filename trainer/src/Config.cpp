@@ -61,6 +61,40 @@ yaml::Rule<T> Is(const char* text, std::function<bool(const T&)> ok) {
 bool Positive(const double& v) { return v > 0 && std::isfinite(v); }
 bool NonNegative(const double& v) { return v >= 0 && std::isfinite(v); }
 
+// The camera section's keys (ProtoOcc's SemanticKITTI values by default).
+void BindCamera(CameraDataConfig& c, yaml::Fields& f) {
+    f("enabled", c.enabled);
+    const auto size =
+        Is<int>("a positive multiple of 16", [](const int& v) { return v > 0 && v % 16 == 0; });
+    f("width", c.image.width, size);
+    f("height", c.image.height, size);
+    std::vector<double> resize = {c.image.resize_lo, c.image.resize_hi};
+    const auto range =
+        Is<std::vector<double>>("[lo, hi] with lo <= hi", [](const std::vector<double>& r) {
+            return r.size() == 2 && r[0] <= r[1] && std::isfinite(r[0]) && std::isfinite(r[1]);
+        });
+    f("resize", resize, range);
+    std::vector<double> crop_h = {c.image.crop_h_lo, c.image.crop_h_hi};
+    f("crop_h", crop_h, range);
+    if (f.Reading()) {
+        c.image.resize_lo = resize.at(0);
+        c.image.resize_hi = resize.at(1);
+        c.image.crop_h_lo = crop_h.at(0);
+        c.image.crop_h_hi = crop_h.at(1);
+    }
+    f("rotate_deg", c.image.rotate_deg, Is<double>(">= 0", NonNegative));
+    f("flip", c.image.flip);
+    f("bda_flip", c.bda_flip);
+    f("depth_min", c.depth.d_min, Is<double>("positive", Positive));
+    f("depth_max", c.depth.d_max, Is<double>("positive", Positive));
+    f("depth_step", c.depth.step, Is<double>("positive", Positive));
+    f("depth_patch", c.depth.patch, Is<int>(">= 1", [](const int& v) { return v >= 1; }));
+    const auto three = Is<std::vector<double>>(
+        "three numbers (R, G, B)", [](const std::vector<double>& v) { return v.size() == 3; });
+    f("mean", c.mean, three);
+    f("std", c.std, three);
+}
+
 // Every key of a configuration, declared once with its range: the reader, the checks and the
 // writer (ToYaml, whose text the run records and the benchmark hashes) all come from here. The
 // order is the order ToYaml writes. `method` is written and read by its own code.
@@ -133,6 +167,8 @@ void BindFields(TrainConfig& c, yaml::Fields& root) {
         f("geo_scal", c.geo_scal);
         f("ce_weight", c.ce_weight, Is<double>("positive", Positive));
     });
+    if (root.Reading() || c.camera.enabled)
+        root.Section("camera", [&](yaml::Fields& f) { BindCamera(c.camera, f); });
     root.Declare("method");
 }
 
@@ -159,6 +195,15 @@ TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
     if (c.model != "lmscnet")
         Fail(what, ": model.name '", c.model, "' is not a known backbone (lmscnet)");
     if (c.train_sequences.empty()) Fail(what, ": data.train_sequences must be a non-empty list");
+    if (!(c.camera.depth.d_min < c.camera.depth.d_max))
+        Fail(what, ": camera.depth_min must be below camera.depth_max");
+    if (c.camera.image.width % c.camera.depth.patch != 0 ||
+        c.camera.image.height % c.camera.depth.patch != 0)
+        Fail(what, ": camera.width and camera.height must be multiples of camera.depth_patch");
+    if (c.camera.enabled && c.model == "lmscnet")
+        Fail(what,
+             ": camera.enabled: model.name lmscnet reads LiDAR voxels, not images (the "
+             "camera model, ProtoOcc, is not in this build)");
     ReadMethod(root["method"], what, c.method);
     return c;
 }

@@ -5,8 +5,20 @@
 #include <vector>
 
 #include "methods/MethodConfig.hpp"
+#include "occ/camera/Augment.hpp"
 
 namespace occ::train {
+
+/// The `camera:` section: the image input of camera models (CameraData.hpp). Written to
+/// config.yaml only when enabled, so that LiDAR configurations keep their text and run ids.
+struct CameraDataConfig {
+    bool enabled = false;          ///< the model reads ROOT/sequences/XX/image_2
+    camera::ImageAugConfig image;  ///< input size and ProtoOcc's augmentation ranges
+    bool bda_flip = true;          ///< training: flip x, y, z of the voxel grid, each p 0.5
+    camera::DepthBins depth;       ///< 112 bins of 0.5 m over [2, 58) m, per 16 x 16 patch
+    std::vector<double> mean = {123.675, 116.28, 103.53};  ///< ImageNet, RGB, 0..255
+    std::vector<double> std = {58.395, 57.12, 57.375};
+};
 
 /// A training configuration (trainer/configs/*.yaml). Every field is recorded in the run.
 struct TrainConfig {
@@ -59,6 +71,7 @@ struct TrainConfig {
     double ce_weight = 1.0;
     // method (DPR-Occ, the baselines; `base` is L_base alone)
     MethodConfig method;
+    CameraDataConfig camera;
     std::string source;  ///< the file it came from
 
     /// d_t after `step` optimizer steps (1 = the first step's update), with `steps_per_epoch`

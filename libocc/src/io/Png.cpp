@@ -1,6 +1,7 @@
 #include "occ/io/Png.hpp"
 
 #include <png.h>
+#include <zlib.h>
 
 #include <array>
 #include <cstring>
@@ -92,21 +93,48 @@ std::vector<std::uint8_t> EncodeRgbPng(const RgbImage& img) {
             static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height) * 3)
         Fail("PNG encoder: image ", img.width, " x ", img.height, " has ", img.rgb.size(),
              " bytes");
-    png_image image;
-    std::memset(&image, 0, sizeof image);
-    image.version = PNG_IMAGE_VERSION;
-    image.width = static_cast<png_uint_32>(img.width);
-    image.height = static_cast<png_uint_32>(img.height);
-    image.format = PNG_FORMAT_RGB;
-    const ImageGuard guard{&image};
-    png_alloc_size_t size = 0;
-    if (png_image_write_to_memory(&image, nullptr, &size, 0, img.rgb.data(), 0, nullptr) == 0)
-        Fail("PNG encoder: ", image.message);
-    std::vector<std::uint8_t> out(size);
-    if (png_image_write_to_memory(&image, out.data(), &size, 0, img.rgb.data(), 0, nullptr) == 0)
-        Fail("PNG encoder: ", image.message);
-    out.resize(size);
-    return out;
+    // Written with zlib directly: every row with the Sub filter (each byte minus the byte of the
+    // pixel to its left), deflated at level 3 -- several times faster than libpng's defaults and
+    // a few per cent larger. Deterministic: the same pixels give the same bytes.
+    const std::size_t row = static_cast<std::size_t>(img.width) * 3;
+    std::vector<std::uint8_t> raw((row + 1) * static_cast<std::size_t>(img.height));
+    for (std::size_t y = 0; y < static_cast<std::size_t>(img.height); ++y) {
+        std::uint8_t* out = raw.data() + y * (row + 1);
+        const std::uint8_t* in = img.rgb.data() + y * row;
+        out[0] = 1;  // Sub
+        for (std::size_t i = 0; i < row; ++i)
+            out[1 + i] = static_cast<std::uint8_t>(in[i] - (i >= 3 ? in[i - 3] : 0));
+    }
+    uLongf packed = compressBound(static_cast<uLong>(raw.size()));
+    std::vector<std::uint8_t> idat(packed);
+    if (compress2(idat.data(), &packed, raw.data(), static_cast<uLong>(raw.size()), 3) != Z_OK)
+        Fail("PNG encoder: zlib failed");
+    idat.resize(packed);
+    std::vector<std::uint8_t> png(kSignature.begin(), kSignature.end());
+    const auto chunk = [&](const char* kind, const std::uint8_t* data, std::size_t size) {
+        const auto be32 = [&](std::uint32_t v) {
+            for (int shift = 24; shift >= 0; shift -= 8)
+                png.push_back(static_cast<std::uint8_t>(v >> shift));
+        };
+        be32(static_cast<std::uint32_t>(size));
+        const std::size_t start = png.size();
+        png.insert(png.end(), kind, kind + 4);
+        png.insert(png.end(), data, data + size);
+        be32(static_cast<std::uint32_t>(
+            crc32(0, png.data() + start, static_cast<uInt>(png.size() - start))));
+    };
+    std::uint8_t ihdr[13] = {0};
+    for (int k = 0; k < 4; ++k) {
+        ihdr[k] = static_cast<std::uint8_t>(static_cast<std::uint32_t>(img.width) >> (24 - 8 * k));
+        ihdr[4 + k] =
+            static_cast<std::uint8_t>(static_cast<std::uint32_t>(img.height) >> (24 - 8 * k));
+    }
+    ihdr[8] = 8;  // bit depth
+    ihdr[9] = 2;  // RGB
+    chunk("IHDR", ihdr, sizeof ihdr);
+    chunk("IDAT", idat.data(), idat.size());
+    chunk("IEND", nullptr, 0);
+    return png;
 }
 
 void WriteRgbPng(const fs::path& path, const RgbImage& image) {

@@ -54,7 +54,8 @@ RgbImage ReadRgbPng(const fs::path& path);
 /// The same from bytes in memory; `what` names the source in messages.
 RgbImage DecodeRgbPng(const std::vector<std::uint8_t>& bytes, const std::string& what);
 
-/// An 8-bit RGB PNG of `image`, a pure function of the pixels (byte-identical on every run).
+/// An 8-bit RGB PNG of `image` (Sub filter, zlib level 3), a pure function of the pixels
+/// (byte-identical on every run).
 std::vector<std::uint8_t> EncodeRgbPng(const RgbImage& image);
 /// Writes `image` as PNG atomically (WriteAtomic).
 void WriteRgbPng(const fs::path& path, const RgbImage& image);
