@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <set>
@@ -70,8 +71,15 @@ TEST(SyntheticCamera, ShowsSkyGroundAndThingsWithNoTwoCarsAlike) {
             c[3] += 1;
         }
     }
-    for (const std::uint16_t raw : {0, 40, 48, 50, 70}) EXPECT_GT(classes[raw], 1000) << raw;
-    EXPECT_EQ(f.depth[0] == f.depth[0], true);
+    for (const int raw : {0, 40, 48, 50, 70})
+        EXPECT_GT(classes[static_cast<std::uint16_t>(raw)], 1000) << raw;
+    // The bottom row's centre is road a few metres ahead (the camera is 1.65 m up, looking level:
+    // 1.65 * 718.9 / 190 = 6.2 m); the top row's centre is sky, at infinite depth.
+    const std::size_t bottom = 375u * 1241u + 620u;
+    EXPECT_EQ(SemanticOf(f.labels[bottom]), 40);
+    EXPECT_NEAR(f.depth[bottom], 6.2, 0.6);
+    EXPECT_EQ(f.labels[620], 0u);
+    EXPECT_TRUE(std::isinf(f.depth[620]));
     // Cars of different instances differ in mean colour (paint and brightness vary per instance).
     std::set<std::array<int, 3>> colours;
     int cars = 0;
