@@ -65,7 +65,7 @@ rm -rf "$pack"
 sed -n '/^variant /,/^$/p' "$demo_dir/pack-info.log" | sed 's/^/demo:   /'
 
 echo
-echo "demo: [5/8] figures: class distribution per noise rate, bird's-eye views and a mesh"
+echo "demo: [5/8] figures: class distribution per noise rate, bird's-eye views, a mesh and the camera view"
 "$occnl" pack stats "$pack" --plot "$demo_dir/class-distribution.png" --force > "$demo_dir/pack-stats.log"
 first=${frames%%:*}
 for variant in refined asym-50 trail-severe; do
@@ -74,7 +74,11 @@ for variant in refined asym-50 trail-severe; do
 done
 "$occnl" render "$pack" --variant refined --sequence 00 --frame "${first:-0}" --mesh "$demo_dir/frame-00.glb" --force \
     | sed 's/^/demo:   /'
-echo "demo:   $demo_dir/class-distribution.png, $demo_dir/bev-00-{refined,asym-50,trail-severe}.png"
+# The first figure to check a calibration: the refined voxels over the frame's image_2 photo
+# (P2 and Tr of calib.txt, occluded voxels left out).
+"$occnl" render "$pack" --variant refined --sequence 00 --frame "${first:-0}" --input "$kitti" \
+    --camera "$demo_dir/camera-00.png" --force | sed 's/^/demo:   /'
+echo "demo:   $demo_dir/class-distribution.png, $demo_dir/bev-00-{refined,asym-50,trail-severe}.png, $demo_dir/camera-00.png"
 # Where the noise lives: the realised clean -> noisy transition matrices the manifest records.
 "$occnl" pack stats "$pack" --transitions --variants asym-50,trail-severe \
     --transitions-out "$demo_dir/transitions" --force > "$demo_dir/transitions.log"

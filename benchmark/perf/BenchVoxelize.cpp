@@ -126,6 +126,7 @@ int main(int argc, char** argv) {
     w.force = true;
     occ::synth::SynthConfig sensor = occ::synth::LoadSynthPreset("standard");
     if (points > 0) sensor = occ::synth::WithPointsPerScan(sensor, 1, points);
+    sensor.camera.enabled = false;  // the voxelizer reads no images
     const occ::synth::Scenario sc(sensor, 1, scans);
     std::printf("standard preset, %d firings per revolution%s\n", sensor.lidar.azimuth_steps,
                 points > 0

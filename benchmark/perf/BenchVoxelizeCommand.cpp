@@ -111,6 +111,7 @@ int main(int argc, char** argv) {
         const fs::path dataset = root / ("p" + std::to_string(points));
         occ::synth::SynthConfig config = occ::synth::LoadSynthPreset("standard");
         if (points > 0) config = occ::synth::WithPointsPerScan(config, 1, points);
+        config.camera.enabled = false;  // the voxelizer reads no images
         const occ::synth::Scenario sc(config, 1, scans);
         occ::synth::SynthWriteOptions w;
         const occ::synth::SynthSummary sum = occ::synth::WriteSyntheticSequence(dataset, sc, w);

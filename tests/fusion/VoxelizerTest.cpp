@@ -23,7 +23,9 @@ class SynthSequence : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
         root_ = new test::TempDir();
-        const synth::Scenario sc(synth::LoadSynthPreset("tiny"), 3, 81);
+        synth::SynthConfig config = synth::LoadSynthPreset("tiny");
+        config.camera.enabled = false;  // LiDAR only
+        const synth::Scenario sc(config, 3, 81);
         synth::WriteSyntheticSequence(root_->path(), sc, {});
     }
     static void TearDownTestSuite() {

@@ -37,7 +37,9 @@ class ScpnetData {
 
   private:
     ScpnetData() {
-        const synth::Scenario sc(synth::LoadSynthPreset("standard"), 8, 28);
+        synth::SynthConfig config = synth::LoadSynthPreset("standard");
+        config.camera.enabled = false;  // LiDAR only: no photographs to render
+        const synth::Scenario sc(config, 8, 28);
         synth::SynthWriteOptions o;
         o.sequence = "08";
         synth::WriteSyntheticSequence(dir_ / "kitti", sc, o);
