@@ -5,6 +5,8 @@
 
 #include "TestUtil.hpp"
 #include "ToolRunner.hpp"
+#include "occ/io/Files.hpp"
+#include "occ/io/Png.hpp"
 
 namespace occ::test {
 namespace {
@@ -60,6 +62,21 @@ TEST(InfoImages, CheckListsEveryBadImageInOneRunWithTheFileNamed) {
     EXPECT_NE(r.output.find("00/image_2/000020.png: 8-bit gray PNG"), std::string::npos)
         << r.output;
     EXPECT_EQ(r.output.find("000003.png"), std::string::npos) << "not a voxel frame: " << r.output;
+}
+
+TEST(InfoImages, EachOfSemanticKittisThreeImageSizesIsValid) {
+    for (const auto& [w, h] : {std::pair{1241, 376}, {1242, 375}, {1226, 370}}) {
+        const SynthImages s(6);
+        io::RgbImage img(w, h);
+        for (std::size_t i = 0; i < img.rgb.size(); ++i) img.rgb[i] = static_cast<std::uint8_t>(i % 251);
+        for (int f = 0; f < 6; ++f)
+            io::WriteRgbPng(s.seq / "image_2" / (io::FrameName(f) + ".png"), img);
+        const RunResult r = RunTool("info " + s.seq.string() + " --check");
+        EXPECT_EQ(r.code, 0) << r.output;
+        EXPECT_NE(r.output.find(std::to_string(w) + " x " + std::to_string(h) + " 8-bit RGB"),
+                  std::string::npos)
+            << r.output;
+    }
 }
 
 TEST(InfoImages, ASequenceWithoutImagesSaysSo) {
