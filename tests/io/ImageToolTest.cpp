@@ -68,7 +68,8 @@ TEST(InfoImages, EachOfSemanticKittisThreeImageSizesIsValid) {
     for (const auto& [w, h] : {std::pair{1241, 376}, {1242, 375}, {1226, 370}}) {
         const SynthImages s(6);
         io::RgbImage img(w, h);
-        for (std::size_t i = 0; i < img.rgb.size(); ++i) img.rgb[i] = static_cast<std::uint8_t>(i % 251);
+        for (std::size_t i = 0; i < img.rgb.size(); ++i)
+            img.rgb[i] = static_cast<std::uint8_t>(i % 251);
         for (int f = 0; f < 6; ++f)
             io::WriteRgbPng(s.seq / "image_2" / (io::FrameName(f) + ".png"), img);
         const RunResult r = RunTool("info " + s.seq.string() + " --check");

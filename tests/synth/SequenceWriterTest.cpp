@@ -35,7 +35,8 @@ TEST(SequenceWriter, IdenticalBytesWhateverTheThreadCount) {
     WriteSyntheticSequence(b.path(), Scenario(LoadSynthPreset("tiny"), 21, 12), two);
     const auto fa = AllFiles(a / "sequences/08");
     const auto fb = AllFiles(b / "sequences/08");
-    EXPECT_EQ(fa.size(), 12u * 3u + 5u);  // scans, labels, images, poses, calib, times, 2 truth files
+    EXPECT_EQ(fa.size(),
+              12u * 3u + 5u);  // scans, labels, images, poses, calib, times, 2 truth files
     EXPECT_TRUE(fa == fb);
 }
 
