@@ -437,7 +437,8 @@ void RenderLeaderboard(const fs::path& results) {
            << (paper_row ? std::string("-")
                          : (r.at("tied").get<bool>() ? "=" : "") +
                                std::to_string(r.at("rank").get<int>()))
-           << " | " << r.at("name").get<std::string>() << " | " << r.at("kind").get<std::string>()
+           << " | " << MdCell(r.at("name").get<std::string>()) << " | "
+           << MdCell(r.at("kind").get<std::string>())
            << " | " << pm(r.at("mean_miou"), r.at("mean_miou_half_width"))
            << (r.at("seeds_n").get<int>() > 1 ? Str(" (", r.at("seeds_n").get<int>(), " seeds)")
                                               : "")
@@ -455,7 +456,7 @@ void RenderLeaderboard(const fs::path& results) {
             } else
                 md << " - |";
         }
-        md << " " << r.at("provenance").get<std::string>() << " |\n";
+        md << " " << MdCell(r.at("provenance").get<std::string>()) << " |\n";
     }
     io::WriteAtomic(dir / "leaderboard.md", md.str());
 
@@ -463,9 +464,9 @@ void RenderLeaderboard(const fs::path& results) {
     // (no network, no external files).
     json data = {{"profile", profile}, {"settings", spec.settings}, {"rows", rows}};
     std::string payload = data.dump();
-    // Keep "</script>" out of the embedded JSON.
-    for (std::size_t p = 0; (p = payload.find("</", p)) != std::string::npos; p += 3)
-        payload.replace(p, 2, "<\\/");
+    // Script data ends at "</script" and changes state at "<!--": no "<" may reach it. In JSON a
+    // "<" can only be inside a string, where \u003c means the same character.
+    payload = ScriptSafeJson(payload);
     std::ostringstream html;
     html << R"(<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>OccNL leaderboard</title>

@@ -30,4 +30,32 @@ std::string Fixed2(double v) {
     return buf;
 }
 
+std::string ScriptSafeJson(const std::string& json_text) {
+    std::string out;
+    out.reserve(json_text.size());
+    for (const char c : json_text) {
+        if (c == '<')
+            out += "\\u003c";
+        else
+            out += c;
+    }
+    return out;
+}
+
+std::string MdCell(const std::string& text) {
+    std::string out;
+    for (const char c : text) {
+        switch (c) {
+            case '|': out += "\\|"; break;
+            case '&': out += "&amp;"; break;
+            case '<': out += "&lt;"; break;
+            case '>': out += "&gt;"; break;
+            case '\n':
+            case '\r': out += ' '; break;
+            default: out += c;
+        }
+    }
+    return out;
+}
+
 }  // namespace occ::bench

@@ -12,4 +12,11 @@ std::string HashText(const std::string& text);
 /// A percentage or score with two decimals ("12.34"; "n/a" for NaN and infinities).
 std::string Fixed2(double v);
 
+/// JSON text that may sit inside an HTML <script> element: every "<" (which can only occur inside
+/// a JSON string) written as \u003c, so that neither "</script" nor "<!--" appears.
+std::string ScriptSafeJson(const std::string& json_text);
+/// Text for one cell of a Markdown table: "|" escaped, "&", "<", ">" as HTML entities (Markdown
+/// renderers pass raw HTML, and "<!--" would hide the rest of the page), line breaks as spaces.
+std::string MdCell(const std::string& text);
+
 }  // namespace occ::bench

@@ -98,6 +98,38 @@ TEST(Leaderboard, RanksByTheMeanAndTiesRowsWhoseIntervalsOverlap) {
     EXPECT_NE(one.find("| 2 | b | method | 20.00 |"), std::string::npos) << one;
 }
 
+// Issue #33, case 6: a plugin controls the device text of its log, and so of its entry. In the
+// page's script data "<!--" would keep the data element from ever ending (an empty table), and in
+// the Markdown page it would start a comment.
+TEST(Leaderboard, HostileTextsReachNeitherThePagesScriptDataNorTheMarkdownRaw) {
+    TempDir d;
+    const fs::path results = d / "results";
+    bench::OpenResults(results, bench::LoadProfile("smoke"), true);
+    fs::create_directories(results / "leaderboard/entries");
+    nlohmann::json hostile = EntryWithSeeds("hostile", {30});
+    hostile["device"] = "cpu <!--<script> | x </script><b>";
+    WriteText(results / "leaderboard/entries/hostile.json", hostile.dump());
+    WriteText(results / "leaderboard/entries/plain.json", EntryWithSeeds("plain", {20}).dump());
+    bench::RenderLeaderboard(results);
+    const std::string html = io::ReadText(results / "leaderboard/leaderboard.html");
+    const std::size_t data = html.find("<script id=\"data\"");
+    ASSERT_NE(data, std::string::npos);
+    const std::size_t open_end = html.find('>', data) + 1;
+    const std::size_t close = html.find("</script>", open_end);
+    const std::string payload = html.substr(open_end, close - open_end);
+    EXPECT_EQ(payload.find('<'), std::string::npos) << payload;
+    // Both rows are built by the page in a real browser, and the text shows as it was written.
+    const std::string dom = DumpDom(results / "leaderboard/leaderboard.html");
+    EXPECT_NE(dom.find("data-name=\"hostile\""), std::string::npos) << dom;
+    EXPECT_NE(dom.find("data-name=\"plain\""), std::string::npos) << dom;
+    EXPECT_NE(dom.find("cpu &lt;!--&lt;script&gt; | x &lt;/script&gt;&lt;b&gt;"), std::string::npos)
+        << dom;
+    const std::string md = io::ReadText(results / "leaderboard/leaderboard.md");
+    EXPECT_EQ(md.find("<!--"), std::string::npos) << md;
+    EXPECT_NE(md.find("cpu &lt;!--&lt;script&gt; \\| x &lt;/script&gt;&lt;b&gt;"), std::string::npos)
+        << md;
+}
+
 std::string Submit(const fs::path& profile, const fs::path& results, const std::string& what) {
     return " --profile " + profile.string() + BenchData::Get().Data() + " --results " +
            results.string() + " " + what;
