@@ -438,8 +438,8 @@ void RenderLeaderboard(const fs::path& results) {
                          : (r.at("tied").get<bool>() ? "=" : "") +
                                std::to_string(r.at("rank").get<int>()))
            << " | " << MdCell(r.at("name").get<std::string>()) << " | "
-           << MdCell(r.at("kind").get<std::string>())
-           << " | " << pm(r.at("mean_miou"), r.at("mean_miou_half_width"))
+           << MdCell(r.at("kind").get<std::string>()) << " | "
+           << pm(r.at("mean_miou"), r.at("mean_miou_half_width"))
            << (r.at("seeds_n").get<int>() > 1 ? Str(" (", r.at("seeds_n").get<int>(), " seeds)")
                                               : "")
            << (r.at("settings_done").get<std::size_t>() < spec.settings.size()

@@ -126,7 +126,8 @@ TEST(Leaderboard, HostileTextsReachNeitherThePagesScriptDataNorTheMarkdownRaw) {
         << dom;
     const std::string md = io::ReadText(results / "leaderboard/leaderboard.md");
     EXPECT_EQ(md.find("<!--"), std::string::npos) << md;
-    EXPECT_NE(md.find("cpu &lt;!--&lt;script&gt; \\| x &lt;/script&gt;&lt;b&gt;"), std::string::npos)
+    EXPECT_NE(md.find("cpu &lt;!--&lt;script&gt; \\| x &lt;/script&gt;&lt;b&gt;"),
+              std::string::npos)
         << md;
 }
 

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <tuple>
 
+#include "TestUtil.hpp"
 #include "ToolRunner.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/pack/Builder.hpp"
@@ -18,6 +19,38 @@ namespace fs = std::filesystem;
 
 test::RunResult RunTrain(const std::string& args) {
     return test::RunProgram(OCCNL_TRAIN_PATH, args);
+}
+
+// Issue #33, case 7: a truncated plugin library was mapped by dlopen and killed occnl-train with
+// SIGBUS (exit 135) when a segment past the file's end was touched.
+TEST(TrainTool, ATruncatedPluginLibraryIsAOneLineError) {
+    test::TempDir d;
+    test::WriteText(d / "big.c",
+                    "int table[65536] = {1, 2, 3};\n"
+                    "const void* occnl_method_plugin_v1(void) { return &table[1000]; }\n");
+    ASSERT_EQ(std::system(
+                  ("cc -shared -fPIC -o " + (d / "big.so").string() + " " + (d / "big.c").string())
+                      .c_str()),
+              0);
+    const std::vector<std::uint8_t> whole = test::ReadRaw(d / "big.so");
+    ASSERT_GT(whole.size(), 200000u);
+    for (const std::size_t keep : {std::size_t{8192}, whole.size() / 2, whole.size() - 1}) {
+        test::WriteRaw(d / "cut.so", std::vector<std::uint8_t>(
+                                         whole.begin(), whole.begin() + static_cast<long>(keep)));
+        const test::RunResult r =
+            RunTrain("--plugin " + (d / "cut.so").string() + " --list-methods");
+        EXPECT_EQ(r.code, 1) << keep << ": " << r.output;
+        EXPECT_NE(
+            r.output.find("cut.so: truncated plugin library (" + std::to_string(keep) + " bytes"),
+            std::string::npos)
+            << r.output;
+        EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << "one line: " << r.output;
+    }
+    // The whole library loads (and is refused for what it is: no real plugin information).
+    const test::RunResult whole_run =
+        RunTrain("--plugin " + (d / "big.so").string() + " --list-methods");
+    EXPECT_EQ(whole_run.code, 1);
+    EXPECT_EQ(whole_run.output.find("truncated"), std::string::npos) << whole_run.output;
 }
 
 TEST(TrainTool, ExitCodesAndAShortRunThatEvalAccepts) {
