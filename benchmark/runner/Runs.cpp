@@ -21,6 +21,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include "Util.hpp"
@@ -100,8 +101,19 @@ constexpr const char* kMarker = "occnl-bench.json";
 
 void WriteJson(const fs::path& path, const json& j) { io::WriteAtomic(path, j.dump(1) + "\n"); }
 
+// Files of a run directory that the trained method could have written: read without following
+// links or blocking, and bounded (a log of 64 MB, a JSON of 16 MB).
+constexpr std::size_t kMaxRunLog = std::size_t{64} << 20;
+constexpr std::size_t kMaxRunJson = std::size_t{16} << 20;
+
 std::string Tail(const fs::path& log, int lines) {
-    std::ifstream in(log);
+    std::string text;
+    try {
+        text = io::ReadUntrustedText(log, kMaxRunLog);
+    } catch (const std::exception& e) {
+        return std::string(e.what()) + "\n";
+    }
+    std::istringstream in(text);
     std::deque<std::string> last;
     std::string line;
     while (std::getline(in, line)) {
@@ -150,7 +162,9 @@ int EpochsRecorded(const fs::path& train_dir) {
     if (!fs::exists(train_dir / "log.json", ec)) return 0;
     try {
         return static_cast<int>(
-            json::parse(io::ReadText(train_dir / "log.json")).at("epochs").size());
+            json::parse(io::ReadUntrustedText(train_dir / "log.json", kMaxRunJson))
+                .at("epochs")
+                .size());
     } catch (const std::exception&) {
         return 0;
     }
@@ -321,6 +335,36 @@ RunState StateOf(const fs::path& root, const PlannedRow& row) {
     return RunState::kMissing;
 }
 
+// The run's folders that the runner reads or cleans must be directories of their own, not links.
+void CheckRunFolders(const fs::path& train_dir) {
+    for (const char* name : {"", "checkpoints", "predictions"}) {
+        const fs::path p = *name ? train_dir / name : train_dir;
+        std::error_code ec;
+        const fs::file_status st = fs::symlink_status(p, ec);
+        if (st.type() != fs::file_type::directory &&
+            !(*name && st.type() == fs::file_type::not_found))
+            Fail(io::ShortPath(p), ": not the run's own directory (replaced by a link or a file; ",
+                 "the run is not scored and nothing in it is removed)");
+    }
+}
+
+// Keeps the last checkpoint only (the run is finished; it re-predicts). The folder must be the
+// run's own directory, not a link to one elsewhere; entries are removed without following links
+// (fs::remove deletes a link, never its target, and no directory is recursed into).
+void KeepLastCheckpoint(const fs::path& checkpoints) {
+    std::error_code ec;
+    const fs::file_status st = fs::symlink_status(checkpoints, ec);
+    if (ec || st.type() == fs::file_type::not_found) return;
+    if (st.type() != fs::file_type::directory)
+        Fail(io::ShortPath(checkpoints), ": not the run's own directory (replaced by a link or a ",
+             "file; nothing in it was removed)");
+    for (const auto& e : fs::directory_iterator(checkpoints, ec)) {
+        if (e.path().filename() == "last.pt") continue;
+        if (e.symlink_status(ec).type() == fs::file_type::directory) continue;
+        fs::remove(e.path(), ec);
+    }
+}
+
 fs::path FindTrainer(const fs::path& configured) {
     if (!configured.empty()) return configured;
     if (const char* e = std::getenv("OCCNL_TRAIN"); e != nullptr && *e != '\0') return e;
@@ -412,7 +456,9 @@ CheckResult CheckPlugin(const fs::path& plugin, const std::string& method,
 RunResult ScoreRun(const fs::path& run_dir, const PlannedRow& row, const Profile& profile,
                    const fs::path& pack, double seconds, int threads) {
     // The method section is left out: a plugin's method is known to occnl-train only.
-    YAML::Node recorded = yaml::LoadFile(run_dir / "config.yaml");
+    YAML::Node recorded =
+        yaml::LoadText(io::ReadUntrustedText(run_dir / "config.yaml", kMaxRunJson),
+                       (run_dir / "config.yaml").string());
     recorded.remove("method");
     const train::TrainConfig config = train::ParseTrainConfig(yaml::Dump(recorded), row.key);
     const fs::path predictions = run_dir / "train" / "predictions";
@@ -421,7 +467,8 @@ RunResult ScoreRun(const fs::path& run_dir, const PlannedRow& row, const Profile
     const eval::EvalReport report = eval::Evaluate(*gt, predictions, classes);
     io::WriteAtomic(run_dir / "scores.json",
                     eval::ReportJson(report, *gt, predictions, classes) + "\n");
-    const json log = json::parse(io::ReadText(run_dir / "train" / "log.json"));
+    const json log =
+        json::parse(io::ReadUntrustedText(run_dir / "train" / "log.json", kMaxRunJson));
     RunResult r;
     r.run_id = row.run_id;
     r.iou = 100 * report.scores.iou_completion;
@@ -447,7 +494,7 @@ RunResult ScoreRun(const fs::path& run_dir, const PlannedRow& row, const Profile
     r.tool_version = Version();
     r.tool_commit = GitCommit();
     r.seed = config.seed;
-    const std::string cfg = io::ReadText(run_dir / "config.yaml");
+    const std::string cfg = io::ReadUntrustedText(run_dir / "config.yaml", kMaxRunJson);
     WriteJson(run_dir / "result.json",
               {{"format", "occnl-bench-run"},
                {"run_id", r.run_id},
@@ -670,14 +717,14 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
         std::string problem;
         if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
             try {
+                // Before anything is scored or removed: the folders are the run's own.
+                CheckRunFolders(dir / "train");
                 const RunResult r =
                     ScoreRun(dir, *c.row, profile, pack, seconds, static_cast<int>(threads));
                 line = Str("IoU ", std::round(r.iou * 100) / 100, " mIoU ",
                            std::round(r.miou * 100) / 100);
                 if (!options.keep_predictions) fs::remove_all(dir / "train" / "predictions", ec);
-                // Keep the last checkpoint only (the run is finished; it re-predicts).
-                for (const auto& e : fs::directory_iterator(dir / "train" / "checkpoints", ec))
-                    if (e.path().filename() != "last.pt") fs::remove(e.path(), ec);
+                KeepLastCheckpoint(dir / "train" / "checkpoints");
             } catch (const std::exception& e) {
                 problem = Str("scoring failed: ", e.what());
             }

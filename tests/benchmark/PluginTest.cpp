@@ -99,5 +99,38 @@ TEST(Plugins, TheSandboxStopsWritesOutsideTheRunAndSockets) {
     }
 }
 
+// Issue #33, cases 3 and 5: what a sandboxed plugin leaves in its run directory is not trusted by
+// the runner, which runs outside the sandbox: a checkpoints folder replaced by a link to a host
+// folder is not cleaned (the host's files stay), and a log.json replaced by a FIFO is refused
+// instead of blocking the runner forever.
+TEST(Plugins, TheRunnerNeitherFollowsNorBlocksOnWhatAPluginLeftInItsRun) {
+    ASSERT_TRUE(fs::exists(Plugin("escape"))) << "the fixture benchmark_plugins_build did not run";
+    TempDir d;
+    const fs::path profile = SmokeProfile(d.path(), "sabotage");
+    const fs::path host = d / "host";
+    fs::create_directories(host);
+    WriteText(host / "thesis.tex", "years of work\n");
+    WriteText(host / "model.pt", "weights\n");
+    for (const std::string mode : {"checkpoints-link", "fifo-log"}) {
+        WriteText(d / (mode + ".yaml"),
+                  "method: {name: sabotage, mode: " + mode + ", target: " + host.string() + "}\n");
+        const fs::path results = d / mode;
+        // `timeout`: before the fix the FIFO blocked the runner for ever.
+        const RunResult r =
+            RunProgram("timeout 300 " + std::string(OCCNL_BENCH_PATH),
+                       "submit --name " + mode + " --plugin " + Plugin("escape").string() +
+                           " --method-name sabotage --method " + (d / (mode + ".yaml")).string() +
+                           " --sandbox" + Common(profile, results));
+        EXPECT_EQ(r.code, 1) << mode << ": " << r.output;
+        const std::string why = mode == "fifo-log"
+                                    ? "train/log.json: not a regular file"
+                                    : "train/checkpoints: not the run's own directory";
+        EXPECT_NE(r.output.find(why), std::string::npos) << mode << ": " << r.output;
+        EXPECT_FALSE(fs::exists(results / "leaderboard/entries" / (mode + ".json")));
+    }
+    EXPECT_TRUE(fs::exists(host / "thesis.tex"));
+    EXPECT_TRUE(fs::exists(host / "model.pt"));
+}
+
 }  // namespace
 }  // namespace occ::test

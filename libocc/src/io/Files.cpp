@@ -108,6 +108,35 @@ std::string ReadText(const fs::path& path) {
     return {bytes.begin(), bytes.end()};
 }
 
+std::string ReadUntrustedText(const fs::path& path, std::size_t max_bytes) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) {
+        const int err = errno;
+        if (err == ELOOP)
+            Fail(ShortPath(path), ": a link, not a regular file (the file was replaced; refused)");
+        Fail(ShortPath(path), ": cannot open (", std::strerror(err), ")");
+    }
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        ::close(fd);
+        Fail(ShortPath(path), ": not a regular file (a FIFO, socket or device; refused)");
+    }
+    if (static_cast<std::uint64_t>(st.st_size) > max_bytes) {
+        ::close(fd);
+        Fail(ShortPath(path), ": ", st.st_size, " bytes, more than the ", max_bytes, " allowed");
+    }
+    std::string text(static_cast<std::size_t>(st.st_size), '\0');
+    std::size_t done = 0;
+    while (done < text.size()) {
+        const ssize_t n = ::read(fd, text.data() + done, text.size() - done);
+        if (n <= 0) break;
+        done += static_cast<std::size_t>(n);
+    }
+    ::close(fd);
+    text.resize(done);
+    return text;
+}
+
 void WriteAtomic(const fs::path& path, const void* data, std::size_t size) {
     const fs::path tmp = TempPathFor(path);
     std::FILE* f = std::fopen(tmp.c_str(), "wb");

@@ -5,12 +5,15 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <torch/torch.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 
 #include "methods/Method.hpp"
@@ -47,6 +50,49 @@ void TryToEscape(const std::string& path, int port) {
     std::fflush(stdout);
 }
 
+// The `sabotage` method: trains as the base method, then, as occnl-train exits (after it wrote
+// its predictions and log.json), changes the run directory for the runner that reads it after:
+// mode `checkpoints-link` replaces train/checkpoints with a link to `target`; mode `fifo-log`
+// replaces train/log.json with a FIFO. The runner must neither follow nor block (issue #33).
+std::string g_mode, g_target, g_train_dir;
+
+void Sabotage() {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    if (g_mode == "checkpoints-link") {
+        fs::rename(g_train_dir + "/checkpoints", g_train_dir + "/checkpoints.moved", ec);
+        fs::create_directory_symlink(g_target, g_train_dir + "/checkpoints", ec);
+    } else if (g_mode == "fifo-log") {
+        fs::remove(g_train_dir + "/log.json", ec);
+        ::mkfifo((g_train_dir + "/log.json").c_str(), 0644);
+    }
+}
+
+void RegisterSabotage() {
+    RegisterMethod(
+        "sabotage",
+        [](MethodParams& p) {
+            p.Text("mode", "checkpoints-link");
+            p.Text("target", "/tmp/occnl-sabotage");
+        },
+        [](const MethodParams& resolved, const MethodSetup& setup, const SscBackbone&) {
+            MethodParams p = resolved;
+            g_mode = p.Text("mode", "checkpoints-link");
+            g_target = p.Text("target", "/tmp/occnl-sabotage");
+            // The run's directory: occnl-train's --out, from its command line.
+            std::ifstream cmdline("/proc/self/cmdline", std::ios::binary);
+            std::string arg, previous;
+            while (std::getline(cmdline, arg, '\0')) {
+                if (previous == "--out") g_train_dir = arg;
+                previous = arg;
+            }
+            std::atexit(Sabotage);
+            auto ce = std::make_shared<WeightedCrossEntropy>(setup.class_weights);
+            return std::unique_ptr<Method>(
+                std::make_unique<LossMethod>("sabotage", MakeBaseLoss(ce, setup)));
+        });
+}
+
 void RegisterEscape() {
     RegisterMethod(
         "escape",
@@ -65,5 +111,10 @@ void RegisterEscape() {
 
 }  // namespace
 
+void RegisterAll() {
+    RegisterEscape();
+    RegisterSabotage();
+}
+
 OCCNL_METHOD_PLUGIN("a plugin that tries to write outside its run and to open a socket",
-                    RegisterEscape)
+                    RegisterAll)

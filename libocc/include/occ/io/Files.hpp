@@ -15,6 +15,12 @@ std::vector<std::uint8_t> ReadBytes(const fs::path& path);
 /// The whole file as text.
 std::string ReadText(const fs::path& path);
 
+/// A file that someone else may have tampered with (a run directory a sandboxed plugin could
+/// write): opened without following a link and without blocking (O_NOFOLLOW | O_NONBLOCK), it
+/// must be a regular file of at most `max_bytes`; anything else is an occ::Error naming it ("not
+/// a regular file (a link, FIFO or device)", "N bytes, more than the M allowed"). Never blocks.
+std::string ReadUntrustedText(const fs::path& path, std::size_t max_bytes);
+
 /// Reads the whole file into `buffer` (resized to its size, capacity kept for reuse); the size must
 /// be exactly `expected` bytes, else throws occ::Error("08/voxels/000010.label: N bytes, expected M
 /// (what)"). For hot loops that read many equally sized files.
