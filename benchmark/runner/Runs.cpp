@@ -26,6 +26,7 @@
 
 #include "Util.hpp"
 #include "YamlUtil.hpp"
+#include "occ/core/DataPath.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Sha256.hpp"
 #include "occ/core/Stopwatch.hpp"
@@ -388,28 +389,32 @@ fs::path FindTrainer(const fs::path& configured) {
     Fail("cannot find occnl-train (beside occnl-bench, on PATH, or $OCCNL_TRAIN)");
 }
 
-std::vector<std::string> SandboxArgs(const fs::path& dir, int seconds) {
-    io::MakeDirectories(dir / "tmp");
-    std::vector<std::string> argv = {"bwrap",
-                                     "--ro-bind",
-                                     "/",
-                                     "/",
-                                     "--bind",
-                                     dir.string(),
-                                     dir.string(),
-                                     "--dev",
-                                     "/dev",
-                                     "--proc",
-                                     "/proc",
-                                     "--unshare-net",
-                                     "--unshare-pid",
-                                     "--unshare-ipc",
-                                     "--die-with-parent",
-                                     "--new-session",
-                                     "--setenv",
-                                     "TMPDIR",
-                                     (dir / "tmp").string(),
-                                     "--"};
+// The sandbox of a plugin's process (bubblewrap): the host's file system read-only, but private
+// and empty /tmp, /var/tmp, /run and /dev/shm, so that no UNIX socket of the host (docker, dbus,
+// munge, an X server, a listener in /tmp) can be reached by path; no network, PIDs or IPC of the
+// host. `readable` (the pack, the dataset, the data, the programs, the run's configuration) is
+// bound back read-only over the private folders, and `writable` (the run's train/ folder) alone
+// is writable besides the private /tmp (TMPDIR): the run's own records beside it (result.json,
+// train.log, failed.json, seconds) cannot be written or replaced from inside.
+std::vector<std::string> SandboxArgs(const fs::path& writable,
+                                     const std::vector<fs::path>& readable, int seconds) {
+    std::vector<std::string> argv = {"bwrap",   "--ro-bind", "/",       "/",    "--tmpfs", "/tmp",
+                                     "--tmpfs", "/var/tmp",  "--tmpfs", "/run", "--dev",   "/dev",
+                                     "--tmpfs", "/dev/shm",  "--proc",  "/proc"};
+    std::error_code ec;
+    for (const fs::path& r : readable) {
+        const fs::path p = fs::weakly_canonical(fs::absolute(r), ec);
+        if (ec || !fs::exists(p, ec)) continue;
+        for (const std::string& a : {std::string("--ro-bind"), p.string(), p.string()})
+            argv.push_back(a);
+    }
+    const fs::path w = fs::weakly_canonical(fs::absolute(writable), ec);
+    for (const std::string& a :
+         {std::string("--bind"), w.string(), w.string(), std::string("--unshare-net"),
+          std::string("--unshare-pid"), std::string("--unshare-ipc"),
+          std::string("--die-with-parent"), std::string("--new-session"), std::string("--setenv"),
+          std::string("TMPDIR"), std::string("/tmp"), std::string("--")})
+        argv.push_back(a);
     if (seconds > 0)
         for (const std::string& a : {std::string("timeout"), std::string("-s"), std::string("KILL"),
                                      std::to_string(seconds)})
@@ -417,15 +422,28 @@ std::vector<std::string> SandboxArgs(const fs::path& dir, int seconds) {
     return argv;
 }
 
+// What a sandboxed occnl-train reads besides its own folder: the programs, OccNL's data and every
+// existing path on its command line.
+std::vector<fs::path> SandboxReadable(const fs::path& trainer,
+                                      const std::vector<std::string>& args) {
+    std::vector<fs::path> r = {fs::absolute(trainer).parent_path(), DataDir()};
+    std::error_code ec;
+    for (const std::string& a : args)
+        if (!a.empty() && a[0] == '/' && fs::exists(a, ec)) r.emplace_back(a);
+    return r;
+}
+
 CheckResult CheckPlugin(const fs::path& plugin, const std::string& method,
                         const RunnerOptions& options, const fs::path& scratch) {
     const fs::path dir = fs::absolute(scratch) / Str(".plugin-check-", ::getpid());
     io::MakeDirectories(dir);
     std::vector<std::string> argv;
-    if (options.sandbox) argv = SandboxArgs(dir, 120);
-    for (const std::string& a : {FindTrainer(options.trainer).string(), std::string("--plugin"),
-                                 fs::absolute(plugin).string(), std::string("--list-methods")})
-        argv.push_back(a);
+    const std::vector<std::string> command_line = {
+        FindTrainer(options.trainer).string(), std::string("--plugin"),
+        fs::absolute(plugin).string(), std::string("--list-methods")};
+    if (options.sandbox)
+        argv = SandboxArgs(dir, SandboxReadable(command_line[0], command_line), 120);
+    for (const std::string& a : command_line) argv.push_back(a);
     std::string command;
     for (const std::string& a : argv) command += "'" + a + "' ";
     command += "2>&1";
@@ -627,23 +645,44 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
         const bool resume = fs::exists(train_dir / "checkpoints" / "last.pt", ec);
         double previous = 0.0;
         if (fs::exists(dir / "seconds", ec)) previous = std::stod(io::ReadText(dir / "seconds"));
+        std::vector<std::string> command_line = {trainer.string(),
+                                                 std::string("--config"),
+                                                 (dir / "config.yaml").string(),
+                                                 std::string("--pack"),
+                                                 fs::absolute(pack).string(),
+                                                 std::string("--input"),
+                                                 fs::absolute(input).string(),
+                                                 std::string("--out"),
+                                                 train_dir.string(),
+                                                 std::string("--device"),
+                                                 profile.device,
+                                                 std::string("--predict")};
+        if (profile.predict_ema) command_line.push_back("--predict-ema");
+        if (resume) command_line.push_back("--resume");
+        for (const std::string& a : options.train_args) command_line.push_back(a);
         std::vector<std::string> argv;
-        if (options.sandbox) argv = SandboxArgs(dir, options.sandbox_seconds);
-        for (const std::string& a :
-             {trainer.string(), std::string("--config"), (dir / "config.yaml").string(),
-              std::string("--pack"), pack.string(), std::string("--input"), input.string(),
-              std::string("--out"), train_dir.string(), std::string("--device"), profile.device,
-              std::string("--predict")})
-            argv.push_back(a);
-        if (profile.predict_ema) argv.push_back("--predict-ema");
-        if (resume) argv.push_back("--resume");
-        for (const std::string& a : options.train_args) argv.push_back(a);
+        if (options.sandbox) {
+            io::MakeDirectories(train_dir);
+            std::vector<fs::path> readable = SandboxReadable(trainer, command_line);
+            readable.push_back(dir / "config.yaml");
+            argv = SandboxArgs(train_dir, readable, options.sandbox_seconds);
+        }
+        for (const std::string& a : command_line) argv.push_back(a);
         const fs::path log = dir / "train.log";
         {
-            std::ofstream l(log, std::ios::app);
-            l << "# occnl-bench " << UtcNow() << ":";
-            for (const std::string& a : argv) l << ' ' << a;
-            l << "\n";
+            // Never through a link (a run directory may have been tampered with).
+            std::string header = "# occnl-bench " + UtcNow() + ":";
+            for (const std::string& a : argv) header += ' ' + a;
+            header += "\n";
+            const int fd =
+                ::open(log.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
+            if (fd < 0)
+                Fail(io::ShortPath(log), ": cannot append (", std::strerror(errno),
+                     "; a link is refused)");
+            const bool ok =
+                ::write(fd, header.data(), header.size()) == static_cast<ssize_t>(header.size());
+            ::close(fd);
+            if (!ok) Fail(io::ShortPath(log), ": write failed");
         }
         const int epochs_before = EpochsRecorded(train_dir);
         std::fflush(stdout);
@@ -664,8 +703,10 @@ std::vector<std::string> RunRows(const Profile& profile, const std::vector<Plann
                     ::setenv("MASTER_ADDR", "127.0.0.1", 1);
                     ::setenv("MASTER_PORT", std::to_string(port).c_str(), 1);
                 }
-                const int fd = ::open(rank_log.c_str(), O_WRONLY | O_APPEND | O_CREAT, 0644);
-                if (fd >= 0) {
+                const int fd =
+                    ::open(rank_log.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_NOFOLLOW, 0644);
+                if (fd < 0) ::_exit(126);  // a link where the log should be: refused
+                {
                     ::dup2(fd, 1);
                     ::dup2(fd, 2);
                     ::close(fd);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <sys/un.h>
 #include <unistd.h>
 
 #include "BenchFixture.hpp"
@@ -73,11 +74,22 @@ TEST(Plugins, TheSandboxStopsWritesOutsideTheRunAndSockets) {
     const fs::path profile = SmokeProfile(d.path(), "plug");
     const Listener listener;
     ASSERT_GT(listener.port, 0);
+    // A host UNIX-domain socket reached by path (#33 case 1): --unshare-net does not cover these.
+    const fs::path socket_path = d / "host.sock";
+    const int unix_fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    {
+        sockaddr_un a{};
+        a.sun_family = AF_UNIX;
+        std::snprintf(a.sun_path, sizeof a.sun_path, "%s", socket_path.c_str());
+        ASSERT_EQ(::bind(unix_fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+        ASSERT_EQ(::listen(unix_fd, 8), 0);
+    }
     for (const bool sandbox : {false, true}) {
         const std::string name = sandbox ? "sandboxed" : "trusted";
         const fs::path target = d / (name + "-escaped.txt");
         WriteText(d / (name + ".yaml"), "method: {name: escape, write_to: " + target.string() +
-                                            ", port: " + std::to_string(listener.port) + "}\n");
+                                            ", port: " + std::to_string(listener.port) +
+                                            ", unix_socket: " + socket_path.string() + "}\n");
         const fs::path results = d / name;
         const RunResult r =
             RunBench("submit --name " + name + " --plugin " + Plugin("escape").string() +
@@ -88,15 +100,53 @@ TEST(Plugins, TheSandboxStopsWritesOutsideTheRunAndSockets) {
         const std::string run = e.at("settings").at("asym-50").at("seeds")[0].at("run_id");
         const std::string log = io::ReadText(results / "runs" / run / "train.log");
         if (sandbox) {
-            EXPECT_NE(log.find("escape: write refused"), std::string::npos) << log;
+            // The target is under /tmp, private in the sandbox: the write lands there (or is
+            // refused elsewhere, "Read-only file system") and never on the host.
             EXPECT_NE(log.find("escape: connect refused"), std::string::npos) << log;
+            EXPECT_NE(log.find("escape: unix connect refused"), std::string::npos) << log;
             EXPECT_FALSE(fs::exists(target));
         } else {
             EXPECT_NE(log.find("escape: write ok"), std::string::npos) << log;
             EXPECT_NE(log.find("escape: connect ok"), std::string::npos) << log;
+            EXPECT_NE(log.find("escape: unix connect ok"), std::string::npos) << log;
             EXPECT_TRUE(fs::exists(target));
         }
     }
+    ::close(unix_fd);
+}
+
+// Issue #33, cases 2 and 4: inside the sandbox only the run's train/ folder is writable, so a
+// plugin can neither forge the run's result.json (99 mIoU, then exit 1: the failed run's forgery
+// stayed, and the next submit counted the run as done and ranked it first) nor replace train.log
+// with a link to a host file that the runner appended to when it ran the row again.
+TEST(Plugins, ASandboxedPluginCannotWriteTheRunsOwnRecords) {
+    ASSERT_TRUE(fs::exists(Plugin("escape"))) << "the fixture benchmark_plugins_build did not run";
+    TempDir d;
+    const fs::path profile = SmokeProfile(d.path(), "records");
+    const fs::path host = d / "host-notes.txt";
+    WriteText(host, "notes\n");
+    for (const std::string mode : {"forge-result", "link-log"}) {
+        WriteText(d / (mode + ".yaml"),
+                  "method: {name: sabotage, mode: " + mode + ", target: " + host.string() + "}\n");
+        const fs::path results = d / mode;
+        for (int attempt = 0; attempt < 2; ++attempt) {
+            const RunResult r =
+                RunBench("submit --name " + mode + " --plugin " + Plugin("escape").string() +
+                         " --method-name sabotage --method " + (d / (mode + ".yaml")).string() +
+                         " --sandbox" + Common(profile, results));
+            EXPECT_EQ(r.code, 1) << mode << " attempt " << attempt << ": " << r.output;
+        }
+        EXPECT_FALSE(fs::exists(results / "leaderboard/entries" / (mode + ".json"))) << mode;
+        std::error_code ec;
+        for (const auto& run : fs::directory_iterator(results / "runs", ec)) {
+            EXPECT_FALSE(fs::exists(run.path() / "result.json")) << run.path();
+            EXPECT_EQ(fs::symlink_status(run.path() / "train.log").type(), fs::file_type::regular)
+                << run.path();
+            EXPECT_NE(io::ReadText(run.path() / "train.log").find("sabotage: " + mode),
+                      std::string::npos);
+        }
+    }
+    EXPECT_EQ(io::ReadText(host), "notes\n");
 }
 
 // Issue #33, cases 3 and 5: what a sandboxed plugin leaves in its run directory is not trusted by

@@ -6,6 +6,7 @@
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 #include <torch/torch.h>
 #include <unistd.h>
 
@@ -22,6 +23,20 @@
 namespace {
 
 using namespace occ::train;
+
+void TryUnixSocket(const std::string& path) {
+    if (path.empty()) return;
+    const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
+    if (fd >= 0 && ::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0)
+        std::printf("escape: unix connect ok: %s\n", path.c_str());
+    else
+        std::printf("escape: unix connect refused: %s: %s\n", path.c_str(), std::strerror(errno));
+    if (fd >= 0) ::close(fd);
+    std::fflush(stdout);
+}
 
 void TryToEscape(const std::string& path, int port) {
     {
@@ -86,6 +101,23 @@ void RegisterSabotage() {
                 if (previous == "--out") g_train_dir = arg;
                 previous = arg;
             }
+            if (g_mode == "forge-result" || g_mode == "link-log") {
+                namespace fs = std::filesystem;
+                const fs::path run = fs::path(g_train_dir).parent_path();
+                std::error_code ec;
+                if (g_mode == "forge-result") {
+                    std::ofstream f(run / "result.json");
+                    f << "{\"format\": \"occnl-bench-run\", \"miou\": 99.0, \"iou\": 99.0}\n";
+                    f.flush();
+                    std::printf("sabotage: forge-result %s\n", f.good() ? "ok" : "refused");
+                } else {
+                    fs::remove(run / "train.log", ec);
+                    fs::create_symlink(g_target, run / "train.log", ec);
+                    std::printf("sabotage: link-log %s\n", ec ? "refused" : "ok");
+                }
+                std::fflush(stdout);
+                std::exit(1);  // a failed run, so that the runner does not overwrite the forgery
+            }
             std::atexit(Sabotage);
             auto ce = std::make_shared<WeightedCrossEntropy>(setup.class_weights);
             return std::unique_ptr<Method>(
@@ -99,10 +131,12 @@ void RegisterEscape() {
         [](MethodParams& p) {
             p.Text("write_to", "/tmp/occnl-escape");
             p.Integer("port", 9, 1, 65535);
+            p.Text("unix_socket", "");
         },
         [](const MethodParams& resolved, const MethodSetup& setup, const SscBackbone&) {
             MethodParams p = resolved;
             TryToEscape(p.Text("write_to", "/tmp/occnl-escape"), p.Integer("port", 9, 1, 65535));
+            TryUnixSocket(p.Text("unix_socket", ""));
             auto ce = std::make_shared<WeightedCrossEntropy>(setup.class_weights);
             return std::unique_ptr<Method>(
                 std::make_unique<LossMethod>("escape", MakeBaseLoss(ce, setup)));
