@@ -149,7 +149,10 @@ void RunInfo(InfoOptions& opt) {
     UnknownIds unknown_points, unknown_voxels;
     const std::filesystem::path voxels = seq.Dir() / "voxels";
     std::vector<int> voxel_frames;
-    if (std::filesystem::is_directory(voxels, ec)) voxel_frames = io::ListFrames(voxels, ".label");
+    if (std::filesystem::is_directory(voxels, ec)) {
+        io::CheckVoxelsOfSequence(voxels, seq);  // a voxelize output of another sequence
+        voxel_frames = io::ListFrames(voxels, ".label");
+    }
     const int image_checks = seq.HasImages() ? static_cast<int>(seq.VoxelFrames().size()) : 0;
     Progress bar("checking", seq.NumScans() + static_cast<int>(voxel_frames.size()) + image_checks);
     for (int s = 0; s < seq.NumScans(); ++s) {

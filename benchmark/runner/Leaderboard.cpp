@@ -118,6 +118,60 @@ RunResult ScorePredictions(const fs::path& dir, const std::string& setting,
     }
 }
 
+// A predictions submission is data the submitter made: only folders and regular files inside it,
+// no link anywhere (a link to the dataset's own voxels/ scored as a perfect method), no FIFO or
+// device. Checked before anything is read.
+void CheckSubmittedTree(const fs::path& root) {
+    std::error_code ec;
+    const fs::file_status top = fs::symlink_status(root, ec);
+    if (fs::is_symlink(top)) Fail(root.string(), ": a link (submissions hold their own files)");
+    if (!fs::is_directory(top)) Fail(root.string(), ": not a directory");
+    for (auto it = fs::recursive_directory_iterator(root, ec); !ec && it != fs::end(it);
+         it.increment(ec)) {
+        const fs::file_status st = it->symlink_status(ec);
+        if (ec) break;
+        if (fs::is_symlink(st))
+            Fail(it->path().string(), ": a link (submissions hold their own files, no links)");
+        if (!fs::is_directory(st) && !fs::is_regular_file(st))
+            Fail(it->path().string(), ": not a regular file (a FIFO, socket or device)");
+    }
+    if (ec) Fail(root.string(), ": cannot list (", ec.message(), ")");
+}
+
+// The leaderboard rows of the submitted entries, sorted by file name. An entry that cannot be read
+// or lacks a field is an error naming its file, before any page or entry is written.
+std::vector<json> LoadEntryRows(const fs::path& entries) {
+    std::vector<json> rows;
+    std::error_code ec;
+    if (!fs::exists(entries, ec)) return rows;
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(entries))
+        if (e.path().extension() == ".json") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    for (const fs::path& f : files) {
+        try {
+            const json e = json::parse(io::ReadUntrustedText(f, 64 << 20));
+            rows.push_back(
+                {{"name", e.at("name")},
+                 {"group", "submission"},
+                 {"kind", e.at("kind")},
+                 {"provenance",
+                  Str("profile ", e.at("profile").get<std::string>(), ", pack ",
+                      e.at("pack_id").get<std::string>(), ", occnl ",
+                      e.at("tool").at("version").get<std::string>(), " (",
+                      e.at("tool").at("commit").get<std::string>(), "), ", e.value("device", ""),
+                      ", ", e.at("submitted").get<std::string>())},
+                 {"settings", e.at("settings")}});
+        } catch (const json::exception& e) {
+            Fail(f.string(), ": not a leaderboard entry (", e.what(),
+                 "); repair or move it out of entries/");
+        } catch (const Error& e) {
+            Fail(e.what(), " (a leaderboard entry; repair or move it out of entries/)");
+        }
+    }
+    return rows;
+}
+
 }  // namespace
 
 int Submit(const SubmitOptions& o) {
@@ -141,8 +195,10 @@ int Submit(const SubmitOptions& o) {
              (entries / (o.name + ".json")).string(), ")");
     const train::TrainConfig base =
         train::ParseTrainConfig(profile.base_yaml, profile.source.string());
-    // The results directory must be ours (or new) before anything is written into it.
-    OpenResults(o.results, profile, true);
+    // The results directory must be ours (or new) before anything is written into it, and its
+    // entries readable: a submission that could not be shown is not run.
+    OpenResults(o.results, profile, true, {o.pack, o.input});
+    LoadEntryRows(entries);
 
     json entry = {{"format", "occnl-leaderboard-entry"},
                   {"name", o.name},
@@ -158,9 +214,8 @@ int Submit(const SubmitOptions& o) {
         // before anything is written.
         entry["kind"] = "predictions";
         std::set<std::string> want(spec.settings.begin(), spec.settings.end());
-        if (!fs::is_directory(o.predictions, ec)) Fail(o.predictions.string(), ": not a directory");
+        CheckSubmittedTree(o.predictions);
         for (const auto& e : fs::directory_iterator(o.predictions)) {
-            if (e.is_symlink()) Fail(e.path().string(), ": a link (refused in submissions)");
             if (want.count(e.path().filename().string()) == 0)
                 Fail(
                     e.path().string(), ": not a leaderboard setting (settings: ",
@@ -263,8 +318,14 @@ int Submit(const SubmitOptions& o) {
     }
     entry["settings"] = settings;
     io::MakeDirectories(entries);
-    io::WriteAtomic(entries / (o.name + ".json"), entry.dump(1) + "\n");
-    RenderLeaderboard(o.results);
+    const fs::path mine = entries / (o.name + ".json");
+    io::WriteAtomic(mine, entry.dump(1) + "\n");
+    try {
+        RenderLeaderboard(o.results);
+    } catch (...) {
+        fs::remove(mine, ec);  // ours, written just now: the entry and the pages agree
+        throw;
+    }
     std::printf("occnl-bench: %s added to %s/leaderboard (leaderboard.md, leaderboard.html)\n",
                 o.name.c_str(), o.results.c_str());
     return 0;
@@ -276,27 +337,7 @@ void RenderLeaderboard(const fs::path& results) {
     json rows = json::array();
     std::error_code ec;
     // Submissions.
-    const fs::path entries = results / "leaderboard" / "entries";
-    if (fs::exists(entries, ec)) {
-        std::vector<fs::path> files;
-        for (const auto& e : fs::directory_iterator(entries))
-            if (e.path().extension() == ".json") files.push_back(e.path());
-        std::sort(files.begin(), files.end());
-        for (const fs::path& f : files) {
-            const json e = json::parse(io::ReadText(f));
-            rows.push_back(
-                {{"name", e.at("name")},
-                 {"group", "submission"},
-                 {"kind", e.at("kind")},
-                 {"provenance",
-                  Str("profile ", e.at("profile").get<std::string>(), ", pack ",
-                      e.at("pack_id").get<std::string>(), ", occnl ",
-                      e.at("tool").at("version").get<std::string>(), " (",
-                      e.at("tool").at("commit").get<std::string>(), "), ", e.value("device", ""),
-                      ", ", e.at("submitted").get<std::string>())},
-                 {"settings", e.at("settings")}});
-        }
-    }
+    for (json& row : LoadEntryRows(results / "leaderboard" / "entries")) rows.push_back(row);
     // In-tree methods run under the same profile by the table rows, every seed the plan had.
     if (fs::exists(results / "rows.json", ec)) {
         const RowIndex index = LoadRowIndex(results);

@@ -31,6 +31,7 @@
 #include "occ/core/Sha256.hpp"
 #include "occ/core/Stopwatch.hpp"
 #include "occ/core/Version.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/eval/Evaluator.hpp"
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/io/Files.hpp"
@@ -212,7 +213,9 @@ std::map<std::string, std::string> ResultsProfileInfo(const fs::path& root) {
     return info;
 }
 
-void OpenResults(const fs::path& root, const Profile& profile, bool create) {
+void OpenResults(const fs::path& root, const Profile& profile, bool create,
+                 const std::vector<fs::path>& inputs) {
+    io::CheckOutsideInputs(root, inputs);
     std::error_code ec;
     if (fs::exists(root / kMarker, ec)) {
         const json m = json::parse(io::ReadText(root / kMarker));
@@ -541,7 +544,7 @@ RunResult ScoreRun(const fs::path& run_dir, const PlannedRow& row, const Profile
 std::vector<std::string> RunRows(const Profile& profile, const std::vector<PlannedRow>& rows,
                                  const RunnerOptions& options) {
     const fs::path root = options.results;
-    OpenResults(root, profile, true);
+    OpenResults(root, profile, true, {options.pack, options.input});
     const fs::path trainer = FindTrainer(options.trainer);
     const fs::path pack = fs::absolute(options.pack);
     const fs::path input = fs::absolute(options.input);

@@ -43,8 +43,10 @@ struct RunResult {
 };
 
 /// Opens (or, with `create`, makes) a results directory for `profile`. Refuses a directory that
-/// holds files occnl-bench did not write, or results of another profile.
-void OpenResults(const fs::path& root, const Profile& profile, bool create);
+/// holds files occnl-bench did not write, results of another profile, or one that lies in (or
+/// holds) one of `inputs` (the pack, the dataset), before anything is written.
+void OpenResults(const fs::path& root, const Profile& profile, bool create,
+                 const std::vector<fs::path>& inputs);
 /// The profile a results directory was made for (empty if it is none).
 std::string ResultsProfile(const fs::path& root);
 /// What the results directory records of its profile: name, description, data_note, file.

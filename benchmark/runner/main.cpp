@@ -106,8 +106,9 @@ int Plan(const std::vector<std::string>& tables, const std::string& profile_name
         occ::Fail(input, ": not a directory (the SemanticKITTI root)");
     // A results directory of another profile or of someone else is refused before anything is
     // written; it is made (when new) only once the plan is written.
+    occ::io::CheckOutsideInputs(results, {pack, input});
     if (fs::exists(results, ec) && !occ::io::IsEmptyDirectory(results))
-        OpenResults(results, profile, false);
+        OpenResults(results, profile, false, {pack, input});
     const auto abs = [](const std::string& p) {
         return fs::absolute(p).lexically_normal().string();
     };
@@ -155,7 +156,7 @@ int Plan(const std::vector<std::string>& tables, const std::string& profile_name
         {self.string(), "report", abs(results), "--out", abs(report), "--force"});
     WriteJobPlan(plan, scheduler, to, {pack, input}, force);
     // The results directory exists before any task starts (tasks then only add runs to it).
-    OpenResults(results, profile, true);
+    OpenResults(results, profile, true, {pack, input});
     std::printf(
         "%s: %zu tasks (one per missing run; %d of %zu done) and the report as the merge "
         "step, for %s\n",

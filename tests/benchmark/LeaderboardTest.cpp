@@ -2,6 +2,7 @@
 // leaderboard settings and rendered (the HTML page read back from a real headless Chromium);
 // broken submissions are refused with clear errors and leave no entry.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include "BenchFixture.hpp"
 #include "Leaderboard.hpp"
@@ -72,7 +73,7 @@ nlohmann::json EntryWithSeeds(const std::string& name, const std::vector<double>
 TEST(Leaderboard, RanksByTheMeanAndTiesRowsWhoseIntervalsOverlap) {
     TempDir d;
     const fs::path results = d / "results";
-    bench::OpenResults(results, bench::LoadProfile("smoke"), true);
+    bench::OpenResults(results, bench::LoadProfile("smoke"), true, {});
     fs::create_directories(results / "leaderboard/entries");
     // Over 3 seeds the mean over the settings is each seed's value: a 20 21 22 (mean 21,
     // sd 1, t(0.975, 2) = 4.303, interval 21 -+ 2.48), b 19 20 21 (20 -+ 2.48: overlaps a),
@@ -104,7 +105,7 @@ TEST(Leaderboard, RanksByTheMeanAndTiesRowsWhoseIntervalsOverlap) {
 TEST(Leaderboard, HostileTextsReachNeitherThePagesScriptDataNorTheMarkdownRaw) {
     TempDir d;
     const fs::path results = d / "results";
-    bench::OpenResults(results, bench::LoadProfile("smoke"), true);
+    bench::OpenResults(results, bench::LoadProfile("smoke"), true, {});
     fs::create_directories(results / "leaderboard/entries");
     nlohmann::json hostile = EntryWithSeeds("hostile", {30});
     hostile["device"] = "cpu <!--<script> | x </script><b>";
@@ -232,6 +233,49 @@ TEST(Leaderboard, BrokenSubmissionsAreRefusedAndLeaveNoEntry) {
     EXPECT_EQ(extra.code, 1);
     EXPECT_NE(extra.output.find("asym-60: not a leaderboard setting"), std::string::npos)
         << extra.output;
+    // #33 case 8: a prediction folder linked to the dataset's own voxels scored 72.6 mIoU and was
+    // added; links one level down passed too. No link anywhere, at any depth, and no FIFO.
+    fs::remove_all(d / "pred" / "asym-60");
+    const fs::path frames = d / "pred/asym-70/sequences/08/predictions";
+    fs::copy_file(d / "pred/asym-50/sequences/08/predictions/000010.label", frames / "000010.label");
+    const auto refused = [&](const fs::path& pred, const std::string& want) {
+        const RunResult r = RunBench("submit --name linked --predictions " + pred.string() +
+                                     Submit(profile, results, ""));
+        EXPECT_EQ(r.code, 1) << r.output;
+        EXPECT_NE(r.output.find(want), std::string::npos) << r.output;
+        EXPECT_FALSE(fs::exists(results / "leaderboard/entries/linked.json"));
+    };
+    fs::create_directory_symlink(d / "pred", d / "pred-link");
+    refused(d / "pred-link", "pred-link: a link (submissions hold their own files)");
+    const fs::path moved = d / "moved-predictions";
+    fs::rename(frames, moved);
+    fs::create_directory_symlink(moved, frames);
+    refused(d / "pred", "asym-70/sequences/08/predictions: a link (submissions hold their own files, no links)");
+    fs::remove(frames);
+    fs::rename(moved, frames);
+    fs::rename(frames / "000010.label", moved);
+    fs::create_symlink(moved, frames / "000010.label");
+    refused(d / "pred", "predictions/000010.label: a link");
+    fs::remove(frames / "000010.label");
+    ASSERT_EQ(::mkfifo((frames / "000010.label").c_str(), 0644), 0);
+    refused(d / "pred", "predictions/000010.label: not a regular file (a FIFO, socket or device)");
+    fs::remove(frames / "000010.label");
+    fs::rename(moved, frames / "000010.label");
+    // #33 case 10: an unreadable entry made a submit fail with an unnamed JSON error after it had
+    // written its own entry (a retry then said the entry existed). Now it is refused before any run.
+    fs::create_directories(results / "leaderboard/entries");
+    WriteText(results / "leaderboard/entries/broken.json", "{\"name\": \"broken\", ");
+    for (int attempt = 0; attempt < 2; ++attempt) {
+        const RunResult r = RunBench("submit --name good --predictions " + (d / "pred").string() +
+                                     Submit(profile, results, ""));
+        EXPECT_EQ(r.code, 1) << r.output;
+        EXPECT_NE(r.output.find("entries/broken.json: not a leaderboard entry ("),
+                  std::string::npos)
+            << r.output;
+        EXPECT_EQ(r.output.find("has this entry already"), std::string::npos) << r.output;
+        EXPECT_FALSE(fs::exists(results / "leaderboard/entries/good.json"));
+    }
+    fs::remove(results / "leaderboard/entries/broken.json");
     // 4. Not a plugin; a plugin without --sandbox or --yes; plugins built for another ABI or
     // OccNL version (plain C: the check happens before any method code runs).
     WriteText(d / "fake.so", "not a library");

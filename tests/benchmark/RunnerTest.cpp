@@ -225,6 +225,22 @@ TEST(Runner, RefusesAResultsDirectoryItDidNotMake) {
     }
     EXPECT_EQ(files, 1u);
     EXPECT_EQ(io::ReadText(d / "data" / "scan.bin"), "precious");
+    // #33 case 11: a results directory inside the pack or the dataset was written before the
+    // trainer refused it (the pack then failed `pack verify`). Refused before anything is written.
+    for (const fs::path& inside :
+         {BenchData::Get().Pack() / "results", BenchData::Get().Kitti() / "results"}) {
+        for (const std::string& command :
+             {std::string("run I --rows I/asym-0"), "plan I --to " + (d / "jobs").string() + " --report " +
+                                           (d / "report").string()}) {
+            const RunResult in = RunBench(command + " --profile smoke" + BenchData::Get().Data() +
+                                          " --results " + inside.string());
+            EXPECT_EQ(in.code, 1) << in.output;
+            EXPECT_NE(in.output.find(inside.string() + ": is inside the input "), std::string::npos)
+                << in.output;
+            EXPECT_FALSE(fs::exists(inside)) << command;
+        }
+    }
+    EXPECT_EQ(RunTool("pack verify " + BenchData::Get().Pack().string()).code, 0);
     // Usage errors.
     EXPECT_EQ(RunBench("").code, 2);
     EXPECT_EQ(RunBench("run").code, 2);

@@ -65,6 +65,24 @@ TEST(StrictYaml, ErrorsNameTheFileTheSectionAndTheKey) {
               "/nonexistent/x.yaml: cannot open");
 }
 
+// #33 case 19: yaml-cpp kept both values of a repeated key, a lookup found the first and an
+// iteration the last, so train.lr kept its first value and method.q its last.
+TEST(StrictYaml, ARepeatedKeyIsRefusedWithItsLines) {
+    EXPECT_EQ(test::ErrorOf([] { LoadText("count: 1\nflag: true\ncount: 2\n", "s.yaml"); }),
+              "s.yaml: line 3: key 'count' repeated (first at line 1)");
+    EXPECT_EQ(test::ErrorOf([] { LoadText("tuning:\n  rate: 1\n  mode: a\n  rate: 2\n", "s.yaml"); }),
+              "s.yaml: line 4: key 'rate' repeated (first at line 2)");
+    EXPECT_EQ(test::ErrorOf([] { LoadText("rows:\n  - {a: 1, b: 2, a: 3}\n", "s.yaml"); }),
+              "s.yaml: line 2: key 'a' repeated (first at line 2)");
+    // The same key in two mappings, or in a list's items, is not a repetition.
+    EXPECT_NO_THROW(LoadText("x: {a: 1}\ny: {a: 2}\nl: [{a: 1}, {a: 2}]\n", "s.yaml"));
+    const test::TempDir dir;
+    const std::filesystem::path file = dir.path() / "d.yaml";
+    test::WriteText(file, "method:\n  name: dpr-occ\n  q: 0.5\n  q: 0.9\n");
+    EXPECT_EQ(test::ErrorOf([&] { LoadFile(file); }),
+              file.string() + ": line 4: key 'q' repeated (first at line 3)");
+}
+
 TEST(StrictYaml, ReadingLeavesTheDocumentAsItWas) {
     const YAML::Node root = LoadText("count: 2\n", "s.yaml");
     const std::string before = YAML::Dump(root);

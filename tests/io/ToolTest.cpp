@@ -1,5 +1,6 @@
 // End-to-end checks of the `occnl` program: exit codes and one-line errors.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include "TinySequence.hpp"
 #include "ToolRunner.hpp"
@@ -9,6 +10,7 @@ namespace {
 
 using test::RunResult;
 using test::RunTool;
+namespace fs = std::filesystem;
 
 TEST(Tool, VersionNamesTheCommit) {
     const RunResult r = RunTool("--version");
@@ -44,6 +46,40 @@ TEST(Tool, BadInputIsOneLineAndExitsOne) {
                       "point, first 08/labels/000002.label #4)"),
         std::string::npos)
         << r.output;
+}
+
+// #33 case 17: a FIFO in place of a scan blocked every reader forever, and a file linked to a device
+// was read without end. `timeout` turns a regression into a failure instead of a hang.
+TEST(Tool, AFifoOrADeviceInPlaceOfAFileIsRefusedAtOnce) {
+    test::TempDir root;
+    test::WriteTinySequence(root / "08", 6, 5);
+    const std::string seq = (root / "08").string();
+    const auto run = [](const std::string& args) {
+        return test::RunProgram("timeout 60 " + std::string(OCCNL_TOOL_PATH), args);
+    };
+    ASSERT_EQ(run("voxelize " + seq + " " + (root / "vox").string()).code, 0);
+    const fs::path scan = root / "08/velodyne/000002.bin";
+    fs::remove(scan);
+    ASSERT_EQ(::mkfifo(scan.c_str(), 0644), 0);
+    for (const std::string& args :
+         {"info " + seq + " --check", "voxelize " + seq + " " + (root / "vox2").string()}) {
+        const RunResult r = run(args);
+        EXPECT_EQ(r.code, 1) << args << "\n" << r.output;
+        EXPECT_NE(r.output.find("08/velodyne/000002.bin: not a regular file (a FIFO; refused)"),
+                  std::string::npos)
+            << args << "\n" << r.output;
+    }
+    EXPECT_FALSE(fs::exists(root / "vox2"));
+    const fs::path label = root / "08/labels/000000.label";
+    fs::remove(label);
+    fs::create_symlink("/dev/zero", label);
+    const RunResult r = run("refine " + (root / "vox").string() + " " + seq + " " +
+                            (root / "refined").string());
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("08/labels/000000.label: not a regular file (a device; refused)"),
+              std::string::npos)
+        << r.output;
+    EXPECT_FALSE(fs::exists(root / "refined"));
 }
 
 }  // namespace

@@ -149,6 +149,17 @@ TEST_F(Safety, ChecksBeforeWritingRefuseMismatchedOrMissingInputs) {
     ExpectRefused(RunTool("refine " + S(Work("bare/sequences/08/voxels")) + " " +
                           S(Work("bare/sequences/00")) + " " + S(Work("r"))),
                   "belongs to the sequence");
+    // #33 case 16: pack build (and info --check) took the voxels of 00 as the labels of 08.
+    fs::copy(Kitti(), Work("swapped"), fs::copy_options::recursive);
+    fs::remove_all(Work("swapped/sequences/08/voxels"));
+    fs::copy(Seq("00") / "voxels", Work("swapped/sequences/08/voxels"),
+             fs::copy_options::recursive);
+    ExpectRefused(RunTool("pack build " + S(Work("swapped")) + " " + S(Work("p")) + " --recipe " +
+                          test::RecipeFile(dir_.path()) + " --variants refined"),
+                  "08/voxels: made from another sequence (");
+    EXPECT_FALSE(fs::exists(Work("p")));
+    ExpectRefused(RunTool("info " + S(Work("swapped/sequences/08")) + " --check"),
+                  "08/voxels: made from another sequence (");
     // A refine that fails half-way (frame 10's .invalid is cut short) leaves nothing, so noise
     // cannot run "on 1 frames".
     fs::copy(Seq(), Work("half"), fs::copy_options::recursive);
@@ -337,7 +348,7 @@ TEST_F(Safety, APackBuildKilledAtAnyRenameResumesToTheSameBytes) {
     ASSERT_EQ(RunTool(args).code, 0);
     const auto want = test::Tree(Work("p"));
     fs::remove_all(Work("p"));
-    // source-fingerprint.json, build.json, 10 frames, manifest.json: 13 renames.
+    // build.json, source-fingerprint.json, 10 frames, manifest.json: 13 renames.
     int killed = 0;
     for (int n = 1; n <= 14; ++n) {
         const bool done = KillAtRename(std::string(OCCNL_TOOL_PATH) + args, n) == 0;
@@ -352,6 +363,51 @@ TEST_F(Safety, APackBuildKilledAtAnyRenameResumesToTheSameBytes) {
         fs::remove_all(Work("p"));
     }
     EXPECT_EQ(killed, 13);
+    ExpectDatasetUntouched();
+}
+
+// #33 case 13: --force over an earlier, verified pack deleted it right after the fingerprint, so a
+// rebuild that failed or was killed (16 of 22 kill points) left neither pack. Now the new pack is
+// built beside OUT and exchanged with it in one step: at every kill point OUT is the earlier pack
+// whole, or the new one whole.
+TEST_F(Safety, APackBuildForcedOverAnotherPackIsTheEarlierOrTheNewPackWhole) {
+    const std::string recipe = test::RecipeFile(dir_.path());
+    const auto build = [&](const fs::path& out, const std::string& variants) {
+        return " pack build " + S(Kitti()) + " " + S(out) + " --recipe " + recipe +
+               " --threads 1 --variants " + variants;
+    };
+    ASSERT_EQ(RunTool(build(Work("new"), "refined,asym-50")).code, 0);
+    const auto want_new = test::Tree(Work("new"));
+    ASSERT_EQ(RunTool(build(Work("old"), "refined")).code, 0);
+    const auto want_old = test::Tree(Work("old"));
+    const auto leftovers = [&] {
+        int n = 0;
+        for (const fs::directory_entry& e : fs::directory_iterator(dir_.path()))
+            n += e.path().filename().string().find("occnl-rebuild") != std::string::npos;
+        return n;
+    };
+    int killed = 0;
+    for (int n = 1; n <= 60; ++n) {
+        fs::remove_all(Work("p"));
+        fs::copy(Work("old"), Work("p"), fs::copy_options::recursive);
+        const std::string force = build(Work("p"), "refined,asym-50") + " --force";
+        const bool done = KillAtRename(std::string(OCCNL_TOOL_PATH) + force, n) == 0;
+        if (done) {
+            EXPECT_EQ(test::Tree(Work("p")), want_new) << "uninterrupted";
+            EXPECT_EQ(leftovers(), 0);
+            break;
+        }
+        ++killed;
+        const auto now = test::Tree(Work("p"));
+        EXPECT_TRUE(now == want_old || now == want_new) << "rename " << n << ": neither pack whole";
+        EXPECT_EQ(RunTool("pack verify " + S(Work("p"))).code, 0) << "rename " << n;
+        // Run again: the new pack, whole, and nothing left beside it.
+        const RunResult again = RunTool(force);
+        ASSERT_EQ(again.code, 0) << "rename " << n << "\n" << again.output;
+        EXPECT_EQ(test::Tree(Work("p")), want_new) << "rename " << n;
+        EXPECT_EQ(leftovers(), 0) << "rename " << n;
+    }
+    EXPECT_GT(killed, 10);
     ExpectDatasetUntouched();
 }
 

@@ -1,6 +1,7 @@
 // `occnl-train` end to end: usage and bad-input exit codes, and a short run whose predictions
 // `occnl eval` accepts as a submission.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <cstdlib>
 #include <nlohmann/json.hpp>
@@ -237,6 +238,21 @@ TEST_F(TrainSafety, ResumeRefusesOtherDataAndDamagedCheckpoints) {
     EXPECT_NE(
         r.output.find("last.pt: its SHA-256 does not match its header; the checkpoint is damaged"),
         std::string::npos)
+        << r.output;
+    EXPECT_EQ(io::ReadText(run / "log.json"), log);
+    // #33 case 17: a FIFO blocked the resume forever; a link to /dev/zero grew memory without end.
+    fs::remove(run / "checkpoints/last.pt");
+    ASSERT_EQ(::mkfifo((run / "checkpoints/last.pt").c_str(), 0644), 0);
+    const std::string timed = "timeout 60 " + std::string(OCCNL_TRAIN_PATH);
+    r = test::RunProgram(timed, Args(run) + " --resume --epochs 3");
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("last.pt: not a regular file (a FIFO; refused)"), std::string::npos)
+        << r.output;
+    fs::remove(run / "checkpoints/last.pt");
+    fs::create_symlink("/dev/zero", run / "checkpoints/last.pt");
+    r = test::RunProgram("ulimit -v 8000000; " + timed, Args(run) + " --resume --epochs 3");
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("last.pt: not a regular file (a device; refused)"), std::string::npos)
         << r.output;
     EXPECT_EQ(io::ReadText(run / "log.json"), log);
 }

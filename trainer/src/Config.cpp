@@ -11,6 +11,7 @@
 
 #include "methods/MethodYaml.hpp"
 #include "occ/core/Error.hpp"
+#include "occ/io/Files.hpp"
 #include "occ/io/KittiSequence.hpp"
 #include "occ/io/StrictYaml.hpp"
 
@@ -235,11 +236,9 @@ std::vector<std::string> ConfigDifferences(const std::string& a, const std::stri
 }
 
 TrainConfig LoadTrainConfig(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) Fail(path, ": cannot open");
-    std::stringstream s;
-    s << in.rdbuf();
-    return ParseTrainConfig(s.str(), path);
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) Fail(path, ": cannot open");
+    return ParseTrainConfig(io::ReadText(path), path);
 }
 
 std::string TrainConfig::ToYaml() const {

@@ -20,34 +20,39 @@ static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
 
 namespace occ::io {
 
-std::vector<std::uint8_t> ReadBytes(const fs::path& path) {
-    std::FILE* f = std::fopen(path.c_str(), "rb");
-    if (f == nullptr) Fail(path.string(), ": cannot open (", std::strerror(errno), ")");
-    std::vector<std::uint8_t> bytes;
-    std::uint8_t buffer[1 << 16];
-    std::size_t n = 0;
-    while ((n = std::fread(buffer, 1, sizeof buffer, f)) > 0)
-        bytes.insert(bytes.end(), buffer, buffer + n);
-    const bool failed = std::ferror(f) != 0;
-    std::fclose(f);
-    if (failed) Fail(path.string(), ": read error");
-    return bytes;
-}
-
 namespace {
 
+const char* FileKind(unsigned mode) {
+    if (S_ISDIR(mode)) return "a directory";
+    if (S_ISFIFO(mode)) return "a FIFO";
+    if (S_ISSOCK(mode)) return "a socket";
+    if (S_ISCHR(mode) || S_ISBLK(mode)) return "a device";
+    return "not a plain file";
+}
+
 // Opens `path` for reading and returns its descriptor, its size in `size`. Throws naming the file.
-int OpenSized(const fs::path& path, std::size_t& size) {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) Fail(ShortPath(path), ": cannot open (", std::strerror(errno), ")");
+// Only a regular file is read (a link to one is fine): a FIFO would block the reader forever and
+// a device such as /dev/zero would never end. O_NONBLOCK makes the open of a FIFO return at once;
+// it changes nothing for a regular file.
+int OpenRegular(const fs::path& path, std::size_t& size, const std::string& name) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) Fail(name, ": cannot open (", std::strerror(errno), ")");
     struct stat st {};
     if (::fstat(fd, &st) != 0) {
         const int err = errno;
         ::close(fd);
-        Fail(ShortPath(path), ": cannot stat (", std::strerror(err), ")");
+        Fail(name, ": cannot stat (", std::strerror(err), ")");
+    }
+    if (!S_ISREG(st.st_mode)) {
+        ::close(fd);
+        Fail(name, ": not a regular file (", FileKind(st.st_mode), "; refused)");
     }
     size = static_cast<std::size_t>(st.st_size);
     return fd;
+}
+
+int OpenSized(const fs::path& path, std::size_t& size) {
+    return OpenRegular(path, size, ShortPath(path));
 }
 
 // Reads exactly `n` bytes into `out`; returns how many it read before an error or the end.
@@ -63,6 +68,49 @@ std::size_t ReadFull(int fd, void* out, std::size_t n) {
 }
 
 }  // namespace
+
+std::vector<std::uint8_t> ReadBytes(const fs::path& path) {
+    std::size_t size = 0;
+    const int fd = OpenRegular(path, size, path.string());
+    std::vector<std::uint8_t> bytes;
+    bytes.reserve(size);
+    std::uint8_t buffer[1 << 16];
+    ::ssize_t n = 0;
+    while ((n = ::read(fd, buffer, sizeof buffer)) != 0) {
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) {
+            ::close(fd);
+            Fail(path.string(), ": read error (", std::strerror(errno), ")");
+        }
+        bytes.insert(bytes.end(), buffer, buffer + n);
+    }
+    ::close(fd);
+    return bytes;
+}
+
+void CheckPathComponent(const std::string& name, const std::string& what) {
+    const bool ok = !name.empty() && name.size() <= 64 && name[0] != '.' &&
+                    std::all_of(name.begin(), name.end(), [](char c) {
+                        return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '.' ||
+                               c == '_' || c == '-' || c == '+';
+                    });
+    if (!ok) {
+        std::string shown;
+        for (const char c : name.substr(0, 64))
+            shown += std::isprint(static_cast<unsigned char>(c)) != 0 ? std::string(1, c) : "?";
+        Fail(what, ": '", shown, "' cannot name a folder (use 1-64 letters, digits, '.', '_', '-' ",
+             "or '+', not starting with '.')");
+    }
+}
+
+std::vector<std::uint8_t> ReadHead(const fs::path& path, std::size_t max_bytes) {
+    std::size_t size = 0;
+    const int fd = OpenSized(path, size);
+    std::vector<std::uint8_t> bytes(std::min(size, max_bytes));
+    bytes.resize(ReadFull(fd, bytes.data(), bytes.size()));
+    ::close(fd);
+    return bytes;
+}
 
 void ReadExactInto(const fs::path& path, std::size_t expected, const char* what,
                    std::vector<std::uint8_t>& buffer) {

@@ -59,11 +59,8 @@ std::string PngHeader::Describe() const {
 }
 
 PngHeader ReadPngHeader(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) Fail(ShortPath(path), ": cannot open (missing or unreadable)");
-    std::array<std::uint8_t, 33> buf{};
-    in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(buf.size()));
-    return ParseHeader(buf.data(), static_cast<std::size_t>(in.gcount()), ShortPath(path));
+    const std::vector<std::uint8_t> head = ReadHead(path, 33);
+    return ParseHeader(head.data(), head.size(), ShortPath(path));
 }
 
 RgbImage DecodeRgbPng(const std::vector<std::uint8_t>& bytes, const std::string& what) {

@@ -1,12 +1,14 @@
 #include "occ/pack/Builder.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <mutex>
@@ -124,13 +126,13 @@ bool IsBuildOwned(const fs::path& out_dir, const std::string& name) {
 }
 
 // OUT before a build: not the dataset, and empty or a build's own (the same build resumes; another
-// one is replaced only with --force). A build killed before build.json was written has left only
-// names a build writes, and is taken up again.
-void CheckBuildOutput(const fs::path& root, const fs::path& out_dir, const std::string& guard_text,
+// one is replaced only with --force: then true). A build killed before build.json was written has
+// left only names a build writes, and is taken up again.
+bool CheckBuildOutput(const fs::path& root, const fs::path& out_dir, const std::string& guard_text,
                       bool force) {
     io::CheckOutsideInputs(out_dir, {root});
     std::error_code ec;
-    if (!fs::exists(out_dir, ec)) return;
+    if (!fs::exists(out_dir, ec)) return false;
     if (!fs::is_directory(out_dir, ec)) Fail(out_dir.string(), ": exists and is not a directory");
     const fs::path guard = out_dir / "build.json";
     const bool has_guard = fs::exists(guard, ec);
@@ -144,13 +146,50 @@ void CheckBuildOutput(const fs::path& root, const fs::path& out_dir, const std::
              ": not written by occnl pack build; a pack directory holds only the build's own "
              "files (move this one away)");
     }
-    if (!has_guard || guard_text.empty() || io::ReadText(guard) == guard_text) return;
+    if (!has_guard || guard_text.empty() || io::ReadText(guard) == guard_text) return false;
     if (!force)
         Fail(out_dir.string(), ": holds a build of another recipe, source or class table (",
              io::ReadText(guard).substr(0, 60),
              "...); --force replaces it, or choose a new directory");
-    // --force: the earlier build's own files (checked above) give way.
-    for (const fs::directory_entry& e : fs::directory_iterator(out_dir)) fs::remove_all(e.path());
+    return true;  // --force: replaced whole once the new build is complete
+}
+
+// --force over another build: the new pack is built beside OUT, under a name of its pack id (so
+// that shards and a resumed build find it), and exchanged with OUT when it is complete. Until then
+// OUT is the earlier pack, whole.
+fs::path RebuildDir(const fs::path& out_dir, const std::string& pack_id) {
+    fs::path out = fs::absolute(out_dir).lexically_normal();
+    if (out.filename().empty()) out = out.parent_path();
+    return out.parent_path() / ("." + out.filename().string() + ".occnl-rebuild-" + pack_id);
+}
+
+// One atomic step (renameat2 RENAME_EXCHANGE): OUT becomes the new pack and the rebuild directory
+// the earlier one, which is then removed. Shards that finish together exchange once: the lock and
+// the guard re-read under it decide. Where the file system cannot exchange, two renames.
+void ExchangeRebuilt(const fs::path& staging, const fs::path& out_dir,
+                     const std::string& guard_text) {
+    const int fd = ::open(staging.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd < 0) Fail(staging.string(), ": cannot open (", std::strerror(errno), ")");
+    ::flock(fd, LOCK_EX);
+    std::error_code ec;
+    if (io::ReadText(out_dir / "build.json") != guard_text) {
+        if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, out_dir.c_str(), RENAME_EXCHANGE) !=
+            0) {
+            const int err = errno;
+            if (err != EINVAL && err != ENOSYS) {
+                ::close(fd);
+                Fail(out_dir.string(), ": cannot put the rebuilt pack in place (",
+                     std::strerror(err), "); it is complete in ", staging.string());
+            }
+            const fs::path old = staging.string() + "-earlier";
+            fs::rename(out_dir, old);
+            fs::rename(staging, out_dir);
+            fs::rename(old, staging);
+        }
+    }
+    ::close(fd);
+    if (fs::exists(staging / "build.json", ec) && io::ReadText(staging / "build.json") != guard_text)
+        fs::remove_all(staging, ec);  // the earlier pack, the build's own files only
 }
 
 }  // namespace
@@ -224,7 +263,7 @@ SourceFingerprint FingerprintSources(const fs::path& root,
     }
     fp.files = files.size();
     fp.sha256 = all.HexDigest();
-    io::WriteAtomic(cache_file, out.dump() + "\n");
+    fp.cache_text = out.dump() + "\n";
     return fp;
 }
 
@@ -371,6 +410,7 @@ SequenceData OpenSequence(const fs::path& root, const Recipe& recipe, const std:
     if (!d.seq.HasLabels())
         Fail(io::ShortPath(dir / "labels", 2),
              ": missing; refinement and trailing need point labels");
+    io::CheckVoxelsOfSequence(d.voxels, d.seq);  // voxels voxelized from another sequence
     const GridSpec g = io::GridOfVoxelDir(d.voxels);
     if (g != recipe.grid)
         Fail(d.voxels.string(), ": grid ", g.Describe(), " is not the recipe's ",
@@ -404,19 +444,30 @@ Manifest StartManifest(const Recipe& recipe, const SourceFingerprint& fp,
 }
 
 // A resumed build must be the same build: build.json records the pack id and the source. Another
-// build in OUT is replaced only with --force (the source fingerprint cache is kept).
-void GuardBuild(const fs::path& root, const fs::path& out_dir, const Manifest& manifest,
-                const fs::path& cache_file, bool force) {
+// build in OUT is replaced only with --force, by a build beside it (RebuildDir). Returns the
+// directory this build writes.
+fs::path GuardBuild(const fs::path& root, const fs::path& out_dir, const Manifest& manifest,
+                    bool force) {
     const fs::path guard = out_dir / "build.json";
     const std::string guard_text =
         json{{"pack_id", manifest.pack_id}, {"source", manifest.source_fingerprint}}.dump() + "\n";
+    const fs::path staging = RebuildDir(out_dir, manifest.pack_id);
     std::error_code ec;
-    if (fs::exists(guard, ec)) {
-        const std::string cache = io::ReadText(cache_file);
-        CheckBuildOutput(root, out_dir, guard_text, force);
-        if (!fs::exists(guard, ec)) io::WriteAtomic(cache_file, cache);
+    if (fs::exists(guard, ec) && CheckBuildOutput(root, out_dir, guard_text, force)) {
+        io::MakeDirectories(staging);
+        if (!fs::exists(staging / "build.json", ec)) {
+            io::WriteAtomic(staging / "build.json", guard_text);
+        } else if (io::ReadText(staging / "build.json") != guard_text) {
+            Fail(staging.string(), ": holds another build; move it away");
+        }
+        return staging;
     }
     if (!fs::exists(guard, ec)) io::WriteAtomic(guard, guard_text);
+    // Killed between the exchange and the removal of the earlier pack: that is what is left.
+    if (fs::exists(out_dir / "manifest.json", ec) && fs::exists(staging / "build.json", ec) &&
+        io::ReadText(staging / "build.json") != guard_text)
+        fs::remove_all(staging, ec);
+    return out_dir;
 }
 
 // Phase 4. Work units: every frame of every sequence, this shard's share.
@@ -692,27 +743,29 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
                            cache_file, opt.threads);
     sum.fingerprint_seconds = fingerprint_clock.Seconds();
     Manifest manifest = StartManifest(recipe, fp, classes);
-    GuardBuild(root, out_dir, manifest, cache_file, opt.force);
+    const fs::path build_dir = GuardBuild(root, out_dir, manifest, opt.force);
+    // The cache goes where this build writes (never into an earlier pack that --force replaces).
+    io::WriteAtomic(build_dir / "source-fingerprint.json", fp.cache_text);
     if (opt.prepare_only) {
         sum.seconds = clock.Seconds();
         return sum;
     }
-    Journal journal(out_dir);
+    Journal journal(build_dir);
     const std::map<std::string, std::string> journaled = journal.Load();
 
     const std::vector<Unit> units = ShardUnits(data, opt);
     sum.units = static_cast<int>(units.size());
     for (const VariantSpec& v : recipe.variants) {
         for (const std::string& s : recipe.SequencesOf(v))
-            fs::create_directories(out_dir / v.name / s);
+            fs::create_directories(build_dir / v.name / s);
     }
     // A killed build may leave the temporary files of its atomic writes: never finished, so gone.
     // (Several shards may share OUT_DIR: only files of processes that no longer run are removed,
     // and only names of OccNL's temporary pattern.)
-    io::RemoveStaleTemps(out_dir, {}, true);
+    io::RemoveStaleTemps(build_dir, {}, true);
 
     const TrailingPresets presets = PresetsOf(recipe);
-    const BuildContext ctx{out_dir, recipe, classes, presets, journal, journaled};
+    const BuildContext ctx{build_dir, recipe, classes, presets, journal, journaled};
     std::map<std::string, FrameEntry> written;  // relative file -> entry, for files made now
     std::mutex mutex;
     int done = 0;
@@ -756,7 +809,9 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
     const std::map<std::string, std::string> journal_now = journal.Load();
     if (EveryFrameComplete(ctx, data, journal_now)) {
         manifest.variants = AssembleVariants(ctx, data, written, journal_now, arena);
-        io::WriteAtomic(out_dir / "manifest.json", ManifestJson(manifest));
+        io::WriteAtomic(build_dir / "manifest.json", ManifestJson(manifest));
+        if (build_dir != out_dir)
+            ExchangeRebuilt(build_dir, out_dir, io::ReadText(build_dir / "build.json"));
         sum.pack_id = manifest.pack_id;
         sum.complete = true;
     }  // else another shard has work left

@@ -5,6 +5,7 @@
 
 #include "occ/core/Error.hpp"
 #include "occ/fusion/FusionConfig.hpp"
+#include "occ/io/Files.hpp"
 #include "occ/io/KittiSequence.hpp"
 #include "occ/io/StrictYaml.hpp"
 
@@ -77,6 +78,7 @@ Recipe LoadRecipe(const std::filesystem::path& path) {
     Recipe r;
     r.source = file;
     r.name = As<std::string>(root["name"], file, "name");
+    io::CheckPathComponent(r.name, file + ": name");
     r.version = As<int>(root["version"], file, "version");
     r.seed = As<std::uint64_t>(root["seed"], file, "seed");
     const YAML::Node grid = root["grid"];
@@ -115,6 +117,7 @@ Recipe LoadRecipe(const std::filesystem::path& path) {
         OnlyKeys(v, {"name", "kind", "rate", "preset", "splits"}, file, "variants");
         VariantSpec s;
         s.name = As<std::string>(v["name"], file, "variants.name");
+        io::CheckPathComponent(s.name, file + ": variants.name");
         const std::string where = "variants." + s.name;
         if (!names.insert(s.name).second) Fail(file, ": variant '", s.name, "' is listed twice");
         const std::string kind = As<std::string>(v["kind"], file, where + ".kind");

@@ -59,7 +59,9 @@ void CheckElfExtent(const std::filesystem::path& path, const std::string& where)
 LoadedPlugin LoadMethodPlugin(const std::filesystem::path& path) {
     const std::string where = path.string();
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec)) Fail(where, ": no such plugin file");
+    if (!std::filesystem::exists(path, ec)) Fail(where, ": no such plugin file");
+    if (!std::filesystem::is_regular_file(path, ec))
+        Fail(where, ": not a regular file (a FIFO, device or directory; refused)");
     CheckElfExtent(path, where);
     // RTLD_NOW: a plugin with unresolved symbols fails here, not in the middle of training.
     void* handle = ::dlopen(std::filesystem::absolute(path).c_str(), RTLD_NOW | RTLD_LOCAL);

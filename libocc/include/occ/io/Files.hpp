@@ -11,7 +11,15 @@ namespace occ::io {
 namespace fs = std::filesystem;
 
 /// The whole file as bytes. Throws occ::Error("PATH: cannot open ...") when it cannot be read.
+/// Every reader here takes regular files only (a link to one is fine): "PATH: not a regular file
+/// (a FIFO; refused)" instead of blocking on a FIFO or reading a device without end.
 std::vector<std::uint8_t> ReadBytes(const fs::path& path);
+/// Refuses a name read from a file that becomes one path component (a pack variant's folder, say):
+/// 1-64 letters, digits, '.', '_', '-', '+', not starting with '.' (no '/', no "..", no newline).
+/// "WHAT: 'NAME' cannot name a folder (...)".
+void CheckPathComponent(const std::string& name, const std::string& what);
+/// At most the first `max_bytes` of a regular file (a header); "SHORT_PATH: ..." errors.
+std::vector<std::uint8_t> ReadHead(const fs::path& path, std::size_t max_bytes);
 /// The whole file as text.
 std::string ReadText(const fs::path& path);
 

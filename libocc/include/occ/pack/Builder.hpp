@@ -51,11 +51,13 @@ std::pair<int, int> ParseShard(const std::string& text);
 /// The SHA-256 fingerprint of the inputs a build reads, over sorted lines "PATH SIZE SHA256"
 /// (paths relative to the dataset root): calib.txt, poses.txt, times.txt, velodyne/, labels/ and
 /// the voxels/ .label and .invalid files of each sequence. Per-file hashes are cached in
-/// `cache_file` (by size and modification time) so a resumed build does not hash again.
+/// `cache_file` (by size and modification time) so a resumed build does not hash again; the
+/// updated cache is returned in `cache_text` for the caller to write where the build goes.
 struct SourceFingerprint {
     std::string sha256;
     std::uint64_t files = 0;
     std::uint64_t bytes = 0;
+    std::string cache_text;
 };
 SourceFingerprint FingerprintSources(const std::filesystem::path& kitti_root,
                                      const std::vector<std::string>& sequences,
