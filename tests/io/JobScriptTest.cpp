@@ -88,6 +88,36 @@ TEST(JobScript, TheSlurmPlanAsksForTheResourcesAndPicksItsTaskByArrayIndex) {
         << submit;
 }
 
+// #33 case 14: a path with a newline went raw into the scripts' comment line, and tasks.sh ran the
+// path's second line as a command. Nothing is written then.
+TEST(JobScript, APathWithANewlineIsRefusedBeforeAnyScriptIsWritten) {
+    test::TempDir d;
+    JobPlan bad = Plan(d.path());
+    bad.what = "pack of " + (d / "x\ntouch pwned").string();
+    EXPECT_NE(test::ErrorOf([&] { WriteJobPlan(bad, Scheduler::kShell, d / "plan", {}, false); })
+                  .find("the plan holds a newline or another control character (pack of "),
+              std::string::npos);
+    bad = Plan(d.path());
+    bad.tasks.push_back(CommandLine({"occnl", "voxelize", "a\rb"}));
+    EXPECT_NE(test::ErrorOf([&] { WriteJobPlan(bad, Scheduler::kSlurm, d / "plan", {}, false); })
+                  .find("a task holds a newline or another control character (occnl voxelize 'a\\x0db')"),
+              std::string::npos);
+    EXPECT_NE(test::ErrorOf([&] {
+                  WriteJobPlan(Plan(d.path()), Scheduler::kShell, d / "a\nb", {}, false);
+              }).find("the plan directory holds a newline"),
+              std::string::npos);
+    EXPECT_FALSE(fs::exists(d / "plan"));
+    EXPECT_FALSE(fs::exists(d / "a\nb"));
+    // Through the command: occnl pack plan with an OUT whose name has a newline.
+    const test::RunResult r = test::RunTool("pack plan " + d.path().string() + " '" +
+                                            (d / "out\nrm -rf x").string() + "' --to " +
+                                            (d / "jobs").string());
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("holds a newline or another control character"), std::string::npos)
+        << r.output;
+    EXPECT_FALSE(fs::exists(d / "jobs"));
+}
+
 TEST(JobScript, APlanIsWrittenOnlyWhereNothingElseIs) {
     test::TempDir d;
     fs::create_directories(d / "theirs");

@@ -1,5 +1,7 @@
 #include "occ/io/JobScript.hpp"
 
+#include <algorithm>
+
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -187,9 +189,37 @@ fs::path SelfExecutable() {
     return p;
 }
 
+namespace {
+
+// A script is read line by line (the shell, sbatch's #SBATCH lines, a task picked by its line
+// number): a newline in a path would end a comment or a directive and run the rest as a command.
+void RefuseControlCharacters(const std::string& text, const std::string& what) {
+    const auto bad = std::find_if(text.begin(), text.end(), [](char c) {
+        return static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
+    });
+    if (bad == text.end()) return;
+    std::string shown;
+    for (const char c : text.substr(0, 160)) {
+        const auto u = static_cast<unsigned char>(c);
+        shown += c == '\n' ? std::string("\\n")
+                 : u < 0x20 || u == 0x7f ? Str("\\x", "0123456789abcdef"[u >> 4], "0123456789abcdef"[u & 15])
+                                       : std::string(1, c);
+    }
+    Fail(what, " holds a newline or another control character (", shown,
+         "); a job script cannot hold it on its line: rename the path");
+}
+
+}  // namespace
+
 void WriteJobPlan(const JobPlan& plan, Scheduler scheduler, const fs::path& dir,
                   const std::vector<fs::path>& inputs, bool force) {
     if (!IsJobName(plan.name)) Fail("job name '", plan.name, "': letters, digits, - and _ only");
+    RefuseControlCharacters(fs::absolute(dir).string(), "the plan directory");
+    RefuseControlCharacters(plan.workdir.string(), "the working directory");
+    RefuseControlCharacters(plan.what, "the plan");
+    for (const std::string& t : plan.tasks) RefuseControlCharacters(t, "a task");
+    RefuseControlCharacters(plan.prepare, "the prepare step");
+    RefuseControlCharacters(plan.merge, "the merge step");
     StagedOutput out(dir, PlanOutput(), inputs, force);
     const fs::path final_dir = fs::absolute(dir).lexically_normal();
     out.Produce([&](const fs::path& stage) {
