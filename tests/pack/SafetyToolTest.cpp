@@ -411,6 +411,40 @@ TEST_F(Safety, APackBuildForcedOverAnotherPackIsTheEarlierOrTheNewPackWhole) {
     ExpectDatasetUntouched();
 }
 
+// #33 case 15: export --dataset with a missing DIR exited 0 having copied no .bin / .occluded, and
+// with another dataset copied its .bin beside the pack's labels, skipping the frames it lacked.
+TEST_F(Safety, ExportWithADatasetChecksItIsThePacksOwnAndHasEveryFrame) {
+    ASSERT_EQ(RunTool("pack build " + S(Kitti()) + " " + S(Work("pack")) + " --recipe " +
+                      test::RecipeFile(dir_.path()) + " --variants refined")
+                  .code,
+              0);
+    const auto export_with = [&](const fs::path& dataset) {
+        return RunTool("pack export " + S(Work("pack")) + " " + S(Work("e")) +
+                       " --variant refined --sequences 08 --dataset " + S(dataset));
+    };
+    ExpectRefused(export_with(Work("nowhere")), "nowhere: not a SemanticKITTI root (no sequences/)");
+    fs::copy(Kitti(), Work("other"), fs::copy_options::recursive);
+    fs::remove_all(Work("other/sequences/08"));
+    fs::copy(Seq("00"), Work("other/sequences/08"), fs::copy_options::recursive);
+    ExpectRefused(export_with(Work("other")), "not the sequence the pack was built from (");
+    fs::copy(Kitti(), Work("holey"), fs::copy_options::recursive);
+    fs::remove(Work("holey/sequences/08/voxels/000010.bin"));
+    ExpectRefused(export_with(Work("holey")),
+                  "08/voxels/000010.bin: missing (--dataset copies every exported frame's");
+    EXPECT_FALSE(fs::exists(Work("e")));
+    // The dataset itself: every frame's .bin and .occluded beside the pack's labels.
+    const RunResult ok = export_with(Kitti());
+    ASSERT_EQ(ok.code, 0) << ok.output;
+    for (const int f : io::ListFrames(Seq() / "voxels", ".label"))
+        for (const char* ext : {".bin", ".occluded"}) {
+            const std::string name = io::FrameName(f) + ext;
+            EXPECT_EQ(test::ReadRaw(Work("e/sequences/08/voxels") / name),
+                      test::ReadRaw(Seq() / "voxels" / name))
+                << name;
+        }
+    ExpectDatasetUntouched();
+}
+
 TEST_F(Safety, EvalListsLayoutAndValueProblemsTogether) {
     // A submission of sequence 08 from its own voxels: one frame missing, one with a value that is
     // not a class.

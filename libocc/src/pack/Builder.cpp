@@ -743,6 +743,7 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
                            cache_file, opt.threads);
     sum.fingerprint_seconds = fingerprint_clock.Seconds();
     Manifest manifest = StartManifest(recipe, fp, classes);
+    for (const auto& [s, d] : data) manifest.sequence_ids[s] = d.seq.Identity();
     const fs::path build_dir = GuardBuild(root, out_dir, manifest, opt.force);
     // The cache goes where this build writes (never into an earlier pack that --force replaces).
     io::WriteAtomic(build_dir / "source-fingerprint.json", fp.cache_text);

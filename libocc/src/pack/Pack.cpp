@@ -207,7 +207,9 @@ std::string ManifestJson(const Manifest& m) {
                     {"class_table_sha256", m.class_table},
                     {"counts_layout", "train ids 0..19, then 255 (ignored / invalid)"},
                     {"variants", variants}};
-    return j.dump(1) + "\n";
+    json out = j;
+    if (!m.sequence_ids.empty()) out["sequences"] = m.sequence_ids;
+    return out.dump(1) + "\n";
 }
 
 Manifest ParseManifest(const std::string& text, const std::string& what) {
@@ -228,6 +230,8 @@ Manifest ParseManifest(const std::string& text, const std::string& what) {
         m.source_files = j.at("source").at("files").get<std::uint64_t>();
         m.source_bytes = j.at("source").at("bytes").get<std::uint64_t>();
         m.class_table = j.at("class_table_sha256").get<std::string>();
+        if (j.contains("sequences"))
+            m.sequence_ids = j.at("sequences").get<std::map<std::string, std::string>>();
         for (const json& v : j.at("variants")) {
             VariantEntry e;
             e.spec = m.recipe.Variant(v.at("name").get<std::string>());

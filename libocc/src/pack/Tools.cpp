@@ -134,6 +134,39 @@ VerifyReport VerifyPack(const fs::path& dir, int threads) {
     return report;
 }
 
+namespace {
+
+// --dataset DIR gives each frame's .bin and .occluded: DIR must be the dataset the pack was built
+// from (each sequence's recorded identity) and hold both files of every frame exported.
+void CheckExportDataset(const Pack& pack, const VariantEntry& v, const std::set<std::string>& want,
+                        const fs::path& root) {
+    std::error_code ec;
+    if (!fs::is_directory(root / "sequences", ec))
+        Fail(root.string(), ": not a SemanticKITTI root (no sequences/); --dataset gives the "
+                            "voxels' .bin and .occluded");
+    for (const auto& [seq, frames] : v.frames) {
+        if (!want.empty() && want.count(seq) == 0) continue;
+        const fs::path dir = root / "sequences" / seq;
+        const auto recorded = pack.GetManifest().sequence_ids.find(seq);
+        if (recorded != pack.GetManifest().sequence_ids.end()) {
+            const io::KittiSequence s = io::KittiSequence::Open(dir);
+            if (s.Identity() != recorded->second)
+                Fail(dir.string(), ": not the sequence the pack was built from (", s.Identity(),
+                     "; the pack records ", recorded->second, ")");
+        }
+        for (const FrameEntry& e : frames) {
+            for (const char* ext : {".bin", ".occluded"}) {
+                const fs::path src = dir / "voxels" / (io::FrameName(e.frame) + ext);
+                if (!fs::is_regular_file(src, ec))
+                    Fail(io::ShortPath(src, 4), ": missing (--dataset copies every exported frame's "
+                                                ".bin and .occluded)");
+            }
+        }
+    }
+}
+
+}  // namespace
+
 int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::path& out,
                         const ClassTable& classes, const fs::path& dataset_root,
                         const std::vector<std::string>& sequences, bool force) {
@@ -144,6 +177,7 @@ int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::
     // Every sequence's voxels/ is checked before the first file, and staged: the export appears
     // when all of it is written (io/OutputDir).
     io::CheckOutsideInputs(out, {pack.Dir(), dataset_root});
+    if (!dataset_root.empty()) CheckExportDataset(pack, v, want, dataset_root);
     std::vector<std::pair<std::string, std::unique_ptr<io::StagedOutput>>> staged;
     for (const auto& entry : v.frames) {
         const std::string& seq = entry.first;
@@ -173,11 +207,7 @@ int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::
                     for (const char* ext : {".bin", ".occluded"}) {
                         const fs::path src =
                             dataset_root / "sequences" / seq / "voxels" / (name + ext);
-                        std::error_code ec;
-                        if (fs::exists(src, ec)) {
-                            const std::vector<std::uint8_t> bytes = io::ReadBytes(src);
-                            io::WriteAtomic(dir / (name + ext), bytes);
-                        }
+                        io::WriteAtomic(dir / (name + ext), io::ReadBytes(src));
                     }
                 }
                 numbers.push_back(e.frame);

@@ -53,6 +53,10 @@ struct Manifest {
     std::uint64_t source_files = 0;
     std::uint64_t source_bytes = 0;
     std::string class_table;  ///< SHA-256 of the class table file
+    /// Each built sequence's identity (io::KittiSequence::Identity: scans and poses.txt's
+    /// SHA-256), so that a dataset given later (export --dataset) is known to be the same. Empty
+    /// in packs written before it was recorded.
+    std::map<std::string, std::string> sequence_ids;
     std::vector<VariantEntry> variants;
 
     const VariantEntry& Variant(const std::string& name) const;
