@@ -257,6 +257,35 @@ TEST_F(TrainSafety, ResumeRefusesOtherDataAndDamagedCheckpoints) {
     EXPECT_EQ(io::ReadText(run / "log.json"), log);
 }
 
+// #33 case 18: a pack whose manifest counts were edited (pack verify refuses it) was trained on,
+// its class weights changed silently. The totals are checked when the pack is opened, and each
+// frame's counts when the frame is read.
+TEST_F(TrainSafety, APackWhoseManifestWasEditedIsRefused) {
+    const auto edited = [&](const std::string& name, bool frame_too) {
+        fs::copy(d_ / "pack", d_ / name, fs::copy_options::recursive);
+        nlohmann::json m = nlohmann::json::parse(io::ReadText(d_ / name / "manifest.json"));
+        nlohmann::json& v = m.at("variants")[0];
+        v.at("counts")[1] = v.at("counts")[1].get<long long>() + 5000;
+        if (frame_too) {
+            nlohmann::json& f = v.at("frames").at("00")[0];
+            f.at("counts")[1] = f.at("counts")[1].get<long long>() + 5000;
+        }
+        test::WriteText(d_ / name / "manifest.json", m.dump(1));
+        return d_ / name;
+    };
+    const test::RunResult totals = RunTrain(Args(d_ / "run1", edited("p1", false)));
+    EXPECT_EQ(totals.code, 1) << totals.output;
+    EXPECT_NE(totals.output.find("manifest.json: variant refined: totals disagree with its frames "
+                                 "(the manifest was changed after the build"),
+              std::string::npos)
+        << totals.output;
+    const test::RunResult frame = RunTrain(Args(d_ / "run2", edited("p2", true)));
+    EXPECT_EQ(frame.code, 1) << frame.output;
+    EXPECT_NE(frame.output.find(": class counts differ from the manifest"), std::string::npos)
+        << frame.output;
+    EXPECT_EQ(test::RunTool("pack verify " + (d_ / "p2").string()).code, 1);
+}
+
 TEST_F(TrainSafety, OutputsAreCheckedAndFailuresAreOneLine) {
     // Not into a directory of the user's, nor into the pack or the dataset.
     fs::create_directories(d_ / "mine");

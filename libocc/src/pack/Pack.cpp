@@ -263,7 +263,54 @@ Manifest ParseManifest(const std::string& text, const std::string& what) {
     return m;
 }
 
-Pack Pack::Open(const fs::path& dir) {
+std::vector<std::string> ManifestProblems(const Manifest& m) {
+    std::vector<std::string> problems;
+    // The refined frames' counts by (sequence, frame): the clean side of every transition matrix.
+    std::multimap<std::pair<std::string, int>, const ClassCounts*> refined;
+    for (const VariantEntry& r : m.variants)
+        if (r.spec.kind == VariantKind::kRefined)
+            for (const auto& [seq, frames] : r.frames)
+                for (const FrameEntry& g : frames)
+                    refined.emplace(std::make_pair(seq, g.frame), &g.counts);
+    for (const VariantEntry& v : m.variants) {
+        ClassCounts total{};
+        std::uint64_t bytes = 0;
+        for (const auto& [seq, frames] : v.frames) {
+            for (const FrameEntry& f : frames) {
+                for (std::size_t c = 0; c < total.size(); ++c) total[c] += f.counts[c];
+                bytes += f.bytes;
+            }
+        }
+        if (total != v.counts || bytes != v.bytes) {
+            problems.push_back("variant " + v.spec.name + ": totals disagree with its frames");
+        }
+        // Transitions: per split, the columns sum to this variant's class counts and the rows to
+        // the refined frames' counts (the clean side) of the same frames.
+        for (const auto& [split, t] : v.transitions) {
+            ClassCounts noisy{}, clean{}, rows{}, cols{};
+            for (const auto& [seq, frames] : v.frames) {
+                if (SplitOf(m.recipe, seq) != split) continue;
+                for (const FrameEntry& f : frames) {
+                    for (std::size_t c = 0; c < noisy.size(); ++c) noisy[c] += f.counts[c];
+                    const auto [from, to] = refined.equal_range({seq, f.frame});
+                    for (auto g = from; g != to; ++g)
+                        for (std::size_t c = 0; c < clean.size(); ++c) clean[c] += (*g->second)[c];
+                }
+            }
+            for (std::size_t a = 0; a < rows.size(); ++a)
+                for (std::size_t b = 0; b < cols.size(); ++b) {
+                    rows[a] += t[a][b];
+                    cols[b] += t[a][b];
+                }
+            if (cols != noisy || rows != clean)
+                problems.push_back("variant " + v.spec.name + ": the " + split +
+                                   " transitions disagree with the class counts of its frames");
+        }
+    }
+    return problems;
+}
+
+Pack Pack::Open(const fs::path& dir, bool check_totals) {
     Pack p;
     p.dir_ = dir;
     const fs::path manifest = dir / "manifest.json";
@@ -274,6 +321,15 @@ Pack Pack::Open(const fs::path& dir) {
              "`occnl pack build` again to complete it)");
     }
     p.manifest_ = ParseManifest(io::ReadText(manifest), io::ShortPath(manifest, 2));
+    // What every reader uses of the manifest (class weights come from its counts) agrees with
+    // itself; the frames' own counts are checked as each frame is read.
+    if (check_totals) {
+        const std::vector<std::string> problems = ManifestProblems(p.manifest_);
+        if (!problems.empty())
+            Fail(io::ShortPath(manifest, 2), ": ", problems.front(),
+                 " (the manifest was changed after the build; `occnl pack verify ", dir.string(),
+                 "` lists every problem)");
+    }
     return p;
 }
 
@@ -297,6 +353,9 @@ PackFrame Pack::ReadFrame(const std::string& variant, const std::string& sequenc
     PackFrame f = DecodeFrame(bytes, Grid(), e.file);
     if (ContentHash(f) != e.content_sha256)
         Fail(e.file, ": content hash differs from the manifest");
+    if (CountClasses(f.labels) != e.counts)
+        Fail(e.file, ": class counts differ from the manifest (the manifest was changed after the "
+                     "build; `occnl pack verify` lists every problem)");
     return f;
 }
 

@@ -26,7 +26,7 @@ VerifyReport VerifyPack(const fs::path& dir, int threads) {
     VerifyReport report;
     Manifest m;
     try {
-        m = Pack::Open(dir).GetManifest();
+        m = Pack::Open(dir, false).GetManifest();
     } catch (const Error& e) {
         report.problems.push_back({"manifest.json", e.what()});
         return report;
@@ -37,53 +37,13 @@ VerifyReport VerifyPack(const fs::path& dir, int threads) {
     };
     std::vector<Item> items;
     std::set<std::string> listed = {"manifest.json", "build.json", "source-fingerprint.json"};
-    // The refined frames' counts by (sequence, frame): the clean side of every transition matrix.
-    std::multimap<std::pair<std::string, int>, const ClassCounts*> refined;
-    for (const VariantEntry& r : m.variants)
-        if (r.spec.kind == VariantKind::kRefined)
-            for (const auto& [seq, frames] : r.frames)
-                for (const FrameEntry& g : frames)
-                    refined.emplace(std::make_pair(seq, g.frame), &g.counts);
-    for (const VariantEntry& v : m.variants) {
-        ClassCounts total{};
-        std::uint64_t bytes = 0;
-        for (const auto& [seq, frames] : v.frames) {
+    for (const std::string& p : ManifestProblems(m)) report.problems.push_back({"manifest.json", p});
+    for (const VariantEntry& v : m.variants)
+        for (const auto& [seq, frames] : v.frames)
             for (const FrameEntry& f : frames) {
                 items.push_back({&f, {}});
                 listed.insert(f.file);
-                for (std::size_t c = 0; c < total.size(); ++c) total[c] += f.counts[c];
-                bytes += f.bytes;
             }
-        }
-        if (total != v.counts || bytes != v.bytes) {
-            report.problems.push_back(
-                {"manifest.json", "variant " + v.spec.name + ": totals disagree with its frames"});
-        }
-        // Transitions: per split, the columns sum to this variant's class counts and the rows to
-        // the refined frames' counts (the clean side) of the same frames.
-        for (const auto& [split, t] : v.transitions) {
-            ClassCounts noisy{}, clean{}, rows{}, cols{};
-            for (const auto& [seq, frames] : v.frames) {
-                if (SplitOf(m.recipe, seq) != split) continue;
-                for (const FrameEntry& f : frames) {
-                    for (std::size_t c = 0; c < noisy.size(); ++c) noisy[c] += f.counts[c];
-                    const auto [from, to] = refined.equal_range({seq, f.frame});
-                    for (auto g = from; g != to; ++g)
-                        for (std::size_t c = 0; c < clean.size(); ++c) clean[c] += (*g->second)[c];
-                }
-            }
-            for (std::size_t a = 0; a < rows.size(); ++a)
-                for (std::size_t b = 0; b < cols.size(); ++b) {
-                    rows[a] += t[a][b];
-                    cols[b] += t[a][b];
-                }
-            if (cols != noisy || rows != clean)
-                report.problems.push_back({"manifest.json", "variant " + v.spec.name + ": the " +
-                                                                split +
-                                                                " transitions disagree with the "
-                                                                "class counts of its frames"});
-        }
-    }
     const GridSpec& grid = m.recipe.grid;
     tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
     arena.execute([&] {

@@ -76,6 +76,10 @@ std::string TransitionJsonText(const TransitionCounts& t);
 /// The recipe as the manifest records it, as compact JSON (keys sorted): what the pack id hashes.
 std::string RecipeJsonText(const Recipe& recipe);
 
+/// What disagrees within a manifest: a variant's totals with its frames, a split's transitions
+/// with the class counts of its frames (and of the refined frames). Empty when consistent.
+std::vector<std::string> ManifestProblems(const Manifest& m);
+
 /// The manifest as JSON text, and back. FromJson throws occ::Error naming `what`.
 std::string ManifestJson(const Manifest& m);
 Manifest ParseManifest(const std::string& text, const std::string& what);
@@ -83,8 +87,10 @@ Manifest ParseManifest(const std::string& text, const std::string& what);
 /// An opened pack: its manifest and its frames.
 class Pack {
   public:
-    /// Reads DIR/manifest.json; throws occ::Error when it is missing or malformed.
-    static Pack Open(const fs::path& dir);
+    /// Reads DIR/manifest.json; throws occ::Error when it is missing or malformed. With
+    /// `check_totals` (every reader but `pack verify`), also when its totals or transitions
+    /// disagree with its frames' counts.
+    static Pack Open(const fs::path& dir, bool check_totals = true);
     const fs::path& Dir() const { return dir_; }
     const Manifest& GetManifest() const { return manifest_; }
     const GridSpec& Grid() const { return manifest_.recipe.grid; }
