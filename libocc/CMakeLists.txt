@@ -18,7 +18,7 @@ endfunction()
 
 occ_add_module(core
     SOURCES src/core/GridSpec.cpp src/core/BitPack.cpp src/core/ClassTable.cpp src/core/DataPath.cpp
-            src/core/Sha256.cpp
+            src/core/Sha256.cpp src/core/Error.cpp
             ${OCCNL_VERSION_CPP}
     PUBLIC_DEPS Eigen3::Eigen)
 add_dependencies(occ_core occnl_version_info)

@@ -18,6 +18,7 @@ endfunction()
 
 occnl_add_test(core
     SOURCES core/GridSpecTest.cpp core/BitPackTest.cpp core/ClassTableTest.cpp core/Sha256Test.cpp
+            core/ErrorTest.cpp
     DEPS occ::core)
 occnl_add_test(io
     SOURCES io/FilesTest.cpp io/TextParseTest.cpp io/PointCloudIoTest.cpp io/PoseIoTest.cpp

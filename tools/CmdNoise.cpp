@@ -31,7 +31,7 @@ void RunNoise(NoiseCli& o) {
         try {
             seq = io::NormalizeSequence(seq);
         } catch (const Error&) {
-            Fail(o.voxel_dir, ": cannot tell the sequence from the path; give --sequence");
+            FailUsage(o.voxel_dir, ": cannot tell the sequence from the path; give --sequence");
         }
     }
     const int number = std::stoi(io::NormalizeSequence(seq));

@@ -608,7 +608,7 @@ void RegisterPack(CLI::App& app) {
     e->classes.AddTo(exp);
     exp->callback([e] {
         if (e->layout != "semantickitti")
-            Fail("--layout ", e->layout, ": only semantickitti is supported");
+            FailUsage("--layout ", e->layout, ": only semantickitti is supported");
         const pack::Pack p = pack::Pack::Open(e->dir);
         pack::CheckClassTable(p, e->classes.Get());
         const int n = pack::ExportSemanticKitti(p, e->variant, e->out, e->classes.Get(), e->dataset,

@@ -41,8 +41,7 @@ int main(int argc, char** argv) {
         app.exit(e);
         return 2;
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "occnl: error: %s\n", e.what());
-        return 1;
+        return occ::ReportError("occnl", e);
     }
     return 0;
 }

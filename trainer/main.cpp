@@ -9,6 +9,7 @@
 #include "Trainer.hpp"
 #include "methods/MethodConfig.hpp"
 #include "methods/PluginLoader.hpp"
+#include "occ/core/Error.hpp"
 #include "occ/core/Version.hpp"
 
 int main(int argc, char** argv) {
@@ -82,8 +83,7 @@ int main(int argc, char** argv) {
             std::printf(")\n");
         }
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "occnl-train: error: %s\n", e.what());
-        return 1;
+        return occ::ReportError("occnl-train", e);
     }
     if (list_methods) {
         for (const std::string& m : occ::train::MethodNames())
@@ -154,8 +154,7 @@ int main(int argc, char** argv) {
         if (!r.predictions.empty())
             std::printf("predictions: %s/sequences/XX/predictions\n", r.predictions.c_str());
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "occnl-train: error: %s\n", e.what());
-        return 1;
+        return occ::ReportError("occnl-train", e);
     }
     return 0;
 }

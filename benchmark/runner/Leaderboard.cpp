@@ -176,15 +176,15 @@ std::vector<json> LoadEntryRows(const fs::path& entries) {
 
 int Submit(const SubmitOptions& o) {
     if (!std::regex_match(o.name, std::regex("[A-Za-z0-9][A-Za-z0-9_-]{0,63}")))
-        Fail("--name '", o.name, "': use letters, digits, - and _ (at most 64)");
+        FailUsage("--name '", o.name, "': use letters, digits, - and _ (at most 64)");
     const int kinds = (!o.predictions.empty() ? 1 : 0) + (!o.plugin.empty() ? 1 : 0) +
                       (o.plugin.empty() && !o.method_yaml.empty() ? 1 : 0);
     if (kinds != 1)
-        Fail(
+        FailUsage(
             "a submission is one of: --method FILE, --plugin LIB --method-name NAME [--method "
             "FILE], --predictions DIR");
     if (!o.plugin.empty() && o.plugin_method.empty())
-        Fail("--plugin needs --method-name (the plugin's method to train)");
+        FailUsage("--plugin needs --method-name (the plugin's method to train)");
     const Profile profile = LoadProfile(o.profile);
     const LeaderboardSpec spec = LoadLeaderboardSpec();
     const std::string pack_id = PackId(o.pack);

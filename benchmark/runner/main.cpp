@@ -39,7 +39,7 @@ std::vector<PlannedRow> Filter(std::vector<PlannedRow> rows, const std::vector<s
     std::vector<PlannedRow> out;
     for (PlannedRow& r : rows)
         if (Matches(r, pats)) out.push_back(std::move(r));
-    if (out.empty()) occ::Fail("--rows matches no row of the selected tables");
+    if (out.empty()) occ::FailUsage("--rows matches no row of the selected tables");
     return out;
 }
 
@@ -48,13 +48,13 @@ int List(const std::vector<std::string>& tables, const std::string& profile_name
          const std::vector<std::string>& row_patterns) {
     std::string name = profile_name;
     if (name.empty() && !results.empty()) name = ResultsProfile(results);
-    if (name.empty()) occ::Fail("--profile is needed (or --results of an existing run)");
+    if (name.empty()) occ::FailUsage("--profile is needed (or --results of an existing run)");
     const Profile profile = LoadProfile(name);
     std::string pack_id;
     if (!pack.empty()) {
         pack_id = PackId(pack);
     } else {
-        occ::Fail("--pack is needed: the run ids depend on the pack");
+        occ::FailUsage("--pack is needed: the run ids depend on the pack");
     }
     const std::vector<PlannedRow> rows =
         Filter(PlanRows(profile, SelectTables(tables), pack_id), row_patterns);
@@ -309,8 +309,7 @@ int main(int argc, char** argv) {
             return Submit(so);
         }
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "occnl-bench: error: %s\n", e.what());
-        return 1;
+        return occ::ReportError("occnl-bench", e);
     }
     return 0;
 }

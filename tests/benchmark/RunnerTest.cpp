@@ -244,6 +244,16 @@ TEST(Runner, RefusesAResultsDirectoryItDidNotMake) {
     // Usage errors.
     EXPECT_EQ(RunBench("").code, 2);
     EXPECT_EQ(RunBench("run").code, 2);
+    // Usage checked after parsing (#33, WEAK: these exited 1).
+    EXPECT_EQ(RunBench("list I " + BenchData::Get().Data()).code, 2);  // no --profile
+    EXPECT_EQ(RunBench("list I --profile smoke").code, 2);              // no --pack
+    EXPECT_EQ(RunBench("list I --profile smoke --rows no-such-row" + BenchData::Get().Data()).code,
+              2);
+    EXPECT_EQ(RunBench("submit --name x --method a.yaml --predictions p --profile smoke" +
+                       BenchData::Get().Data() + " --results " + (d / "r").string())
+                  .code,
+              2);
+    EXPECT_FALSE(fs::exists(d / "r"));
     const RunResult bad_table = RunBench("list IX --profile smoke" + BenchData::Get().Data());
     EXPECT_EQ(bad_table.code, 1);
     EXPECT_NE(bad_table.output.find("no table 'IX'"), std::string::npos);

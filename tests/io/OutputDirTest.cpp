@@ -1,6 +1,8 @@
 // The output rules (io/OutputDir): one temporary pattern, inputs never written, staged outputs
 // that appear whole or not at all, and --force that replaces only a command's own output.
 #include <gtest/gtest.h>
+
+#include <cstdlib>
 #include <unistd.h>
 
 #include "TestUtil.hpp"
@@ -130,6 +132,44 @@ TEST(StagedOutput, ForceReplacesOnlyTheSameCommandsOwnOutput) {
                   StagedOutput(d / "user", VoxelizeOutput(), {}, true);
               }).find("not empty and not written by occnl voxelize"),
               std::string::npos);
+}
+
+// #33, WEAK: with a parent that takes no new entry the error named the staging directory, and an
+// earlier output that could not be removed whole stayed beside OUT as a silent temporary. An
+// immutable directory (chattr +i, root only) stands for both.
+TEST(StagedOutput, AParentThatTakesNothingIsOutsErrorAndWhatCannotGoIsNamed) {
+    test::TempDir d;
+    fs::create_directories(d / "locked");
+    const bool can_lock = std::system(("chattr +i " + (d / "locked").string() + " 2>/dev/null").c_str()) == 0;
+    OCCNL_NEEDS(can_lock, "chattr +i needs root on ext4, xfs or btrfs");
+    const std::string error =
+        test::ErrorOf([&] { StagedOutput(d / "locked/v", VoxelizeOutput(), {}, false); });
+    std::system(("chattr -i " + (d / "locked").string()).c_str());
+    EXPECT_EQ(error, (d / "locked/v").string() + ": cannot create (Operation not permitted)");
+    EXPECT_TRUE(fs::is_empty(d / "locked"));
+    // An earlier output with an immutable file, replaced with --force.
+    const auto make = [&](const std::string& content) {
+        StagedOutput out(d / "v", VoxelizeOutput(), {}, true);
+        WriteAtomic(out.Dir() / "000000.label", content);
+        WriteAtomic(out.Dir() / "voxelize.json", std::string("{}"));
+        out.Commit();
+    };
+    make("first");
+    std::system(("chattr +i " + (d / "v/000000.label").string()).c_str());
+    ::testing::internal::CaptureStderr();
+    make("second");
+    const std::string warning = ::testing::internal::GetCapturedStderr();
+    EXPECT_EQ(ReadText(d / "v/000000.label"), "second");
+    fs::path left;
+    for (const auto& e : fs::directory_iterator(d.path()))
+        if (ParseTempName(e.path().filename().string())) left = e.path();
+    ASSERT_FALSE(left.empty()) << "the earlier output could not go: it is there";
+    EXPECT_NE(warning.find("occnl voxelize: warning: " + (d / "v").string() +
+                           " is in place; its earlier version could not be removed ("),
+              std::string::npos)
+        << warning;
+    EXPECT_NE(warning.find("is left in " + left.string()), std::string::npos) << warning;
+    std::system(("chattr -i " + (left / "000000.label").string()).c_str());
 }
 
 }  // namespace

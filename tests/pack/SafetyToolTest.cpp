@@ -236,7 +236,11 @@ TEST_F(Safety, UsageErrorsExitTwo) {
           "pack build " + S(Kitti()) + " " + S(Work("p")) + " --threads -4",
           "render " + v + " --frame -1 --bev " + S(Work("b.png")),
           "render " + v + " --scale 0 --bev " + S(Work("b.png")),
-          "eval --dataset " + S(Kitti()) + " --predictions " + S(Work("x")) + " --threads -1"}) {
+          "eval --dataset " + S(Kitti()) + " --predictions " + S(Work("x")) + " --threads -1",
+          // Checked after parsing (#33, WEAK: these exited 1).
+          "noise " + S(Work("vv")) + " " + S(Work("n")) + " --rate 0.5"}) {
+        if (args.find("vv") != std::string::npos)
+            fs::copy(Seq() / "voxels", Work("vv"), fs::copy_options::recursive);
         const RunResult r = RunTool(args);
         EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
     }

@@ -80,6 +80,9 @@ TEST(TrainTool, ExitCodesAndAShortRunThatEvalAccepts) {
     EXPECT_NE(bad.output.find("occnl-train: error: "), std::string::npos) << bad.output;
     EXPECT_EQ(RunTrain("--config " + (d / "c.yaml").string() + common + " --device cuda:7").code,
               1);
+    // A device or kernel name that is no choice is a usage error (#33, WEAK: it exited 1).
+    EXPECT_EQ(RunTrain("--config " + (d / "c.yaml").string() + common + " --device tpu").code, 2);
+    EXPECT_EQ(RunTrain("--config " + (d / "c.yaml").string() + common + " --conv3d fast").code, 2);
     const test::RunResult run =
         RunTrain("--config " + (d / "c.yaml").string() + common + " --predict");
     ASSERT_EQ(run.code, 0) << run.output;
@@ -284,6 +287,29 @@ TEST_F(TrainSafety, APackWhoseManifestWasEditedIsRefused) {
     EXPECT_NE(frame.output.find(": class counts differ from the manifest"), std::string::npos)
         << frame.output;
     EXPECT_EQ(test::RunTool("pack verify " + (d_ / "p2").string()).code, 1);
+}
+
+// #33, WEAK: a frame that failed to load in a loader worker was reported as "Caught exception in
+// DataLoader worker thread. Original message: ..."; the file and the problem are the line.
+TEST_F(TrainSafety, AFrameThatFailsInALoaderWorkerIsNamedOnOneLine) {
+    fs::copy(d_ / "pack", d_ / "damaged", fs::copy_options::recursive);
+    const fs::path frame = d_ / "damaged/refined/00/000000.occ";
+    std::vector<std::uint8_t> bytes = test::ReadRaw(frame);
+    bytes[bytes.size() / 2] ^= 0x01;
+    test::WriteRaw(frame, bytes);
+    std::string config = io::ReadText(d_ / "c.yaml");
+    config.replace(config.find("workers: 0"), 10, "workers: 2");
+    test::WriteText(d_ / "c2.yaml", config);
+    const test::RunResult r = RunTrain("--config " + (d_ / "c2.yaml").string() + " --pack " +
+                                       (d_ / "damaged").string() + " --input " + Root().string() +
+                                       " --out " + (d_ / "run").string());
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_EQ(r.output.find("DataLoader"), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("Exception raised from"), std::string::npos) << r.output;
+    const std::size_t at = r.output.rfind("occnl-train: error: ");
+    ASSERT_NE(at, std::string::npos) << r.output;
+    const std::string line = r.output.substr(at, r.output.find('\n', at) - at);
+    EXPECT_EQ(line.rfind("occnl-train: error: refined/00/000000.occ: ", 0), 0u) << line;
 }
 
 TEST_F(TrainSafety, OutputsAreCheckedAndFailuresAreOneLine) {

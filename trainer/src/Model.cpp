@@ -23,7 +23,7 @@ Conv3dKernel GetConv3dKernel() { return g_conv3d.load(); }
 Conv3dKernel ParseConv3dKernel(const std::string& name) {
     if (name == "onednn") return Conv3dKernel::kOneDnn;
     if (name == "native") return Conv3dKernel::kNative;
-    Fail("--conv3d: expected onednn or native, got '", name, "'");
+    FailUsage("--conv3d: expected onednn or native, got '", name, "'");
 }
 
 EmaBuffers ParseEmaBuffers(const std::string& name) {

@@ -63,7 +63,7 @@ torch::Device ParseDevice(const std::string& text) {
             Fail("--device ", text, ": CUDA is not available in this LibTorch build or machine");
         return torch::Device(text);
     }
-    Fail("--device ", text, ": expected cpu, cuda or cuda:N");
+    FailUsage("--device ", text, ": expected cpu, cuda or cuda:N");
 }
 
 // Multi-scale targets from the training-grid batch target, with the configured label rule.

@@ -1,5 +1,7 @@
 #include "occ/io/OutputDir.hpp"
 
+#include <cstdio>
+
 #include <fcntl.h>
 #include <signal.h>
 #include <stdio.h>
@@ -253,7 +255,9 @@ StagedOutput::StagedOutput(const fs::path& out, const OutputKind& kind,
     stage_ = TempPathFor(out_);
     std::error_code ec;
     fs::remove_all(stage_, ec);  // ours: this process's own name
-    MakeDirectories(stage_);
+    // The user asked for OUT: a parent that takes no new entry is OUT's problem, not the stage's.
+    fs::create_directories(stage_, ec);
+    if (ec) Fail(out_.string(), ": cannot create (", ec.message(), ")");
 }
 
 StagedOutput::~StagedOutput() {
@@ -274,6 +278,18 @@ std::string StagedOutput::Public(const std::string& message) const {
     return m;
 }
 
+// The earlier output, replaced: removed, or (a file in it that cannot be removed, say an
+// immutable one) named, so that what is left beside OUT is never a silent temporary.
+void StagedOutput::RemoveEarlier(const fs::path& earlier) const {
+    std::error_code ec;
+    fs::remove_all(earlier, ec);
+    if (ec)
+        std::fprintf(stderr,
+                     "%s: warning: %s is in place; its earlier version could not be removed (%s) "
+                     "and is left in %s\n",
+                     kind_.command.c_str(), out_.c_str(), ec.message().c_str(), earlier.c_str());
+}
+
 void StagedOutput::Commit() {
     std::error_code ec;
     if (!fs::exists(stage_ / kind_.record, ec))
@@ -285,7 +301,7 @@ void StagedOutput::Commit() {
         if (ec) Fail(out_.string(), ": cannot create (", ec.message(), ")");
     } else if (::renameat2(AT_FDCWD, stage_.c_str(), AT_FDCWD, out_.c_str(), RENAME_EXCHANGE) ==
                0) {
-        fs::remove_all(stage_, ec);  // now the earlier output, checked to be this command's own
+        RemoveEarlier(stage_);  // now the earlier output, checked to be this command's own
     } else if (IsEmptyDirectory(out_)) {
         fs::remove(out_, ec);
         fs::rename(stage_, out_, ec);
@@ -300,7 +316,7 @@ void StagedOutput::Commit() {
             fs::rename(old, out_);
             Fail(out_.string(), ": cannot replace (", ec.message(), ")");
         }
-        fs::remove_all(old, ec);
+        RemoveEarlier(old);
     }
     committed_ = true;
     FsyncDir(out_.has_parent_path() ? out_.parent_path() : fs::path("."));

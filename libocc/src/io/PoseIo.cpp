@@ -35,6 +35,11 @@ Eigen::Matrix4f VelodynePose(const Eigen::Matrix4f& P, const Eigen::Matrix4f& Tr
 
 namespace occ::io {
 
+const char* const kNoTrLine =
+    "no 'Tr:' line (velodyne -> camera calibration). The calib.txt of KITTI's image archives "
+    "(data_odometry_color / _gray) has none: use SemanticKITTI's calib.txt or that of "
+    "data_odometry_calib.zip, which have it";
+
 namespace {
 
 Matrix34f ParseMatrix34(std::string_view text, const std::string& what, int line) {
@@ -111,7 +116,7 @@ Calib ReadCalib(const fs::path& path) {
         calib.keys.push_back(key);
     }
     if (calib.matrices.count("Tr") == 0)
-        Fail(what, ": no 'Tr:' line (velodyne -> camera calibration)");
+        Fail(what, ": ", kNoTrLine);
     const Eigen::Matrix4f tr = calib.Tr();
     const int tr_line = 1 + static_cast<int>(std::find(calib.keys.begin(), calib.keys.end(), "Tr") -
                                              calib.keys.begin());

@@ -10,6 +10,7 @@
 
 #include "occ/core/Error.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/PoseIo.hpp"
 
 namespace occ::labels {
 
@@ -48,7 +49,7 @@ std::vector<Eigen::Matrix4f> ReadScpnetPoses(const io::KittiSequence& seq) {
         tr = Homogeneous12(Doubles(line.substr(colon + 1)), io::ShortPath(seq.Dir() / "calib.txt"));
         found = true;
     }
-    if (!found) Fail(io::ShortPath(seq.Dir() / "calib.txt"), ": no 'Tr:' line");
+    if (!found) Fail(io::ShortPath(seq.Dir() / "calib.txt"), ": ", io::kNoTrLine);
     const Eigen::Matrix4d tr_inv = tr.inverse();
     std::vector<Eigen::Matrix4f> poses;
     std::istringstream text(io::ReadText(seq.Dir() / "poses.txt"));

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <exception>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -15,6 +16,13 @@ class Error : public std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
+/// A command line that cannot be run as given (options missing or contradicting each other): the
+/// programs exit 2 for it, as for a parse error, and 1 for every other error.
+class UsageError : public Error {
+  public:
+    using Error::Error;
+};
+
 /// Concatenates streamable values into a string (for error messages).
 template <typename... Args>
 std::string Str(Args&&... args) {
@@ -28,5 +36,19 @@ template <typename... Args>
 [[noreturn]] void Fail(Args&&... args) {
     throw Error(Str(std::forward<Args>(args)...));
 }
+
+/// Throws occ::UsageError with the concatenation of args.
+template <typename... Args>
+[[noreturn]] void FailUsage(Args&&... args) {
+    throw UsageError(Str(std::forward<Args>(args)...));
+}
+
+/// What a program prints for an error, on one line: the message without what a library wrapped
+/// around it (LibTorch's DataLoader says "Caught exception in DataLoader worker thread. Original
+/// message: ..." and may append a backtrace), and its exit status (2: usage, 1: anything else).
+std::string ErrorLine(const std::exception& e);
+int ExitStatusOf(const std::exception& e);
+/// Prints "PROGRAM: error: LINE" to stderr and returns the exit status.
+int ReportError(const char* program, const std::exception& e);
 
 }  // namespace occ

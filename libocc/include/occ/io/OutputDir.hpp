@@ -109,6 +109,7 @@ class StagedOutput {
     }
 
   private:
+    void RemoveEarlier(const fs::path& earlier) const;
     fs::path out_, stage_;
     OutputKind kind_;
     bool committed_ = false;

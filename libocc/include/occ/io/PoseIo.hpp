@@ -48,6 +48,8 @@ void WritePoses(const fs::path& path, const std::vector<Eigen::Matrix4d>& poses)
 
 /// calib.txt: lines "KEY: 12 numbers". Tr is required and must be rigid (CheckRigid).
 Calib ReadCalib(const fs::path& path);
+/// The message for a calib.txt without Tr, saying where a calib.txt with it comes from.
+extern const char* const kNoTrLine;
 void WriteCalib(const fs::path& path, const Calib& calib);
 
 /// times.txt: one non-negative, non-decreasing timestamp (seconds) per line.
