@@ -118,26 +118,6 @@ RunResult ScorePredictions(const fs::path& dir, const std::string& setting,
     }
 }
 
-// A predictions submission is data the submitter made: only folders and regular files inside it,
-// no link anywhere (a link to the dataset's own voxels/ scored as a perfect method), no FIFO or
-// device. Checked before anything is read.
-void CheckSubmittedTree(const fs::path& root) {
-    std::error_code ec;
-    const fs::file_status top = fs::symlink_status(root, ec);
-    if (fs::is_symlink(top)) Fail(root.string(), ": a link (submissions hold their own files)");
-    if (!fs::is_directory(top)) Fail(root.string(), ": not a directory");
-    for (auto it = fs::recursive_directory_iterator(root, ec); !ec && it != fs::end(it);
-         it.increment(ec)) {
-        const fs::file_status st = it->symlink_status(ec);
-        if (ec) break;
-        if (fs::is_symlink(st))
-            Fail(it->path().string(), ": a link (submissions hold their own files, no links)");
-        if (!fs::is_directory(st) && !fs::is_regular_file(st))
-            Fail(it->path().string(), ": not a regular file (a FIFO, socket or device)");
-    }
-    if (ec) Fail(root.string(), ": cannot list (", ec.message(), ")");
-}
-
 // The leaderboard rows of the submitted entries, sorted by file name. An entry that cannot be read
 // or lacks a field is an error naming its file, before any page or entry is written.
 std::vector<json> LoadEntryRows(const fs::path& entries) {
@@ -214,7 +194,7 @@ int Submit(const SubmitOptions& o) {
         // before anything is written.
         entry["kind"] = "predictions";
         std::set<std::string> want(spec.settings.begin(), spec.settings.end());
-        CheckSubmittedTree(o.predictions);
+        CheckOwnTree(o.predictions, "submissions hold their own files");
         for (const auto& e : fs::directory_iterator(o.predictions)) {
             if (want.count(e.path().filename().string()) == 0)
                 Fail(

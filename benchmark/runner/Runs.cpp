@@ -31,10 +31,10 @@
 #include "occ/core/Sha256.hpp"
 #include "occ/core/Stopwatch.hpp"
 #include "occ/core/Version.hpp"
-#include "occ/io/OutputDir.hpp"
 #include "occ/eval/Evaluator.hpp"
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/io/Files.hpp"
+#include "occ/io/OutputDir.hpp"
 #include "occ/pack/Pack.hpp"
 
 namespace occ::bench {
@@ -483,6 +483,8 @@ RunResult ScoreRun(const fs::path& run_dir, const PlannedRow& row, const Profile
     recorded.remove("method");
     const train::TrainConfig config = train::ParseTrainConfig(yaml::Dump(recorded), row.key);
     const fs::path predictions = run_dir / "train" / "predictions";
+    // A sandboxed plugin wrote them: a link to the dataset's own voxels would score as perfect.
+    CheckOwnTree(predictions, "a run's predictions are its own files");
     const auto gt = pack::OpenPackGroundTruth(pack, config.valid_sequences, config.valid_variant);
     const ClassTable& classes = io::DefaultClassTable();
     const eval::EvalReport report = eval::Evaluate(*gt, predictions, classes);

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <ctime>
 
+#include "occ/core/Error.hpp"
 #include "occ/core/Sha256.hpp"
 
 namespace occ::bench {
@@ -67,6 +68,25 @@ std::string MdCell(const std::string& text) {
         }
     }
     return out;
+}
+
+void CheckOwnTree(const std::filesystem::path& root, const std::string& why) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::file_status top = fs::symlink_status(root, ec);
+    if (fs::is_symlink(top)) Fail(root.string(), ": a link (", why, ")");
+    if (!fs::is_directory(top)) Fail(root.string(), ": not a directory");
+    // recursive_directory_iterator does not enter linked directories; each entry is judged by its
+    // own status, not its target's.
+    for (auto it = fs::recursive_directory_iterator(root, ec); !ec && it != fs::end(it);
+         it.increment(ec)) {
+        const fs::file_status st = it->symlink_status(ec);
+        if (ec) break;
+        if (fs::is_symlink(st)) Fail(it->path().string(), ": a link (", why, ")");
+        if (!fs::is_directory(st) && !fs::is_regular_file(st))
+            Fail(it->path().string(), ": not a regular file (a FIFO, socket or device)");
+    }
+    if (ec) Fail(root.string(), ": cannot list (", ec.message(), ")");
 }
 
 }  // namespace occ::bench

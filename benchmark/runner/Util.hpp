@@ -1,6 +1,7 @@
 #pragma once
 
 // Small helpers the runner's modules share.
+#include <filesystem>
 #include <string>
 
 namespace occ::bench {
@@ -18,5 +19,10 @@ std::string ScriptSafeJson(const std::string& json_text);
 /// Text for one cell of a Markdown table: "|" escaped, "&", "<", ">" as HTML entities (Markdown
 /// renderers pass raw HTML, and "<!--" would hide the rest of the page), line breaks as spaces.
 std::string MdCell(const std::string& text);
+
+/// Refuses a tree that is not made only of folders and regular files: a link anywhere (at any
+/// depth, the root included) or a FIFO, socket or device. For what others made that the runner
+/// reads: a predictions submission, a run's predictions ("PATH: a link (WHY)").
+void CheckOwnTree(const std::filesystem::path& root, const std::string& why);
 
 }  // namespace occ::bench

@@ -237,7 +237,8 @@ TEST(Leaderboard, BrokenSubmissionsAreRefusedAndLeaveNoEntry) {
     // added; links one level down passed too. No link anywhere, at any depth, and no FIFO.
     fs::remove_all(d / "pred" / "asym-60");
     const fs::path frames = d / "pred/asym-70/sequences/08/predictions";
-    fs::copy_file(d / "pred/asym-50/sequences/08/predictions/000010.label", frames / "000010.label");
+    fs::copy_file(d / "pred/asym-50/sequences/08/predictions/000010.label",
+                  frames / "000010.label");
     const auto refused = [&](const fs::path& pred, const std::string& want) {
         const RunResult r = RunBench("submit --name linked --predictions " + pred.string() +
                                      Submit(profile, results, ""));
@@ -250,7 +251,8 @@ TEST(Leaderboard, BrokenSubmissionsAreRefusedAndLeaveNoEntry) {
     const fs::path moved = d / "moved-predictions";
     fs::rename(frames, moved);
     fs::create_directory_symlink(moved, frames);
-    refused(d / "pred", "asym-70/sequences/08/predictions: a link (submissions hold their own files, no links)");
+    refused(d / "pred",
+            "asym-70/sequences/08/predictions: a link (submissions hold their own files)");
     fs::remove(frames);
     fs::rename(moved, frames);
     fs::rename(frames / "000010.label", moved);
@@ -262,7 +264,8 @@ TEST(Leaderboard, BrokenSubmissionsAreRefusedAndLeaveNoEntry) {
     fs::remove(frames / "000010.label");
     fs::rename(moved, frames / "000010.label");
     // #33 case 10: an unreadable entry made a submit fail with an unnamed JSON error after it had
-    // written its own entry (a retry then said the entry existed). Now it is refused before any run.
+    // written its own entry (a retry then said the entry existed). Now it is refused before any
+    // run.
     fs::create_directories(results / "leaderboard/entries");
     WriteText(results / "leaderboard/entries/broken.json", "{\"name\": \"broken\", ");
     for (int attempt = 0; attempt < 2; ++attempt) {

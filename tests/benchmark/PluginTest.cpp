@@ -161,9 +161,12 @@ TEST(Plugins, TheRunnerNeitherFollowsNorBlocksOnWhatAPluginLeftInItsRun) {
     fs::create_directories(host);
     WriteText(host / "thesis.tex", "years of work\n");
     WriteText(host / "model.pt", "weights\n");
-    for (const std::string mode : {"checkpoints-link", "fifo-log"}) {
+    // link-predictions: a predicted frame linked to the dataset's own label of that frame.
+    const fs::path truth = BenchData::Get().Kitti() / "sequences/08/voxels/000000.label";
+    for (const std::string mode : {"checkpoints-link", "fifo-log", "link-predictions"}) {
+        const std::string target = mode == "link-predictions" ? truth.string() : host.string();
         WriteText(d / (mode + ".yaml"),
-                  "method: {name: sabotage, mode: " + mode + ", target: " + host.string() + "}\n");
+                  "method: {name: sabotage, mode: " + mode + ", target: " + target + "}\n");
         const fs::path results = d / mode;
         // `timeout`: before the fix the FIFO blocked the runner for ever.
         const RunResult r =
@@ -172,8 +175,9 @@ TEST(Plugins, TheRunnerNeitherFollowsNorBlocksOnWhatAPluginLeftInItsRun) {
                            " --method-name sabotage --method " + (d / (mode + ".yaml")).string() +
                            " --sandbox" + Common(profile, results));
         EXPECT_EQ(r.code, 1) << mode << ": " << r.output;
-        const std::string why = mode == "fifo-log"
-                                    ? "train/log.json: not a regular file"
+        const std::string why = mode == "fifo-log" ? "train/log.json: not a regular file"
+                                : mode == "link-predictions"
+                                    ? ".label: a link (a run's predictions are its own files)"
                                     : "train/checkpoints: not the run's own directory";
         EXPECT_NE(r.output.find(why), std::string::npos) << mode << ": " << r.output;
         EXPECT_FALSE(fs::exists(results / "leaderboard/entries" / (mode + ".json")));

@@ -230,8 +230,8 @@ TEST(Runner, RefusesAResultsDirectoryItDidNotMake) {
     for (const fs::path& inside :
          {BenchData::Get().Pack() / "results", BenchData::Get().Kitti() / "results"}) {
         for (const std::string& command :
-             {std::string("run I --rows I/asym-0"), "plan I --to " + (d / "jobs").string() + " --report " +
-                                           (d / "report").string()}) {
+             {std::string("run I --rows I/asym-0"),
+              "plan I --to " + (d / "jobs").string() + " --report " + (d / "report").string()}) {
             const RunResult in = RunBench(command + " --profile smoke" + BenchData::Get().Data() +
                                           " --results " + inside.string());
             EXPECT_EQ(in.code, 1) << in.output;
@@ -246,7 +246,7 @@ TEST(Runner, RefusesAResultsDirectoryItDidNotMake) {
     EXPECT_EQ(RunBench("run").code, 2);
     // Usage checked after parsing (#33, WEAK: these exited 1).
     EXPECT_EQ(RunBench("list I " + BenchData::Get().Data()).code, 2);  // no --profile
-    EXPECT_EQ(RunBench("list I --profile smoke").code, 2);              // no --pack
+    EXPECT_EQ(RunBench("list I --profile smoke").code, 2);             // no --pack
     EXPECT_EQ(RunBench("list I --profile smoke --rows no-such-row" + BenchData::Get().Data()).code,
               2);
     EXPECT_EQ(RunBench("submit --name x --method a.yaml --predictions p --profile smoke" +

@@ -94,14 +94,17 @@ TEST(JobScript, APathWithANewlineIsRefusedBeforeAnyScriptIsWritten) {
     test::TempDir d;
     JobPlan bad = Plan(d.path());
     bad.what = "pack of " + (d / "x\ntouch pwned").string();
-    EXPECT_NE(test::ErrorOf([&] { WriteJobPlan(bad, Scheduler::kShell, d / "plan", {}, false); })
-                  .find("the plan holds a newline or another control character (pack of "),
+    EXPECT_NE(test::ErrorOf([&] {
+                  WriteJobPlan(bad, Scheduler::kShell, d / "plan", {}, false);
+              }).find("the plan holds a newline or another control character (pack of "),
               std::string::npos);
     bad = Plan(d.path());
     bad.tasks.push_back(CommandLine({"occnl", "voxelize", "a\rb"}));
-    EXPECT_NE(test::ErrorOf([&] { WriteJobPlan(bad, Scheduler::kSlurm, d / "plan", {}, false); })
-                  .find("a task holds a newline or another control character (occnl voxelize 'a\\x0db')"),
-              std::string::npos);
+    EXPECT_NE(
+        test::ErrorOf([&] {
+            WriteJobPlan(bad, Scheduler::kSlurm, d / "plan", {}, false);
+        }).find("a task holds a newline or another control character (occnl voxelize 'a\\x0db')"),
+        std::string::npos);
     EXPECT_NE(test::ErrorOf([&] {
                   WriteJobPlan(Plan(d.path()), Scheduler::kShell, d / "a\nb", {}, false);
               }).find("the plan directory holds a newline"),
@@ -109,9 +112,9 @@ TEST(JobScript, APathWithANewlineIsRefusedBeforeAnyScriptIsWritten) {
     EXPECT_FALSE(fs::exists(d / "plan"));
     EXPECT_FALSE(fs::exists(d / "a\nb"));
     // Through the command: occnl pack plan with an OUT whose name has a newline.
-    const test::RunResult r = test::RunTool("pack plan " + d.path().string() + " '" +
-                                            (d / "out\nrm -rf x").string() + "' --to " +
-                                            (d / "jobs").string());
+    const test::RunResult r =
+        test::RunTool("pack plan " + d.path().string() + " '" + (d / "out\nrm -rf x").string() +
+                      "' --to " + (d / "jobs").string());
     EXPECT_EQ(r.code, 1) << r.output;
     EXPECT_NE(r.output.find("holds a newline or another control character"), std::string::npos)
         << r.output;

@@ -1,9 +1,9 @@
 // The output rules (io/OutputDir): one temporary pattern, inputs never written, staged outputs
 // that appear whole or not at all, and --force that replaces only a command's own output.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdlib>
-#include <unistd.h>
 
 #include "TestUtil.hpp"
 #include "occ/io/Files.hpp"
@@ -140,7 +140,8 @@ TEST(StagedOutput, ForceReplacesOnlyTheSameCommandsOwnOutput) {
 TEST(StagedOutput, AParentThatTakesNothingIsOutsErrorAndWhatCannotGoIsNamed) {
     test::TempDir d;
     fs::create_directories(d / "locked");
-    const bool can_lock = std::system(("chattr +i " + (d / "locked").string() + " 2>/dev/null").c_str()) == 0;
+    const bool can_lock =
+        std::system(("chattr +i " + (d / "locked").string() + " 2>/dev/null").c_str()) == 0;
     OCCNL_NEEDS(can_lock, "chattr +i needs root on ext4, xfs or btrfs");
     const std::string error =
         test::ErrorOf([&] { StagedOutput(d / "locked/v", VoxelizeOutput(), {}, false); });

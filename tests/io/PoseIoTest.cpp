@@ -138,8 +138,11 @@ TEST(Calib, ReadKittiCalib) {
 TEST(Calib, Errors) {
     test::TempDir dir;
     test::WriteText(dir / "calib.txt", "P0: 1 0 0 0 0 1 0 0 0 0 1 0\n");
-    EXPECT_NE(test::ErrorOf([&] { ReadCalib(dir / "calib.txt"); }).find("no 'Tr:' line (velodyne -> camera calibration). The calib.txt of KITTI's image archives (data_odometry_color / _gray) has none: use SemanticKITTI's calib.txt"),
-              std::string::npos);
+    EXPECT_NE(
+        test::ErrorOf([&] { ReadCalib(dir / "calib.txt"); })
+            .find("no 'Tr:' line (velodyne -> camera calibration). The calib.txt of KITTI's image "
+                  "archives (data_odometry_color / _gray) has none: use SemanticKITTI's calib.txt"),
+        std::string::npos);
     test::WriteText(dir / "calib.txt", "Tr 1 0 0 0 0 1 0 0 0 0 1 0\n");
     EXPECT_NE(test::ErrorOf([&] {
                   ReadCalib(dir / "calib.txt");

@@ -70,8 +70,9 @@ TEST(StrictYaml, ErrorsNameTheFileTheSectionAndTheKey) {
 TEST(StrictYaml, ARepeatedKeyIsRefusedWithItsLines) {
     EXPECT_EQ(test::ErrorOf([] { LoadText("count: 1\nflag: true\ncount: 2\n", "s.yaml"); }),
               "s.yaml: line 3: key 'count' repeated (first at line 1)");
-    EXPECT_EQ(test::ErrorOf([] { LoadText("tuning:\n  rate: 1\n  mode: a\n  rate: 2\n", "s.yaml"); }),
-              "s.yaml: line 4: key 'rate' repeated (first at line 2)");
+    EXPECT_EQ(
+        test::ErrorOf([] { LoadText("tuning:\n  rate: 1\n  mode: a\n  rate: 2\n", "s.yaml"); }),
+        "s.yaml: line 4: key 'rate' repeated (first at line 2)");
     EXPECT_EQ(test::ErrorOf([] { LoadText("rows:\n  - {a: 1, b: 2, a: 3}\n", "s.yaml"); }),
               "s.yaml: line 2: key 'a' repeated (first at line 2)");
     // The same key in two mappings, or in a list's items, is not a repetition.

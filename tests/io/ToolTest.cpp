@@ -48,8 +48,8 @@ TEST(Tool, BadInputIsOneLineAndExitsOne) {
         << r.output;
 }
 
-// #33 case 17: a FIFO in place of a scan blocked every reader forever, and a file linked to a device
-// was read without end. `timeout` turns a regression into a failure instead of a hang.
+// #33 case 17: a FIFO in place of a scan blocked every reader forever, and a file linked to a
+// device was read without end. `timeout` turns a regression into a failure instead of a hang.
 TEST(Tool, AFifoOrADeviceInPlaceOfAFileIsRefusedAtOnce) {
     test::TempDir root;
     test::WriteTinySequence(root / "08", 6, 5);
@@ -67,14 +67,15 @@ TEST(Tool, AFifoOrADeviceInPlaceOfAFileIsRefusedAtOnce) {
         EXPECT_EQ(r.code, 1) << args << "\n" << r.output;
         EXPECT_NE(r.output.find("08/velodyne/000002.bin: not a regular file (a FIFO; refused)"),
                   std::string::npos)
-            << args << "\n" << r.output;
+            << args << "\n"
+            << r.output;
     }
     EXPECT_FALSE(fs::exists(root / "vox2"));
     const fs::path label = root / "08/labels/000000.label";
     fs::remove(label);
     fs::create_symlink("/dev/zero", label);
-    const RunResult r = run("refine " + (root / "vox").string() + " " + seq + " " +
-                            (root / "refined").string());
+    const RunResult r =
+        run("refine " + (root / "vox").string() + " " + seq + " " + (root / "refined").string());
     EXPECT_EQ(r.code, 1) << r.output;
     EXPECT_NE(r.output.find("08/labels/000000.label: not a regular file (a device; refused)"),
               std::string::npos)

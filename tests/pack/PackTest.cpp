@@ -478,12 +478,12 @@ TEST(Recipe, BadRecipesNameTheProblem) {
     // #33 case 12: a variant named ../../victim-data wrote frames outside OUT. A name that
     // becomes a folder is one plain path component.
     for (const std::string bad : {"../../victim-data", "a/b", "..", ".hidden", "\"a\\nb\""}) {
-        EXPECT_NE(error_of("name: asym-20", "name: " + bad)
-                      .find(": variants.name: '"),
+        EXPECT_NE(error_of("name: asym-20", "name: " + bad).find(": variants.name: '"),
                   std::string::npos)
             << bad;
-        EXPECT_NE(error_of("name: asym-20", "name: " + bad).find("' cannot name a folder (use 1-64"),
-                  std::string::npos)
+        EXPECT_NE(
+            error_of("name: asym-20", "name: " + bad).find("' cannot name a folder (use 1-64"),
+            std::string::npos)
             << bad;
     }
     EXPECT_NE(error_of("name: occnl", "name: ../up").find(": name: '../up' cannot name a folder"),

@@ -426,7 +426,8 @@ TEST_F(Safety, ExportWithADatasetChecksItIsThePacksOwnAndHasEveryFrame) {
         return RunTool("pack export " + S(Work("pack")) + " " + S(Work("e")) +
                        " --variant refined --sequences 08 --dataset " + S(dataset));
     };
-    ExpectRefused(export_with(Work("nowhere")), "nowhere: not a SemanticKITTI root (no sequences/)");
+    ExpectRefused(export_with(Work("nowhere")),
+                  "nowhere: not a SemanticKITTI root (no sequences/)");
     fs::copy(Kitti(), Work("other"), fs::copy_options::recursive);
     fs::remove_all(Work("other/sequences/08"));
     fs::copy(Seq("00"), Work("other/sequences/08"), fs::copy_options::recursive);

@@ -300,9 +300,9 @@ TEST_F(TrainSafety, AFrameThatFailsInALoaderWorkerIsNamedOnOneLine) {
     std::string config = io::ReadText(d_ / "c.yaml");
     config.replace(config.find("workers: 0"), 10, "workers: 2");
     test::WriteText(d_ / "c2.yaml", config);
-    const test::RunResult r = RunTrain("--config " + (d_ / "c2.yaml").string() + " --pack " +
-                                       (d_ / "damaged").string() + " --input " + Root().string() +
-                                       " --out " + (d_ / "run").string());
+    const test::RunResult r =
+        RunTrain("--config " + (d_ / "c2.yaml").string() + " --pack " + (d_ / "damaged").string() +
+                 " --input " + Root().string() + " --out " + (d_ / "run").string());
     EXPECT_EQ(r.code, 1) << r.output;
     EXPECT_EQ(r.output.find("DataLoader"), std::string::npos) << r.output;
     EXPECT_EQ(r.output.find("Exception raised from"), std::string::npos) << r.output;

@@ -1,10 +1,9 @@
 #include "occ/io/JobScript.hpp"
 
-#include <algorithm>
-
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "occ/core/Error.hpp"
@@ -202,8 +201,9 @@ void RefuseControlCharacters(const std::string& text, const std::string& what) {
     for (const char c : text.substr(0, 160)) {
         const auto u = static_cast<unsigned char>(c);
         shown += c == '\n' ? std::string("\\n")
-                 : u < 0x20 || u == 0x7f ? Str("\\x", "0123456789abcdef"[u >> 4], "0123456789abcdef"[u & 15])
-                                       : std::string(1, c);
+                 : u < 0x20 || u == 0x7f
+                     ? Str("\\x", "0123456789abcdef"[u >> 4], "0123456789abcdef"[u & 15])
+                     : std::string(1, c);
     }
     Fail(what, " holds a newline or another control character (", shown,
          "); a job script cannot hold it on its line: rename the path");

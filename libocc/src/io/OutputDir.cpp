@@ -1,7 +1,5 @@
 #include "occ/io/OutputDir.hpp"
 
-#include <cstdio>
-
 #include <fcntl.h>
 #include <signal.h>
 #include <stdio.h>
@@ -9,6 +7,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 
 #include "occ/core/Error.hpp"

@@ -115,8 +115,7 @@ Calib ReadCalib(const fs::path& path) {
         calib.matrices[key] = ParseMatrix34(line.text.substr(colon + 1), what, line.number);
         calib.keys.push_back(key);
     }
-    if (calib.matrices.count("Tr") == 0)
-        Fail(what, ": ", kNoTrLine);
+    if (calib.matrices.count("Tr") == 0) Fail(what, ": ", kNoTrLine);
     const Eigen::Matrix4f tr = calib.Tr();
     const int tr_line = 1 + static_cast<int>(std::find(calib.keys.begin(), calib.keys.end(), "Tr") -
                                              calib.keys.begin());

@@ -188,7 +188,8 @@ void ExchangeRebuilt(const fs::path& staging, const fs::path& out_dir,
         }
     }
     ::close(fd);
-    if (fs::exists(staging / "build.json", ec) && io::ReadText(staging / "build.json") != guard_text)
+    if (fs::exists(staging / "build.json", ec) &&
+        io::ReadText(staging / "build.json") != guard_text)
         fs::remove_all(staging, ec);  // the earlier pack, the build's own files only
 }
 

@@ -354,8 +354,9 @@ PackFrame Pack::ReadFrame(const std::string& variant, const std::string& sequenc
     if (ContentHash(f) != e.content_sha256)
         Fail(e.file, ": content hash differs from the manifest");
     if (CountClasses(f.labels) != e.counts)
-        Fail(e.file, ": class counts differ from the manifest (the manifest was changed after the "
-                     "build; `occnl pack verify` lists every problem)");
+        Fail(e.file,
+             ": class counts differ from the manifest (the manifest was changed after the "
+             "build; `occnl pack verify` lists every problem)");
     return f;
 }
 

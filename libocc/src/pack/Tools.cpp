@@ -37,7 +37,8 @@ VerifyReport VerifyPack(const fs::path& dir, int threads) {
     };
     std::vector<Item> items;
     std::set<std::string> listed = {"manifest.json", "build.json", "source-fingerprint.json"};
-    for (const std::string& p : ManifestProblems(m)) report.problems.push_back({"manifest.json", p});
+    for (const std::string& p : ManifestProblems(m))
+        report.problems.push_back({"manifest.json", p});
     for (const VariantEntry& v : m.variants)
         for (const auto& [seq, frames] : v.frames)
             for (const FrameEntry& f : frames) {
@@ -102,8 +103,9 @@ void CheckExportDataset(const Pack& pack, const VariantEntry& v, const std::set<
                         const fs::path& root) {
     std::error_code ec;
     if (!fs::is_directory(root / "sequences", ec))
-        Fail(root.string(), ": not a SemanticKITTI root (no sequences/); --dataset gives the "
-                            "voxels' .bin and .occluded");
+        Fail(root.string(),
+             ": not a SemanticKITTI root (no sequences/); --dataset gives the "
+             "voxels' .bin and .occluded");
     for (const auto& [seq, frames] : v.frames) {
         if (!want.empty() && want.count(seq) == 0) continue;
         const fs::path dir = root / "sequences" / seq;
@@ -118,8 +120,9 @@ void CheckExportDataset(const Pack& pack, const VariantEntry& v, const std::set<
             for (const char* ext : {".bin", ".occluded"}) {
                 const fs::path src = dir / "voxels" / (io::FrameName(e.frame) + ext);
                 if (!fs::is_regular_file(src, ec))
-                    Fail(io::ShortPath(src, 4), ": missing (--dataset copies every exported frame's "
-                                                ".bin and .occluded)");
+                    Fail(io::ShortPath(src, 4),
+                         ": missing (--dataset copies every exported frame's "
+                         ".bin and .occluded)");
             }
         }
     }

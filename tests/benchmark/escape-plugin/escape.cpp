@@ -68,7 +68,8 @@ void TryToEscape(const std::string& path, int port) {
 // The `sabotage` method: trains as the base method, then, as occnl-train exits (after it wrote
 // its predictions and log.json), changes the run directory for the runner that reads it after:
 // mode `checkpoints-link` replaces train/checkpoints with a link to `target`; mode `fifo-log`
-// replaces train/log.json with a FIFO. The runner must neither follow nor block (issue #33).
+// replaces train/log.json with a FIFO; mode `link-predictions` a predicted frame with a link to
+// `target`. The runner must neither follow nor block (issue #33).
 std::string g_mode, g_target, g_train_dir;
 
 void Sabotage() {
@@ -80,6 +81,16 @@ void Sabotage() {
     } else if (g_mode == "fifo-log") {
         fs::remove(g_train_dir + "/log.json", ec);
         ::mkfifo((g_train_dir + "/log.json").c_str(), 0644);
+    } else if (g_mode == "link-predictions") {
+        // One predicted frame becomes a link to `target` (the dataset's own voxel labels).
+        for (auto it = fs::recursive_directory_iterator(g_train_dir + "/predictions", ec);
+             !ec && it != fs::end(it); it.increment(ec)) {
+            if (it->path().extension() != ".label") continue;
+            const fs::path frame = it->path();
+            fs::remove(frame, ec);
+            fs::create_symlink(g_target, frame, ec);
+            break;
+        }
     }
 }
 
