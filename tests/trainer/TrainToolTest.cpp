@@ -47,6 +47,13 @@ TEST(TrainTool, ATruncatedPluginLibraryIsAOneLineError) {
             << r.output;
         EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << "one line: " << r.output;
     }
+    // A FIFO in place of the library is refused, not waited on (#33 case 17).
+    ASSERT_EQ(::mkfifo((d / "fifo.so").c_str(), 0644), 0);
+    const test::RunResult fifo =
+        test::RunProgram("timeout 60 " + std::string(OCCNL_TRAIN_PATH),
+                         "--plugin " + (d / "fifo.so").string() + " --list-methods");
+    EXPECT_EQ(fifo.code, 1) << fifo.output;
+    EXPECT_NE(fifo.output.find("fifo.so: not a regular file"), std::string::npos) << fifo.output;
     // The whole library loads (and is refused for what it is: no real plugin information).
     const test::RunResult whole_run =
         RunTrain("--plugin " + (d / "big.so").string() + " --list-methods");
@@ -75,6 +82,13 @@ TEST(TrainTool, ExitCodesAndAShortRunThatEvalAccepts) {
                     "train: {epochs: 1, batch_size: 2, lr: 0.003}\n");
     const std::string common = " --pack " + (d / "pack").string() + " --input " + root.string() +
                                " --out " + (d / "run").string();
+    // A repeated key (#33 case 19: train.lr kept its first value).
+    test::WriteText(d / "twice.yaml", io::ReadText(d / "c.yaml") + "train: {epochs: 2}\n");
+    const test::RunResult twice = RunTrain("--config " + (d / "twice.yaml").string() + common);
+    EXPECT_EQ(twice.code, 1) << twice.output;
+    EXPECT_NE(twice.output.find("twice.yaml: line 5: key 'train' repeated (first at line 4)"),
+              std::string::npos)
+        << twice.output;
     const test::RunResult bad = RunTrain("--config " + (d / "nope.yaml").string() + common);
     EXPECT_EQ(bad.code, 1) << bad.output;
     EXPECT_NE(bad.output.find("occnl-train: error: "), std::string::npos) << bad.output;
