@@ -25,6 +25,7 @@ packages=(
     slurm-wlm munge                                            # the Slurm tests (a localhost cluster)
     python3 python3-numpy python3-yaml python3-zstandard       # interop helpers and their tests
     python3-torch                                              # independent loss oracles (tests)
+    python3-scipy python3-torchvision                          # ProtoOcc oracles: Hungarian, ResNet (tests)
     libopenblas0-pthread                                       # fast BLAS for LibTorch on CPU (4x)
     libgoogle-perftools-dev                                    # tcmalloc for the trainer (1.2-2x)
     bubblewrap                                                 # occnl-bench submit --sandbox

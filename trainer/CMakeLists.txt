@@ -6,7 +6,8 @@
 # The method configuration (methods/MethodConfig, dpr_occ/KSchedule) is LibTorch-free so that the
 # benchmark runner can resolve and hash configurations without it.
 add_library(occnl_train_config STATIC
-    src/Config.cpp src/methods/MethodConfig.cpp src/methods/MethodYaml.cpp src/methods/dpr_occ/KSchedule.cpp)
+    src/Config.cpp src/methods/MethodConfig.cpp src/methods/MethodYaml.cpp src/methods/dpr_occ/KSchedule.cpp
+    src/protoocc/Matching.cpp)
 target_include_directories(occnl_train_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(occnl_train_config PUBLIC occ::core occ::camera PRIVATE occ::io yaml-cpp)
 occnl_target_options(occnl_train_config)
@@ -15,7 +16,7 @@ add_library(occnl_trainer STATIC
     src/Downsample.cpp src/Model.cpp src/Losses.cpp src/Data.cpp src/CameraData.cpp src/Trainer.cpp src/Distributed.cpp
     src/methods/Method.cpp src/methods/RobustLosses.cpp src/methods/Sntd.cpp
     src/methods/dpr_occ/Prototypes.cpp src/methods/dpr_occ/CandidateSets.cpp
-    src/methods/dpr_occ/DprOcc.cpp src/methods/Plugin.cpp)
+    src/methods/dpr_occ/DprOcc.cpp src/methods/Plugin.cpp src/protoocc/ResNet.cpp)
 target_include_directories(occnl_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${OCCNL_GENERATED_INCLUDE_DIR})
 target_link_libraries(occnl_trainer
     PUBLIC occnl_train_config occ::pack occ::eval occ::fusion occ::camera ${TORCH_LIBRARIES}
