@@ -3,12 +3,17 @@
 // mode outputs and parameter gradients to 1e-9, and the weight loader's refusals.
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
 #include <cstdlib>
 
 #include "TestUtil.hpp"
 #include "eval/PythonOracle.hpp"
+#include "occ/camera/Augment.hpp"
+#include "occ/camera/Pinhole.hpp"
 #include "occ/io/Files.hpp"
+#include "protoocc/Neck.hpp"
 #include "protoocc/ResNet.hpp"
+#include "protoocc/ViewTransform.hpp"
 
 namespace occ::train {
 namespace {
@@ -37,9 +42,8 @@ TEST_P(ResNetOracle, OutputsAndGradientsEqualTorchvisionsOnTheSameWeights) {
     OCCNL_NEEDS(HaveTorchvision(), "python3-torchvision is needed (scripts/setup.sh)");
     const std::string depth = GetParam();
     test::TempDir d;
-    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/resnet_oracle.py " +
-                              depth + " " + (d / "w.pt").string() + " " +
-                              (d / "oracle.pt").string()),
+    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/resnet_oracle.py " + depth +
+                              " " + (d / "w.pt").string() + " " + (d / "oracle.pt").string()),
               0);
     ResNet net(ResNetOptions{depth, 64});
     net->to(torch::kDouble);
@@ -95,16 +99,171 @@ TEST(ResNetWeights, TheExportScriptsFileLoadsAndWrongFilesAreNamed) {
               std::string::npos)
         << extra;
     ResNet narrow(ResNetOptions{"resnet50", 32});
-    EXPECT_NE(test::ErrorOf([&] { LoadStateDict(*narrow, d / "r50.pt"); })
-                  .find("r50.pt: bn1.bias has shape [64], the model's is [32]"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  LoadStateDict(*narrow, d / "r50.pt");
+              }).find("r50.pt: bn1.bias has shape [64], the model's is [32]"),
               std::string::npos);
     test::WriteText(d / "junk.pt", "not a torch file");
-    EXPECT_NE(test::ErrorOf([&] { LoadStateDict(*r50, d / "junk.pt"); })
-                  .find("junk.pt: not a torch.save file ("),
+    EXPECT_NE(test::ErrorOf([&] {
+                  LoadStateDict(*r50, d / "junk.pt");
+              }).find("junk.pt: not a torch.save file ("),
               std::string::npos);
-    EXPECT_NE(test::ErrorOf([] { ResNet(ResNetOptions{"resnet99", 64}); })
-                  .find("image backbone 'resnet99': expected resnet18"),
+    EXPECT_NE(test::ErrorOf([] {
+                  ResNet(ResNetOptions{"resnet99", 64});
+              }).find("image backbone 'resnet99': expected resnet18"),
               std::string::npos);
+}
+
+TEST(ImageNeck, EqualsItsRestatementOnTheSameWeights) {
+    OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
+    test::TempDir d;
+    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/neck_oracle.py " +
+                              (d / "w.pt").string() + " " + (d / "oracle.pt").string()),
+              0);
+    ImageNeck neck(24, 40, 16);
+    neck->to(torch::kDouble);
+    LoadStateDict(*neck, d / "w.pt");
+    const auto oracle = LoadDict(d / "oracle.pt");
+    const torch::Tensor c4 = oracle.at("c4").clone().requires_grad_();
+    const torch::Tensor c5 = oracle.at("c5").clone().requires_grad_();
+    const torch::Tensor out = neck->forward(c4, c5);
+    ASSERT_EQ(out.sizes(), torch::IntArrayRef({2, 16, 6, 10}));
+    EXPECT_LT(MaxRelative(out.detach(), oracle.at("out")), 1e-12);
+    out.pow(2).sum().backward();
+    EXPECT_LT(MaxRelative(c4.grad(), oracle.at("grad.c4")), 1e-12);
+    EXPECT_LT(MaxRelative(c5.grad(), oracle.at("grad.c5")), 1e-12);
+    EXPECT_LT(MaxRelative(neck->named_parameters()["lateral5.weight"].grad(),
+                          oracle.at("grad.lateral5.weight")),
+              1e-12);
+    EXPECT_NE(test::ErrorOf([&] { neck->forward(c4, c4); }).find("are not twice the stride-32"),
+              std::string::npos);
+}
+
+// KITTI sequence 00's P2 and Tr (calib.txt).
+Eigen::Matrix<double, 3, 4> KittiP2() {
+    Eigen::Matrix<double, 3, 4> p;
+    p << 718.856, 0, 607.1928, 45.38225, 0, 718.856, 185.2157, -0.1130887, 0, 0, 1, 0.003779761;
+    return p;
+}
+Eigen::Matrix4d KittiTr() {
+    Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
+    t.topRows<3>() << 4.276802385584e-04, -9.999672484946e-01, -8.084491683471e-03,
+        -1.198459927713e-02, -7.210626507497e-03, 8.081198471645e-03, -9.999413164504e-01,
+        -5.403984729748e-02, 9.999738645903e-01, 4.859485810390e-04, -7.206933692422e-03,
+        -2.921968648686e-01;
+    return t;
+}
+
+template <int R, int C>
+torch::Tensor ToTensor(const Eigen::Matrix<double, R, C>& m) {
+    torch::Tensor t = torch::empty({R, C}, torch::kDouble);
+    for (int r = 0; r < R; ++r)
+        for (int c = 0; c < C; ++c) t[r][c] = m(r, c);
+    return t;
+}
+
+// The lift inverts the camera: every frustum point, taken back through the BDA and projected
+// with occ::camera's Pinhole and the augmentation (the forward pipeline, tested on its own), lands
+// on its feature pixel's image coordinates at its depth bin.
+TEST(ViewTransform, EveryFrustumPointProjectsBackToItsPixelAndDepth) {
+    const camera::ImageAugConfig config{320, 96};
+    const GridSpec grid{{0.0f, -25.6f, -2.0f}, 0.4f, {128, 128, 16}};
+    const camera::Pinhole cam(KittiP2(), KittiTr(), 1241, 376);
+    const camera::DepthBins bins;
+    const int feat_w = 20, feat_h = 6;
+    std::vector<camera::ImageAug> augs;
+    std::vector<camera::BdaAug> bdas;
+    std::vector<torch::Tensor> p2, tr, rot, tran, bda;
+    for (const std::uint64_t key : {3u, 8u}) {
+        augs.push_back(camera::SampleImageAug(config, 1241, 376, true, key));
+        bdas.push_back(camera::SampleBda(grid, true, key + 1));
+        p2.push_back(ToTensor(KittiP2()));
+        tr.push_back(ToTensor(KittiTr()));
+        rot.push_back(ToTensor(augs.back().post_rot));
+        tran.push_back(ToTensor<3, 1>(augs.back().post_tran).reshape({3}));
+        bda.push_back(ToTensor(bdas.back().matrix));
+    }
+    const torch::Tensor g =
+        FrustumGeometry(torch::stack(p2), torch::stack(tr), torch::stack(rot), torch::stack(tran),
+                        torch::stack(bda), 320, 96, feat_w, feat_h, bins);
+    ASSERT_EQ(g.sizes(), torch::IntArrayRef({2, bins.Bins(), feat_h, feat_w, 3}));
+    const auto a = g.accessor<double, 5>();
+    double worst_px = 0, worst_depth = 0;
+    for (int b = 0; b < 2; ++b) {
+        const Eigen::Matrix4d undo = bdas[static_cast<std::size_t>(b)].matrix.inverse();
+        for (int k = 0; k < bins.Bins(); ++k)
+            for (int i = 0; i < feat_h; ++i)
+                for (int j = 0; j < feat_w; ++j) {
+                    const Eigen::Vector4d p(a[b][k][i][j][0], a[b][k][i][j][1], a[b][k][i][j][2],
+                                            1);
+                    const auto proj = cam.Project((undo * p).head<3>());
+                    ASSERT_TRUE(proj.has_value());
+                    const Eigen::Vector2d uv = augs[static_cast<std::size_t>(b)].Apply(proj->uv);
+                    worst_px = std::max(
+                        worst_px, (uv - Eigen::Vector2d(j * 319.0 / 19, i * 95.0 / 5)).norm());
+                    worst_depth = std::max(worst_depth, std::abs(proj->depth - (2.0 + 0.5 * k)));
+                }
+    }
+    EXPECT_LT(worst_px, 1e-8);
+    EXPECT_LT(worst_depth, 1e-9);
+}
+
+// Sum pooling against a plain loop in double, values and gradients: each voxel's features are the
+// sum over the points inside it of depth x context; points outside the grid count nowhere.
+TEST(ViewTransform, SplatIsTheSumOfDepthTimesContextPerVoxelAndSoAreItsGradients) {
+    torch::manual_seed(5);
+    const GridSpec grid{{0.0f, -3.2f, -2.0f}, 0.8f, {8, 8, 4}};
+    const std::int64_t b = 2, n_depth = 5, h = 3, w = 4, channels = 6;
+    const torch::Tensor lo = torch::tensor({-1.0, -4.5, -3.0}, torch::kDouble);
+    const torch::Tensor hi = torch::tensor({7.5, 3.7, 1.8}, torch::kDouble);
+    const torch::Tensor geometry =
+        lo + (hi - lo) * torch::rand({b, n_depth, h, w, 3}, torch::kDouble);
+    torch::Tensor depth =
+        torch::softmax(torch::randn({b, n_depth, h, w}, torch::kDouble), 1).requires_grad_();
+    torch::Tensor context = torch::randn({b, channels, h, w}, torch::kDouble).requires_grad_();
+    const torch::Tensor out = SplatToVoxels(depth, context, geometry, grid);
+    ASSERT_EQ(out.sizes(), torch::IntArrayRef({b, channels, 8, 8, 4}));
+    const torch::Tensor weight = torch::randn(out.sizes(), torch::kDouble);
+    (out * weight).sum().backward();
+    std::vector<double> want(static_cast<std::size_t>(out.numel()), 0.0);
+    torch::Tensor want_dd = torch::zeros_like(depth), want_dc = torch::zeros_like(context);
+    const auto ga = geometry.accessor<double, 5>();
+    const auto da = depth.accessor<double, 4>();
+    const auto ca = context.accessor<double, 4>();
+    const auto wa = weight.accessor<double, 5>();
+    int inside = 0;
+    for (int s = 0; s < b; ++s)
+        for (int k = 0; k < n_depth; ++k)
+            for (int i = 0; i < h; ++i)
+                for (int j = 0; j < w; ++j) {
+                    int v[3];
+                    bool in = true;
+                    for (int axis = 0; axis < 3; ++axis) {
+                        v[axis] = static_cast<int>(
+                            std::floor((ga[s][k][i][j][axis] - grid.origin[axis]) / 0.8));
+                        in = in && v[axis] >= 0 &&
+                             v[axis] < grid.dims[static_cast<std::size_t>(axis)];
+                    }
+                    if (!in) continue;
+                    ++inside;
+                    for (int c = 0; c < channels; ++c) {
+                        const std::size_t at = static_cast<std::size_t>(
+                            ((((s * channels + c) * 8 + v[0]) * 8 + v[1]) * 4) + v[2]);
+                        want[at] += da[s][k][i][j] * ca[s][c][i][j];
+                        want_dd[s][k][i][j] += ca[s][c][i][j] * wa[s][c][v[0]][v[1]][v[2]];
+                        want_dc[s][c][i][j] += da[s][k][i][j] * wa[s][c][v[0]][v[1]][v[2]];
+                    }
+                }
+    EXPECT_GT(inside, 40);
+    EXPECT_LT(inside, 2 * 5 * 3 * 4);  // some points fall outside and are dropped
+    const torch::Tensor flat = out.detach().reshape(-1);
+    double worst = 0;
+    for (std::size_t n = 0; n < want.size(); ++n)
+        worst =
+            std::max(worst, std::abs(flat[static_cast<std::int64_t>(n)].item<double>() - want[n]));
+    EXPECT_LT(worst, 1e-12);
+    EXPECT_LT((depth.grad() - want_dd).abs().max().item<double>(), 1e-12);
+    EXPECT_LT((context.grad() - want_dc).abs().max().item<double>(), 1e-12);
 }
 
 }  // namespace
