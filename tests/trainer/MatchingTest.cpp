@@ -54,7 +54,8 @@ double BruteForce(const std::vector<double>& c, int rows, int cols) {
 
 void ExpectValid(const std::vector<std::pair<int, int>>& p, int rows, int cols) {
     ASSERT_EQ(p.size(), static_cast<std::size_t>(std::min(rows, cols)));
-    std::vector<char> row_used(static_cast<std::size_t>(rows)), col_used(static_cast<std::size_t>(cols));
+    std::vector<char> row_used(static_cast<std::size_t>(rows)),
+        col_used(static_cast<std::size_t>(cols));
     for (std::size_t i = 0; i < p.size(); ++i) {
         if (i > 0) {
             EXPECT_LT(p[i - 1].first, p[i].first) << "sorted by row";
@@ -121,7 +122,9 @@ TEST(Assignment, AgreesWithScipyOnProtoOccsShapes) {
 }
 
 TEST(Assignment, RefusesCostsThatAreNotFiniteOrDoNotFitTheShape) {
-    EXPECT_NE(test::ErrorOf([] { SolveAssignment({1, 2, 3}, 2, 2); }).find("3 costs for a 2 x 2"),
+    EXPECT_NE(test::ErrorOf([] {
+                  SolveAssignment({1, 2, 3}, 2, 2);
+              }).find("3 costs for a 2 x 2"),
               std::string::npos);
     EXPECT_NE(test::ErrorOf([] {
                   SolveAssignment({1, std::nan(""), 3, 4}, 2, 2);

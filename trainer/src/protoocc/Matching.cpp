@@ -17,8 +17,10 @@ template <typename Cost>
 std::vector<int> AssignRows(int n, int m, const Cost& a) {
     const double inf = std::numeric_limits<double>::infinity();
     // 1-based potentials; column 0 is the virtual start of each augmenting path.
-    std::vector<double> u(static_cast<std::size_t>(n) + 1, 0.0), v(static_cast<std::size_t>(m) + 1, 0.0);
-    std::vector<int> row_of(static_cast<std::size_t>(m) + 1, 0), way(static_cast<std::size_t>(m) + 1, 0);
+    std::vector<double> u(static_cast<std::size_t>(n) + 1, 0.0),
+        v(static_cast<std::size_t>(m) + 1, 0.0);
+    std::vector<int> row_of(static_cast<std::size_t>(m) + 1, 0),
+        way(static_cast<std::size_t>(m) + 1, 0);
     for (int i = 1; i <= n; ++i) {
         row_of[0] = i;
         int j0 = 0;
@@ -87,8 +89,7 @@ std::vector<std::pair<int, int>> SolveAssignment(const std::vector<double>& cost
         const std::vector<int> col = AssignRows(rows, cols, at);
         for (int r = 0; r < rows; ++r) pairs.emplace_back(r, col[static_cast<std::size_t>(r)]);
     } else {  // more rows than columns: assign every column to a row (the transpose)
-        const std::vector<int> row =
-            AssignRows(cols, rows, [&](int c, int r) { return at(r, c); });
+        const std::vector<int> row = AssignRows(cols, rows, [&](int c, int r) { return at(r, c); });
         for (int c = 0; c < cols; ++c) pairs.emplace_back(row[static_cast<std::size_t>(c)], c);
         std::sort(pairs.begin(), pairs.end());
     }

@@ -80,7 +80,8 @@ ResNetImpl::ResNetImpl(const ResNetOptions& options) {
     if (options.width < 1 || options.width > 1024)
         Fail("image backbone width ", options.width, ": must be in 1..1024");
     conv1_ = register_module(
-        "conv1", nn::Conv2d(nn::Conv2dOptions(3, options.width, 7).stride(2).padding(3).bias(false)));
+        "conv1",
+        nn::Conv2d(nn::Conv2dOptions(3, options.width, 7).stride(2).padding(3).bias(false)));
     bn1_ = register_module("bn1", nn::BatchNorm2d(options.width));
     std::int64_t in = options.width;
     for (std::size_t s = 0; s < 4; ++s) {
@@ -136,9 +137,11 @@ std::string LoadStateDict(torch::nn::Module& module, const std::filesystem::path
         for (std::size_t i = 0; i < v.size() && i < 3; ++i) s += (i ? ", " : "") + v[i];
         return v.size() > 3 ? s + Str(" and ", v.size() - 3, " more") : s;
     };
-    if (!missing.empty()) Fail(what, ": lacks ", missing.size(), " weights the model has (", some(missing), ")");
+    if (!missing.empty())
+        Fail(what, ": lacks ", missing.size(), " weights the model has (", some(missing), ")");
     if (!unexpected.empty())
-        Fail(what, ": holds ", unexpected.size(), " weights the model does not have (", some(unexpected), ")");
+        Fail(what, ": holds ", unexpected.size(), " weights the model does not have (",
+             some(unexpected), ")");
     torch::NoGradGuard no_grad;
     for (auto& [name, t] : own) {
         const torch::Tensor& s = saved.at(name);
