@@ -5,7 +5,9 @@
 
 #include <Eigen/LU>
 #include <cstdlib>
+#include <random>
 
+#include "Downsample.hpp"
 #include "TestUtil.hpp"
 #include "eval/PythonOracle.hpp"
 #include "occ/camera/Augment.hpp"
@@ -14,6 +16,7 @@
 #include "protoocc/Neck.hpp"
 #include "protoocc/ResNet.hpp"
 #include "protoocc/ViewTransform.hpp"
+#include "protoocc/VoxelHead.hpp"
 
 namespace occ::train {
 namespace {
@@ -137,6 +140,67 @@ TEST(ImageNeck, EqualsItsRestatementOnTheSameWeights) {
               1e-12);
     EXPECT_NE(test::ErrorOf([&] { neck->forward(c4, c4); }).find("are not twice the stride-32"),
               std::string::npos);
+}
+
+TEST(ProtoOccLabels, TheX2RuleTakesTheLargestClassElseTheModeOfEmptyAndIgnored) {
+    GridSpec g;
+    g.dims = {2, 2, 2};
+    const auto x2 = [&](std::vector<std::uint8_t> l) {
+        return DownsampleLabels(l, g, 2, LabelDownscale::kProtoOcc)[0];
+    };
+    EXPECT_EQ(x2({9, 9, 9, 9, 9, 9, 3, 0}), 9);  // the largest class, not the most frequent
+    EXPECT_EQ(x2({3, 3, 3, 3, 3, 3, 3, 12}), 12);
+    EXPECT_EQ(x2({255, 255, 255, 255, 255, 255, 255, 1}), 1);  // one class voxel is enough
+    EXPECT_EQ(x2({255, 255, 255, 255, 255, 0, 0, 0}), 255);    // no class: the mode
+    EXPECT_EQ(x2({255, 255, 255, 255, 0, 0, 0, 0}), 0);        // a tie: the smaller value
+    EXPECT_EQ(ParseLabelDownscale("protoocc"), LabelDownscale::kProtoOcc);
+    // Against the restatement with torch.mode on a random 32 x 32 x 8 grid.
+    OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
+    g.dims = {32, 32, 8};
+    std::vector<std::uint8_t> labels(static_cast<std::size_t>(g.NumVoxels()));
+    std::mt19937 rng(4);
+    std::uniform_int_distribution<int> kind(0, 99), cls(1, 19);
+    for (std::uint8_t& l : labels) {
+        const int k = kind(rng);
+        l = k < 60 ? 0 : k < 85 ? 255 : static_cast<std::uint8_t>(cls(rng));
+    }
+    test::TempDir d;
+    test::WriteRaw(d / "grid.bin", labels);
+    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/protoocc_downsample.py " +
+                              (d / "grid.bin").string() + " 32 32 8 " + (d / "out.bin").string()),
+              0);
+    EXPECT_EQ(DownsampleLabels(labels, g, 2, LabelDownscale::kProtoOcc),
+              test::ReadRaw(d / "out.bin"));
+}
+
+TEST(VoxelHead, OutputsAndTheVoxelLossesEqualTheirRestatement) {
+    OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
+    test::TempDir d;
+    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/voxel_head_oracle.py " +
+                              (d / "w.pt").string() + " " + (d / "oracle.pt").string()),
+              0);
+    VoxelHead head(12, 8, 20);
+    head->to(torch::kDouble);
+    LoadStateDict(*head, d / "w.pt");
+    const auto oracle = LoadDict(d / "oracle.pt");
+    const torch::Tensor labels = oracle.at("labels");
+    for (const std::string loss : {"geo", "sem", "lovasz"}) {
+        const torch::Tensor x = oracle.at("input").clone().requires_grad_();
+        const auto [logits, features] = head->forward(x);
+        EXPECT_LT(MaxRelative(logits.detach(), oracle.at("logits")), 1e-12);
+        EXPECT_LT(MaxRelative(features.detach(), oracle.at("features")), 1e-12);
+        const torch::Tensor value = loss == "geo" ? GeoScalProtoOcc(logits, labels)
+                                    : loss == "sem"
+                                        ? SemScalProtoOcc(logits, labels)
+                                        : LovaszSoftmax(torch::softmax(logits, 1), labels);
+        EXPECT_NEAR(value.item<double>(), oracle.at(loss).item<double>(), 1e-12) << loss;
+        value.backward();
+        EXPECT_LT(MaxRelative(x.grad(), oracle.at("grad." + loss)), 1e-9) << loss;
+    }
+    // Lovasz-softmax is 0 for a perfect prediction and ignores the ignored voxels.
+    const torch::Tensor perfect =
+        torch::one_hot(labels.clamp_max(19), 20).permute({0, 4, 1, 2, 3}).to(torch::kDouble);
+    EXPECT_NEAR(LovaszSoftmax(perfect, labels).item<double>(), 0.0, 1e-12);
 }
 
 // KITTI sequence 00's P2 and Tr (calib.txt).

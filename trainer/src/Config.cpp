@@ -122,8 +122,9 @@ void BindFields(TrainConfig& c, yaml::Fields& root) {
         c.valid_sequences = Sequences(valid);
         f("downsample", c.downsample, Is<int>(">= 1", [](const int& v) { return v >= 1; }));
         f("label_downscale", c.label_downscale,
-          Is<std::string>("lmscnet or monoscene",
-                          [](const std::string& v) { return v == "lmscnet" || v == "monoscene"; }));
+          Is<std::string>("lmscnet, monoscene or protoocc", [](const std::string& v) {
+              return v == "lmscnet" || v == "monoscene" || v == "protoocc";
+          }));
         f("flip", c.flip);
         f("workers", c.workers, Is<int>(">= 0", [](const int& v) { return v >= 0; }));
         f("max_train_frames", c.max_train_frames,

@@ -40,7 +40,8 @@ void ForBlocks(const GridSpec& fine, int factor, F&& f) {
 LabelDownscale ParseLabelDownscale(const std::string& name) {
     if (name == "lmscnet") return LabelDownscale::kLmscnet;
     if (name == "monoscene") return LabelDownscale::kMonoScene;
-    Fail("label downscale rule '", name, "': expected lmscnet or monoscene");
+    if (name == "protoocc") return LabelDownscale::kProtoOcc;
+    Fail("label downscale rule '", name, "': expected lmscnet, monoscene or protoocc");
 }
 
 namespace {
@@ -72,6 +73,14 @@ std::uint8_t MonoSceneBlock(const std::array<int, 21>& count, int block) {
     return static_cast<std::uint8_t>(MostFrequentClass(count));
 }
 
+std::uint8_t ProtoOccBlock(const std::array<int, 21>& count) {
+    // cnn3d_decoder.downsample_voxel: a block with any class 1..19 takes the largest of them;
+    // one of empty and ignored voxels only takes torch.mode of them, on a tie the smaller value.
+    for (int l = ClassTable::kNumTrain - 1; l >= 1; --l)
+        if (count[static_cast<std::size_t>(l)] > 0) return static_cast<std::uint8_t>(l);
+    return count[20] > count[0] ? 255 : 0;
+}
+
 }  // namespace
 
 std::vector<std::uint8_t> DownsampleLabels(const std::vector<std::uint8_t>& labels,
@@ -92,8 +101,9 @@ std::vector<std::uint8_t> DownsampleLabels(const std::vector<std::uint8_t>& labe
                 }
             }
         }
-        out[c] =
-            rule == LabelDownscale::kLmscnet ? LmscnetBlock(count) : MonoSceneBlock(count, block);
+        out[c] = rule == LabelDownscale::kLmscnet     ? LmscnetBlock(count)
+                 : rule == LabelDownscale::kMonoScene ? MonoSceneBlock(count, block)
+                                                      : ProtoOccBlock(count);
     });
     return out;
 }

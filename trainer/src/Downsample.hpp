@@ -21,9 +21,14 @@ enum class LabelDownscale {
     /// it becomes empty or ignored, whichever is more frequent (ignored on a tie: empty only when
     /// strictly more frequent); otherwise its most frequent class (lowest id on a tie).
     kMonoScene,
+    /// ProtoOcc's `downsample_voxel` (its voxel head's x2 labels on SemanticKITTI): the largest
+    /// class id 1..19 in the block when there is one; else torch.mode of its empty and ignored
+    /// voxels: ignored only when strictly more frequent (CPU torch.mode takes the smaller value on
+    /// a tie).
+    kProtoOcc,
 };
 
-/// "lmscnet" | "monoscene" (the config names); throws on anything else.
+/// "lmscnet" | "monoscene" | "protoocc" (the config names); throws on anything else.
 LabelDownscale ParseLabelDownscale(const std::string& name);
 
 /// Labels (train ids, 255 ignored) coarsened by `factor` with `rule`. factor 1 copies.
