@@ -168,10 +168,12 @@ TEST(DepthTargets, AgreeWithAnIndependentNumpyRestatement) {
     c.height = 96;
     const test::TempDir dir;
     io::WriteVelodyne(dir / "points.bin", pts);
-    for (std::uint64_t key : {0u, 1u, 2u, 3u}) {
+    // Keys 0-3 with ProtoOcc's SemanticKITTI bin edges (half a step), 4-5 with BEVDet's (a step).
+    for (std::uint64_t key : {0u, 1u, 2u, 3u, 4u, 5u}) {
         const ImageAug aug = SampleImageAug(c, cam.Width(), cam.Height(), key > 0, key);
         DepthBins bins;
         bins.patch = 16;
+        if (key >= 4) bins.target_offset = 1.0;
         const std::vector<std::int16_t> ours = DepthTargets(pts, cam, aug, c.width, c.height, bins);
         {
             std::ofstream m(dir / "matrices.txt");
@@ -187,7 +189,7 @@ TEST(DepthTargets, AgreeWithAnIndependentNumpyRestatement) {
             m << '\n'
               << aug.post_tran.x() << ' ' << aug.post_tran.y() << ' ' << aug.post_tran.z() << '\n';
             m << c.width << ' ' << c.height << ' ' << bins.patch << ' ' << bins.d_min << ' '
-              << bins.d_max << ' ' << bins.step << '\n';
+              << bins.d_max << ' ' << bins.step << ' ' << bins.target_offset << '\n';
         }
         const std::string cmd = "/usr/bin/python3 " + std::string(OCCNL_TESTS_DIR) +
                                 "/camera/depth_oracle.py " + (dir / "points.bin").string() + " " +

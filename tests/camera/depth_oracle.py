@@ -1,9 +1,11 @@
 #!/usr/bin/env python3
 """An independent numpy restatement of BEVDet's points2depthmap + get_downsampled_gt_depth, the
-LiDAR depth targets ProtoOcc trains its depth net with.
+LiDAR depth targets ProtoOcc trains its depth net with. OFFSET is where the bins' edges sit, in
+steps below d_min: 1 in BEVDet, 0.5 in ProtoOcc's SemanticKITTI view transformer (which overrides
+get_downsampled_gt_depth with dbound[2] / 2).
 Usage: depth_oracle.py POINTS.bin MATRICES.txt OUT.txt
 MATRICES.txt: line 1 the 12 numbers of P2 (3x4), line 2 the 16 of Tr (4x4), line 3 the 9 of
-post_rot (3x3), line 4 the 3 of post_tran, line 5: W H patch d_min d_max step.
+post_rot (3x3), line 4 the 3 of post_tran, line 5: W H patch d_min d_max step OFFSET.
 Writes one integer per patch, row-major: the depth bin, or -1 for no point."""
 import sys
 
@@ -18,7 +20,7 @@ def main():
     post_rot = np.array(rows[2]).reshape(3, 3)
     post_tran = np.array(rows[3])
     w, h, patch = int(rows[4][0]), int(rows[4][1]), int(rows[4][2])
-    d_min, d_max, step = rows[4][3], rows[4][4], rows[4][5]
+    d_min, d_max, step, offset = rows[4][3], rows[4][4], rows[4][5], rows[4][6]
     homo = np.concatenate([pts, np.ones((len(pts), 1))], axis=1)
     img = (p2 @ tr @ homo.T).T  # (u d, v d, d)
     depth = img[:, 2]
@@ -37,7 +39,7 @@ def main():
     blocks = dmap.reshape(h // patch, patch, w // patch, patch).transpose(0, 2, 1, 3)
     blocks = np.where(blocks == 0.0, 1e5, blocks).reshape(h // patch, w // patch, -1).min(axis=2)
     bins = int(round((d_max - d_min) / step))
-    v = (blocks - (d_min - step)) / step
+    v = (blocks - (d_min - offset * step)) / step
     v = np.where((v < bins + 1) & (v >= 0.0), v, 0.0)
     target = v.astype(np.int64) - 1  # one_hot(D + 1)[:, 1:]: class 0 means no target
     with open(sys.argv[3], "w") as f:

@@ -274,6 +274,7 @@ TEST(ViewTransform, EveryFrustumPointProjectsBackToItsPixelAndDepth) {
 
 // Sum pooling against a plain loop in double, values and gradients: each voxel's features are the
 // sum over the points inside it of depth x context; points outside the grid count nowhere.
+// Both index rules, each against its own loop (truncation: the released voxel_pooling's .long()).
 TEST(ViewTransform, SplatIsTheSumOfDepthTimesContextPerVoxelAndSoAreItsGradients) {
     torch::manual_seed(5);
     const GridSpec grid{{0.0f, -3.2f, -2.0f}, 0.8f, {8, 8, 4}};
@@ -282,52 +283,72 @@ TEST(ViewTransform, SplatIsTheSumOfDepthTimesContextPerVoxelAndSoAreItsGradients
     const torch::Tensor hi = torch::tensor({7.5, 3.7, 1.8}, torch::kDouble);
     const torch::Tensor geometry =
         lo + (hi - lo) * torch::rand({b, n_depth, h, w, 3}, torch::kDouble);
-    torch::Tensor depth =
-        torch::softmax(torch::randn({b, n_depth, h, w}, torch::kDouble), 1).requires_grad_();
-    torch::Tensor context = torch::randn({b, channels, h, w}, torch::kDouble).requires_grad_();
-    const torch::Tensor out = SplatToVoxels(depth, context, geometry, grid);
-    ASSERT_EQ(out.sizes(), torch::IntArrayRef({b, channels, 8, 8, 4}));
-    const torch::Tensor weight = torch::randn(out.sizes(), torch::kDouble);
-    (out * weight).sum().backward();
-    std::vector<double> want(static_cast<std::size_t>(out.numel()), 0.0);
-    torch::Tensor want_dd = torch::zeros_like(depth), want_dc = torch::zeros_like(context);
-    const auto ga = geometry.accessor<double, 5>();
-    const auto da = depth.accessor<double, 4>();
-    const auto ca = context.accessor<double, 4>();
-    const auto wa = weight.accessor<double, 5>();
-    int inside = 0;
-    for (int s = 0; s < b; ++s)
-        for (int k = 0; k < n_depth; ++k)
-            for (int i = 0; i < h; ++i)
-                for (int j = 0; j < w; ++j) {
-                    int v[3];
-                    bool in = true;
-                    for (int axis = 0; axis < 3; ++axis) {
-                        v[axis] = static_cast<int>(
-                            std::floor((ga[s][k][i][j][axis] - grid.origin[axis]) / 0.8));
-                        in = in && v[axis] >= 0 &&
-                             v[axis] < grid.dims[static_cast<std::size_t>(axis)];
+    for (const VoxelIndexRule rule : {VoxelIndexRule::kTruncate, VoxelIndexRule::kFloor}) {
+        torch::Tensor depth =
+            torch::softmax(torch::randn({b, n_depth, h, w}, torch::kDouble), 1).requires_grad_();
+        torch::Tensor context = torch::randn({b, channels, h, w}, torch::kDouble).requires_grad_();
+        const torch::Tensor out = SplatToVoxels(depth, context, geometry, grid, rule);
+        ASSERT_EQ(out.sizes(), torch::IntArrayRef({b, channels, 8, 8, 4}));
+        const torch::Tensor weight = torch::randn(out.sizes(), torch::kDouble);
+        (out * weight).sum().backward();
+        std::vector<double> want(static_cast<std::size_t>(out.numel()), 0.0);
+        torch::Tensor want_dd = torch::zeros_like(depth), want_dc = torch::zeros_like(context);
+        const auto ga = geometry.accessor<double, 5>();
+        const auto da = depth.accessor<double, 4>();
+        const auto ca = context.accessor<double, 4>();
+        const auto wa = weight.accessor<double, 5>();
+        int inside = 0;
+        for (int s = 0; s < b; ++s)
+            for (int k = 0; k < n_depth; ++k)
+                for (int i = 0; i < h; ++i)
+                    for (int j = 0; j < w; ++j) {
+                        int v[3];
+                        bool in = true;
+                        for (int axis = 0; axis < 3; ++axis) {
+                            v[axis] = static_cast<int>(
+                                (rule == VoxelIndexRule::kTruncate
+                                     ? std::trunc((ga[s][k][i][j][axis] - grid.origin[axis]) / 0.8)
+                                     : std::floor((ga[s][k][i][j][axis] - grid.origin[axis]) /
+                                                  0.8)));
+                            in = in && v[axis] >= 0 &&
+                                 v[axis] < grid.dims[static_cast<std::size_t>(axis)];
+                        }
+                        if (!in) continue;
+                        ++inside;
+                        for (int c = 0; c < channels; ++c) {
+                            const std::size_t at = static_cast<std::size_t>(
+                                ((((s * channels + c) * 8 + v[0]) * 8 + v[1]) * 4) + v[2]);
+                            want[at] += da[s][k][i][j] * ca[s][c][i][j];
+                            want_dd[s][k][i][j] += ca[s][c][i][j] * wa[s][c][v[0]][v[1]][v[2]];
+                            want_dc[s][c][i][j] += da[s][k][i][j] * wa[s][c][v[0]][v[1]][v[2]];
+                        }
                     }
-                    if (!in) continue;
-                    ++inside;
-                    for (int c = 0; c < channels; ++c) {
-                        const std::size_t at = static_cast<std::size_t>(
-                            ((((s * channels + c) * 8 + v[0]) * 8 + v[1]) * 4) + v[2]);
-                        want[at] += da[s][k][i][j] * ca[s][c][i][j];
-                        want_dd[s][k][i][j] += ca[s][c][i][j] * wa[s][c][v[0]][v[1]][v[2]];
-                        want_dc[s][c][i][j] += da[s][k][i][j] * wa[s][c][v[0]][v[1]][v[2]];
-                    }
-                }
-    EXPECT_GT(inside, 40);
-    EXPECT_LT(inside, 2 * 5 * 3 * 4);  // some points fall outside and are dropped
-    const torch::Tensor flat = out.detach().reshape(-1);
-    double worst = 0;
-    for (std::size_t n = 0; n < want.size(); ++n)
-        worst =
-            std::max(worst, std::abs(flat[static_cast<std::int64_t>(n)].item<double>() - want[n]));
-    EXPECT_LT(worst, 1e-12);
-    EXPECT_LT((depth.grad() - want_dd).abs().max().item<double>(), 1e-12);
-    EXPECT_LT((context.grad() - want_dc).abs().max().item<double>(), 1e-12);
+        EXPECT_GT(inside, 40);
+        EXPECT_LT(inside, 2 * 5 * 3 * 4);  // some points fall outside and are dropped
+        const torch::Tensor flat = out.detach().reshape(-1);
+        double worst = 0;
+        for (std::size_t n = 0; n < want.size(); ++n)
+            worst = std::max(worst,
+                             std::abs(flat[static_cast<std::int64_t>(n)].item<double>() - want[n]));
+        EXPECT_LT(worst, 1e-12);
+        EXPECT_LT((depth.grad() - want_dd).abs().max().item<double>(), 1e-12);
+        EXPECT_LT((context.grad() - want_dc).abs().max().item<double>(), 1e-12);
+    }
+}
+
+// The released rule's quirk: a point up to one voxel below the grid lands in voxel 0.
+TEST(ViewTransform, TruncationPutsAPointJustBelowTheGridIntoItsFirstVoxel) {
+    const GridSpec grid{{0.0f, -3.2f, -2.0f}, 0.8f, {8, 8, 4}};
+    const torch::Tensor geometry =
+        torch::tensor({1.0, 0.1, -2.3}, torch::kDouble).reshape({1, 1, 1, 1, 3});
+    const torch::Tensor depth = torch::ones({1, 1, 1, 1}, torch::kDouble);
+    const torch::Tensor context = torch::full({1, 1, 1, 1}, 2.0, torch::kDouble);
+    const torch::Tensor kept = SplatToVoxels(depth, context, geometry, grid);
+    EXPECT_EQ(kept[0][0][1][4][0].item<double>(), 2.0);
+    EXPECT_EQ(kept.sum().item<double>(), 2.0);
+    EXPECT_EQ(
+        SplatToVoxels(depth, context, geometry, grid, VoxelIndexRule::kFloor).sum().item<double>(),
+        0.0);
 }
 
 }  // namespace

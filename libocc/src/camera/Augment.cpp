@@ -202,7 +202,7 @@ std::vector<std::int16_t> DepthTargets(
     const int bins = b.Bins();
     for (std::size_t c = 0; c < nearest.size(); ++c) {
         if (!std::isfinite(nearest[c])) continue;
-        const double v = (nearest[c] - (b.d_min - b.step)) / b.step;
+        const double v = (nearest[c] - (b.d_min - b.target_offset * b.step)) / b.step;
         if (v >= 0.0 && v < bins + 1) {
             const int bin = static_cast<int>(v) - 1;
             if (bin >= 0) out[c] = static_cast<std::int16_t>(bin);

@@ -41,7 +41,8 @@ torch::Tensor FrustumGeometry(const torch::Tensor& p2, const torch::Tensor& lida
 }
 
 torch::Tensor SplatToVoxels(const torch::Tensor& depth, const torch::Tensor& context,
-                            const torch::Tensor& geometry, const GridSpec& grid) {
+                            const torch::Tensor& geometry, const GridSpec& grid,
+                            VoxelIndexRule rule) {
     const std::int64_t b = depth.size(0), n_depth = depth.size(1), h = depth.size(2),
                        w = depth.size(3), channels = context.size(1);
     if (context.size(0) != b || context.size(2) != h || context.size(3) != w ||
@@ -51,8 +52,9 @@ torch::Tensor SplatToVoxels(const torch::Tensor& depth, const torch::Tensor& con
     const auto f64 = torch::TensorOptions().dtype(torch::kDouble).device(geometry.device());
     const torch::Tensor origin = torch::tensor(
         {double{grid.origin.x()}, double{grid.origin.y()}, double{grid.origin.z()}}, f64);
+    const torch::Tensor scaled = (geometry.to(torch::kDouble) - origin) / double{grid.voxel_size};
     const torch::Tensor cell =
-        torch::floor((geometry.to(torch::kDouble) - origin) / double{grid.voxel_size})
+        (rule == VoxelIndexRule::kTruncate ? torch::trunc(scaled) : torch::floor(scaled))
             .to(torch::kLong);
     const torch::Tensor dims = torch::tensor(
         {std::int64_t{grid.dims[0]}, std::int64_t{grid.dims[1]}, std::int64_t{grid.dims[2]}},

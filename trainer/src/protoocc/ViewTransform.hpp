@@ -22,11 +22,21 @@ torch::Tensor FrustumGeometry(const torch::Tensor& p2, const torch::Tensor& lida
                               const torch::Tensor& bda, int image_w, int image_h, int feat_w,
                               int feat_h, const camera::DepthBins& bins);
 
+/// How a point's voxel index is taken from (p - origin) / voxel_size.
+enum class VoxelIndexRule {
+    /// Truncation toward zero, as the released voxel_pooling (`.long()`): voxel 0 of each axis
+    /// also gathers the points up to one voxel below the grid (on SemanticKITTI, z in (-2.4, -2)
+    /// m and y in (-26, -25.6) m).
+    kTruncate,
+    kFloor,  ///< the voxel that holds the point
+};
+
 /// Sum pooling of depth [B, D, h, w] (probabilities) times context [B, C, h, w] at the voxels of
-/// `grid` holding the points `geometry` [B, D, h, w, 3] (floor((p - origin) / voxel_size); points
-/// outside the grid are dropped): [B, C, X, Y, Z] in context's dtype. Differentiable in depth and
-/// context (index_add_).
+/// `grid` given by the points `geometry` [B, D, h, w, 3] and `rule`; points whose index is outside
+/// the grid are dropped. [B, C, X, Y, Z] in context's dtype. Differentiable in depth and context
+/// (index_add_).
 torch::Tensor SplatToVoxels(const torch::Tensor& depth, const torch::Tensor& context,
-                            const torch::Tensor& geometry, const GridSpec& grid);
+                            const torch::Tensor& geometry, const GridSpec& grid,
+                            VoxelIndexRule rule = VoxelIndexRule::kTruncate);
 
 }  // namespace occ::train

@@ -76,10 +76,14 @@ std::vector<std::uint8_t> FlipVoxels(const std::vector<std::uint8_t>& labels, co
 /// LiDAR depth supervision (BEVDet's points2depthmap and get_downsampled_gt_depth): the frame's
 /// own scan projected through the augmented camera, rounded to the nearest pixel (half to even),
 /// kept inside the W x H image with depth in [d_min, d_max); the minimum depth per patch x patch
-/// block; then the bin trunc((d - (d_min - step)) / step) - 1 in 0..bins-1, or -1 for a block
-/// with no point. Row-major (H / patch) x (W / patch).
+/// block; then the bin trunc((d - (d_min - target_offset step)) / step) - 1 in 0..bins-1, or -1
+/// for a block with no point (or none in range). Row-major (H / patch) x (W / patch).
 struct DepthBins {
     double d_min = 2.0, d_max = 58.0, step = 0.5;
+    /// Where the targets' bin edges sit, in steps below d_min: 0.5 for ProtoOcc on SemanticKITTI
+    /// (its view transformer's get_downsampled_gt_depth uses dbound[2] / 2: bin k covers
+    /// [2.25 + 0.5 k, 2.75 + 0.5 k) m, and depths in [2, 2.25) m give no target), 1 for BEVDet's.
+    double target_offset = 0.5;
     int patch = 16;
     int Bins() const;
 };
