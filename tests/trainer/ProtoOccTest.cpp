@@ -13,6 +13,7 @@
 #include "occ/camera/Augment.hpp"
 #include "occ/camera/Pinhole.hpp"
 #include "occ/io/Files.hpp"
+#include "protoocc/DepthNet.hpp"
 #include "protoocc/Neck.hpp"
 #include "protoocc/ResNet.hpp"
 #include "protoocc/ViewTransform.hpp"
@@ -201,6 +202,35 @@ TEST(VoxelHead, OutputsAndTheVoxelLossesEqualTheirRestatement) {
     const torch::Tensor perfect =
         torch::one_hot(labels.clamp_max(19), 20).permute({0, 4, 1, 2, 3}).to(torch::kDouble);
     EXPECT_NEAR(LovaszSoftmax(perfect, labels).item<double>(), 0.0, 1e-12);
+}
+
+TEST(DepthNet, OutputsAndGradientsEqualItsRestatementAndTheCameraNumbersTheirSource) {
+    OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
+    test::TempDir d;
+    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/depth_net_oracle.py " +
+                              (d / "w.pt").string() + " " + (d / "oracle.pt").string()),
+              0);
+    const auto oracle = LoadDict(d / "oracle.pt");
+    const torch::Tensor cam =
+        CameraMlpInput(oracle.at("p2"), oracle.at("tr"), oracle.at("post_rot"),
+                       oracle.at("post_tran"), oracle.at("bda"));
+    ASSERT_EQ(cam.sizes(), torch::IntArrayRef({2, 33}));
+    EXPECT_LT(MaxRelative(cam, oracle.at("mlp_input")), 1e-12);
+    DepthNet net(16, 8, 6, 10);
+    net->to(torch::kDouble);
+    LoadStateDict(*net, d / "w.pt");  // every released name but the deformable conv's
+    net->eval();
+    const torch::Tensor features = oracle.at("features").clone().requires_grad_();
+    const torch::Tensor mlp = oracle.at("mlp_input").clone().requires_grad_();
+    const torch::Tensor out = net->forward(features, mlp);
+    ASSERT_EQ(out.sizes(), torch::IntArrayRef({2, 16, 6, 10}));  // 10 depth logits + 6 context
+    EXPECT_LT(MaxRelative(out.detach(), oracle.at("out")), 1e-12);
+    out.pow(2).sum().backward();
+    EXPECT_LT(MaxRelative(features.grad(), oracle.at("grad.features")), 1e-10);
+    EXPECT_LT(MaxRelative(mlp.grad(), oracle.at("grad.mlp_input")), 1e-10);
+    EXPECT_LT(MaxRelative(net->named_parameters()["depth_conv.3.aspp3.atrous_conv.weight"].grad(),
+                          oracle.at("grad.aspp3")),
+              1e-10);
 }
 
 // KITTI sequence 00's P2 and Tr (calib.txt).

@@ -17,46 +17,6 @@ nn::Conv2d Conv(std::int64_t in, std::int64_t out, std::int64_t k, std::int64_t 
     return nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(k / 2).bias(false));
 }
 
-// torchvision's BasicBlock (expansion 1) and Bottleneck (expansion 4, stride on conv2), with
-// their names: conv1, bn1, conv2, bn2 [, conv3, bn3], downsample.0 (1x1 conv), downsample.1 (BN).
-class BlockImpl : public nn::Module {
-  public:
-    BlockImpl(std::int64_t in, std::int64_t planes, std::int64_t stride, bool bottleneck)
-        : bottleneck_(bottleneck) {
-        const std::int64_t out = bottleneck ? planes * 4 : planes;
-        if (bottleneck) {
-            conv1_ = register_module("conv1", Conv(in, planes, 1, 1));
-            bn1_ = register_module("bn1", nn::BatchNorm2d(planes));
-            conv2_ = register_module("conv2", Conv(planes, planes, 3, stride));
-            bn2_ = register_module("bn2", nn::BatchNorm2d(planes));
-            conv3_ = register_module("conv3", Conv(planes, out, 1, 1));
-            bn3_ = register_module("bn3", nn::BatchNorm2d(out));
-        } else {
-            conv1_ = register_module("conv1", Conv(in, planes, 3, stride));
-            bn1_ = register_module("bn1", nn::BatchNorm2d(planes));
-            conv2_ = register_module("conv2", Conv(planes, planes, 3, 1));
-            bn2_ = register_module("bn2", nn::BatchNorm2d(planes));
-        }
-        if (stride != 1 || in != out)
-            downsample_ = register_module(
-                "downsample", nn::Sequential(Conv(in, out, 1, stride), nn::BatchNorm2d(out)));
-    }
-
-    torch::Tensor forward(const torch::Tensor& x) {
-        torch::Tensor y = torch::relu(bn1_(conv1_(x)));
-        y = bn2_(conv2_(y));
-        if (bottleneck_) y = bn3_(conv3_(torch::relu(y)));
-        return torch::relu(y + (downsample_ ? downsample_->forward(x) : x));
-    }
-
-  private:
-    bool bottleneck_;
-    nn::Conv2d conv1_{nullptr}, conv2_{nullptr}, conv3_{nullptr};
-    nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr}, bn3_{nullptr};
-    nn::Sequential downsample_{nullptr};
-};
-TORCH_MODULE(Block);
-
 struct Depth {
     std::vector<int> blocks;
     bool bottleneck;
@@ -75,6 +35,35 @@ Depth DepthOf(const std::string& name) {
 
 }  // namespace
 
+ResNetBlockImpl::ResNetBlockImpl(std::int64_t in, std::int64_t planes, std::int64_t stride,
+                                 bool bottleneck)
+    : bottleneck_(bottleneck) {
+    const std::int64_t out = bottleneck ? planes * 4 : planes;
+    if (bottleneck) {
+        conv1_ = register_module("conv1", Conv(in, planes, 1, 1));
+        bn1_ = register_module("bn1", nn::BatchNorm2d(planes));
+        conv2_ = register_module("conv2", Conv(planes, planes, 3, stride));
+        bn2_ = register_module("bn2", nn::BatchNorm2d(planes));
+        conv3_ = register_module("conv3", Conv(planes, out, 1, 1));
+        bn3_ = register_module("bn3", nn::BatchNorm2d(out));
+    } else {
+        conv1_ = register_module("conv1", Conv(in, planes, 3, stride));
+        bn1_ = register_module("bn1", nn::BatchNorm2d(planes));
+        conv2_ = register_module("conv2", Conv(planes, planes, 3, 1));
+        bn2_ = register_module("bn2", nn::BatchNorm2d(planes));
+    }
+    if (stride != 1 || in != out)
+        downsample_ = register_module(
+            "downsample", nn::Sequential(Conv(in, out, 1, stride), nn::BatchNorm2d(out)));
+}
+
+torch::Tensor ResNetBlockImpl::forward(const torch::Tensor& x) {
+    torch::Tensor y = torch::relu(bn1_(conv1_(x)));
+    y = bn2_(conv2_(y));
+    if (bottleneck_) y = bn3_(conv3_(torch::relu(y)));
+    return torch::relu(y + (downsample_ ? downsample_->forward(x) : x));
+}
+
 ResNetImpl::ResNetImpl(const ResNetOptions& options) {
     const Depth depth = DepthOf(options.depth);
     if (options.width < 1 || options.width > 1024)
@@ -88,7 +77,7 @@ ResNetImpl::ResNetImpl(const ResNetOptions& options) {
         const std::int64_t planes = options.width << s;
         nn::Sequential layer;
         for (int b = 0; b < depth.blocks[s]; ++b) {
-            layer->push_back(Block(in, planes, b == 0 && s > 0 ? 2 : 1, depth.bottleneck));
+            layer->push_back(ResNetBlock(in, planes, b == 0 && s > 0 ? 2 : 1, depth.bottleneck));
             in = depth.bottleneck ? planes * 4 : planes;
         }
         layers_.push_back(register_module("layer" + std::to_string(s + 1), layer));

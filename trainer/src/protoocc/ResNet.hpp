@@ -20,6 +20,22 @@ struct ResNetOptions {
     std::int64_t width = 64;
 };
 
+/// torchvision's (and mmdet's) residual blocks, with their parameter names: BasicBlock (conv1,
+/// bn1, conv2, bn2) or Bottleneck (+ conv3, bn3; stride on conv2), and downsample.0 / .1 (1x1
+/// convolution and BatchNorm) when the stride or the width changes.
+class ResNetBlockImpl : public torch::nn::Module {
+  public:
+    ResNetBlockImpl(std::int64_t in, std::int64_t planes, std::int64_t stride, bool bottleneck);
+    torch::Tensor forward(const torch::Tensor& x);
+
+  private:
+    bool bottleneck_;
+    torch::nn::Conv2d conv1_{nullptr}, conv2_{nullptr}, conv3_{nullptr};
+    torch::nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr}, bn3_{nullptr};
+    torch::nn::Sequential downsample_{nullptr};
+};
+TORCH_MODULE(ResNetBlock);
+
 class ResNetImpl : public torch::nn::Module {
   public:
     explicit ResNetImpl(const ResNetOptions& options);
