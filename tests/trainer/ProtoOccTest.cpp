@@ -231,6 +231,13 @@ TEST(DepthNet, OutputsAndGradientsEqualItsRestatementAndTheCameraNumbersTheirSou
     EXPECT_LT(MaxRelative(net->named_parameters()["depth_conv.3.aspp3.atrous_conv.weight"].grad(),
                           oracle.at("grad.aspp3")),
               1e-10);
+    // The depth BCE on the same net's probabilities, against bins with holes.
+    const torch::Tensor probs = oracle.at("depth_probs").clone().requires_grad_();
+    const torch::Tensor loss = DepthBceLoss(probs, oracle.at("depth_bins"));
+    EXPECT_NEAR(loss.item<double>(), oracle.at("depth_loss").item<double>(), 1e-12);
+    loss.backward();
+    EXPECT_LT(MaxRelative(probs.grad(), oracle.at("grad.depth_probs")), 1e-12);
+    EXPECT_EQ(DepthBceLoss(probs, torch::full({2, 6, 10}, -1, torch::kLong)).item<double>(), 0.0);
 }
 
 // KITTI sequence 00's P2 and Tr (calib.txt).

@@ -108,7 +108,17 @@ def main(weights_out, oracle_out):
     out = forward(net, feats, mlp_input)
     (out ** 2).sum().backward()
     grad_w = dict(net.named_parameters())["depth_conv.3.aspp3.atrous_conv.weight"].grad
-    torch.save({"p2": p2, "tr": tr, "post_rot": post_rot, "post_tran": post_tran, "bda": bda,
+    # The depth loss on the net's own depth probabilities against bins with holes (-1).
+    probs = F.softmax(out[:, :D].detach(), dim=1).requires_grad_()
+    bins = torch.randint(-1, D, (2, 6, 10))
+    bins[0, 0, :4] = -1
+    fg = bins.reshape(-1) >= 0
+    flat = probs.permute(0, 2, 3, 1).reshape(-1, D)[fg]
+    onehot = F.one_hot(bins.reshape(-1)[fg], D).double()
+    depth_loss = F.binary_cross_entropy(flat, onehot, reduction="none").sum() / max(1.0, float(fg.sum()))
+    depth_loss.backward()
+    torch.save({"depth_probs": probs.detach(), "depth_bins": bins, "depth_loss": depth_loss.detach(),
+                "grad.depth_probs": probs.grad, "p2": p2, "tr": tr, "post_rot": post_rot, "post_tran": post_tran, "bda": bda,
                 "mlp_input": mlp_input.detach(), "features": feats.detach(), "out": out.detach(),
                 "grad.features": feats.grad, "grad.mlp_input": mlp_input.grad,
                 "grad.aspp3": grad_w}, oracle_out)

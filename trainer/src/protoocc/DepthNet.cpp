@@ -120,4 +120,20 @@ torch::Tensor DepthNetImpl::forward(const torch::Tensor& features, const torch::
     return torch::cat({depth, context}, 1);
 }
 
+torch::Tensor DepthBceLoss(const torch::Tensor& probs, const torch::Tensor& targets) {
+    const std::int64_t bins = probs.size(1);
+    if (targets.dim() != 3 || targets.size(0) != probs.size(0) ||
+        targets.size(1) != probs.size(2) || targets.size(2) != probs.size(3))
+        Fail("depth loss: targets ", targets.sizes(), " for depth probabilities ", probs.sizes());
+    const torch::Tensor p = probs.permute({0, 2, 3, 1}).reshape({-1, bins});
+    const torch::Tensor t = targets.reshape(-1).to(torch::kLong);
+    const torch::Tensor fg = (t >= 0).nonzero().squeeze(1);
+    const torch::Tensor pf = p.index_select(0, fg);
+    const torch::Tensor onehot =
+        torch::one_hot(t.index_select(0, fg), bins).to(probs.scalar_type());
+    const torch::Tensor bce = -(onehot * torch::log(pf).clamp_min(-100) +
+                                (1 - onehot) * torch::log(1 - pf).clamp_min(-100));
+    return bce.sum() / std::max<std::int64_t>(1, fg.size(0));
+}
+
 }  // namespace occ::train

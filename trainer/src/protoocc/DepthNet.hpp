@@ -64,4 +64,10 @@ class DepthNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(DepthNet);
 
+/// The depth supervision (weight 1 in ProtoOcc): binary cross-entropy of the depth probabilities
+/// `probs` [B, D, h, w] against the one-hot LiDAR bins `targets` [B, h, w] (camera::DepthTargets:
+/// a bin, or -1 where the patch has none), summed over the patches with a bin and the D bins, over
+/// max(1, their number). Each log clamped at -100, as torch's binary_cross_entropy.
+torch::Tensor DepthBceLoss(const torch::Tensor& probs, const torch::Tensor& targets);
+
 }  // namespace occ::train
