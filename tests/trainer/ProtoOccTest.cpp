@@ -14,6 +14,7 @@
 #include "occ/camera/Pinhole.hpp"
 #include "occ/io/Files.hpp"
 #include "protoocc/DepthNet.hpp"
+#include "protoocc/DualBranch.hpp"
 #include "protoocc/Neck.hpp"
 #include "protoocc/ResNet.hpp"
 #include "protoocc/ViewTransform.hpp"
@@ -238,6 +239,36 @@ TEST(DepthNet, OutputsAndGradientsEqualItsRestatementAndTheCameraNumbersTheirSou
     loss.backward();
     EXPECT_LT(MaxRelative(probs.grad(), oracle.at("grad.depth_probs")), 1e-12);
     EXPECT_EQ(DepthBceLoss(probs, torch::full({2, 6, 10}, -1, torch::kLong)).item<double>(), 0.0);
+}
+
+TEST(DualBranchEncoder, EvalAndTrainOutputsAndGradientsEqualItsRestatement) {
+    OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
+    test::TempDir d;
+    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/dual_branch_oracle.py " +
+                              (d / "w.pt").string() + " " + (d / "oracle.pt").string()),
+              0);
+    DualBranchOptions o;
+    o.in_channels = 6;
+    o.out_channels = 8;
+    o.z = 8;
+    DualBranchEncoder enc(o);
+    enc->to(torch::kDouble);
+    LoadStateDict(*enc, d / "w.pt");  // the released names, all of them
+    const auto oracle = LoadDict(d / "oracle.pt");
+    const torch::Tensor x = oracle.at("input").clone().requires_grad_();
+    enc->eval();
+    const torch::Tensor out = enc->forward(x);
+    ASSERT_EQ(out.sizes(), torch::IntArrayRef({2, 8, 16, 16, 8}));
+    EXPECT_LT(MaxRelative(out.detach(), oracle.at("eval")), 1e-10);
+    out.pow(2).mean().backward();
+    EXPECT_LT(MaxRelative(x.grad(), oracle.at("grad.input")), 1e-9);
+    EXPECT_LT(
+        MaxRelative(enc->named_parameters()["bev_encoder_backbone.layers.1.2.grn.gamma"].grad(),
+                    oracle.at("grad.grn")),
+        1e-9);
+    enc->train();
+    torch::NoGradGuard no_grad;
+    EXPECT_LT(MaxRelative(enc->forward(oracle.at("input")), oracle.at("train")), 1e-10);
 }
 
 // KITTI sequence 00's P2 and Tr (calib.txt).
