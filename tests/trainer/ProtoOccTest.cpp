@@ -16,6 +16,7 @@
 #include "protoocc/DepthNet.hpp"
 #include "protoocc/DualBranch.hpp"
 #include "protoocc/Neck.hpp"
+#include "protoocc/Prototypes.hpp"
 #include "protoocc/ResNet.hpp"
 #include "protoocc/ViewTransform.hpp"
 #include "protoocc/VoxelHead.hpp"
@@ -269,6 +270,31 @@ TEST(DualBranchEncoder, EvalAndTrainOutputsAndGradientsEqualItsRestatement) {
     enc->train();
     torch::NoGradGuard no_grad;
     EXPECT_LT(MaxRelative(enc->forward(oracle.at("input")), oracle.at("train")), 1e-10);
+}
+
+TEST(Prototypes, AdaptiveMeansAndTheEmaBankEqualAVoxelByVoxelRestatement) {
+    OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
+    test::TempDir d;
+    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/prototype_oracle.py " +
+                              (d / "oracle.pt").string()),
+              0);
+    const auto oracle = LoadDict(d / "oracle.pt");
+    PrototypeEma ema(6, 5);
+    ema.bank = ema.bank.to(torch::kDouble);
+    for (int step = 0; step < 3; ++step) {
+        const std::string s = std::to_string(step);
+        const torch::Tensor logits = oracle.at("logits" + s).clone().requires_grad_();
+        const torch::Tensor feats = oracle.at("feats" + s).clone().requires_grad_();
+        const torch::Tensor proto = AdaptivePrototypes(logits, feats);
+        EXPECT_LT((proto.detach() - oracle.at("proto" + s)).abs().max().item<double>(), 1e-12);
+        EXPECT_EQ(proto[step].abs().sum().item<double>(), 0.0) << "the class that never wins";
+        proto.pow(2).sum().backward();
+        EXPECT_LT((feats.grad() - oracle.at("grad" + s)).abs().max().item<double>(), 1e-12);
+        EXPECT_FALSE(logits.grad().defined()) << "no gradient into the logits";
+        ema.Update(proto);
+        EXPECT_LT((ema.bank - oracle.at("bank" + s)).abs().max().item<double>(), 1e-12) << step;
+    }
+    EXPECT_TRUE(ema.assigned.all().item<bool>());
 }
 
 // KITTI sequence 00's P2 and Tr (calib.txt).
