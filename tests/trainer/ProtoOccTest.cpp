@@ -17,6 +17,7 @@
 #include "protoocc/DualBranch.hpp"
 #include "protoocc/Neck.hpp"
 #include "protoocc/Prototypes.hpp"
+#include "protoocc/QueryDecoder.hpp"
 #include "protoocc/ResNet.hpp"
 #include "protoocc/ViewTransform.hpp"
 #include "protoocc/VoxelHead.hpp"
@@ -295,6 +296,49 @@ TEST(Prototypes, AdaptiveMeansAndTheEmaBankEqualAVoxelByVoxelRestatement) {
         EXPECT_LT((ema.bank - oracle.at("bank" + s)).abs().max().item<double>(), 1e-12) << step;
     }
     EXPECT_TRUE(ema.assigned.all().item<bool>());
+}
+
+TEST(QueryDecoder, EvalOutputsGradientsTheSemanticScoresAndATrainingStepEqualItsRestatement) {
+    OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
+    test::TempDir d;
+    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/query_decoder_oracle.py " +
+                              (d / "w.pt").string() + " " + (d / "oracle.pt").string()),
+              0);
+    QueryDecoderOptions o;
+    o.classes = 5;
+    o.channels = 16;
+    o.heads = 4;
+    o.proto_dims = 6;
+    o.attn_dropout = 0.0;
+    QueryDecoder dec(o);
+    dec->to(torch::kDouble);
+    LoadStateDict(*dec, d / "w.pt");
+    const auto oracle = LoadDict(d / "oracle.pt");
+    const torch::Tensor voxels = oracle.at("voxels").clone().requires_grad_();
+    dec->eval();
+    const QueryOutput out = dec->forward(voxels, oracle.at("logits"), oracle.at("feats"));
+    ASSERT_EQ(out.classes.sizes(), torch::IntArrayRef({2, 5, 6}));
+    ASSERT_EQ(out.masks.sizes(), torch::IntArrayRef({2, 5, 4, 4, 2}));
+    EXPECT_LT(MaxRelative(out.classes.detach(), oracle.at("cls")), 1e-12);
+    EXPECT_LT(MaxRelative(out.masks.detach(), oracle.at("masks")), 1e-12);
+    (out.classes.sum() + out.masks.pow(2).sum()).backward();
+    EXPECT_LT(MaxRelative(voxels.grad(), oracle.at("grad.voxels")), 1e-10);
+    EXPECT_LT(MaxRelative(dec->named_parameters()["prototype_EMA_feat.weight"].grad(),
+                          oracle.at("grad.bank")),
+              1e-10);  // the bank is a parameter too, as released
+    const torch::Tensor sem = SemanticScores({out.classes.detach(), out.masks.detach()}, {8, 8, 4});
+    EXPECT_LT(MaxRelative(sem, oracle.at("semantic")), 1e-12);
+    dec->train();
+    const QueryOutput t =
+        dec->forward(oracle.at("voxels"), oracle.at("logits"), oracle.at("feats"));
+    EXPECT_LT(MaxRelative(dec->named_parameters()["prototype_EMA_feat.weight"].detach(),
+                          oracle.at("train.bank")),
+              1e-12);
+    const torch::Tensor first = dec->named_buffers()["proto_first_flag"] > 0.5;
+    EXPECT_TRUE(torch::equal(first, oracle.at("train.first")));
+    EXPECT_TRUE(first[3].item<bool>()) << "class 3 unseen";
+    EXPECT_LT(MaxRelative(t.classes.detach(), oracle.at("train.cls")), 1e-12);
+    EXPECT_LT(MaxRelative(t.masks.detach(), oracle.at("train.masks")), 1e-12);
 }
 
 // KITTI sequence 00's P2 and Tr (calib.txt).
