@@ -43,6 +43,15 @@ double MaxRelative(const torch::Tensor& a, const torch::Tensor& b) {
     return ((a - b).abs().max() / (b.abs().max() + 1e-30)).item<double>();
 }
 
+// Runs tests/trainer/SCRIPT WEIGHTS ORACLE in `d` (w.pt, oracle.pt); the oracle's tensors.
+std::map<std::string, torch::Tensor> Oracle(const test::TempDir& d, const std::string& script) {
+    EXPECT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/" + script + " " +
+                              (d / "w.pt").string() + " " + (d / "oracle.pt").string()),
+              0)
+        << script;
+    return LoadDict(d / "oracle.pt");
+}
+
 class ResNetOracle : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ResNetOracle, OutputsAndGradientsEqualTorchvisionsOnTheSameWeights) {
@@ -124,13 +133,10 @@ TEST(ResNetWeights, TheExportScriptsFileLoadsAndWrongFilesAreNamed) {
 TEST(ImageNeck, EqualsItsRestatementOnTheSameWeights) {
     OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
     test::TempDir d;
-    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/neck_oracle.py " +
-                              (d / "w.pt").string() + " " + (d / "oracle.pt").string()),
-              0);
+    const auto oracle = Oracle(d, "neck_oracle.py");
     ImageNeck neck(24, 40, 16);
     neck->to(torch::kDouble);
     LoadStateDict(*neck, d / "w.pt");
-    const auto oracle = LoadDict(d / "oracle.pt");
     const torch::Tensor c4 = oracle.at("c4").clone().requires_grad_();
     const torch::Tensor c5 = oracle.at("c5").clone().requires_grad_();
     const torch::Tensor out = neck->forward(c4, c5);
@@ -180,13 +186,10 @@ TEST(ProtoOccLabels, TheX2RuleTakesTheLargestClassElseTheModeOfEmptyAndIgnored) 
 TEST(VoxelHead, OutputsAndTheVoxelLossesEqualTheirRestatement) {
     OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
     test::TempDir d;
-    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/voxel_head_oracle.py " +
-                              (d / "w.pt").string() + " " + (d / "oracle.pt").string()),
-              0);
+    const auto oracle = Oracle(d, "voxel_head_oracle.py");
     VoxelHead head(12, 8, 20);
     head->to(torch::kDouble);
     LoadStateDict(*head, d / "w.pt");
-    const auto oracle = LoadDict(d / "oracle.pt");
     const torch::Tensor labels = oracle.at("labels");
     for (const std::string loss : {"geo", "sem", "lovasz"}) {
         const torch::Tensor x = oracle.at("input").clone().requires_grad_();
@@ -210,10 +213,7 @@ TEST(VoxelHead, OutputsAndTheVoxelLossesEqualTheirRestatement) {
 TEST(DepthNet, OutputsAndGradientsEqualItsRestatementAndTheCameraNumbersTheirSource) {
     OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
     test::TempDir d;
-    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/depth_net_oracle.py " +
-                              (d / "w.pt").string() + " " + (d / "oracle.pt").string()),
-              0);
-    const auto oracle = LoadDict(d / "oracle.pt");
+    const auto oracle = Oracle(d, "depth_net_oracle.py");
     const torch::Tensor cam =
         CameraMlpInput(oracle.at("p2"), oracle.at("tr"), oracle.at("post_rot"),
                        oracle.at("post_tran"), oracle.at("bda"));
@@ -246,9 +246,7 @@ TEST(DepthNet, OutputsAndGradientsEqualItsRestatementAndTheCameraNumbersTheirSou
 TEST(DualBranchEncoder, EvalAndTrainOutputsAndGradientsEqualItsRestatement) {
     OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
     test::TempDir d;
-    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/dual_branch_oracle.py " +
-                              (d / "w.pt").string() + " " + (d / "oracle.pt").string()),
-              0);
+    const auto oracle = Oracle(d, "dual_branch_oracle.py");
     DualBranchOptions o;
     o.in_channels = 6;
     o.out_channels = 8;
@@ -256,7 +254,6 @@ TEST(DualBranchEncoder, EvalAndTrainOutputsAndGradientsEqualItsRestatement) {
     DualBranchEncoder enc(o);
     enc->to(torch::kDouble);
     LoadStateDict(*enc, d / "w.pt");  // the released names, all of them
-    const auto oracle = LoadDict(d / "oracle.pt");
     const torch::Tensor x = oracle.at("input").clone().requires_grad_();
     enc->eval();
     const torch::Tensor out = enc->forward(x);
@@ -301,9 +298,7 @@ TEST(Prototypes, AdaptiveMeansAndTheEmaBankEqualAVoxelByVoxelRestatement) {
 TEST(QueryDecoder, EvalOutputsGradientsTheSemanticScoresAndATrainingStepEqualItsRestatement) {
     OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
     test::TempDir d;
-    ASSERT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/query_decoder_oracle.py " +
-                              (d / "w.pt").string() + " " + (d / "oracle.pt").string()),
-              0);
+    const auto oracle = Oracle(d, "query_decoder_oracle.py");
     QueryDecoderOptions o;
     o.classes = 5;
     o.channels = 16;
@@ -313,7 +308,6 @@ TEST(QueryDecoder, EvalOutputsGradientsTheSemanticScoresAndATrainingStepEqualIts
     QueryDecoder dec(o);
     dec->to(torch::kDouble);
     LoadStateDict(*dec, d / "w.pt");
-    const auto oracle = LoadDict(d / "oracle.pt");
     const torch::Tensor voxels = oracle.at("voxels").clone().requires_grad_();
     dec->eval();
     const QueryOutput out = dec->forward(voxels, oracle.at("logits"), oracle.at("feats"));

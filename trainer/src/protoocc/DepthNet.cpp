@@ -9,33 +9,19 @@ namespace nn = torch::nn;
 torch::Tensor CameraMlpInput(const torch::Tensor& p2, const torch::Tensor& lidar2cam,
                              const torch::Tensor& post_rot, const torch::Tensor& post_tran,
                              const torch::Tensor& bda) {
-    const auto at = [](const torch::Tensor& m, int r, int c) {
-        return m.select(-2, r).select(-1, c);
+    std::vector<torch::Tensor> v;
+    const auto pick = [&](const torch::Tensor& m, std::initializer_list<std::pair<int, int>> at) {
+        for (const auto& [r, c] : at) v.push_back(m.select(-2, r).select(-1, c));
     };
+    pick(p2, {{0, 0}, {1, 1}, {0, 2}, {1, 2}, {0, 3}, {1, 3}, {2, 3}});
+    pick(post_rot, {{0, 0}, {0, 1}});
+    v.push_back(post_tran.select(-1, 0));
+    pick(post_rot, {{1, 0}, {1, 1}});
+    v.push_back(post_tran.select(-1, 1));
+    pick(bda, {{0, 0}, {0, 1}, {1, 0}, {1, 1}, {2, 2}, {0, 3}, {1, 3}, {2, 3}});
     const torch::Tensor cam2lidar = lidar2cam.to(torch::kDouble).inverse();
-    std::vector<torch::Tensor> v = {at(p2, 0, 0),
-                                    at(p2, 1, 1),
-                                    at(p2, 0, 2),
-                                    at(p2, 1, 2),
-                                    at(p2, 0, 3),
-                                    at(p2, 1, 3),
-                                    at(p2, 2, 3),
-                                    at(post_rot, 0, 0),
-                                    at(post_rot, 0, 1),
-                                    post_tran.select(-1, 0),
-                                    at(post_rot, 1, 0),
-                                    at(post_rot, 1, 1),
-                                    post_tran.select(-1, 1),
-                                    at(bda, 0, 0),
-                                    at(bda, 0, 1),
-                                    at(bda, 1, 0),
-                                    at(bda, 1, 1),
-                                    at(bda, 2, 2),
-                                    at(bda, 0, 3),
-                                    at(bda, 1, 3),
-                                    at(bda, 2, 3)};
     for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c) v.push_back(at(cam2lidar, r, c));
+        for (int c = 0; c < 4; ++c) pick(cam2lidar, {{r, c}});
     std::vector<torch::Tensor> as_double;
     for (const torch::Tensor& t : v) as_double.push_back(t.to(torch::kDouble));
     return torch::stack(as_double, -1);
