@@ -11,6 +11,7 @@ The classifier (fc.*) is dropped; the file is dict(name -> tensor) saved with to
 1.13 reads a plain dict, not an OrderedDict)."""
 import argparse
 import hashlib
+import os
 import sys
 
 
@@ -22,6 +23,8 @@ def main():
     ap.add_argument("--random", action="store_true", help="random weights (no download)")
     ap.add_argument("--seed", type=int, default=0, help="the seed of --random")
     args = ap.parse_args()
+    if os.path.lexists(args.out):
+        sys.exit(f"export_resnet50.py: {args.out}: exists; choose a new file name (nothing written)")
     try:
         import torch
         import torchvision
@@ -31,7 +34,13 @@ def main():
     build = getattr(torchvision.models, args.depth)
     model = build(weights=None if args.random else "IMAGENET1K_V1")
     state = {k: v.detach().clone() for k, v in model.state_dict().items() if not k.startswith("fc.")}
-    torch.save(state, args.out)
+    tmp = f"{args.out}.occnl-tmp.{os.uname().nodename}.{os.getpid()}"
+    try:
+        torch.save(state, tmp)
+        os.rename(tmp, args.out)  # whole or not at all
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
     with open(args.out, "rb") as f:
         digest = hashlib.sha256(f.read()).hexdigest()
     print(f"{args.out}: {args.depth} ({'random' if args.random else 'IMAGENET1K_V1'}), "

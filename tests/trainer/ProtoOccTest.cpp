@@ -106,7 +106,14 @@ TEST(ResNetWeights, TheExportScriptsFileLoadsAndWrongFilesAreNamed) {
                               (d / "r50.pt").string() + " > /dev/null"),
               0);
     ResNet r50(ResNetOptions{"resnet50", 64});
-    EXPECT_EQ(LoadStateDict(*r50, d / "r50.pt").size(), 64u);
+    const std::string sha = LoadStateDict(*r50, d / "r50.pt");
+    EXPECT_EQ(sha.size(), 64u);
+    // The script never replaces a file: a second export onto it is refused, the bytes kept.
+    EXPECT_NE(test::RunPython(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) +
+                              "/scripts/export_resnet50.py --random --seed 2 --out " +
+                              (d / "r50.pt").string() + " 2> /dev/null"),
+              0);
+    EXPECT_EQ(LoadStateDict(*r50, d / "r50.pt"), sha);
     // The same file into another depth or width: names or shapes differ.
     ResNet r18(ResNetOptions{"resnet18", 64});
     const std::string extra = test::ErrorOf([&] { LoadStateDict(*r18, d / "r50.pt"); });
@@ -277,8 +284,8 @@ TEST(Prototypes, AdaptiveMeansAndTheEmaBankEqualAVoxelByVoxelRestatement) {
                               (d / "oracle.pt").string()),
               0);
     const auto oracle = LoadDict(d / "oracle.pt");
-    PrototypeEma ema(6, 5);
-    ema.bank = ema.bank.to(torch::kDouble);
+    torch::Tensor bank = torch::zeros({6, 5}, torch::kDouble);
+    torch::Tensor unseen = torch::ones({6}, torch::kBool);
     for (int step = 0; step < 3; ++step) {
         const std::string s = std::to_string(step);
         const torch::Tensor logits = oracle.at("logits" + s).clone().requires_grad_();
@@ -289,10 +296,10 @@ TEST(Prototypes, AdaptiveMeansAndTheEmaBankEqualAVoxelByVoxelRestatement) {
         proto.pow(2).sum().backward();
         EXPECT_LT((feats.grad() - oracle.at("grad" + s)).abs().max().item<double>(), 1e-12);
         EXPECT_FALSE(logits.grad().defined()) << "no gradient into the logits";
-        ema.Update(proto);
-        EXPECT_LT((ema.bank - oracle.at("bank" + s)).abs().max().item<double>(), 1e-12) << step;
+        MovePrototypeBank(bank, unseen, proto);
+        EXPECT_LT((bank - oracle.at("bank" + s)).abs().max().item<double>(), 1e-12) << step;
     }
-    EXPECT_TRUE(ema.assigned.all().item<bool>());
+    EXPECT_FALSE(unseen.any().item<bool>());
 }
 
 TEST(QueryDecoder, EvalOutputsGradientsTheSemanticScoresAndATrainingStepEqualItsRestatement) {

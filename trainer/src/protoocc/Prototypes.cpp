@@ -25,19 +25,16 @@ torch::Tensor AdaptivePrototypes(const torch::Tensor& logits, const torch::Tenso
     return torch::stack(rows);
 }
 
-PrototypeEma::PrototypeEma(std::int64_t classes, std::int64_t features, double m)
-    : bank(torch::zeros({classes, features})),
-      assigned(torch::zeros({classes}, torch::kBool)),
-      momentum(m) {}
-
-void PrototypeEma::Update(const torch::Tensor& adaptive) {
+void MovePrototypeBank(torch::Tensor& bank, torch::Tensor& unseen, const torch::Tensor& adaptive,
+                       double momentum) {
     torch::NoGradGuard no_grad;
     const torch::Tensor a = adaptive.detach().to(bank.dtype());
     const torch::Tensor present = a.sum(1) != 0;
-    const torch::Tensor first = present & ~assigned;
-    bank = torch::where(first.unsqueeze(1), a, bank);
-    assigned = assigned | present;
-    bank = torch::where(present.unsqueeze(1), bank * (1 - momentum) + a * momentum, bank);
+    const torch::Tensor first = present & (unseen != 0);
+    torch::Tensor w = torch::where(first.unsqueeze(1), a, bank);
+    w = torch::where(present.unsqueeze(1), w * (1 - momentum) + a * momentum, w);
+    bank.copy_(w);
+    unseen.copy_(((unseen != 0) & ~present).to(unseen.dtype()));
 }
 
 }  // namespace occ::train

@@ -13,15 +13,11 @@ namespace occ::train {
 /// for a class with no such voxel. No gradient flows into `logits`; it does into `features`.
 torch::Tensor AdaptivePrototypes(const torch::Tensor& logits, const torch::Tensor& features);
 
-/// The scene-agnostic prototypes [C, F] with, per class, whether it was ever assigned. After each
-/// training step: a class whose adaptive prototype is not all zeros is set to it the first time,
-/// and moved to (1 - momentum) bank + momentum adaptive after (momentum 0.01 as released).
-struct PrototypeEma {
-    torch::Tensor bank;      ///< [C, F]
-    torch::Tensor assigned;  ///< [C] bool
-    double momentum = 0.01;
-    PrototypeEma(std::int64_t classes, std::int64_t features, double m = 0.01);
-    void Update(const torch::Tensor& adaptive);
-};
+/// The scene-agnostic prototypes after a training step, in place: `bank` [C, F], and `unseen` [C]
+/// (non-zero for a class never assigned; any dtype). A class whose adaptive prototype is not all
+/// zeros is set to it the first time, and every such class is then moved to
+/// (1 - momentum) bank + momentum adaptive (momentum 0.01 as released). No gradient.
+void MovePrototypeBank(torch::Tensor& bank, torch::Tensor& unseen, const torch::Tensor& adaptive,
+                       double momentum = 0.01);
 
 }  // namespace occ::train

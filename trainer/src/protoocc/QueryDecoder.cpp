@@ -46,17 +46,7 @@ QueryOutput QueryDecoderImpl::forward(const torch::Tensor& voxels, const torch::
                                       const torch::Tensor& head_features) {
     const std::int64_t batch = voxels.size(0);
     const torch::Tensor adaptive = AdaptivePrototypes(head_logits, head_features);
-    if (is_training()) {
-        // The released update: a class's first prototype is copied, every present one moved.
-        torch::NoGradGuard no_grad;
-        const torch::Tensor a = adaptive.detach().to(bank_->weight.dtype());
-        const torch::Tensor present = a.sum(1) != 0;
-        const torch::Tensor first = first_ > 0.5;
-        torch::Tensor w = torch::where((present & first).unsqueeze(1), a, bank_->weight);
-        w = torch::where(present.unsqueeze(1), w * (1 - o_.ema) + a * o_.ema, w);
-        bank_->weight.copy_(w);
-        first_.copy_((first & ~present).to(first_.dtype()));
-    }
+    if (is_training()) MovePrototypeBank(bank_->weight, first_, adaptive, o_.ema);
     const torch::Tensor q0 = query_feat_->weight + global_->forward(bank_->weight) +
                              local_->forward(adaptive.to(bank_->weight.dtype()));
     torch::Tensor q = embed_->forward(q0).unsqueeze(1).expand({-1, batch, -1});  // [Q, B, C]
