@@ -83,7 +83,7 @@ struct Batch {
 // The trainer's loss named as in tests/trainer/loss_oracle.py, on logits [1, K, N].
 torch::Tensor OurLoss(const std::string& name, const torch::Tensor& z, const Batch& b) {
     const torch::Tensor y = b.y.unsqueeze(0), zt = Batch::Vol(b.zt);
-    const auto weighted = [&](const VoxelTermLoss::Term& term) {
+    const auto weighted = [&](const VoxelTermLoss::PerElement& term) {
         return VoxelTermLoss(name, term, b.w)(z, y);
     };
     using T = const torch::Tensor&;

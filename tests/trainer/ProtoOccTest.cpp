@@ -327,7 +327,7 @@ TEST(QueryDecoder, EvalOutputsGradientsTheSemanticScoresAndATrainingStepEqualIts
     EXPECT_LT(MaxRelative(dec->named_parameters()["prototype_EMA_feat.weight"].grad(),
                           oracle.at("grad.bank")),
               1e-10);  // the bank is a parameter too, as released
-    const torch::Tensor sem = SemanticScores({out.classes.detach(), out.masks.detach()}, {8, 8, 4});
+    const torch::Tensor sem = SemanticScores({out.classes.detach(), out.masks.detach(), {}, {}}, {8, 8, 4});
     EXPECT_LT(MaxRelative(sem, oracle.at("semantic")), 1e-12);
     dec->train();
     const QueryOutput t =

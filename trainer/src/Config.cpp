@@ -96,6 +96,33 @@ void BindCamera(CameraDataConfig& c, yaml::Fields& f) {
     f("std", c.std, three);
 }
 
+// The protoocc section's keys.
+void BindProtoOcc(ProtoOccConfig& c, yaml::Fields& f) {
+    f("image_backbone", c.image_backbone,
+      Is<std::string>("resnet18, resnet34, resnet50 or resnet101", [](const std::string& v) {
+          return v == "resnet18" || v == "resnet34" || v == "resnet50" || v == "resnet101";
+      }));
+    const auto width = Is<int>("in [1, 4096]", [](const int& v) { return v >= 1 && v <= 4096; });
+    f("image_width", c.image_width, width);
+    f("neck_channels", c.neck_channels, width);
+    f("context", c.context, width);
+    f("voxel_channels", c.voxel_channels,
+      Is<int>("a positive multiple of 8 (8 attention heads)",
+              [](const int& v) { return v >= 8 && v % 8 == 0 && v <= 4096; }));
+    f("proto_dims", c.proto_dims, width);
+    f("convnext_blocks", c.convnext_blocks, Is<int>(">= 0", [](const int& v) { return v >= 0; }));
+    f("noisy_groups", c.noisy_groups,
+      Is<int>("in [0, 8]", [](const int& v) { return v >= 0 && v <= 8; }));
+    f("lovasz_weight", c.lovasz_weight, Is<double>(">= 0", NonNegative));
+    f("query_class_weight", c.query_class_weight, Is<double>(">= 0", NonNegative));
+    f("mask_weight", c.mask_weight, Is<double>(">= 0", NonNegative));
+    f("dice_weight", c.dice_weight, Is<double>(">= 0", NonNegative));
+    f("depth_weight", c.depth_weight, Is<double>(">= 0", NonNegative));
+    f("query_points", c.query_points, Is<int>(">= 1", [](const int& v) { return v >= 1; }));
+    if (f.Reading() || !c.image_weights.empty()) f("image_weights", c.image_weights);
+    if (f.Reading() || !c.init_from.empty()) f("init_from", c.init_from);
+}
+
 // Every key of a configuration, declared once with its range: the reader, the checks and the
 // writer (ToYaml, whose text the run records and the benchmark hashes) all come from here. The
 // order is the order ToYaml writes. `method` is written and read by its own code.
@@ -171,6 +198,8 @@ void BindFields(TrainConfig& c, yaml::Fields& root) {
     });
     if (root.Reading() || c.camera.enabled)
         root.Section("camera", [&](yaml::Fields& f) { BindCamera(c.camera, f); });
+    if (root.Reading() || c.model == "protoocc")
+        root.Section("protoocc", [&](yaml::Fields& f) { BindProtoOcc(c.protoocc, f); });
     root.Declare("method");
 }
 
@@ -194,8 +223,8 @@ TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
     yaml::Fields fields = yaml::Fields::Reader(root, {what, ""});
     BindFields(c, fields);
     fields.Close();
-    if (c.model != "lmscnet")
-        Fail(what, ": model.name '", c.model, "' is not a known backbone (lmscnet)");
+    if (c.model != "lmscnet" && c.model != "protoocc")
+        Fail(what, ": model.name '", c.model, "' is not a known backbone (lmscnet, protoocc)");
     if (c.train_sequences.empty()) Fail(what, ": data.train_sequences must be a non-empty list");
     if (!(c.camera.depth.d_min < c.camera.depth.d_max))
         Fail(what, ": camera.depth_min must be below camera.depth_max");
@@ -204,8 +233,18 @@ TrainConfig ParseTrainConfig(const std::string& text, const std::string& what) {
         Fail(what, ": camera.width and camera.height must be multiples of camera.depth_patch");
     if (c.camera.enabled && c.model == "lmscnet")
         Fail(what,
-             ": camera.enabled: model.name lmscnet reads LiDAR voxels, not images (the "
-             "camera model, ProtoOcc, is not in this build)");
+             ": camera.enabled: model.name lmscnet reads LiDAR voxels, not images (the camera "
+             "model is model.name protoocc)");
+    if (c.model == "protoocc" && !c.camera.enabled)
+        Fail(what, ": model.name protoocc reads image_2: set camera.enabled: true");
+    if (c.model == "protoocc" && c.batch_size < 2)
+        Fail(what,
+             ": train.batch_size must be at least 2 for protoocc (its depth net's BatchNorm1d over "
+             "the camera numbers cannot train on one sample)");
+    if (c.model == "protoocc" && c.multi_scale)
+        Fail(what, ": model.heads multi is LMSCNet's; protoocc has its voxel head and queries");
+    if (c.model != "protoocc" && root["protoocc"])
+        Fail(what, ": a protoocc section, but model.name is ", c.model);
     ReadMethod(root["method"], what, c.method);
     return c;
 }

@@ -20,6 +20,27 @@ struct CameraDataConfig {
     std::vector<double> std = {58.395, 57.12, 57.375};
 };
 
+/// The `protoocc:` section (model.name protoocc; written only then): the camera model's widths,
+/// the released SemanticKITTI ones the defaults (shared/spec/protoocc.md), and its own loss
+/// weights. The voxel head's CE weight is loss.ce_weight (10 as released) and its scal terms
+/// loss.geo_scal / sem_scal.
+struct ProtoOccConfig {
+    std::string image_backbone = "resnet50";  ///< resnet18 | resnet34 | resnet50 | resnet101
+    int image_width = 64;                     ///< the ResNet's stem channels (64 in torchvision)
+    int neck_channels = 512;                  ///< FPN 1024 / 2048 -> 512 (stride 16)
+    int context = 80;                         ///< numC_Trans: the splatted voxel features
+    int voxel_channels = 80;                  ///< voxel_out_channels: encoder out, query width
+    int proto_dims = 32;                      ///< the voxel head's features (the prototypes)
+    int convnext_blocks = 2;                  ///< per BEV stage of the dual-branch encoder
+    int noisy_groups = 2;                     ///< robust prototype learning's query groups
+    double lovasz_weight = 10.0;
+    double query_class_weight = 2.0, mask_weight = 5.0, dice_weight = 5.0;
+    double depth_weight = 1.0;
+    int query_points = 12544 * 4;  ///< sampled points per mask (at most the labelled voxels)
+    std::string image_weights;     ///< torchvision ResNet weights (scripts/export_resnet50.py)
+    std::string init_from;         ///< an occnl-train checkpoint whose model starts this run
+};
+
 /// A training configuration (trainer/configs/*.yaml). Every field is recorded in the run.
 struct TrainConfig {
     std::string name;
@@ -72,6 +93,7 @@ struct TrainConfig {
     // method (DPR-Occ, the baselines; `base` is L_base alone)
     MethodConfig method;
     CameraDataConfig camera;
+    ProtoOccConfig protoocc;
     std::string source;  ///< the file it came from
 
     /// d_t after `step` optimizer steps (1 = the first step's update), with `steps_per_epoch`

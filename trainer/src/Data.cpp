@@ -81,41 +81,50 @@ std::pair<torch::Tensor, torch::Tensor> FrameSource::Load(std::size_t i, bool fl
     return {input.contiguous(), target.contiguous()};
 }
 
-EpochDataset::EpochDataset(std::shared_ptr<const FrameSource> source, std::uint64_t seed, int epoch,
-                           bool shuffle, bool flip)
-    : source_(std::move(source)), seed_(seed), epoch_(epoch), flip_(flip) {
-    order_.resize(source_->Size());
-    for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = i;
+EpochOrder PlanEpoch(std::size_t frames, std::uint64_t seed, int epoch, bool shuffle) {
+    EpochOrder e;
+    e.order.resize(frames);
+    for (std::size_t i = 0; i < frames; ++i) e.order[i] = i;
     if (shuffle) {
         Rng rng(CounterHash(seed, static_cast<std::uint64_t>(epoch), 0x73687566));  // "shuf"
-        for (std::size_t i = order_.size(); i > 1; --i) {
+        for (std::size_t i = e.order.size(); i > 1; --i) {
             const auto j = static_cast<std::size_t>(rng.UniformInt(0, static_cast<int>(i) - 1));
-            std::swap(order_[i - 1], order_[j]);
+            std::swap(e.order[i - 1], e.order[j]);
         }
     }
-    positions_.resize(order_.size());
-    for (std::size_t i = 0; i < positions_.size(); ++i) positions_[i] = i;
+    e.positions.resize(frames);
+    for (std::size_t i = 0; i < frames; ++i) e.positions[i] = i;
+    return e;
 }
 
-void EpochDataset::Shard(int rank, int world) {
-    if (world <= 1 || order_.empty()) return;
+void ShardEpoch(EpochOrder& e, int rank, int world) {
+    if (world <= 1 || e.order.empty()) return;
     const std::size_t w = static_cast<std::size_t>(world);
-    const std::size_t total = (order_.size() + w - 1) / w * w;
-    std::vector<std::size_t> order, positions;
+    const std::size_t total = (e.order.size() + w - 1) / w * w;
+    EpochOrder out;
     for (std::size_t p = static_cast<std::size_t>(rank); p < total; p += w) {
-        const std::size_t q = p % order_.size();  // padding repeats the first positions
-        order.push_back(order_[q]);
-        positions.push_back(q);
+        const std::size_t q = p % e.order.size();  // padding repeats the first positions
+        out.order.push_back(e.order[q]);
+        out.positions.push_back(q);
     }
-    order_ = std::move(order);
-    positions_ = std::move(positions);
+    e = std::move(out);
 }
+
+EpochDataset::EpochDataset(std::shared_ptr<const FrameSource> source, std::uint64_t seed, int epoch,
+                           bool shuffle, bool flip)
+    : source_(std::move(source)),
+      plan_(PlanEpoch(source_->Size(), seed, epoch, shuffle)),
+      seed_(seed),
+      epoch_(epoch),
+      flip_(flip) {}
+
+void EpochDataset::Shard(int rank, int world) { ShardEpoch(plan_, rank, world); }
 
 torch::data::Example<> EpochDataset::get(std::size_t index) {
     const std::uint64_t h = CounterHash(seed_, static_cast<std::uint64_t>(epoch_),
-                                        positions_.at(index), 0x666c6970);  // "flip"
+                                        plan_.positions.at(index), 0x666c6970);  // "flip"
     auto [input, target] =
-        source_->Load(order_.at(index), flip_ && (h & 1u) != 0, flip_ && (h & 2u) != 0);
+        source_->Load(plan_.order.at(index), flip_ && (h & 1u) != 0, flip_ && (h & 2u) != 0);
     return {input, target};
 }
 

@@ -49,25 +49,34 @@ class FrameSource {
     std::map<std::string, io::KittiSequence> sequences_;
 };
 
+/// The frames of one epoch: `order` the frame (an index into the source) at each position,
+/// `positions` each one's position in the whole epoch (they differ after ShardEpoch).
+struct EpochOrder {
+    std::vector<std::size_t> order, positions;
+};
+/// The seeded order of an epoch (identity without `shuffle`).
+EpochOrder PlanEpoch(std::size_t frames, std::uint64_t seed, int epoch, bool shuffle);
+/// Keeps rank `rank`'s share of `world`, as torch's DistributedSampler does: the order padded to a
+/// multiple of `world` by repeating its first positions, then every world-th position from
+/// `rank`. Every rank gets the same number; each sample keeps its position in the whole epoch (its
+/// augmentation's key), so the samples do not depend on the number of processes.
+void ShardEpoch(EpochOrder& e, int rank, int world);
+
 /// The dataset of one epoch: frames in a seeded order, flips seeded per (epoch, position).
 class EpochDataset : public torch::data::datasets::Dataset<EpochDataset> {
   public:
     EpochDataset(std::shared_ptr<const FrameSource> source, std::uint64_t seed, int epoch,
                  bool shuffle, bool flip);
     torch::data::Example<> get(std::size_t index) override;
-    torch::optional<std::size_t> size() const override { return order_.size(); }
+    torch::optional<std::size_t> size() const override { return plan_.order.size(); }
     /// The frame (an index into the source) at each position of the epoch.
-    const std::vector<std::size_t>& Order() const { return order_; }
-    /// Keeps rank `rank`'s share of `world`, as torch's DistributedSampler does: the order padded
-    /// to a multiple of `world` by repeating its first positions, then every world-th position
-    /// from `rank`. Every rank gets the same number; each sample keeps the flips of its position
-    /// in the whole epoch, so the samples do not depend on the number of processes.
+    const std::vector<std::size_t>& Order() const { return plan_.order; }
+    /// ShardEpoch on this epoch (each sample keeps the flips of its position in the whole epoch).
     void Shard(int rank, int world);
 
   private:
     std::shared_ptr<const FrameSource> source_;
-    std::vector<std::size_t> order_;
-    std::vector<std::size_t> positions_;  ///< each sample's position in the whole epoch
+    EpochOrder plan_;
     std::uint64_t seed_;
     int epoch_;
     bool flip_;

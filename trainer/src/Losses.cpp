@@ -83,6 +83,11 @@ torch::Tensor VoxelNtd(const torch::Tensor& student, const torch::Tensor& teache
     return tau * tau * (log_q.exp() * (log_q - log_p)).sum(1);
 }
 
+torch::Tensor SemanticLoss::Term(const torch::Tensor& /*z*/, const torch::Tensor& /*y*/) const {
+    Fail("loss '", Name(), "' has no per-element term; it cannot train a head that reduces its ",
+         "own terms (ProtoOcc's query classes)");
+}
+
 torch::Tensor WeightedCrossEntropy::operator()(const torch::Tensor& logits,
                                                const torch::Tensor& target) const {
     auto options = F::CrossEntropyFuncOptions().ignore_index(kIgnoreIndex);

@@ -53,6 +53,10 @@ class SemanticLoss {
     virtual torch::Tensor operator()(const torch::Tensor& logits,
                                      const torch::Tensor& target) const = 0;
     virtual std::string Name() const = 0;
+    /// The loss's per-element term, z [N, K, ...] logits and y [N, ...] labels without 255, result
+    /// [N, ...], for heads that weight and reduce it their own way (ProtoOcc's query class loss,
+    /// 21 classes with the no-object). A loss without one cannot train those heads: occ::Error.
+    virtual torch::Tensor Term(const torch::Tensor& z, const torch::Tensor& y) const;
 };
 
 /// Class-weighted cross-entropy, ignore 255: sum_i w_{y_i} l_i / sum_i w_{y_i} (an undefined weight
@@ -63,6 +67,9 @@ class WeightedCrossEntropy : public SemanticLoss {
     torch::Tensor operator()(const torch::Tensor& logits,
                              const torch::Tensor& target) const override;
     std::string Name() const override { return "ce"; }
+    torch::Tensor Term(const torch::Tensor& z, const torch::Tensor& y) const override {
+        return VoxelCe(z, y);
+    }
 
   private:
     torch::Tensor weights_;
@@ -71,16 +78,19 @@ class WeightedCrossEntropy : public SemanticLoss {
 /// A per-voxel term reduced by WeightedMean (the robust baselines' semantic losses).
 class VoxelTermLoss : public SemanticLoss {
   public:
-    using Term = std::function<torch::Tensor(const torch::Tensor& z, const torch::Tensor& y)>;
-    VoxelTermLoss(std::string name, Term term, torch::Tensor weights)
+    using PerElement = std::function<torch::Tensor(const torch::Tensor& z, const torch::Tensor& y)>;
+    VoxelTermLoss(std::string name, PerElement term, torch::Tensor weights)
         : name_(std::move(name)), term_(std::move(term)), weights_(std::move(weights)) {}
     torch::Tensor operator()(const torch::Tensor& logits,
                              const torch::Tensor& target) const override;
     std::string Name() const override { return name_; }
+    torch::Tensor Term(const torch::Tensor& z, const torch::Tensor& y) const override {
+        return term_(z, y);
+    }
 
   private:
     std::string name_;
-    Term term_;
+    PerElement term_;
     torch::Tensor weights_;
 };
 

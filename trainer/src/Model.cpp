@@ -6,6 +6,19 @@
 
 namespace occ::train {
 
+ModelInput ModelInput::To(const torch::Device& device) const {
+    const auto move = [&](const torch::Tensor& t) { return t.defined() ? t.to(device) : t; };
+    ModelInput m;
+    m.occupancy = move(occupancy);
+    m.image = move(image);
+    m.p2 = move(p2);
+    m.lidar2cam = move(lidar2cam);
+    m.post_rot = move(post_rot);
+    m.post_tran = move(post_tran);
+    m.bda = move(bda);
+    return m;
+}
+
 namespace nn = torch::nn;
 
 std::int64_t CountParameters(const torch::nn::Module& m) {
@@ -161,8 +174,9 @@ class Lmscnet : public SscBackbone {
         InitWeights();
     }
 
-    SscOutput Forward(const torch::Tensor& input) override {
+    SscOutput Forward(const ModelInput& batch) override {
         namespace F = torch::nn::functional;
+        const torch::Tensor& input = batch.occupancy;
         const auto pool = [](const torch::Tensor& t) {
             return F::max_pool2d(t, F::MaxPool2dFuncOptions(2));
         };

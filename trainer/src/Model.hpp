@@ -5,30 +5,76 @@
 // one more class here.
 #include <torch/torch.h>
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "Losses.hpp"
+
 namespace occ::train {
+
+class TermLog;
+
+/// What a backbone reads of a batch: LiDAR models the input occupancy, camera models the image
+/// and its geometry (CameraData.hpp's CameraBatch, float64 matrices).
+struct ModelInput {
+    ModelInput() = default;
+    ModelInput(torch::Tensor occupancy_) : occupancy(std::move(occupancy_)) {}  // NOLINT: implicit
+    torch::Tensor occupancy;  ///< [B, Z, X, Y] float (height as channels, as LMSCNet takes it)
+    torch::Tensor image;      ///< [B, 3, H, W] float, normalised
+    torch::Tensor p2, lidar2cam, post_rot, post_tran, bda;  ///< [B, 3, 4], [B, 4, 4], ...
+    std::int64_t Size() const { return (occupancy.defined() ? occupancy : image).size(0); }
+    ModelInput To(const torch::Device& device) const;
+};
 
 /// What a backbone returns for a batch.
 struct SscOutput {
-    torch::Tensor logits;    ///< [B, 20, X, Y, Z] at full (training) resolution
+    /// [B, 20, X, Y, Z] at the grid the methods supervise (the training grid for LMSCNet; the
+    /// voxel head's, half of it in every axis, for ProtoOcc)
+    torch::Tensor logits;
     torch::Tensor features;  ///< [B, F, X, Y, Z] per-voxel features (for the prototype methods)
     std::vector<torch::Tensor>
         aux_logits;  ///< multi-scale heads: [B, 20, X/s, Y/s, Z/s], s = 2, 4, 8
+    /// [B, 20, X', Y', Z'] class scores at the training grid where they are not the logits
+    /// (ProtoOcc's query decoder, in eval mode); undefined: the logits predict.
+    torch::Tensor scores;
+    /// A backbone's own training outputs for its own loss terms (ProtoOcc: "query.classes",
+    /// "query.masks", the noisy groups' "rpl.N.classes" / "rpl.N.masks", "depth").
+    std::map<std::string, torch::Tensor> extra;
+    /// What predicts: `scores` when defined, else `logits`.
+    const torch::Tensor& Prediction() const { return scores.defined() ? scores : logits; }
+};
+
+/// The targets of one training step (on the device).
+struct StepTargets {
+    torch::Tensor target;             ///< [B, X, Y, Z] at the logits' grid, 255 ignored
+    std::vector<torch::Tensor> aux;   ///< the multi-scale heads'
+    torch::Tensor output;             ///< [B, X', Y', Z'] at the training grid (HeadScale() > 1)
+    torch::Tensor depth;              ///< [B, h, w] LiDAR depth bins of camera models (-1: none)
 };
 
 /// The interface of every SSC backbone.
 class SscBackbone : public torch::nn::Module {
   public:
-    /// `input`: [B, Z, X, Y] float occupancy (height as channels, as LMSCNet takes it).
-    virtual SscOutput Forward(const torch::Tensor& input) = 0;
+    virtual SscOutput Forward(const ModelInput& input) = 0;
     /// A fresh copy with the same parameters and buffers (the EMA teacher), on `device`.
     virtual std::shared_ptr<SscBackbone> Copy(const torch::Device& device) const = 0;
     virtual std::string Name() const = 0;
     /// Channels of `SscOutput::features`.
     virtual std::int64_t FeatureDims() const = 0;
+    /// The training grid over the logits' grid, per axis: 1, or 2 for ProtoOcc's voxel head.
+    virtual int HeadScale() const { return 1; }
+    /// True when Forward reads the image (ModelInput::image ...) instead of the occupancy.
+    virtual bool ReadsImages() const { return false; }
+    /// L_base of this backbone for a method's `base` (its semantic loss, weights and scal terms):
+    /// `base` on the logits and the multi-scale heads; a backbone with heads of its own adds their
+    /// terms (with `base.semantic` in place of every CE term) and logs them into `log`.
+    virtual torch::Tensor BaseLossOf(const SscOutput& out, const StepTargets& targets,
+                                     const BaseLoss& base, TermLog* log) const {
+        (void)log;
+        return base(out.logits, targets.target, out.aux_logits, targets.aux);
+    }
 };
 
 /// LMSCNet (Roldao et al., 3DV 2020): a 2D U-Net over the bird's-eye view with height as channels

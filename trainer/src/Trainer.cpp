@@ -13,7 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "Data.hpp"
+#include "RunData.hpp"
 #include "Distributed.hpp"
 #include "Downsample.hpp"
 #include "Losses.hpp"
@@ -29,6 +29,7 @@
 #include "occ/io/Files.hpp"
 #include "occ/io/OutputDir.hpp"
 #include "occ/io/VoxelIo.hpp"
+#include "protoocc/ProtoOccModel.hpp"
 
 namespace occ::train {
 
@@ -66,35 +67,12 @@ torch::Device ParseDevice(const std::string& text) {
     FailUsage("--device ", text, ": expected cpu, cuda or cuda:N");
 }
 
-// Multi-scale targets from the training-grid batch target, with the configured label rule.
-std::vector<torch::Tensor> AuxTargets(const torch::Tensor& target, const GridSpec& grid,
-                                      LabelDownscale rule, const torch::Device& device) {
-    std::vector<torch::Tensor> out;
-    const torch::Tensor cpu = target.to(torch::kCPU).to(torch::kUInt8).contiguous();
-    for (const int s : {2, 4, 8}) {
-        const GridSpec coarse = Coarsen(grid, s);
-        std::vector<torch::Tensor> batch;
-        for (std::int64_t b = 0; b < cpu.size(0); ++b) {
-            const torch::Tensor one = cpu[b].contiguous();
-            const std::vector<std::uint8_t> labels(one.data_ptr<std::uint8_t>(),
-                                                   one.data_ptr<std::uint8_t>() + one.numel());
-            std::vector<std::uint8_t> d = DownsampleLabels(labels, grid, s, rule);
-            batch.push_back(torch::from_blob(d.data(),
-                                             {coarse.dims[0], coarse.dims[1], coarse.dims[2]},
-                                             torch::kUInt8)
-                                .to(torch::kLong));
-        }
-        out.push_back(torch::stack(batch).to(device));
-    }
-    return out;
-}
-
 // The argmax of `model` on valid frame i, on the CPU as train ids.
-torch::Tensor PredictFrame(SscBackbone& model, const FrameSource& valid, std::size_t i,
+torch::Tensor PredictFrame(SscBackbone& model, const RunData& data, std::size_t i,
                            const torch::Device& device) {
-    auto [input, target] = valid.Load(i);
-    return model.Forward(input.unsqueeze(0).to(device))
-        .logits.argmax(1)[0]
+    return model.Forward(data.Valid(i).first.To(device))
+        .Prediction()
+        .argmax(1)[0]
         .to(torch::kCPU)
         .to(torch::kUInt8)
         .contiguous();
@@ -103,15 +81,15 @@ torch::Tensor PredictFrame(SscBackbone& model, const FrameSource& valid, std::si
 // Scores `model` on the valid frames with occ::eval (argmax vs the targets at the training grid).
 // With several processes each scores every world-th frame and the confusion matrices are summed
 // (integer counts: the same scores as one process).
-eval::SscScores Validate(SscBackbone& model, const FrameSource& valid, const torch::Device& device,
+eval::SscScores Validate(SscBackbone& model, const RunData& data, const torch::Device& device,
                          Collective& comm) {
     torch::NoGradGuard no_grad;
     model.eval();
     eval::ConfusionMatrix conf;
     const auto world = static_cast<std::size_t>(comm.World());
-    for (std::size_t i = static_cast<std::size_t>(comm.Rank()); i < valid.Size(); i += world) {
-        const torch::Tensor pred = PredictFrame(model, valid, i, device);
-        const torch::Tensor t = valid.Load(i).second.to(torch::kUInt8).contiguous();
+    for (std::size_t i = static_cast<std::size_t>(comm.Rank()); i < data.ValidSize(); i += world) {
+        const torch::Tensor pred = PredictFrame(model, data, i, device);
+        const torch::Tensor t = data.Valid(i).second;
         eval::AccumulateTrain(pred.data_ptr<std::uint8_t>(), t.data_ptr<std::uint8_t>(),
                               static_cast<std::size_t>(t.numel()), conf);
     }
@@ -228,7 +206,8 @@ class Trainer {
     RunResult Run() {
         const int start = Start();
         if (options_.validate_only) {
-            if (!valid_) Fail("--validate-only: the configuration has no valid_sequences");
+            if (data_->ValidSize() == 0)
+                Fail("--validate-only: the configuration has no valid_sequences");
             EpochRecord rec;
             rec.epoch = start - 1;
             rec.processes = comm_->World();
@@ -240,7 +219,7 @@ class Trainer {
         for (int epoch = start; epoch <= config_.epochs; ++epoch) {
             if (options_.stop_after > 0 && ran == options_.stop_after) break;
             EpochRecord rec = TrainEpoch(epoch);
-            if (valid_ && config_.validate_every > 0 &&
+            if (data_->ValidSize() > 0 && config_.validate_every > 0 &&
                 (epoch % config_.validate_every == 0 || epoch == config_.epochs))
                 ValidateInto(rec);
             result_.epochs.push_back(rec);
@@ -261,23 +240,53 @@ class Trainer {
   private:
     void SetUpData() {
         pack_ = std::make_shared<const pack::Pack>(pack::Pack::Open(paths_.pack));
-        train_ = std::make_shared<const FrameSource>(
-            pack_, config_.train_variant, config_.train_sequences, paths_.input, config_.downsample,
-            config_.max_train_frames, rule_);
-        if (!config_.valid_sequences.empty())
-            valid_ = std::make_shared<const FrameSource>(
-                pack_, config_.valid_variant, config_.valid_sequences, paths_.input,
-                config_.downsample, config_.max_valid_frames, rule_);
-        grid_ = train_->TrainGrid();
-        if (grid_.dims[0] % 8 != 0 || grid_.dims[1] % 8 != 0)
+        data_ = MakeRunData(config_, pack_, paths_.input, config_.model == "protoocc");
+        grid_ = data_->Grid();
+        if (config_.model == "lmscnet" && (grid_.dims[0] % 8 != 0 || grid_.dims[1] % 8 != 0))
             Fail("training grid ", grid_.Describe(),
                  ": LMSCNet needs x and y dims that are multiples of 8");
     }
 
+    std::shared_ptr<SscBackbone> MakeModel() const {
+        if (config_.model == "protoocc") {
+            ProtoOccModelOptions o;
+            o.config = config_.protoocc;
+            o.camera = config_.camera;
+            o.grid = grid_;
+            o.classes = ClassTable::kNumTrain;
+            return MakeProtoOcc(o);
+        }
+        return MakeLmscnet(grid_.dims[2], ClassTable::kNumTrain, config_.multi_scale,
+                           config_.head_width);
+    }
+
+    // protoocc.image_weights and protoocc.init_from (before the EMA copy and the optimizer).
+    void LoadInitialWeights() {
+        const ProtoOccConfig& p = config_.protoocc;
+        if (config_.model != "protoocc") return;
+        if (!p.image_weights.empty())
+            image_weights_sha_ = LoadImageWeights(*model_, p.image_weights);
+        if (!p.init_from.empty()) {
+            const std::string bytes = OpenCheckpoint(p.init_from);
+            std::istringstream payload(bytes);
+            torch::serialize::InputArchive archive, m;
+            try {
+                archive.load_from(payload, torch::kCPU);
+                archive.read("model", m);
+                model_->load(m);
+            } catch (const c10::Error& e) {
+                std::string what = e.what_without_backtrace();
+                Fail(p.init_from, ": protoocc.init_from: not a checkpoint of this model (",
+                     what.substr(0, what.find('\n')), ")");
+            }
+            init_from_sha_ = Sha256::Hex(bytes.data(), bytes.size());
+        }
+    }
+
     void SetUpModel() {
         torch::manual_seed(config_.seed);
-        model_ = MakeLmscnet(grid_.dims[2], ClassTable::kNumTrain, config_.multi_scale,
-                             config_.head_width);
+        model_ = MakeModel();
+        LoadInitialWeights();
         model_->to(device_);
         ema_ = model_->Copy(device_);
         ema_buffers_ = ParseEmaBuffers(config_.ema_buffers);
@@ -311,10 +320,8 @@ class Trainer {
     // multiple of the world, as EpochDataset::Shard), in batches, `accumulate` batches a step.
     std::int64_t StepsPerEpoch() const {
         const auto ceil_div = [](std::size_t a, std::size_t b) { return (a + b - 1) / b; };
-        const std::size_t per_rank =
-            ceil_div(train_->Size(), static_cast<std::size_t>(comm_->World()));
-        const std::size_t batches =
-            ceil_div(per_rank, static_cast<std::size_t>(config_.batch_size));
+        const std::size_t batches = ceil_div(data_->EpochSize(comm_->Rank(), comm_->World()),
+                                             static_cast<std::size_t>(config_.batch_size));
         return static_cast<std::int64_t>(
             ceil_div(batches, static_cast<std::size_t>(config_.accumulate)));
     }
@@ -422,17 +429,10 @@ class Trainer {
         rec.epoch = epoch;
         rec.lr = config_.LearningRate(epoch);
         SetLearningRate(rec.lr);
-        EpochDataset dataset(train_, config_.seed, epoch, true, config_.flip);
-        dataset.Shard(comm_->Rank(), comm_->World());
-        const std::vector<std::size_t> order = dataset.Order();
+        const std::size_t epoch_size = data_->EpochSize(comm_->Rank(), comm_->World());
         const auto batch_size = static_cast<std::size_t>(config_.batch_size);
-        const std::size_t batches = (order.size() + batch_size - 1) / batch_size;
+        const std::size_t batches = (epoch_size + batch_size - 1) / batch_size;
         const auto accumulate = static_cast<std::size_t>(config_.accumulate);
-        auto loader = torch::data::make_data_loader<torch::data::samplers::SequentialSampler>(
-            std::move(dataset).map(torch::data::transforms::Stack<>()),
-            torch::data::DataLoaderOptions()
-                .batch_size(static_cast<std::size_t>(config_.batch_size))
-                .workers(static_cast<std::size_t>(config_.workers)));
         model_->train();
         method_->OnEpochStart(epoch, *model_);
         terms_.Reset();
@@ -440,20 +440,15 @@ class Trainer {
         std::size_t steps = 0, samples = 0, batch_index = 0;
         sync_seconds_ = 0.0;
         const auto world = static_cast<std::size_t>(comm_->World());
-        for (auto& batch : *loader) {
-            std::vector<std::int64_t> frames;
-            for (std::int64_t b = 0; b < batch.data.size(0); ++b)
-                frames.push_back(
-                    static_cast<std::int64_t>(order.at(samples + static_cast<std::size_t>(b))));
+        data_->Epoch(epoch, comm_->Rank(), comm_->World(), device_, [&](TrainBatch& batch) {
             // Batches are grouped `accumulate` at a time (the last group of the epoch may be
             // shorter); each group is one optimizer step.
             const std::size_t first = batch_index / accumulate * accumulate;
             const std::size_t group = std::min(accumulate, batches - first);
             const bool last = batch_index + 1 == first + group;
-            const double l = Step(epoch, batch.data.to(device_), batch.target.to(device_), frames,
-                                  batch_index == first, last, group, group_sum);
+            const double l = Step(epoch, batch, batch_index == first, last, group, group_sum);
             ++batch_index;
-            samples += frames.size();
+            samples += batch.frames.size();
             if (last) {
                 if (steps == 0) rec.first_loss = l;
                 sum += l;
@@ -461,10 +456,10 @@ class Trainer {
             }
             if (lead_)
                 Progress(options_.quiet, epoch, config_.epochs, samples * world,
-                         order.size() * world,
+                         epoch_size * world,
                          sum / static_cast<double>(std::max<std::size_t>(1, steps)),
                          static_cast<double>(samples * world) / clock.Seconds());
-        }
+        });
         if (lead_ && !options_.quiet && ::isatty(2) != 0) std::fprintf(stderr, "\n");
         rec.loss = sum / static_cast<double>(std::max<std::size_t>(1, steps));
         rec.terms = AverageTerms(terms_.Means());
@@ -537,14 +532,34 @@ class Trainer {
     // batches, `last` ends it with the optimizer step). Returns the group's loss, averaged over
     // its batches and the ranks, at its last batch. A non-finite loss stops the run, on every
     // rank, before it reaches the weights or the EMA teacher.
-    double Step(int epoch, const torch::Tensor& input, const torch::Tensor& target,
-                const std::vector<std::int64_t>& frames, bool first, bool last, std::size_t group,
+    // The targets of a batch at the grids of the model's heads.
+    StepTargets TargetsOf(const TrainBatch& batch) const {
+        StepTargets t;
+        const int scale = model_->HeadScale();
+        if (scale > 1) {
+            // ProtoOcc's voxel head: its own x2 rule (shared/spec/protoocc.md).
+            t.output = batch.target;
+            t.target = DownsampleTargets(batch.target, grid_, scale, LabelDownscale::kProtoOcc,
+                                         device_);
+        } else {
+            t.target = batch.target;
+        }
+        if (config_.multi_scale)
+            for (const int s : {2, 4, 8})
+                t.aux.push_back(DownsampleTargets(batch.target, grid_, s, rule_, device_));
+        t.depth = batch.depth;
+        return t;
+    }
+
+    double Step(int epoch, const TrainBatch& batch, bool first, bool last, std::size_t group,
                 double& group_sum) {
-        const std::vector<torch::Tensor> aux = config_.multi_scale
-                                                   ? AuxTargets(target, grid_, rule_, device_)
-                                                   : std::vector<torch::Tensor>{};
-        const SscOutput out = model_->Forward(input);
-        const StepContext ctx(epoch, step_, input, target, aux, frames, out, *ema_);
+        const StepTargets targets = TargetsOf(batch);
+        const SscOutput out = model_->Forward(batch.input);
+        StepContext ctx(epoch, step_, batch.input, targets.target, targets.aux, batch.frames, out,
+                        *ema_);
+        ctx.model = model_.get();
+        ctx.targets = &targets;
+        ctx.log = &terms_;
         torch::Tensor loss = method_->Loss(ctx, terms_);
         const torch::Tensor reg = method_->Regulariser(*model_);
         if (reg.defined()) {
@@ -574,8 +589,8 @@ class Trainer {
     }
 
     void ValidateInto(EpochRecord& rec) {
-        const eval::SscScores s = Validate(*model_, *valid_, device_, *comm_);
-        const eval::SscScores e = Validate(*ema_, *valid_, device_, *comm_);
+        const eval::SscScores s = Validate(*model_, *data_, device_, *comm_);
+        const eval::SscScores e = Validate(*ema_, *data_, device_, *comm_);
         rec.validated = true;
         rec.iou = s.iou_completion;
         rec.miou = s.iou_mean;
@@ -708,8 +723,16 @@ class Trainer {
             {"steps_per_epoch", StepsPerEpoch()},
             {"ema_momentum",
              config_.EmaMomentum(std::numeric_limits<std::int32_t>::max(), StepsPerEpoch())},
-            {"train_frames", train_->Size()},
-            {"valid_frames", valid_ ? valid_->Size() : 0},
+            {"image_weights", config_.protoocc.image_weights.empty()
+                                  ? json(nullptr)
+                                  : json{{"file", config_.protoocc.image_weights},
+                                         {"sha256", image_weights_sha_}}},
+            {"init_from", config_.protoocc.init_from.empty()
+                              ? json(nullptr)
+                              : json{{"file", config_.protoocc.init_from},
+                                     {"sha256", init_from_sha_}}},
+            {"train_frames", data_->TrainSize()},
+            {"valid_frames", data_->ValidSize()},
             {"epochs", epochs}};
         io::WriteAtomic(paths_.out / "log.json", log.dump(2) + "\n");
     }
@@ -717,21 +740,21 @@ class Trainer {
     // Predictions of the trained model (or of its EMA teacher) at the pack's grid, in raw ids
     // (the submission format).
     fs::path Predict() {
-        if (!valid_) Fail("--predict: the configuration has no valid_sequences");
+        if (data_->ValidSize() == 0) Fail("--predict: the configuration has no valid_sequences");
         torch::NoGradGuard no_grad;
         SscBackbone& predictor = options_.predict_ema ? *ema_ : *model_;
         predictor.eval();
         const ClassTable& classes = io::DefaultClassTable();
         const fs::path root = paths_.out / "predictions";
-        for (std::size_t i = 0; i < valid_->Size(); ++i) {
-            const torch::Tensor pred = PredictFrame(predictor, *valid_, i, device_);
+        for (std::size_t i = 0; i < data_->ValidSize(); ++i) {
+            const torch::Tensor pred = PredictFrame(predictor, *data_, i, device_);
             std::vector<std::uint8_t> train_ids(pred.data_ptr<std::uint8_t>(),
                                                 pred.data_ptr<std::uint8_t>() + pred.numel());
             if (config_.downsample > 1)
                 train_ids = Upsample(train_ids, pack_->Grid(), config_.downsample);
             std::vector<std::uint16_t> raw(train_ids.size());
             for (std::size_t v = 0; v < raw.size(); ++v) raw[v] = classes.RawOfTrain(train_ids[v]);
-            const FrameRef& f = valid_->Frame(i);
+            const FrameRef f = data_->ValidFrame(i);
             const fs::path dir = root / "sequences" / f.sequence / "predictions";
             fs::create_directories(dir);
             io::WriteVoxelLabels(dir / (io::FrameName(f.frame) + ".label"), raw, pack_->Grid());
@@ -749,7 +772,8 @@ class Trainer {
     double sync_seconds_ = 0.0;
     LabelDownscale rule_;
     std::shared_ptr<const pack::Pack> pack_;
-    std::shared_ptr<const FrameSource> train_, valid_;
+    std::unique_ptr<RunData> data_;
+    std::string image_weights_sha_, init_from_sha_;
     GridSpec grid_;
     std::shared_ptr<SscBackbone> model_, ema_;
     EmaBuffers ema_buffers_ = EmaBuffers::kCopy;

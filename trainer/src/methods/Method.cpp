@@ -22,6 +22,8 @@ std::map<std::string, double> TermLog::Means() const {
 void TermLog::Reset() { sums_.clear(); }
 
 torch::Tensor LossMethod::Base(const StepContext& step) const {
+    if (step.model != nullptr && step.targets != nullptr)
+        return step.model->BaseLossOf(*step.student, *step.targets, loss_, step.log);
     return loss_(step.student->logits, *step.target, step.student->aux_logits, *step.aux_targets);
 }
 
@@ -35,7 +37,7 @@ BaseLoss MakeBaseLoss(std::shared_ptr<SemanticLoss> semantic, const MethodSetup&
     return BaseLoss{std::move(semantic), setup.sem_scal, setup.geo_scal, setup.ce_weight};
 }
 
-SscOutput TeacherForward(SscBackbone& teacher, const torch::Tensor& input) {
+SscOutput TeacherForward(SscBackbone& teacher, const ModelInput& input) {
     torch::NoGradGuard no_grad;
     const bool was_training = teacher.is_training();
     teacher.eval();

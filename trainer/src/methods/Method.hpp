@@ -21,13 +21,13 @@ namespace occ::train {
 /// What a method sees of one training step (references to the trainer's tensors, valid during the
 /// step).
 struct StepContext {
-    StepContext(int epoch_, std::int64_t step_, const torch::Tensor& input_,
-                const torch::Tensor& target_, const std::vector<torch::Tensor>& aux_targets_,
+    StepContext(int epoch_, std::int64_t step_, ModelInput input_, const torch::Tensor& target_,
+                const std::vector<torch::Tensor>& aux_targets_,
                 const std::vector<std::int64_t>& frames_, const SscOutput& student_,
                 SscBackbone& teacher_)
         : epoch(epoch_),
           step(step_),
-          input(&input_),
+          input(std::move(input_)),
           target(&target_),
           aux_targets(&aux_targets_),
           frames(&frames_),
@@ -35,12 +35,18 @@ struct StepContext {
           teacher(&teacher_) {}
     int epoch;                    ///< 1-based
     std::int64_t step;            ///< global optimizer step, 0-based
-    const torch::Tensor* input;   ///< [B, Z, X, Y] occupancy (the teacher's input)
-    const torch::Tensor* target;  ///< [B, X, Y, Z] noisy train ids, 255 ignored
+    ModelInput input;             ///< the batch as the backbones read it (the teacher's input)
+    const torch::Tensor* target;  ///< [B, X, Y, Z] noisy train ids at the logits' grid, 255 ignored
     const std::vector<torch::Tensor>* aux_targets;  ///< multi-scale heads' targets
     const std::vector<std::int64_t>* frames;        ///< training-set indices of the samples
     const SscOutput* student;                       ///< the student's forward (with graph)
     SscBackbone* teacher;                           ///< the EMA teacher (forward only)
+    /// Set by the trainer: the student backbone, every target of the step and the log, so that
+    /// L_base includes the backbone's own terms (SscBackbone::BaseLossOf). Without them (tests
+    /// of LiDAR methods) L_base is the loss on the logits and the multi-scale heads.
+    const SscBackbone* model = nullptr;
+    const StepTargets* targets = nullptr;
+    TermLog* log = nullptr;
 };
 
 /// Per-epoch means of the terms a method logs. Terms are added as detached tensors and summed on
@@ -125,7 +131,7 @@ std::unique_ptr<Method> MakeMethod(const MethodConfig& config, const MethodSetup
 
 /// The teacher's forward on the step's input, in eval mode and without a graph, so that its
 /// BatchNorm statistics stay untouched (they follow the student through the EMA).
-SscOutput TeacherForward(SscBackbone& teacher, const torch::Tensor& input);
+SscOutput TeacherForward(SscBackbone& teacher, const ModelInput& input);
 
 /// sum |theta| over every parameter (ANL / JAL's L1 regulariser).
 torch::Tensor L1OfParameters(const SscBackbone& model);

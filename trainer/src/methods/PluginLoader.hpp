@@ -7,7 +7,7 @@
 #include <vector>
 
 /// Bumped whenever the Method interface or the registration functions change.
-#define OCCNL_METHOD_PLUGIN_ABI 1
+#define OCCNL_METHOD_PLUGIN_ABI 2
 
 extern "C" {
 /// What a plugin says about itself (returned by its occnl_method_plugin_v1()).

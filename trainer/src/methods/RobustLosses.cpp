@@ -10,7 +10,7 @@ namespace {
 // L_base with a per-voxel semantic term, plus delta * sum |theta| in place of weight decay.
 class RobustLoss : public LossMethod {
   public:
-    RobustLoss(std::string name, VoxelTermLoss::Term term, const MethodSetup& setup,
+    RobustLoss(std::string name, VoxelTermLoss::PerElement term, const MethodSetup& setup,
                double l1 = 0.0)
         : LossMethod(name, MakeBaseLoss(std::make_shared<VoxelTermLoss>(name, std::move(term),
                                                                         setup.class_weights),

@@ -27,7 +27,7 @@ class Sntd : public LossMethod {
         log.Add("base", base);
         if (!snapshot_) return base;
         // Every head is distilled against the snapshot's same head, class-weighted like the CE.
-        const SscOutput t = TeacherForward(*snapshot_, *step.input);
+        const SscOutput t = TeacherForward(*snapshot_, step.input);
         torch::Tensor ntd = Ntd(step.student->logits, t.logits, *step.target);
         for (std::size_t s = 0; s < t.aux_logits.size(); ++s)
             ntd = ntd + Ntd(step.student->aux_logits[s], t.aux_logits[s], (*step.aux_targets)[s]);

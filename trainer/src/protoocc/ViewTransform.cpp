@@ -11,7 +11,7 @@ torch::Tensor FrustumGeometry(const torch::Tensor& p2, const torch::Tensor& lida
     if (feat_w < 2 || feat_h < 2 || image_w < 2 || image_h < 2)
         Fail("FrustumGeometry: image ", image_w, " x ", image_h, " and features ", feat_w, " x ",
              feat_h, " must be at least 2 x 2");
-    const auto f64 = torch::TensorOptions().dtype(torch::kDouble);
+    const auto f64 = torch::TensorOptions().dtype(torch::kDouble).device(p2.device());
     const std::int64_t depth_bins = bins.Bins();
     const torch::Tensor d = bins.d_min + bins.step * torch::arange(depth_bins, f64);
     const torch::Tensor u = torch::linspace(0.0, image_w - 1.0, feat_w, f64);

@@ -32,7 +32,7 @@ class DprOcc : public LossMethod {
         const bool robust = step.epoch > o_.warmup_epochs;
         const bool protos = o_.evidence != "pred";
         if (!robust && !(protos && o_.proto_warmup)) return base;
-        const SscOutput teacher = TeacherForward(*step.teacher, *step.input);
+        const SscOutput teacher = TeacherForward(*step.teacher, step.input);
         torch::Tensor probs, similarity, proto_valid, argmax;
         {
             torch::NoGradGuard no_grad;
