@@ -63,7 +63,7 @@ if(TARGET occnl_trainer)
     occnl_add_test(trainer
         SOURCES trainer/ModelTest.cpp trainer/LossesTest.cpp trainer/MethodsTest.cpp trainer/TrainerTest.cpp
                 trainer/TrainToolTest.cpp trainer/DistributedTest.cpp trainer/CameraDataTest.cpp
-                trainer/MatchingTest.cpp trainer/ProtoOccTest.cpp
+                trainer/MatchingTest.cpp trainer/ProtoOccTest.cpp trainer/QueryLossTest.cpp
         DEPS occnl_trainer occ::synth)
     target_compile_definitions(occnl_trainer_tests PRIVATE OCCNL_TRAIN_PATH="$<TARGET_FILE:occnl-train>")
     add_dependencies(occnl_trainer_tests occnl-train occnl)

@@ -9,7 +9,7 @@
 
 #include "Downsample.hpp"
 #include "TestUtil.hpp"
-#include "eval/PythonOracle.hpp"
+#include "TorchOracle.hpp"
 #include "occ/camera/Augment.hpp"
 #include "occ/camera/Pinhole.hpp"
 #include "occ/io/Files.hpp"
@@ -27,30 +27,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-bool HaveTorchvision() {
-    return std::system("/usr/bin/python3 -c 'import torchvision' > /dev/null 2>&1") == 0;
-}
-
-std::map<std::string, torch::Tensor> LoadDict(const fs::path& file) {
-    const std::vector<std::uint8_t> bytes = io::ReadBytes(file);
-    const c10::IValue v = torch::pickle_load(std::vector<char>(bytes.begin(), bytes.end()));
-    std::map<std::string, torch::Tensor> out;
-    for (const auto& e : v.toGenericDict()) out[e.key().toStringRef()] = e.value().toTensor();
-    return out;
-}
-
-double MaxRelative(const torch::Tensor& a, const torch::Tensor& b) {
-    return ((a - b).abs().max() / (b.abs().max() + 1e-30)).item<double>();
-}
-
-// Runs tests/trainer/SCRIPT WEIGHTS ORACLE in `d` (w.pt, oracle.pt); the oracle's tensors.
-std::map<std::string, torch::Tensor> Oracle(const test::TempDir& d, const std::string& script) {
-    EXPECT_EQ(test::RunPython(std::string(OCCNL_TESTS_DIR) + "/trainer/" + script + " " +
-                              (d / "w.pt").string() + " " + (d / "oracle.pt").string()),
-              0)
-        << script;
-    return LoadDict(d / "oracle.pt");
-}
+using test::HaveTorchvision;
+using test::LoadDict;
+using test::MaxRelative;
+using test::Oracle;
 
 class ResNetOracle : public ::testing::TestWithParam<std::string> {};
 
@@ -340,6 +320,90 @@ TEST(QueryDecoder, EvalOutputsGradientsTheSemanticScoresAndATrainingStepEqualIts
     EXPECT_TRUE(first[3].item<bool>()) << "class 3 unseen";
     EXPECT_LT(MaxRelative(t.classes.detach(), oracle.at("train.cls")), 1e-12);
     EXPECT_LT(MaxRelative(t.masks.detach(), oracle.at("train.masks")), 1e-12);
+}
+
+TEST(QueryDecoder, NoisyGroupsAndTheReleasedRescalingEqualTheirRestatement) {
+    OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
+    test::TempDir d;
+    const auto oracle = Oracle(d, "query_decoder_oracle.py");
+    QueryDecoderOptions o;
+    o.classes = 5;
+    o.channels = 16;
+    o.heads = 4;
+    o.proto_dims = 6;
+    o.attn_dropout = 0.0;
+    o.noisy_groups = 2;
+    QueryDecoder dec(o);
+    dec->to(torch::kDouble);
+    LoadStateDict(*dec, d / "w.pt");
+    dec->train();
+    const QueryOutput out = dec->forward(oracle.at("voxels"), oracle.at("logits"),
+                                         oracle.at("feats"), oracle.at("rpl.noisy"));
+    const torch::Tensor& cls = oracle.at("rpl.cls");
+    const torch::Tensor& masks = oracle.at("rpl.masks");
+    EXPECT_LT(MaxRelative(out.classes.detach(), cls.narrow(1, 10, 5)), 1e-12);
+    EXPECT_LT(MaxRelative(out.masks.detach(), masks.narrow(1, 10, 5)), 1e-12);
+    ASSERT_EQ(out.noisy_classes.size(), 2u);
+    for (std::int64_t g = 0; g < 2; ++g) {
+        EXPECT_LT(MaxRelative(out.noisy_classes[static_cast<std::size_t>(g)].detach(),
+                              cls.narrow(1, 5 * g, 5)),
+                  1e-12)
+            << g;
+        EXPECT_LT(MaxRelative(out.noisy_masks[static_cast<std::size_t>(g)].detach(),
+                              masks.narrow(1, 5 * g, 5)),
+                  1e-12)
+            << g;
+    }
+    // Evaluation has no noisy groups.
+    dec->eval();
+    EXPECT_TRUE(dec->forward(oracle.at("voxels"), oracle.at("logits"), oracle.at("feats"))
+                    .noisy_classes.empty());
+    // The released rescaling, growing and shrinking.
+    const torch::Tensor in = oracle.at("scale.in");
+    EXPECT_TRUE(torch::equal(ScaleMaskAsReleased(in, {9, 9, 5}), oracle.at("scale.up")));
+    EXPECT_TRUE(torch::equal(ScaleMaskAsReleased(in, {7, 8, 3}), oracle.at("scale.down")));
+}
+
+TEST(QueryDecoder, NoisyMasksFlipAboutTheirShareAndKeepTheirShape) {
+    torch::manual_seed(3);
+    // Two classes: 0 everywhere but a 4 x 4 x 2 block of class 1 in a 16 x 16 x 8 grid.
+    torch::Tensor labels = torch::zeros({1, 16, 16, 8}, torch::kLong);
+    labels.index_put_({0, torch::indexing::Slice(4, 8), torch::indexing::Slice(4, 8),
+                       torch::indexing::Slice(2, 4)},
+                      1);
+    const torch::Tensor none = NoisyClassMasks(labels, 3, 2, 0.0, 0.0);
+    ASSERT_EQ(none.sizes(), torch::IntArrayRef({1, 6, 16, 16, 8}));
+    // Without flips each mask is its class's, or its rescaled copy (a cube of side 17).
+    for (std::int64_t g = 0; g < 3; ++g) {
+        const torch::Tensor m = none[0][2 * g + 1];
+        const bool same = torch::equal(m, labels[0] == 1);
+        const bool scaled = torch::equal(m, ScaleMaskAsReleased(labels[0] == 1, {17, 17, 9}));
+        EXPECT_TRUE(same || scaled) << g;
+    }
+    // With mask_noise 0.2 about 0.2 x area voxels flip (XOR), over many draws.
+    // (A rescaled draw differs from the block in far more voxels: left out by its count.)
+    double flipped = 0.0;
+    int kept = 0;
+    const torch::Tensor base = labels[0] == 1;
+    for (int draw = 0; draw < 60; ++draw) {
+        const double x = torch::logical_xor(NoisyClassMasks(labels, 1, 2, 0.2, 0.0)[0][1], base)
+                             .sum()
+                             .item<double>();
+        if (x >= 30) continue;
+        flipped += x;
+        ++kept;
+    }
+    ASSERT_GT(kept, 15);
+    EXPECT_NEAR(flipped / kept, 0.2 * 32, 1.5);  // area 32: 6.4 flips expected
+    // The attention mask: 2 groups of 3 before 3 matching queries.
+    const torch::Tensor a = NoisyGroupAttentionMask(2, 3);
+    const std::vector<std::string> rows = {"000111000", "000111000", "000111000",
+                                           "111000000", "111000000", "111000000",
+                                           "111111000", "111111000", "111111000"};
+    for (std::int64_t r = 0; r < 9; ++r)
+        for (std::int64_t c = 0; c < 9; ++c)
+            EXPECT_EQ(a[r][c].item<bool>(), rows[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] == '1')
+                << r << ", " << c;
 }
 
 // KITTI sequence 00's P2 and Tr (calib.txt).

@@ -1,5 +1,7 @@
 #include "protoocc/QueryDecoder.hpp"
 
+#include <limits>
+
 #include "occ/core/Error.hpp"
 #include "protoocc/Prototypes.hpp"
 
@@ -62,8 +64,13 @@ QueryOutput QueryDecoderImpl::forward(const torch::Tensor& voxels, const torch::
                              local_->forward(local);
     torch::Tensor q = embed_->forward(q0).unsqueeze(1).expand({-1, batch, -1});  // [Q, B, C]
     // One self-attention layer, operation order (self_attn, norm), residual inside the attention.
-    const torch::Tensor mask =
-        noisy ? NoisyGroupAttentionMask(o_.noisy_groups, classes).to(q.device()) : torch::Tensor();
+    // LibTorch 1.13's MultiheadAttention adds attn_mask to the scores (a bool mask would add 1),
+    // so the blocked pairs go in as -inf, which is what PyTorch's boolean mask means.
+    torch::Tensor mask;
+    if (noisy)
+        mask = torch::zeros({q.size(0), q.size(0)}, q.options())
+                   .masked_fill(NoisyGroupAttentionMask(o_.noisy_groups, classes).to(q.device()),
+                                -std::numeric_limits<double>::infinity());
     q = attn_norm_(q + std::get<0>(attn_->forward(q, q, q, {}, false, mask)));
     const torch::Tensor out = post_norm_(q).transpose(0, 1);  // [B, Q, C]
     const torch::Tensor cls = cls_embed_(out);

@@ -134,10 +134,9 @@ Matched MatchQueries(const QueryOutput& out, const SceneClasses& scene, torch::T
     return m;
 }
 
-// Points of each matched mask (rows of `weights` [R, V]): the `importance` share of the most
-// uncertain (smallest |logit|) among oversample x N candidates drawn by class frequency, and the
-// rest drawn uniformly over the labelled voxels.
-torch::Tensor LossPoints(const torch::Tensor& masks, const torch::Tensor& weights,
+}  // namespace
+
+torch::Tensor SampleLossPoints(const torch::Tensor& masks, const torch::Tensor& weights,
                          std::int64_t n, const std::vector<std::int64_t>& dims,
                          const QueryLossOptions& o) {
     torch::NoGradGuard no_grad;
@@ -153,8 +152,6 @@ torch::Tensor LossPoints(const torch::Tensor& masks, const torch::Tensor& weight
     if (n == uncertain) return picked;
     return torch::cat({picked, Draw((weights > 0).to(weights.dtype()), n - uncertain)}, 1);
 }
-
-}  // namespace
 
 QueryTerms QueryGroupLoss(const QueryOutput& out, const SceneClasses& scene,
                           const SemanticLoss& semantic, const torch::Tensor& class_weights,
@@ -192,7 +189,7 @@ QueryTerms QueryGroupLoss(const QueryOutput& out, const SceneClasses& scene,
     const torch::Tensor targets = torch::stack(target_rows).to(rows.dtype());
     const torch::Tensor weights = torch::stack(weight_rows);
     points = std::min(points, (weights > 0).sum(1).min().item<std::int64_t>());
-    const torch::Tensor pts = LossPoints(rows, weights, points, scene.dims, o);
+    const torch::Tensor pts = SampleLossPoints(rows, weights, points, scene.dims, o);
     const torch::Tensor pred = SampleMasks(rows, pts, scene.dims);
     const torch::Tensor tgt = targets.gather(1, pts);
     const torch::Tensor wr = cw.index_select(0, labels.index({sample, query}));

@@ -60,6 +60,15 @@ torch::Tensor MatchingCost(const torch::Tensor& classes, const torch::Tensor& ma
                            const torch::Tensor& target_points, const torch::Tensor& labels,
                            const QueryLossOptions& options);
 
+/// The loss points of matched masks `masks` [R, x, y, z] (flat indices [R, n] into the grid
+/// `dims`), each row drawn from its scene's voxel weights `weights` [R, X Y Z] as released: the
+/// `importance` share of n is the most uncertain (smallest |logit|) among oversample x n
+/// candidates drawn by the weights without replacement, the rest drawn uniformly over the
+/// labelled voxels (weight > 0). Candidates are capped at the fewest labelled voxels of a row.
+torch::Tensor SampleLossPoints(const torch::Tensor& masks, const torch::Tensor& weights,
+                               std::int64_t n, const std::vector<std::int64_t>& dims,
+                               const QueryLossOptions& options);
+
 /// One group's three terms, already weighted (class_weight x, mask_weight x, dice_weight x).
 struct QueryTerms {
     torch::Tensor classes, mask, dice;
