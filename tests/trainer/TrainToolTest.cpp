@@ -11,6 +11,7 @@
 #include "ToolRunner.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/pack/Builder.hpp"
+#include "ProtoOccFixture.hpp"
 #include "pack/PackFixture.hpp"
 
 namespace occ::train {
@@ -151,6 +152,42 @@ TEST(TrainTool, EveryMethodTrainsAndItsPredictionsAreScored) {
         if (method == "dpr-occ") {
             EXPECT_NE(r.output.find("pll "), std::string::npos) << r.output;
             EXPECT_NE(config.find("warmup_epochs: 1"), std::string::npos) << config;
+        }
+        const test::RunResult eval = test::RunTool(
+            "eval --dataset " + root.string() + " --predictions " + (run / "predictions").string() +
+            " --labels " + (d / "pack").string() + " --allow-partial");
+        EXPECT_EQ(eval.code, 0) << method << "\n" << eval.output;
+        EXPECT_NE(eval.output.find("frames scored  1 of 5"), std::string::npos) << eval.output;
+    }
+}
+
+TEST(TrainTool, EveryMethodTrainsProtoOccAndItsPredictionsAreScored) {
+    // The camera model with every method (DPR-Occ's warm-up one epoch, so that its robust stage
+    // runs on the voxel head's features), predictions at the pack grid scored by occnl eval.
+    test::TempDir d;
+    const fs::path root = test::PackData::Get().Root();
+    pack::BuildOptions o;
+    o.variants = {"refined", "asym-90"};
+    pack::BuildPack(root, d / "pack", test::PackData::Get().MakeRecipe(), io::DefaultClassTable(),
+                    o);
+    test::WriteText(d / "p.yaml",
+                    test::TinyProtoOccYaml("asym-90", "method: {name: dpr-occ, warmup_epochs: 1}\n"));
+    for (const std::string method : {"base", "agce", "anl", "jal", "vbl", "sntd", "dpr-occ"}) {
+        const fs::path run = d / ("run-" + method);
+        const test::RunResult r = RunTrain(
+            "--config " + (d / "p.yaml").string() + " --pack " + (d / "pack").string() +
+            " --input " + root.string() + " --out " + run.string() + " --predict" +
+            (method == "dpr-occ" ? "" : " --method " + method));
+        ASSERT_EQ(r.code, 0) << method << "\n" << r.output;
+        EXPECT_NE(r.output.find("model protoocc, method " + method), std::string::npos) << r.output;
+        // The backbone's own terms are in every method's L_base.
+        for (const char* term : {"query_class", "query_mask", "query_dice", "rpl_class", "lovasz",
+                                 "depth", "voxel_ce"})
+            EXPECT_NE(r.output.find(std::string(term) + " "), std::string::npos)
+                << method << " logs no " << term << "\n"
+                << r.output;
+        if (method == "dpr-occ") {
+            EXPECT_NE(r.output.find("pll "), std::string::npos) << r.output;
         }
         const test::RunResult eval = test::RunTool(
             "eval --dataset " + root.string() + " --predictions " + (run / "predictions").string() +

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <tuple>
 
 #include "Config.hpp"
@@ -15,7 +16,11 @@
 #include "occ/io/Files.hpp"
 #include "occ/io/VoxelIo.hpp"
 #include "occ/pack/Builder.hpp"
+#include "ProtoOccFixture.hpp"
+#include "TorchOracle.hpp"
+#include "occ/core/Sha256.hpp"
 #include "pack/PackFixture.hpp"
+#include "protoocc/ProtoOccModel.hpp"
 
 namespace occ::train {
 namespace {
@@ -335,6 +340,87 @@ TEST(Trainer, EveryMethodResumesToTheSameNextStepLoss) {
             EXPECT_EQ(straight.epochs[1].terms.count("ntd"), 1u);
         }
     }
+}
+
+TEST(ProtoOccTrainer, ResumeGivesTheSameNextStepLossWithDprOcc) {
+    // Three epochs straight against two, then a resume: the third epoch's losses and terms are
+    // the same bits (the random draws of the query losses and noisy groups come from the saved
+    // generator; the decoder's bank and first-seen flags are in the model's state).
+    const TrainConfig c = ParseTrainConfig(
+        test::TinyProtoOccYaml("asym-50", "method: {name: dpr-occ, warmup_epochs: 1}\n") +
+            "# 3 epochs\n",
+        "protoocc test");
+    TrainConfig three = c;
+    three.epochs = 3;
+    test::TempDir d;
+    RunOptions quiet;
+    quiet.quiet = true;
+    const RunResult straight = RunTraining(three, Paths(d / "a"), quiet);
+    ASSERT_EQ(straight.epochs.size(), 3u);
+    RunOptions first = quiet;
+    first.stop_after = 2;
+    RunTraining(three, Paths(d / "b"), first);
+    RunOptions resume = quiet;
+    resume.resume = true;
+    const RunResult resumed = RunTraining(three, Paths(d / "b"), resume);
+    ASSERT_EQ(resumed.epochs.size(), 3u);
+    EXPECT_EQ(resumed.epochs[2].first_loss, straight.epochs[2].first_loss);
+    EXPECT_EQ(resumed.epochs[2].loss, straight.epochs[2].loss);
+    EXPECT_EQ(resumed.epochs[2].terms, straight.epochs[2].terms);
+    EXPECT_EQ(straight.epochs[2].terms.count("pll"), 1u);
+    EXPECT_TRUE(straight.epochs[2].validated);
+}
+
+TEST(ProtoOccTrainer, ImageWeightsAndAStartingCheckpointAreLoadedCheckedAndLogged) {
+    OCCNL_NEEDS(test::HaveTorchvision(), "python3-torchvision is needed (scripts/setup.sh)");
+    test::TempDir d;
+    ASSERT_EQ(test::RunPython(std::string(OCCNL_SOURCE_DIR_FOR_TESTS) +
+                              "/scripts/export_resnet50.py --random --depth resnet18 --out " +
+                              (d / "r18.pt").string()),
+              0);
+    // torchvision's widths: the stem's 64 channels.
+    std::string yaml = test::TinyProtoOccYaml("asym-50", "");
+    yaml.replace(yaml.find("image_width: 8"), 14, "image_width: 64");
+    TrainConfig c = ParseTrainConfig(yaml, "protoocc test");
+    c.epochs = 1;
+    c.protoocc.image_weights = (d / "r18.pt").string();
+    RunOptions quiet;
+    quiet.quiet = true;
+    RunTraining(c, Paths(d / "a"), quiet);
+    const std::vector<std::uint8_t> file = io::ReadBytes(d / "r18.pt");
+    const std::string sha = Sha256::Hex(file.data(), file.size());
+    const nlohmann::json log = nlohmann::json::parse(io::ReadText(d / "a/log.json"));
+    EXPECT_EQ(log.at("image_weights").at("sha256").get<std::string>(), sha);
+    // Loaded into the backbone, by name.
+    ProtoOccModelOptions o;
+    o.config = c.protoocc;
+    o.camera = c.camera;
+    o.grid = Coarsen(test::PackTestGrid(), 2);
+    const std::shared_ptr<SscBackbone> model = MakeProtoOcc(o);
+    EXPECT_EQ(LoadImageWeights(*model, d / "r18.pt"), sha);
+    const auto dict = test::LoadDict(d / "r18.pt");
+    EXPECT_TRUE(torch::equal(model->named_parameters()["img_backbone.layer1.0.conv1.weight"],
+                             dict.at("layer1.0.conv1.weight").to(torch::kFloat)));
+    // Another width does not fit: the names and shapes are checked.
+    TrainConfig narrow = ParseTrainConfig(test::TinyProtoOccYaml("asym-50", ""), "protoocc test");
+    narrow.protoocc.image_weights = (d / "r18.pt").string();
+    EXPECT_NE(test::ErrorOf([&] { RunTraining(narrow, Paths(d / "n"), quiet); }).find("r18.pt"),
+              std::string::npos);
+    // A run that starts from a checkpoint logs it; one of another model is refused, named.
+    TrainConfig next = c;
+    next.protoocc.image_weights.clear();
+    next.protoocc.init_from = (d / "a/checkpoints/last.pt").string();
+    RunTraining(next, Paths(d / "b"), quiet);
+    const nlohmann::json log_b = nlohmann::json::parse(io::ReadText(d / "b/log.json"));
+    const std::vector<std::uint8_t> ckpt = io::ReadBytes(d / "a/checkpoints/last.pt");
+    EXPECT_EQ(log_b.at("init_from").at("sha256").get<std::string>(),
+              Sha256::Hex(ckpt.data(), ckpt.size()));
+    RunTraining(SmallConfig(), Paths(d / "lidar"), quiet);
+    TrainConfig wrong = next;
+    wrong.protoocc.init_from = (d / "lidar/checkpoints/last.pt").string();
+    const std::string e = test::ErrorOf([&] { RunTraining(wrong, Paths(d / "w"), quiet); });
+    EXPECT_NE(e.find("not a checkpoint of this model"), std::string::npos) << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << e;
 }
 
 TEST(Trainer, ARunExtendsWithMoreEpochsButNotAnotherConfiguration) {

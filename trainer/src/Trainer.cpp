@@ -279,7 +279,8 @@ class Trainer {
                 Fail(p.init_from, ": protoocc.init_from: not a checkpoint of this model (",
                      what.substr(0, what.find('\n')), ")");
             }
-            init_from_sha_ = Sha256::Hex(bytes.data(), bytes.size());
+            const std::vector<std::uint8_t> file = io::ReadBytes(p.init_from);  // as sha256sum
+            init_from_sha_ = Sha256::Hex(file.data(), file.size());
         }
     }
 
