@@ -19,7 +19,7 @@ add_library(occnl_trainer STATIC
     src/methods/dpr_occ/DprOcc.cpp src/methods/Plugin.cpp src/protoocc/ResNet.cpp
     src/protoocc/ViewTransform.cpp src/protoocc/Neck.cpp src/protoocc/VoxelHead.cpp
     src/protoocc/DepthNet.cpp src/protoocc/DualBranch.cpp src/protoocc/Prototypes.cpp
-    src/protoocc/QueryDecoder.cpp src/protoocc/QueryLoss.cpp src/protoocc/ProtoOccModel.cpp src/RunData.cpp)
+    src/protoocc/QueryDecoder.cpp src/protoocc/QueryLoss.cpp src/protoocc/ProtoOccModel.cpp src/RunData.cpp src/Amp.cpp)
 target_include_directories(occnl_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${OCCNL_GENERATED_INCLUDE_DIR})
 target_link_libraries(occnl_trainer
     PUBLIC occnl_train_config occ::pack occ::eval occ::fusion occ::camera ${TORCH_LIBRARIES}

@@ -423,6 +423,91 @@ TEST(ProtoOccTrainer, ImageWeightsAndAStartingCheckpointAreLoadedCheckedAndLogge
     EXPECT_EQ(e.find('\n'), std::string::npos) << e;
 }
 
+TEST(ProtoOccTrainer, Bf16AutocastTrainsOnTheCpuAndFp16NeedsCuda) {
+    TrainConfig c = ParseTrainConfig(test::TinyProtoOccYaml("asym-50", ""), "protoocc test");
+    c.epochs = 1;
+    test::TempDir d;
+    RunOptions quiet;
+    quiet.quiet = true;
+    const RunResult fp32 = RunTraining(c, Paths(d / "fp32"), quiet);
+    TrainConfig bf16 = c;
+    bf16.amp = "bf16";
+    const RunResult mixed = RunTraining(bf16, Paths(d / "bf16"), quiet);
+    const double a = fp32.epochs[0].first_loss, b = mixed.epochs[0].first_loss;
+    EXPECT_TRUE(std::isfinite(b));
+    EXPECT_NE(a, b) << "autocast changed nothing";
+    EXPECT_NEAR(b, a, 0.02 * a) << "bf16 rounding, not another loss";
+    const nlohmann::json log = nlohmann::json::parse(io::ReadText(d / "bf16/log.json"));
+    EXPECT_EQ(log.at("amp").at("mode").get<std::string>(), "bf16");
+    EXPECT_NE(io::ReadText(d / "bf16/config.yaml").find("amp: bf16"), std::string::npos);
+    EXPECT_EQ(io::ReadText(d / "fp32/config.yaml").find(" amp:"), std::string::npos);
+    TrainConfig fp16 = c;
+    fp16.amp = "fp16";
+    EXPECT_NE(test::ErrorOf([&] { RunTraining(fp16, Paths(d / "fp16"), quiet); })
+                  .find("train.amp fp16 needs --device cuda"),
+              std::string::npos);
+}
+
+TEST(ProtoOccTrainer, ItsKeysRoundTripAndWrongCombinationsAreNamed) {
+    const std::string text = test::TinyProtoOccYaml("asym-50", "") +
+                             "# every protoocc key away from its default\n";
+    TrainConfig c = ParseTrainConfig(text, "p.yaml");
+    c.protoocc.noisy_groups = 3;
+    c.protoocc.lovasz_weight = 4;
+    c.protoocc.query_class_weight = 1.5;
+    c.protoocc.mask_weight = 2.5;
+    c.protoocc.dice_weight = 3.5;
+    c.protoocc.depth_weight = 0.5;
+    c.protoocc.image_weights = "w.pt";
+    c.protoocc.init_from = "run/checkpoints/last.pt";
+    c.amp = "bf16";
+    const TrainConfig back = ParseTrainConfig(c.ToYaml(), "back");
+    EXPECT_EQ(back.ToYaml(), c.ToYaml());
+    const ProtoOccConfig& p = back.protoocc;
+    const ProtoOccConfig defaults;
+    EXPECT_EQ(p.image_backbone, "resnet18");
+    EXPECT_NE(p.image_backbone, defaults.image_backbone);
+    for (const auto& [got, def] : std::vector<std::pair<int, int>>{
+             {p.image_width, defaults.image_width},
+             {p.neck_channels, defaults.neck_channels},
+             {p.context, defaults.context},
+             {p.voxel_channels, defaults.voxel_channels},
+             {p.proto_dims, defaults.proto_dims},
+             {p.convnext_blocks, defaults.convnext_blocks},
+             {p.noisy_groups, defaults.noisy_groups},
+             {p.query_points, defaults.query_points}})
+        EXPECT_NE(got, def);
+    EXPECT_EQ(p.noisy_groups, 3);
+    EXPECT_DOUBLE_EQ(p.lovasz_weight, 4);
+    EXPECT_DOUBLE_EQ(p.query_class_weight, 1.5);
+    EXPECT_DOUBLE_EQ(p.mask_weight, 2.5);
+    EXPECT_DOUBLE_EQ(p.dice_weight, 3.5);
+    EXPECT_DOUBLE_EQ(p.depth_weight, 0.5);
+    EXPECT_EQ(p.image_weights, "w.pt");
+    EXPECT_EQ(p.init_from, "run/checkpoints/last.pt");
+    EXPECT_EQ(back.amp, "bf16");
+    // LiDAR configurations keep their text: no protoocc section, no amp.
+    EXPECT_EQ(SmallConfig().ToYaml().find("protoocc"), std::string::npos);
+    EXPECT_EQ(SmallConfig().ToYaml().find(" amp:"), std::string::npos);
+    const auto error = [&](const std::string& from, const std::string& to) {
+        std::string t = text;
+        t.replace(t.find(from), from.size(), to);
+        return test::ErrorOf([&] { ParseTrainConfig(t, "p.yaml"); });
+    };
+    EXPECT_NE(error("enabled: true", "enabled: false").find("set camera.enabled: true"),
+              std::string::npos);
+    EXPECT_NE(error("batch_size: 2", "batch_size: 1").find("at least 2 for protoocc"),
+              std::string::npos);
+    EXPECT_NE(error("name: protoocc", "name: lmscnet").find("model.name lmscnet reads LiDAR"),
+              std::string::npos);
+    EXPECT_NE(error("image_backbone: resnet18", "image_backbone: effnet").find("resnet18, resnet34"),
+              std::string::npos);
+    EXPECT_NE(error("voxel_channels: 16", "voxel_channels: 12").find("multiple of 8"),
+              std::string::npos);
+    EXPECT_NE(error("name: protoocc", "name: protoocc, heads: multi").find("LMSCNet's"),
+              std::string::npos);
+}
+
 TEST(Trainer, ARunExtendsWithMoreEpochsButNotAnotherConfiguration) {
     test::TempDir d;
     RunOptions quiet;

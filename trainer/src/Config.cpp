@@ -183,6 +183,10 @@ void BindFields(TrainConfig& c, yaml::Fields& root) {
           Is<std::string>("copy or average",
                           [](const std::string& v) { return v == "copy" || v == "average"; }));
         f("seed", c.seed);
+        if (f.Reading() || c.amp != "off")
+            f("amp", c.amp, Is<std::string>("off, bf16 or fp16", [](const std::string& v) {
+                  return v == "off" || v == "bf16" || v == "fp16";
+              }));
         f("validate_every", c.validate_every,
           Is<int>(">= 0 (0 = never)", [](const int& v) { return v >= 0; }));
         f("threads", c.threads,

@@ -80,6 +80,9 @@ struct TrainConfig {
     /// with the weights: the behaviour before issue #28, which carries the initial statistics).
     std::string ema_buffers = "copy";
     std::uint64_t seed = 1;
+    /// Automatic mixed precision of the forward pass and the losses: off | bf16 (CPU or CUDA) |
+    /// fp16 (CUDA, with a dynamic loss scale).
+    std::string amp = "off";
     int validate_every = 1;  ///< epochs; 0 = never
     int threads = 0;         ///< intra-op threads (0 = LibTorch's default)
     // loss

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "RunData.hpp"
+#include "Amp.hpp"
 #include "Distributed.hpp"
 #include "Downsample.hpp"
 #include "Losses.hpp"
@@ -191,7 +192,11 @@ class Trainer {
           options_(options),
           env_(DistEnvFromEnvironment()),
           device_(ParseDevice(DeviceOfRank(options.device, env_))),
-          rule_(ParseLabelDownscale(config.label_downscale)) {
+          rule_(ParseLabelDownscale(config.label_downscale)),
+          amp_(ParseAmpMode(config.amp)),
+          scaler_(amp_ == AmpMode::kFp16) {
+        if (amp_ == AmpMode::kFp16 && !device_.is_cuda())
+            Fail("train.amp fp16 needs --device cuda (autocast on the CPU is bf16)");
         ResolveMethod(config_.method);  // a no-op for parsed configurations
         if (config_.threads > 0) torch::set_num_threads(config_.threads);
         comm_ = Connect(env_, std::chrono::seconds(options_.dist_timeout), device_);
@@ -555,13 +560,18 @@ class Trainer {
     double Step(int epoch, const TrainBatch& batch, bool first, bool last, std::size_t group,
                 double& group_sum) {
         const StepTargets targets = TargetsOf(batch);
-        const SscOutput out = model_->Forward(batch.input);
+        SscOutput out;
         StepContext ctx(epoch, step_, batch.input, targets.target, targets.aux, batch.frames, out,
                         *ema_);
         ctx.model = model_.get();
         ctx.targets = &targets;
         ctx.log = &terms_;
-        torch::Tensor loss = method_->Loss(ctx, terms_);
+        torch::Tensor loss;
+        {
+            const AutocastScope autocast(amp_, device_);  // the forward and the losses
+            out = model_->Forward(batch.input);
+            loss = method_->Loss(ctx, terms_).to(torch::kFloat);
+        }
         const torch::Tensor reg = method_->Regulariser(*model_);
         if (reg.defined()) {
             terms_.Add("regulariser", reg);
@@ -572,7 +582,7 @@ class Trainer {
             opt_->zero_grad();
             group_sum = 0.0;
         }
-        if (std::isfinite(l)) (group > 1 ? loss / static_cast<double>(group) : loss).backward();
+        if (std::isfinite(l)) (loss * (scaler_.Scale() / static_cast<double>(group))).backward();
         group_sum += l;
         if (!last) return l;
         const double mean = Synchronise(group_sum / static_cast<double>(group));
@@ -580,10 +590,17 @@ class Trainer {
             Fail("epoch ", epoch, " step ", step_ + 1, ": the loss is ", mean,
                  comm_->World() > 1 ? " (averaged over the ranks; " : " (",
                  "nothing of this step was applied)");
-        if (config_.grad_clip > 0)
+        // fp16: a step whose scaled gradients overflowed is skipped (the scale halves).
+        const bool apply = scaler_.Unscale(model_->parameters());
+        if (apply && config_.grad_clip > 0)
             torch::nn::utils::clip_grad_norm_(model_->parameters(), config_.grad_clip);
-        opt_->step();
-        UpdateEma(*ema_, *model_, config_.EmaMomentum(step_ + 1, StepsPerEpoch()), ema_buffers_);
+        if (apply) {
+            opt_->step();
+            UpdateEma(*ema_, *model_, config_.EmaMomentum(step_ + 1, StepsPerEpoch()),
+                      ema_buffers_);
+        } else {
+            ++skipped_steps_;
+        }
         method_->AfterStep(ctx);
         ++step_;
         return mean;
@@ -614,6 +631,10 @@ class Trainer {
         archive.write("step", torch::tensor(step_));
         archive.write("config", c10::IValue(config_yaml_));
         archive.write("torch_rng", at::detail::getDefaultCPUGenerator().get_state());
+        if (scaler_.Enabled()) {
+            archive.write("loss_scale", torch::tensor(scaler_.State()));
+            archive.write("loss_scale_good", torch::tensor(scaler_.Good()));
+        }
         // The epoch's log and the run's provenance travel in the checkpoint: the checkpoint is the
         // epoch's one record, and log.json is rewritten from it on resume.
         archive.write("log", c10::IValue(EpochsJson().dump()));
@@ -658,6 +679,13 @@ class Trainer {
         method_->Load(method, *model_, device_);
         step_ = step.item<std::int64_t>();
         archive.read("torch_rng", rng);
+        if (scaler_.Enabled()) {
+            torch::Tensor scale, good;
+            archive.read("loss_scale", scale);
+            archive.read("loss_scale_good", good);
+            scaler_.State() = scale.item<double>();
+            scaler_.Good() = good.item<std::int64_t>();
+        }
         at::Generator gen = at::detail::getDefaultCPUGenerator();
         gen.set_state(rng);
         return done;
@@ -720,6 +748,10 @@ class Trainer {
               {"label_downscale", config_.label_downscale}}},
             {"processes", comm_->World()},
             {"accumulate", config_.accumulate},
+            {"amp",
+             {{"mode", config_.amp},
+              {"loss_scale", scaler_.Scale()},
+              {"skipped_steps", skipped_steps_}}},
             // The teacher's per-step d once any ramp is over (ema_horizon_epochs resolved).
             {"steps_per_epoch", StepsPerEpoch()},
             {"ema_momentum",
@@ -774,6 +806,9 @@ class Trainer {
     LabelDownscale rule_;
     std::shared_ptr<const pack::Pack> pack_;
     std::unique_ptr<RunData> data_;
+    AmpMode amp_ = AmpMode::kOff;
+    LossScaler scaler_{false};
+    std::int64_t skipped_steps_ = 0;
     std::string image_weights_sha_, init_from_sha_;
     GridSpec grid_;
     std::shared_ptr<SscBackbone> model_, ema_;

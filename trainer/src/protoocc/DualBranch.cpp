@@ -1,6 +1,7 @@
 #include "protoocc/DualBranch.hpp"
 
 #include "occ/core/Error.hpp"
+#include "protoocc/Precision.hpp"
 
 namespace occ::train {
 
@@ -98,7 +99,7 @@ ConvNextBlockImpl::ConvNextBlockImpl(std::int64_t dim, std::int64_t kernel) {
 
 torch::Tensor ConvNextBlockImpl::forward(const torch::Tensor& x) {
     torch::Tensor y = dwconv_(x).permute({0, 2, 3, 1});
-    y = torch::gelu(pwconv1_(norm_(y)));
+    y = torch::gelu(pwconv1_(LayerNormInWeightType(norm_, y)));
     const torch::Tensor gx = torch::sqrt(y.pow(2).sum({1, 2}, true) + 1e-6);
     const torch::Tensor nx = gx / (gx.mean(-1, true) + 1e-6);
     y = gamma_ * (nx * y) + beta_ + y;

@@ -3,6 +3,7 @@
 #include <limits>
 
 #include "occ/core/Error.hpp"
+#include "protoocc/Precision.hpp"
 #include "protoocc/Prototypes.hpp"
 
 namespace occ::train {
@@ -71,8 +72,8 @@ QueryOutput QueryDecoderImpl::forward(const torch::Tensor& voxels, const torch::
         mask = torch::zeros({q.size(0), q.size(0)}, q.options())
                    .masked_fill(NoisyGroupAttentionMask(o_.noisy_groups, classes).to(q.device()),
                                 -std::numeric_limits<double>::infinity());
-    q = attn_norm_(q + std::get<0>(attn_->forward(q, q, q, {}, false, mask)));
-    const torch::Tensor out = post_norm_(q).transpose(0, 1);  // [B, Q, C]
+    q = LayerNormInWeightType(attn_norm_, q + std::get<0>(attn_->forward(q, q, q, {}, false, mask)));
+    const torch::Tensor out = LayerNormInWeightType(post_norm_, q).transpose(0, 1);  // [B, Q, C]
     const torch::Tensor cls = cls_embed_(out);
     const torch::Tensor masks = torch::einsum("bqc,bcxyz->bqxyz", {mask_embed_->forward(out), voxels});
     QueryOutput r{cls.narrow(1, groups * classes, classes),
