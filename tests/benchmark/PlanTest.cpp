@@ -194,7 +194,7 @@ TEST(Plan, BadTablesAndProfilesAreErrorsNamingTheFileAndKey) {
               }).find("every valid frame is scored"),
               std::string::npos);
     EXPECT_NE(
-        test::ErrorOf([] { LoadProfile("nonesuch"); }).find("profiles: cpu-small, paper, smoke"),
+        test::ErrorOf([] { LoadProfile("nonesuch"); }).find("profiles: cpu-camera, cpu-small, paper, smoke, smoke-camera"),
         std::string::npos);
     // Seeds: a non-empty list of distinct non-negative integers.
     for (const auto& [seeds, what] : std::vector<std::pair<std::string, std::string>>{

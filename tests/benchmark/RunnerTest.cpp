@@ -197,6 +197,43 @@ TEST(Runner, SeedsAreRunsOfTheirOwnAndTheReportGivesTheirIntervals) {
               std::string::npos);
 }
 
+TEST(Runner, TheCameraModelsRowsRunAndAreReported) {
+    // The smoke-camera profile's tiny ProtoOcc on the test grid (coarsened 2x, as the LiDAR smoke
+    // test's): a base and a DPR-Occ row, scored by the runner from their predictions.
+    TempDir d;
+    const fs::path b = BenchDirWith(d.path(),
+                                    "  - {id: asym-90/base, cells: [\"90 %\", base], variant: "
+                                    "asym-90, method: base}\n"
+                                    "  - {id: asym-90/dpr-occ, cells: [\"90 %\", DPR-Occ], "
+                                    "variant: asym-90, method: dpr-occ}\n");
+    std::string profile = io::ReadText(bench::BenchDir() / "profiles" / "smoke-camera.yaml");
+    profile.replace(profile.find("downsample: 4"), 13, "downsample: 2");
+    profile.replace(profile.find("trainer_config: protoocc-small.yaml"), 35,
+                    "trainer_config: " + (bench::BenchDir().parent_path() / "trainer" / "configs" /
+                                          "protoocc-small.yaml")
+                                             .string());
+    WriteText(d / "cam.yaml", profile);
+    const fs::path results = d / "results";
+    const RunResult run = Bench(b, "run II --profile " + (d / "cam.yaml").string() +
+                                       BenchData::Get().Data() + " --results " + results.string());
+    ASSERT_EQ(run.code, 0) << run.output;
+    const nlohmann::json index = ReadJson(results / "rows.json");
+    ASSERT_EQ(index.size(), 2u) << index.dump();
+    for (const auto& [row, id] : index.items()) {
+        const nlohmann::json r = ReadJson(results / "runs" / id.get<std::string>() / "result.json");
+        EXPECT_GT(r.at("iou").get<double>(), 0.0) << row;
+        const std::string config =
+            io::ReadText(results / "runs" / id.get<std::string>() / "config.yaml");
+        EXPECT_NE(config.find("name: protoocc"), std::string::npos) << config;
+        EXPECT_NE(config.find("width: 160"), std::string::npos) << config;
+    }
+    const fs::path report = d / "report";
+    ASSERT_EQ(Bench(b, "report " + results.string() + " --out " + report.string()).code, 0);
+    const std::string md = io::ReadText(report / "report.md");
+    EXPECT_NE(md.find("| 90 % | DPR-Occ |"), std::string::npos) << md;
+    EXPECT_NE(md.find("a smoke test of the camera model"), std::string::npos) << md;
+}
+
 TEST(Runner, StopsWhenTheTrainerCannotBeStarted) {
     TempDir d;
     const RunResult r =

@@ -269,6 +269,12 @@ class Trainer {
     void LoadInitialWeights() {
         const ProtoOccConfig& p = config_.protoocc;
         if (config_.model != "protoocc") return;
+        std::error_code ec;
+        if (!p.image_weights.empty() && !fs::exists(p.image_weights, ec))
+            Fail("protoocc.image_weights ", p.image_weights,
+                 ": missing; write it where there is internet with scripts/export_resnet50.py --out ",
+                 p.image_weights, " (torchvision's ImageNet ", p.image_backbone,
+                 "; --depth for another), or give its path");
         if (!p.image_weights.empty())
             image_weights_sha_ = LoadImageWeights(*model_, p.image_weights);
         if (!p.init_from.empty()) {
