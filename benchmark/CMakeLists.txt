@@ -33,6 +33,8 @@ if(TARGET occnl_trainer)
     occnl_add_benchmark(bench_methods SOURCES perf/BenchMethods.cpp DEPS occnl_trainer)
     occnl_add_benchmark(bench_allreduce SOURCES perf/BenchAllReduce.cpp DEPS occnl_trainer)
     occnl_add_benchmark(bench_camera_loader SOURCES perf/BenchCameraLoader.cpp DEPS occnl_trainer occ::synth)
+    occnl_add_benchmark(bench_protoocc_step SOURCES perf/BenchProtoOccStep.cpp DEPS occnl_trainer)
+    target_link_libraries(bench_protoocc_step PRIVATE occnl_allocator)
     # bench_train_step allocates as occnl-train does; bench_methods preloads tcmalloc into the
     # children that measure it, and runs others on glibc's allocator for the comparison.
     target_link_libraries(bench_train_step PRIVATE occnl_allocator)

@@ -193,9 +193,10 @@ TEST(Plan, BadTablesAndProfilesAreErrorsNamingTheFileAndKey) {
                   LoadProfile((d / "q.yaml").string());
               }).find("every valid frame is scored"),
               std::string::npos);
-    EXPECT_NE(
-        test::ErrorOf([] { LoadProfile("nonesuch"); }).find("profiles: cpu-camera, cpu-small, paper, smoke, smoke-camera"),
-        std::string::npos);
+    EXPECT_NE(test::ErrorOf([] {
+                  LoadProfile("nonesuch");
+              }).find("profiles: cpu-camera, cpu-small, paper, smoke, smoke-camera"),
+              std::string::npos);
     // Seeds: a non-empty list of distinct non-negative integers.
     for (const auto& [seeds, what] : std::vector<std::pair<std::string, std::string>>{
              {"[1, 2, 1]", "seeds[2]: seed 1 repeats"},

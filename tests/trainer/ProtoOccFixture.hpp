@@ -19,7 +19,8 @@ inline std::string TinyProtoOccYaml(const std::string& variant, const std::strin
            "loss: {class_weights: none, ce_weight: 10, sem_scal: true, geo_scal: true}\n"
            "camera: {enabled: true, width: 160, height: 64}\n"
            "protoocc: {image_backbone: resnet18, image_width: 8, neck_channels: 16, context: 8,\n"
-           "           voxel_channels: 16, proto_dims: 8, convnext_blocks: 1, query_points: 512}\n" +
+           "           voxel_channels: 16, proto_dims: 8, convnext_blocks: 1, query_points: "
+           "512}\n" +
            method_section;
 }
 

@@ -307,7 +307,8 @@ TEST(QueryDecoder, EvalOutputsGradientsTheSemanticScoresAndATrainingStepEqualIts
     EXPECT_LT(MaxRelative(dec->named_parameters()["prototype_EMA_feat.weight"].grad(),
                           oracle.at("grad.bank")),
               1e-10);  // the bank is a parameter too, as released
-    const torch::Tensor sem = SemanticScores({out.classes.detach(), out.masks.detach(), {}, {}}, {8, 8, 4});
+    const torch::Tensor sem =
+        SemanticScores({out.classes.detach(), out.masks.detach(), {}, {}}, {8, 8, 4});
     EXPECT_LT(MaxRelative(sem, oracle.at("semantic")), 1e-12);
     dec->train();
     const QueryOutput t =
@@ -402,7 +403,8 @@ TEST(QueryDecoder, NoisyMasksFlipAboutTheirShareAndKeepTheirShape) {
                                            "111111000", "111111000", "111111000"};
     for (std::int64_t r = 0; r < 9; ++r)
         for (std::int64_t c = 0; c < 9; ++c)
-            EXPECT_EQ(a[r][c].item<bool>(), rows[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] == '1')
+            EXPECT_EQ(a[r][c].item<bool>(),
+                      rows[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] == '1')
                 << r << ", " << c;
 }
 

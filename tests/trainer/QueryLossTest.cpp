@@ -47,8 +47,8 @@ TEST(QueryLoss, MatchingAndTheThreeTermsWithTheirGradientsEqualTheRestatement) {
     const VoxelTermLoss doubled(
         "2ce", [](const torch::Tensor& z, const torch::Tensor& y) { return 2.0 * VoxelCe(z, y); },
         {});
-    const QueryTerms t2 = QueryGroupLoss({classes.detach(), masks.detach(), {}, {}}, scene,
-                                         doubled, oracle.at("weights"), AllPoints());
+    const QueryTerms t2 = QueryGroupLoss({classes.detach(), masks.detach(), {}, {}}, scene, doubled,
+                                         oracle.at("weights"), AllPoints());
     EXPECT_NEAR(t2.classes.item<double>(), 2.0 * t.classes.item<double>(), 1e-12);
     EXPECT_NEAR(t2.mask.item<double>(), t.mask.item<double>(), 1e-12);
     EXPECT_NEAR(t2.dice.item<double>(), t.dice.item<double>(), 1e-12);
@@ -79,8 +79,7 @@ TEST(QueryLoss, LossPointsAreLabelledTheMostUncertainAndFollowTheWeights) {
     w.narrow(1, 64, 96).fill_(1.0);
     w.narrow(1, 160, 96).fill_(9.0);
     // Masks at the same grid: the logits are the index's distance from voxel 200.
-    const torch::Tensor logits =
-        (torch::arange(256, torch::kDouble) - 200.0).view({1, 8, 8, 4});
+    const torch::Tensor logits = (torch::arange(256, torch::kDouble) - 200.0).view({1, 8, 8, 4});
     QueryLossOptions o;
     o.oversample = 1000.0;  // every labelled voxel a candidate
     o.importance = 1.0;

@@ -7,11 +7,11 @@
 #include <nlohmann/json.hpp>
 #include <tuple>
 
+#include "ProtoOccFixture.hpp"
 #include "TestUtil.hpp"
 #include "ToolRunner.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/pack/Builder.hpp"
-#include "ProtoOccFixture.hpp"
 #include "pack/PackFixture.hpp"
 
 namespace occ::train {
@@ -170,14 +170,14 @@ TEST(TrainTool, EveryMethodTrainsProtoOccAndItsPredictionsAreScored) {
     o.variants = {"refined", "asym-90"};
     pack::BuildPack(root, d / "pack", test::PackData::Get().MakeRecipe(), io::DefaultClassTable(),
                     o);
-    test::WriteText(d / "p.yaml",
-                    test::TinyProtoOccYaml("asym-90", "method: {name: dpr-occ, warmup_epochs: 1}\n"));
+    test::WriteText(d / "p.yaml", test::TinyProtoOccYaml(
+                                      "asym-90", "method: {name: dpr-occ, warmup_epochs: 1}\n"));
     for (const std::string method : {"base", "agce", "anl", "jal", "vbl", "sntd", "dpr-occ"}) {
         const fs::path run = d / ("run-" + method);
-        const test::RunResult r = RunTrain(
-            "--config " + (d / "p.yaml").string() + " --pack " + (d / "pack").string() +
-            " --input " + root.string() + " --out " + run.string() + " --predict" +
-            (method == "dpr-occ" ? "" : " --method " + method));
+        const test::RunResult r =
+            RunTrain("--config " + (d / "p.yaml").string() + " --pack " + (d / "pack").string() +
+                     " --input " + root.string() + " --out " + run.string() + " --predict" +
+                     (method == "dpr-occ" ? "" : " --method " + method));
         ASSERT_EQ(r.code, 0) << method << "\n" << r.output;
         EXPECT_NE(r.output.find("model protoocc, method " + method), std::string::npos) << r.output;
         // The backbone's own terms are in every method's L_base.

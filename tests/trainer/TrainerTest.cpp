@@ -11,14 +11,14 @@
 #include "Data.hpp"
 #include "Downsample.hpp"
 #include "Model.hpp"
+#include "ProtoOccFixture.hpp"
+#include "TorchOracle.hpp"
 #include "Trainer.hpp"
 #include "eval/PythonOracle.hpp"
+#include "occ/core/Sha256.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/VoxelIo.hpp"
 #include "occ/pack/Builder.hpp"
-#include "ProtoOccFixture.hpp"
-#include "TorchOracle.hpp"
-#include "occ/core/Sha256.hpp"
 #include "pack/PackFixture.hpp"
 #include "protoocc/ProtoOccModel.hpp"
 
@@ -443,14 +443,15 @@ TEST(ProtoOccTrainer, Bf16AutocastTrainsOnTheCpuAndFp16NeedsCuda) {
     EXPECT_EQ(io::ReadText(d / "fp32/config.yaml").find(" amp:"), std::string::npos);
     TrainConfig fp16 = c;
     fp16.amp = "fp16";
-    EXPECT_NE(test::ErrorOf([&] { RunTraining(fp16, Paths(d / "fp16"), quiet); })
-                  .find("train.amp fp16 needs --device cuda"),
+    EXPECT_NE(test::ErrorOf([&] {
+                  RunTraining(fp16, Paths(d / "fp16"), quiet);
+              }).find("train.amp fp16 needs --device cuda"),
               std::string::npos);
 }
 
 TEST(ProtoOccTrainer, ItsKeysRoundTripAndWrongCombinationsAreNamed) {
-    const std::string text = test::TinyProtoOccYaml("asym-50", "") +
-                             "# every protoocc key away from its default\n";
+    const std::string text =
+        test::TinyProtoOccYaml("asym-50", "") + "# every protoocc key away from its default\n";
     TrainConfig c = ParseTrainConfig(text, "p.yaml");
     c.protoocc.noisy_groups = 3;
     c.protoocc.lovasz_weight = 4;
@@ -467,15 +468,15 @@ TEST(ProtoOccTrainer, ItsKeysRoundTripAndWrongCombinationsAreNamed) {
     const ProtoOccConfig defaults;
     EXPECT_EQ(p.image_backbone, "resnet18");
     EXPECT_NE(p.image_backbone, defaults.image_backbone);
-    for (const auto& [got, def] : std::vector<std::pair<int, int>>{
-             {p.image_width, defaults.image_width},
-             {p.neck_channels, defaults.neck_channels},
-             {p.context, defaults.context},
-             {p.voxel_channels, defaults.voxel_channels},
-             {p.proto_dims, defaults.proto_dims},
-             {p.convnext_blocks, defaults.convnext_blocks},
-             {p.noisy_groups, defaults.noisy_groups},
-             {p.query_points, defaults.query_points}})
+    for (const auto& [got, def] :
+         std::vector<std::pair<int, int>>{{p.image_width, defaults.image_width},
+                                          {p.neck_channels, defaults.neck_channels},
+                                          {p.context, defaults.context},
+                                          {p.voxel_channels, defaults.voxel_channels},
+                                          {p.proto_dims, defaults.proto_dims},
+                                          {p.convnext_blocks, defaults.convnext_blocks},
+                                          {p.noisy_groups, defaults.noisy_groups},
+                                          {p.query_points, defaults.query_points}})
         EXPECT_NE(got, def);
     EXPECT_EQ(p.noisy_groups, 3);
     EXPECT_DOUBLE_EQ(p.lovasz_weight, 4);
@@ -500,8 +501,9 @@ TEST(ProtoOccTrainer, ItsKeysRoundTripAndWrongCombinationsAreNamed) {
               std::string::npos);
     EXPECT_NE(error("name: protoocc", "name: lmscnet").find("model.name lmscnet reads LiDAR"),
               std::string::npos);
-    EXPECT_NE(error("image_backbone: resnet18", "image_backbone: effnet").find("resnet18, resnet34"),
-              std::string::npos);
+    EXPECT_NE(
+        error("image_backbone: resnet18", "image_backbone: effnet").find("resnet18, resnet34"),
+        std::string::npos);
     EXPECT_NE(error("voxel_channels: 16", "voxel_channels: 12").find("multiple of 8"),
               std::string::npos);
     EXPECT_NE(error("name: protoocc", "name: protoocc, heads: multi").find("LMSCNet's"),

@@ -48,10 +48,10 @@ struct SscOutput {
 
 /// The targets of one training step (on the device).
 struct StepTargets {
-    torch::Tensor target;             ///< [B, X, Y, Z] at the logits' grid, 255 ignored
-    std::vector<torch::Tensor> aux;   ///< the multi-scale heads'
-    torch::Tensor output;             ///< [B, X', Y', Z'] at the training grid (HeadScale() > 1)
-    torch::Tensor depth;              ///< [B, h, w] LiDAR depth bins of camera models (-1: none)
+    torch::Tensor target;            ///< [B, X, Y, Z] at the logits' grid, 255 ignored
+    std::vector<torch::Tensor> aux;  ///< the multi-scale heads'
+    torch::Tensor output;            ///< [B, X', Y', Z'] at the training grid (HeadScale() > 1)
+    torch::Tensor depth;             ///< [B, h, w] LiDAR depth bins of camera models (-1: none)
 };
 
 /// The interface of every SSC backbone.

@@ -27,10 +27,9 @@ torch::Tensor DownsampleTargets(const torch::Tensor& target, const GridSpec& gri
         const std::vector<std::uint8_t> labels(one.data_ptr<std::uint8_t>(),
                                                one.data_ptr<std::uint8_t>() + one.numel());
         std::vector<std::uint8_t> d = DownsampleLabels(labels, grid, factor, rule);
-        batch.push_back(
-            torch::from_blob(d.data(), {coarse.dims[0], coarse.dims[1], coarse.dims[2]},
-                             torch::kUInt8)
-                .to(torch::kLong));
+        batch.push_back(torch::from_blob(d.data(), {coarse.dims[0], coarse.dims[1], coarse.dims[2]},
+                                         torch::kUInt8)
+                            .to(torch::kLong));
     }
     return torch::stack(batch).to(device);
 }
@@ -46,9 +45,9 @@ class LidarData : public RunData {
         train_ = std::make_shared<const FrameSource>(pack, c.train_variant, c.train_sequences,
                                                      input, c.downsample, c.max_train_frames, rule);
         if (!c.valid_sequences.empty())
-            valid_ = std::make_shared<const FrameSource>(pack, c.valid_variant, c.valid_sequences,
-                                                         input, c.downsample, c.max_valid_frames,
-                                                         rule);
+            valid_ =
+                std::make_shared<const FrameSource>(pack, c.valid_variant, c.valid_sequences, input,
+                                                    c.downsample, c.max_valid_frames, rule);
     }
     std::size_t TrainSize() const override { return train_->Size(); }
     std::size_t ValidSize() const override { return valid_ ? valid_->Size() : 0; }
@@ -146,8 +145,8 @@ class CameraRunData : public RunData {
   private:
     // Runs load(0 .. n-1) on up to `workers` threads (0: this one); the first failure is rethrown.
     void Load(std::size_t n, const std::function<void(std::size_t)>& load) const {
-        const std::size_t threads = std::min<std::size_t>(
-            n, static_cast<std::size_t>(std::max(1, config_.workers)));
+        const std::size_t threads =
+            std::min<std::size_t>(n, static_cast<std::size_t>(std::max(1, config_.workers)));
         if (config_.workers <= 1 || threads <= 1) {
             for (std::size_t k = 0; k < n; ++k) load(k);
             return;
@@ -190,8 +189,8 @@ class CameraRunData : public RunData {
 }  // namespace
 
 std::unique_ptr<RunData> MakeRunData(const TrainConfig& config,
-                                     std::shared_ptr<const pack::Pack> pack,
-                                     const fs::path& input, bool camera) {
+                                     std::shared_ptr<const pack::Pack> pack, const fs::path& input,
+                                     bool camera) {
     if (camera) return std::make_unique<CameraRunData>(config, std::move(pack), input);
     return std::make_unique<LidarData>(config, std::move(pack), input);
 }

@@ -18,8 +18,8 @@ namespace occ::train {
 /// One training batch, on the device.
 struct TrainBatch {
     ModelInput input;
-    torch::Tensor target;  ///< [B, X, Y, Z] int64 at the training grid, 255 ignored
-    torch::Tensor depth;   ///< [B, h, w] int64 depth bins (camera data), else undefined
+    torch::Tensor target;              ///< [B, X, Y, Z] int64 at the training grid, 255 ignored
+    torch::Tensor depth;               ///< [B, h, w] int64 depth bins (camera data), else undefined
     std::vector<std::int64_t> frames;  ///< training-set indices of the samples
 };
 

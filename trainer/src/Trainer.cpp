@@ -13,12 +13,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "RunData.hpp"
 #include "Amp.hpp"
 #include "Distributed.hpp"
 #include "Downsample.hpp"
 #include "Losses.hpp"
 #include "Model.hpp"
+#include "RunData.hpp"
 #include "methods/Method.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Sha256.hpp"
@@ -272,7 +272,8 @@ class Trainer {
         std::error_code ec;
         if (!p.image_weights.empty() && !fs::exists(p.image_weights, ec))
             Fail("protoocc.image_weights ", p.image_weights,
-                 ": missing; write it where there is internet with scripts/export_resnet50.py --out ",
+                 ": missing; write it where there is internet with scripts/export_resnet50.py "
+                 "--out ",
                  p.image_weights, " (torchvision's ImageNet ", p.image_backbone,
                  "; --depth for another), or give its path");
         if (!p.image_weights.empty())
@@ -467,8 +468,7 @@ class Trainer {
                 ++steps;
             }
             if (lead_)
-                Progress(options_.quiet, epoch, config_.epochs, samples * world,
-                         epoch_size * world,
+                Progress(options_.quiet, epoch, config_.epochs, samples * world, epoch_size * world,
                          sum / static_cast<double>(std::max<std::size_t>(1, steps)),
                          static_cast<double>(samples * world) / clock.Seconds());
         });
@@ -551,8 +551,8 @@ class Trainer {
         if (scale > 1) {
             // ProtoOcc's voxel head: its own x2 rule (shared/spec/protoocc.md).
             t.output = batch.target;
-            t.target = DownsampleTargets(batch.target, grid_, scale, LabelDownscale::kProtoOcc,
-                                         device_);
+            t.target =
+                DownsampleTargets(batch.target, grid_, scale, LabelDownscale::kProtoOcc, device_);
         } else {
             t.target = batch.target;
         }
@@ -762,14 +762,14 @@ class Trainer {
             {"steps_per_epoch", StepsPerEpoch()},
             {"ema_momentum",
              config_.EmaMomentum(std::numeric_limits<std::int32_t>::max(), StepsPerEpoch())},
-            {"image_weights", config_.protoocc.image_weights.empty()
-                                  ? json(nullptr)
-                                  : json{{"file", config_.protoocc.image_weights},
-                                         {"sha256", image_weights_sha_}}},
-            {"init_from", config_.protoocc.init_from.empty()
-                              ? json(nullptr)
-                              : json{{"file", config_.protoocc.init_from},
-                                     {"sha256", init_from_sha_}}},
+            {"image_weights",
+             config_.protoocc.image_weights.empty()
+                 ? json(nullptr)
+                 : json{{"file", config_.protoocc.image_weights}, {"sha256", image_weights_sha_}}},
+            {"init_from",
+             config_.protoocc.init_from.empty()
+                 ? json(nullptr)
+                 : json{{"file", config_.protoocc.init_from}, {"sha256", init_from_sha_}}},
             {"train_frames", data_->TrainSize()},
             {"valid_frames", data_->ValidSize()},
             {"epochs", epochs}};

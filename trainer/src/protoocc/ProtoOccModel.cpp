@@ -19,16 +19,18 @@ namespace {
 void CheckSizes(const ProtoOccModelOptions& o) {
     const auto& d = o.grid.dims;
     if (d[0] % 16 != 0 || d[1] % 16 != 0 || d[2] % 8 != 0)
-        Fail("protoocc: training grid ", o.grid.Describe(),
-             ": x and y must be multiples of 16 and z of 8 (the splat's grid is half of it, and the "
-             "dual-branch encoder halves that three times)");
+        Fail(
+            "protoocc: training grid ", o.grid.Describe(),
+            ": x and y must be multiples of 16 and z of 8 (the splat's grid is half of it, and the "
+            "dual-branch encoder halves that three times)");
     if (o.camera.image.width % 32 != 0 || o.camera.image.height % 32 != 0)
         Fail("protoocc: camera ", o.camera.image.width, " x ", o.camera.image.height,
              ": both sides must be multiples of 32 (the ResNet's last stage)");
     if (o.camera.depth.patch != 16)
-        Fail("protoocc: camera.depth_patch ", o.camera.depth.patch,
-             ": the depth net's features are at stride 16, so the depth targets must be per 16 x 16 "
-             "patch");
+        Fail(
+            "protoocc: camera.depth_patch ", o.camera.depth.patch,
+            ": the depth net's features are at stride 16, so the depth targets must be per 16 x 16 "
+            "patch");
 }
 
 class ProtoOcc : public SscBackbone {
@@ -42,16 +44,16 @@ class ProtoOcc : public SscBackbone {
         const std::vector<std::int64_t>& ch = img_backbone_->StageChannels();
         img_neck_ = register_module("img_neck", ImageNeck(ch[2], ch[3], c.neck_channels));
         bins_ = o.camera.depth.Bins();
-        depth_net_ = register_module(
-            "depth_net", DepthNet(c.neck_channels, c.neck_channels, c.context, bins_));
+        depth_net_ = register_module("depth_net",
+                                     DepthNet(c.neck_channels, c.neck_channels, c.context, bins_));
         DualBranchOptions e;
         e.in_channels = c.context;
         e.out_channels = c.voxel_channels;
         e.z = splat_grid_.dims[2];
         e.convnext_blocks = c.convnext_blocks;
         encoder_ = register_module("img_bev_encoder_backbone", DualBranchEncoder(e));
-        head_ = register_module("cnn3d_decoder",
-                                VoxelHead(c.voxel_channels, c.proto_dims, o.classes));
+        head_ =
+            register_module("cnn3d_decoder", VoxelHead(c.voxel_channels, c.proto_dims, o.classes));
         QueryDecoderOptions q;
         q.classes = o.classes;
         q.channels = c.voxel_channels;
@@ -122,10 +124,10 @@ class ProtoOcc : public SscBackbone {
             const std::string prefix = "rpl." + std::to_string(g);
             if (out.extra.count(prefix + ".classes") == 0) break;  // an eval-mode output
             const QueryTerms g_terms = GroupLoss(out, prefix, scene, *base.semantic);
-            rpl = rpl.classes.defined() ? QueryTerms{rpl.classes + g_terms.classes,
-                                                     rpl.mask + g_terms.mask,
-                                                     rpl.dice + g_terms.dice}
-                                        : g_terms;
+            rpl = rpl.classes.defined()
+                      ? QueryTerms{rpl.classes + g_terms.classes, rpl.mask + g_terms.mask,
+                                   rpl.dice + g_terms.dice}
+                      : g_terms;
         }
         if (rpl.classes.defined()) loss = loss + LogTerms("rpl", rpl, log);
         if (o_.config.depth_weight > 0)
@@ -152,10 +154,10 @@ class ProtoOcc : public SscBackbone {
     ResNet& ImageBackbone() { return img_backbone_; }
 
   private:
-    QueryTerms GroupLoss(const SscOutput& out, const std::string& prefix,
-                         const SceneClasses& scene, const SemanticLoss& semantic) const {
-        const QueryOutput q{out.extra.at(prefix + ".classes"), out.extra.at(prefix + ".masks"),
-                            {}, {}};
+    QueryTerms GroupLoss(const SscOutput& out, const std::string& prefix, const SceneClasses& scene,
+                         const SemanticLoss& semantic) const {
+        const QueryOutput q{
+            out.extra.at(prefix + ".classes"), out.extra.at(prefix + ".masks"), {}, {}};
         return QueryGroupLoss(q, scene, semantic, tables_.class_weights, query_);
     }
 

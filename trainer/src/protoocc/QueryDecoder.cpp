@@ -72,12 +72,16 @@ QueryOutput QueryDecoderImpl::forward(const torch::Tensor& voxels, const torch::
         mask = torch::zeros({q.size(0), q.size(0)}, q.options())
                    .masked_fill(NoisyGroupAttentionMask(o_.noisy_groups, classes).to(q.device()),
                                 -std::numeric_limits<double>::infinity());
-    q = LayerNormInWeightType(attn_norm_, q + std::get<0>(attn_->forward(q, q, q, {}, false, mask)));
+    q = LayerNormInWeightType(attn_norm_,
+                              q + std::get<0>(attn_->forward(q, q, q, {}, false, mask)));
     const torch::Tensor out = LayerNormInWeightType(post_norm_, q).transpose(0, 1);  // [B, Q, C]
     const torch::Tensor cls = cls_embed_(out);
-    const torch::Tensor masks = torch::einsum("bqc,bcxyz->bqxyz", {mask_embed_->forward(out), voxels});
+    const torch::Tensor masks =
+        torch::einsum("bqc,bcxyz->bqxyz", {mask_embed_->forward(out), voxels});
     QueryOutput r{cls.narrow(1, groups * classes, classes),
-                  masks.narrow(1, groups * classes, classes), {}, {}};
+                  masks.narrow(1, groups * classes, classes),
+                  {},
+                  {}};
     for (std::int64_t g = 0; g < groups; ++g) {
         r.noisy_classes.push_back(cls.narrow(1, g * classes, classes));
         r.noisy_masks.push_back(masks.narrow(1, g * classes, classes));
@@ -98,12 +102,14 @@ torch::Tensor QueryDecoderImpl::NoisyPrototypes(const torch::Tensor& masks,
     return torch::stack(rows);
 }
 
-torch::Tensor ScaleMaskAsReleased(const torch::Tensor& mask, const std::vector<std::int64_t>& size) {
+torch::Tensor ScaleMaskAsReleased(const torch::Tensor& mask,
+                                  const std::vector<std::int64_t>& size) {
     namespace F = torch::nn::functional;
     const std::int64_t side = size.at(0);
-    const torch::Tensor cube = F::interpolate(
-        mask.to(torch::kFloat).unsqueeze(0).unsqueeze(0),
-        F::InterpolateFuncOptions().size(std::vector<std::int64_t>{side, side, side}).mode(torch::kNearest))[0][0];
+    const torch::Tensor cube = F::interpolate(mask.to(torch::kFloat).unsqueeze(0).unsqueeze(0),
+                                              F::InterpolateFuncOptions()
+                                                  .size(std::vector<std::int64_t>{side, side, side})
+                                                  .mode(torch::kNearest))[0][0];
     const torch::Tensor at = (cube > 0.5).nonzero();  // [n, 3]
     torch::Tensor out = torch::zeros_like(mask, torch::kBool);
     if (at.size(0) == 0) return out;
@@ -111,7 +117,8 @@ torch::Tensor ScaleMaskAsReleased(const torch::Tensor& mask, const std::vector<s
     for (std::int64_t a = 0; a < 3; ++a) {
         const std::int64_t dim = mask.size(a);
         // trunc((dim - size) * 0.5): the released .long() of a float, toward zero.
-        const auto shift = static_cast<std::int64_t>(static_cast<double>(dim - size.at(static_cast<std::size_t>(a))) * 0.5);
+        const auto shift = static_cast<std::int64_t>(
+            static_cast<double>(dim - size.at(static_cast<std::size_t>(a))) * 0.5);
         axes.push_back((at.select(1, a) + shift).clamp(0, dim - 1));
     }
     out.index_put_({axes[0], axes[1], axes[2]}, true);
@@ -131,7 +138,8 @@ torch::Tensor NoisyClassMasks(const torch::Tensor& labels, int groups, std::int6
     const torch::Tensor areas = flat.flatten(1).sum(1).to(torch::kDouble);
     const torch::Tensor ratio = areas * mask_noise / volume;
     const torch::Tensor flips =
-        torch::rand(flat.sizes(), torch::TensorOptions().dtype(torch::kDouble).device(flat.device())) <
+        torch::rand(flat.sizes(),
+                    torch::TensorOptions().dtype(torch::kDouble).device(flat.device())) <
         ratio.view({-1, 1, 1, 1});
     const torch::Tensor noised = torch::logical_xor(flat, flips);
     const torch::Tensor is_scale = torch::rand({flat.size(0)}, torch::kDouble);

@@ -13,13 +13,12 @@ namespace F = torch::nn::functional;
 QueryClassTables MakeQueryClassTables(const std::vector<double>& f, double no_object,
                                       double gamma) {
     if (f.empty() || std::any_of(f.begin(), f.end(), [](double v) { return !(v > 1.0); }))
-        Fail("query class tables: every class frequency must exceed 1 (got ", f.size(),
-             " values)");
+        Fail("query class tables: every class frequency must exceed 1 (got ", f.size(), " values)");
     const auto k = static_cast<std::int64_t>(f.size());
     const torch::Tensor freq = torch::tensor(f, torch::kDouble);
     const torch::Tensor inv_log = 1.0 / freq.log();
-    const torch::Tensor cw = torch::cat({inv_log / inv_log[0], torch::full({1}, no_object,
-                                                                           torch::kDouble)});
+    const torch::Tensor cw =
+        torch::cat({inv_log / inv_log[0], torch::full({1}, no_object, torch::kDouble)});
     const torch::Tensor inv = 1.0 / freq;
     const torch::Tensor sw = (inv / inv.min()).pow(gamma);
     TORCH_CHECK(cw.size(0) == k + 1);
@@ -49,8 +48,8 @@ SceneClasses MakeSceneClasses(const torch::Tensor& target, const torch::Tensor& 
         s.labels.push_back(labels);
         s.masks.push_back((t.unsqueeze(0) == labels.unsqueeze(1)).to(dtype));
         const torch::Tensor labelled = t < k;
-        s.weights.push_back(
-            torch::where(labelled, sw.index_select(0, t.clamp_max(k - 1)), torch::zeros_like(sw[0])));
+        s.weights.push_back(torch::where(labelled, sw.index_select(0, t.clamp_max(k - 1)),
+                                         torch::zeros_like(sw[0])));
     }
     return s;
 }
@@ -67,11 +66,14 @@ torch::Tensor SampleMasks(const torch::Tensor& masks, const torch::Tensor& point
     const torch::Tensor y = norm(points.div(dims[2], "floor").remainder(dims[1]), dims[1]);
     const torch::Tensor z = norm(points.remainder(dims[2]), dims[2]);
     // grid_sample's last axis is (W, H, D) = (z, y, x) for an input [R, 1, x, y, z].
-    const torch::Tensor grid =
-        torch::stack({z, y, x}, -1).to(masks.dtype()).view({points.size(0), points.size(1), 1, 1, 3});
-    const torch::Tensor out = F::grid_sample(
-        masks.unsqueeze(1), grid,
-        F::GridSampleFuncOptions().mode(torch::kBilinear).padding_mode(torch::kZeros).align_corners(true));
+    const torch::Tensor grid = torch::stack({z, y, x}, -1)
+                                   .to(masks.dtype())
+                                   .view({points.size(0), points.size(1), 1, 1, 3});
+    const torch::Tensor out = F::grid_sample(masks.unsqueeze(1), grid,
+                                             F::GridSampleFuncOptions()
+                                                 .mode(torch::kBilinear)
+                                                 .padding_mode(torch::kZeros)
+                                                 .align_corners(true));
     return out.view({points.size(0), points.size(1)});
 }
 
@@ -118,13 +120,16 @@ Matched MatchQueries(const QueryOutput& out, const SceneClasses& scene, torch::T
         const torch::Tensor mask_points =
             SampleMasks(out.masks[b].detach(), idx.expand({queries, points}), scene.dims);
         const torch::Tensor target_points =
-            scene.masks[static_cast<std::size_t>(b)].index_select(1, idx[0]).to(mask_points.dtype());
+            scene.masks[static_cast<std::size_t>(b)].index_select(1, idx[0]).to(
+                mask_points.dtype());
         const torch::Tensor cost =
             MatchingCost(out.classes[b].detach(), mask_points, target_points, cls, o)
                 .to(torch::kCPU, torch::kDouble)
                 .contiguous();
-        const std::vector<double> c(cost.data_ptr<double>(), cost.data_ptr<double>() + cost.numel());
-        for (const auto& [q, g] : SolveAssignment(c, static_cast<int>(queries), static_cast<int>(n))) {
+        const std::vector<double> c(cost.data_ptr<double>(),
+                                    cost.data_ptr<double>() + cost.numel());
+        for (const auto& [q, g] :
+             SolveAssignment(c, static_cast<int>(queries), static_cast<int>(n))) {
             m.sample.push_back(b);
             m.query.push_back(q);
             m.target.push_back(g);
@@ -137,8 +142,8 @@ Matched MatchQueries(const QueryOutput& out, const SceneClasses& scene, torch::T
 }  // namespace
 
 torch::Tensor SampleLossPoints(const torch::Tensor& masks, const torch::Tensor& weights,
-                         std::int64_t n, const std::vector<std::int64_t>& dims,
-                         const QueryLossOptions& o) {
+                               std::int64_t n, const std::vector<std::int64_t>& dims,
+                               const QueryLossOptions& o) {
     torch::NoGradGuard no_grad;
     const std::int64_t labelled = (weights > 0).sum(1).min().item<std::int64_t>();
     const std::int64_t candidates =
@@ -195,8 +200,7 @@ QueryTerms QueryGroupLoss(const QueryOutput& out, const SceneClasses& scene,
     const torch::Tensor wr = cw.index_select(0, labels.index({sample, query}));
     const torch::Tensor total = wr.sum();
     const torch::Tensor p = torch::sigmoid(pred);
-    const torch::Tensor dice =
-        1.0 - (2.0 * (p * tgt).sum(1) + 1.0) / (p.sum(1) + tgt.sum(1) + 1.0);
+    const torch::Tensor dice = 1.0 - (2.0 * (p * tgt).sum(1) + 1.0) / (p.sum(1) + tgt.sum(1) + 1.0);
     t.dice = o.dice_weight * (wr * dice).sum() / total;
     t.mask = o.mask_weight *
              F::binary_cross_entropy_with_logits(
