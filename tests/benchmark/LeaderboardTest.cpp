@@ -9,6 +9,7 @@
 #include "Plan.hpp"
 #include "Runs.hpp"
 #include "Spec.hpp"
+#include "methods/PluginLoader.hpp"
 
 namespace occ::test {
 namespace {
@@ -293,7 +294,7 @@ TEST(Leaderboard, BrokenSubmissionsAreRefusedAndLeaveNoEntry) {
     EXPECT_NE(unsafe.output.find("without --yes"), std::string::npos) << unsafe.output;
     for (const auto& [name, info] :
          {std::pair<std::string, std::string>{"abi", "99, \"0.1.0\", \"1.13.0\""},
-          {"version", "1, \"0.0.1\", \"1.13.0\""}}) {
+          {"version", std::to_string(OCCNL_METHOD_PLUGIN_ABI) + ", \"0.0.1\", \"1.13.0\""}}) {
         WriteText(d / (name + ".c"),
                   "struct Info { int abi; const char* occnl; const char* torch; const char* d; "
                   "void (*r)(void); };\nstatic void r(void) {}\n"

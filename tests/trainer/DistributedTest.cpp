@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "Distributed.hpp"
+#include "ProtoOccFixture.hpp"
 #include "TestUtil.hpp"
 #include "ToolRunner.hpp"
 #include "occ/core/Error.hpp"
@@ -262,6 +263,22 @@ TEST_F(Distributed, MethodStateStaysIdenticalAcrossRanks) {
         EXPECT_EQ(l["epochs"][2]["processes"], 2);
         EXPECT_FALSE(l["epochs"][2]["terms"].empty());
     }
+}
+
+TEST_F(Distributed, TheCameraModelsRanksKeepOneModel) {
+    // ProtoOcc's decoder moves its prototype bank inside the forward, each rank on its own batch:
+    // the bank is averaged over the ranks with the gradients (the trainer's state check would fail
+    // the run after the first epoch otherwise).
+    const fs::path config = d_ / "cam.yaml";
+    test::WriteText(
+        config, test::TinyProtoOccYaml("asym-90", "method: {name: dpr-occ, warmup_epochs: 1}\n"));
+    const fs::path run = d_ / "cam";
+    TwoRanks(config, run, run, "cam");
+    if (HasFatalFailure()) return;
+    const json l = json::parse(io::ReadText(run / "log.json"));
+    ASSERT_EQ(l["epochs"].size(), 2u);
+    EXPECT_EQ(l["epochs"][1]["processes"], 2);
+    EXPECT_TRUE(l["epochs"][1]["terms"].contains("pll"));
 }
 
 TEST_F(Distributed, AKilledRankFailsTheOtherWithinTheTimeOutAndTheRunResumesAsOneProcess) {

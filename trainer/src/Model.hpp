@@ -67,6 +67,10 @@ class SscBackbone : public torch::nn::Module {
     virtual int HeadScale() const { return 1; }
     /// True when Forward reads the image (ModelInput::image ...) instead of the occupancy.
     virtual bool ReadsImages() const { return false; }
+    /// Parameters that a training forward changes in place (ProtoOcc's prototype bank): a
+    /// multi-process run averages them over the ranks with the gradients, so that the ranks
+    /// keep one model.
+    virtual std::vector<torch::Tensor> ChangedByForward() { return {}; }
     /// L_base of this backbone for a method's `base` (its semantic loss, weights and scal terms):
     /// `base` on the logits and the multi-scale heads; a backbone with heads of its own adds their
     /// terms (with `base.semantic` in place of every CE term) and logs them into `log`.

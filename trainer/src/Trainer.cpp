@@ -518,6 +518,11 @@ class Trainer {
                 buffers.push_back(b);
                 parts.push_back(b.reshape({-1}).to(params.front().dtype()));
             }
+        // Parameters the forward moved in place (ProtoOcc's bank) are averaged like buffers.
+        for (const torch::Tensor& p : model_->ChangedByForward()) {
+            buffers.push_back(p);
+            parts.push_back(p.detach().reshape({-1}).to(params.front().dtype()));
+        }
         parts.push_back(torch::full({1}, loss, params.front().options()));
         torch::Tensor flat = torch::cat(parts);
         comm_->AllReduceSum(flat);

@@ -150,6 +150,9 @@ class ProtoOcc : public SscBackbone {
     std::int64_t FeatureDims() const override { return o_.config.proto_dims; }
     int HeadScale() const override { return 2; }
     bool ReadsImages() const override { return true; }
+    std::vector<torch::Tensor> ChangedByForward() override {
+        return {decoder_->named_parameters()["prototype_EMA_feat.weight"]};
+    }
 
     ResNet& ImageBackbone() { return img_backbone_; }
 

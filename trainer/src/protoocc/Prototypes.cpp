@@ -30,11 +30,13 @@ void MovePrototypeBank(torch::Tensor& bank, torch::Tensor& unseen, const torch::
     torch::NoGradGuard no_grad;
     const torch::Tensor a = adaptive.detach().to(bank.dtype());
     const torch::Tensor present = a.sum(1) != 0;
-    const torch::Tensor first = present & (unseen != 0);
+    // Unseen: 1 (a multi-process run averages the flags, so a class any rank has seen is seen).
+    const torch::Tensor never = unseen.to(torch::kDouble) > 0.999;
+    const torch::Tensor first = present & never;
     torch::Tensor w = torch::where(first.unsqueeze(1), a, bank);
     w = torch::where(present.unsqueeze(1), w * (1 - momentum) + a * momentum, w);
     bank.copy_(w);
-    unseen.copy_(((unseen != 0) & ~present).to(unseen.dtype()));
+    unseen.copy_((never & ~present).to(unseen.dtype()));
 }
 
 }  // namespace occ::train

@@ -14,8 +14,9 @@ namespace occ::train {
 torch::Tensor AdaptivePrototypes(const torch::Tensor& logits, const torch::Tensor& features);
 
 /// The scene-agnostic prototypes after a training step, in place: `bank` [C, F], and `unseen` [C]
-/// (non-zero for a class never assigned; any dtype). A class whose adaptive prototype is not all
-/// zeros is set to it the first time, and every such class is then moved to
+/// (1 for a class never assigned, else 0; averaged over the ranks of a multi-process run, where
+/// anything below 1 means some rank has seen it; any dtype). A class whose adaptive prototype is
+/// not all zeros is set to it the first time, and every such class is then moved to
 /// (1 - momentum) bank + momentum adaptive (momentum 0.01 as released). No gradient.
 void MovePrototypeBank(torch::Tensor& bank, torch::Tensor& unseen, const torch::Tensor& adaptive,
                        double momentum = 0.01);
