@@ -48,9 +48,7 @@ double PeakRssGiB() {
     return static_cast<double>(u.ru_maxrss) / (1024.0 * 1024.0);  // KiB -> GiB
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
     std::string config_path;
     int steps = 3;
     std::int64_t batch = 2;
@@ -65,10 +63,17 @@ int main(int argc, char** argv) {
     const int default_threads = torch::get_num_threads();
     torch::set_num_threads(threads);
     if (config_path.empty()) {
-        std::fprintf(stderr, "usage: bench_protoocc_step --config FILE [--steps N] [--batch B]\n");
+        std::fprintf(
+            stderr,
+            "usage: bench_protoocc_step --config FILE [--steps N] [--batch B] [--threads T]\n");
         return 2;
     }
     const TrainConfig c = LoadTrainConfig(config_path);
+    if (c.model != "protoocc") {
+        std::fprintf(stderr, "bench_protoocc_step: %s: model.name is %s, not protoocc\n",
+                     config_path.c_str(), c.model.c_str());
+        return 2;
+    }
     occ::GridSpec pack;  // SemanticKITTI's grid
     pack.voxel_size = 0.2f;
     pack.dims = {256, 256, 32};
@@ -121,4 +126,15 @@ int main(int argc, char** argv) {
     std::printf("step %.3f s (median of %d), loss %.3f, peak RSS %.2f GiB\n", s, steps, loss,
                 PeakRssGiB());
     return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    try {
+        return Run(argc, argv);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "bench_protoocc_step: %s\n", e.what());
+        return 1;
+    }
 }
