@@ -282,19 +282,27 @@ TEST(Prototypes, AdaptiveMeansAndTheEmaBankEqualAVoxelByVoxelRestatement) {
     EXPECT_FALSE(unseen.any().item<bool>());
 }
 
-TEST(QueryDecoder, EvalOutputsGradientsTheSemanticScoresAndATrainingStepEqualItsRestatement) {
-    OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
-    test::TempDir d;
-    const auto oracle = Oracle(d, "query_decoder_oracle.py");
+// The restatement's decoder (5 classes, 16 channels, 4 heads, 6-d features, no dropout) in
+// float64 with its weights from `d`.
+QueryDecoder OracleDecoder(const test::TempDir& d, int noisy_groups) {
     QueryDecoderOptions o;
     o.classes = 5;
     o.channels = 16;
     o.heads = 4;
     o.proto_dims = 6;
     o.attn_dropout = 0.0;
+    o.noisy_groups = noisy_groups;
     QueryDecoder dec(o);
     dec->to(torch::kDouble);
     LoadStateDict(*dec, d / "w.pt");
+    return dec;
+}
+
+TEST(QueryDecoder, EvalOutputsGradientsTheSemanticScoresAndATrainingStepEqualItsRestatement) {
+    OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
+    test::TempDir d;
+    const auto oracle = Oracle(d, "query_decoder_oracle.py");
+    QueryDecoder dec = OracleDecoder(d, 0);
     const torch::Tensor voxels = oracle.at("voxels").clone().requires_grad_();
     dec->eval();
     const QueryOutput out = dec->forward(voxels, oracle.at("logits"), oracle.at("feats"));
@@ -327,16 +335,7 @@ TEST(QueryDecoder, NoisyGroupsAndTheReleasedRescalingEqualTheirRestatement) {
     OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
     test::TempDir d;
     const auto oracle = Oracle(d, "query_decoder_oracle.py");
-    QueryDecoderOptions o;
-    o.classes = 5;
-    o.channels = 16;
-    o.heads = 4;
-    o.proto_dims = 6;
-    o.attn_dropout = 0.0;
-    o.noisy_groups = 2;
-    QueryDecoder dec(o);
-    dec->to(torch::kDouble);
-    LoadStateDict(*dec, d / "w.pt");
+    QueryDecoder dec = OracleDecoder(d, 2);
     dec->train();
     const QueryOutput out = dec->forward(oracle.at("voxels"), oracle.at("logits"),
                                          oracle.at("feats"), oracle.at("rpl.noisy"));

@@ -121,15 +121,20 @@ TEST(TrainTool, ExitCodesAndAShortRunThatEvalAccepts) {
         << unknown.output;
 }
 
+// The refined and asym-90 variants of the test data.
+void BuildNoisyPack(const fs::path& out) {
+    pack::BuildOptions o;
+    o.variants = {"refined", "asym-90"};
+    pack::BuildPack(test::PackData::Get().Root(), out, test::PackData::Get().MakeRecipe(),
+                    io::DefaultClassTable(), o);
+}
+
 TEST(TrainTool, EveryMethodTrainsAndItsPredictionsAreScored) {
     // Two epochs of each method on the 90 % noisy labels (DPR-Occ's warm-up shortened to one
     // epoch so that its robust stage runs), predictions scored by occnl eval.
     test::TempDir d;
     const fs::path root = test::PackData::Get().Root();
-    pack::BuildOptions o;
-    o.variants = {"refined", "asym-90"};
-    pack::BuildPack(root, d / "pack", test::PackData::Get().MakeRecipe(), io::DefaultClassTable(),
-                    o);
+    BuildNoisyPack(d / "pack");
     for (const std::string method : {"base", "agce", "anl", "jal", "vbl", "sntd", "dpr-occ"}) {
         const fs::path run = d / ("run-" + method);
         test::WriteText(
@@ -166,10 +171,7 @@ TEST(TrainTool, EveryMethodTrainsProtoOccAndItsPredictionsAreScored) {
     // runs on the voxel head's features), predictions at the pack grid scored by occnl eval.
     test::TempDir d;
     const fs::path root = test::PackData::Get().Root();
-    pack::BuildOptions o;
-    o.variants = {"refined", "asym-90"};
-    pack::BuildPack(root, d / "pack", test::PackData::Get().MakeRecipe(), io::DefaultClassTable(),
-                    o);
+    BuildNoisyPack(d / "pack");
     test::WriteText(d / "p.yaml", test::TinyProtoOccYaml(
                                       "asym-90", "method: {name: dpr-occ, warmup_epochs: 1}\n"));
     for (const std::string method : {"base", "agce", "anl", "jal", "vbl", "sntd", "dpr-occ"}) {

@@ -21,6 +21,14 @@ ModelInput ModelInput::To(const torch::Device& device) const {
 
 namespace nn = torch::nn;
 
+void CopyState(const torch::nn::Module& from, torch::nn::Module& to) {
+    torch::NoGradGuard no_grad;
+    const auto params = from.named_parameters(true);
+    for (auto& p : to.named_parameters(true)) p.value().copy_(params[p.key()]);
+    const auto buffers = from.named_buffers(true);
+    for (auto& b : to.named_buffers(true)) b.value().copy_(buffers[b.key()]);
+}
+
 std::int64_t CountParameters(const torch::nn::Module& m) {
     std::int64_t n = 0;
     for (const torch::Tensor& p : m.parameters()) n += p.numel();
@@ -208,11 +216,7 @@ class Lmscnet : public SscBackbone {
 
     std::shared_ptr<SscBackbone> Copy(const torch::Device& device) const override {
         auto copy = std::make_shared<Lmscnet>(height_, classes_, multi_, width_);
-        torch::NoGradGuard no_grad;
-        const auto src = named_parameters(true);
-        for (auto& p : copy->named_parameters(true)) p.value().copy_(src[p.key()]);
-        const auto src_b = named_buffers(true);
-        for (auto& b : copy->named_buffers(true)) b.value().copy_(src_b[b.key()]);
+        CopyState(*this, *copy);
         copy->to(device);
         return copy;
     }

@@ -117,6 +117,10 @@ EmaBuffers ParseEmaBuffers(const std::string& name);
 void UpdateEma(SscBackbone& ema, const SscBackbone& model, double d,
                EmaBuffers buffers = EmaBuffers::kCopy);
 
+/// Copies every parameter and buffer of `from` into the same-named ones of `to` (a backbone's
+/// Copy: the EMA teacher).
+void CopyState(const torch::nn::Module& from, torch::nn::Module& to);
+
 /// Parameters of a module (for the published-size test and reports).
 std::int64_t CountParameters(const torch::nn::Module& m);
 

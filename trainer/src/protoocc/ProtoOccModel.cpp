@@ -138,11 +138,7 @@ class ProtoOcc : public SscBackbone {
 
     std::shared_ptr<SscBackbone> Copy(const torch::Device& device) const override {
         auto copy = std::make_shared<ProtoOcc>(o_);
-        torch::NoGradGuard no_grad;
-        const auto src = named_parameters(true);
-        for (auto& p : copy->named_parameters(true)) p.value().copy_(src[p.key()]);
-        const auto src_b = named_buffers(true);
-        for (auto& b : copy->named_buffers(true)) b.value().copy_(src_b[b.key()]);
+        CopyState(*this, *copy);
         copy->to(device);
         return copy;
     }
