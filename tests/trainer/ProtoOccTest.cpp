@@ -16,6 +16,7 @@
 #include "protoocc/DepthNet.hpp"
 #include "protoocc/DualBranch.hpp"
 #include "protoocc/Neck.hpp"
+#include "protoocc/ProtoOccModel.hpp"
 #include "protoocc/Prototypes.hpp"
 #include "protoocc/QueryDecoder.hpp"
 #include "protoocc/ResNet.hpp"
@@ -553,6 +554,58 @@ TEST(ViewTransform, TruncationPutsAPointJustBelowTheGridIntoItsFirstVoxel) {
     EXPECT_EQ(
         SplatToVoxels(depth, context, geometry, grid, VoxelIndexRule::kFloor).sum().item<double>(),
         0.0);
+}
+
+// The whole model as ProtoOccModel.cpp composes the blocks: its eval-mode forward against
+// tests/trainer/protoocc_network.py, which composes the block restatements above on the same
+// weights (loaded by name: every parameter and buffer of the one is the other's). A wrong stage
+// into the neck, a wrong channel split of the depth net or a wrong grid for the splat would show
+// here and in no block test. The voxel head's gains make the prototypes' gate pass some voxels of
+// two classes and stop the rest.
+TEST(ProtoOccModel, EvalForwardAndGradientsEqualTheComposedRestatementOnTheSameWeights) {
+    OCCNL_NEEDS(HaveTorchvision(), "python3-torch is needed (scripts/setup.sh)");
+    test::TempDir d;
+    const auto oracle = Oracle(d, "protoocc_network.py");
+    ProtoOccModelOptions o;
+    o.config.image_backbone = "resnet18";
+    o.config.image_width = 8;
+    o.config.neck_channels = 16;
+    o.config.context = 6;
+    o.config.voxel_channels = 16;
+    o.config.proto_dims = 6;
+    o.config.convnext_blocks = 1;
+    o.config.noisy_groups = 2;
+    o.config.query_points = 64;
+    o.camera.image.width = 64;
+    o.camera.image.height = 32;
+    o.grid.voxel_size = 3.2f;  // the splat's grid is 8 x 8 x 4 of 6.4 m
+    o.grid.dims = {16, 16, 8};
+    const std::shared_ptr<SscBackbone> model = MakeProtoOcc(o);
+    model->to(torch::kDouble);
+    LoadStateDict(*model, d / "w.pt");
+    model->eval();
+    ModelInput in;
+    in.image = oracle.at("image");
+    in.p2 = oracle.at("p2");
+    in.lidar2cam = oracle.at("tr");
+    in.post_rot = oracle.at("post_rot");
+    in.post_tran = oracle.at("post_tran");
+    in.bda = oracle.at("bda");
+    const SscOutput out = model->Forward(in);
+    ASSERT_EQ(out.scores.sizes(), torch::IntArrayRef({2, 20, 16, 16, 8}));
+    EXPECT_LT(MaxRelative(out.logits.detach(), oracle.at("logits")), 1e-10);
+    EXPECT_LT(MaxRelative(out.extra.at("depth").detach(), oracle.at("depth")), 1e-10);
+    EXPECT_LT(MaxRelative(out.scores.detach(), oracle.at("scores")), 1e-10);
+    out.scores.pow(2).mean().backward();
+    for (const char* name :
+         {"img_backbone.layer3.0.conv1.weight", "depth_net.context_conv.weight",
+          "img_bev_encoder_backbone.vox_branch1.0.weight", "cnn3d_decoder.conv.weight",
+          "prototype_query_decoder.cls_embed.weight"}) {
+        const torch::Tensor g = model->named_parameters()[name].grad();
+        ASSERT_TRUE(g.defined()) << name;
+        EXPECT_GT(g.abs().max().item<double>(), 0.0) << name;
+        EXPECT_LT(MaxRelative(g, oracle.at(std::string("grad.") + name)), 1e-8) << name;
+    }
 }
 
 }  // namespace

@@ -10,6 +10,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 IN, OUT, Z = 6, 8, 8
+BLOCKS, KERNEL = 2, 7  # ConvNeXt blocks per BEV stage and their kernel
 F2, F3, F4 = OUT // 2, OUT * 4, OUT * 8
 B1, B2, B3 = 2 * IN, 4 * IN, 8 * IN
 
@@ -28,7 +29,7 @@ class Grn(nn.Module):
 class ConvNext(nn.Module):
     def __init__(self, dim):
         super().__init__()
-        self.dwconv = nn.Conv2d(dim, dim, 7, padding=3, groups=dim)
+        self.dwconv = nn.Conv2d(dim, dim, KERNEL, padding=KERNEL // 2, groups=dim)
         self.norm = nn.LayerNorm(dim, eps=1e-6)
         self.pwconv1 = nn.Linear(dim, 4 * dim)
         self.grn = Grn(4 * dim)
@@ -82,7 +83,7 @@ class Encoder(nn.Module):
         self.bev_encoder_backbone = nn.Module()
         stages, c = [], B1
         for w in (B1, B2, B3):
-            stages.append(nn.Sequential(BevBlock(c, w), ConvNext(w), ConvNext(w)))
+            stages.append(nn.Sequential(BevBlock(c, w), *[ConvNext(w) for _ in range(BLOCKS)]))
             c = w
         self.bev_encoder_backbone.layers = nn.Sequential(*stages)
         self.vox_branch_first = nn.Sequential(*cbr3(IN, F2), *cbr3(F2, F2))

@@ -30,7 +30,7 @@ def adaptive(logits, feats):
     rows = []
     for c in range(K):
         m = (label == c) & keep
-        rows.append(f[m].mean(0) if m.any() else torch.zeros(P, dtype=torch.float64))
+        rows.append(f[m].mean(0) if m.any() else feats.new_zeros(P))
     return torch.stack(rows)
 
 
@@ -63,7 +63,7 @@ class Decoder(nn.Module):
             rows = []
             for i in range(groups * K):
                 m = noisy[:, i]
-                rows.append(f[m].mean(0) if m.any() else torch.zeros(P, dtype=torch.float64))
+                rows.append(f[m].mean(0) if m.any() else feats.new_zeros(P))
             local = torch.cat([torch.stack(rows), a])
         if self.training:
             with torch.no_grad():
