@@ -35,6 +35,8 @@ if(TARGET occnl_trainer)
     occnl_add_benchmark(bench_camera_loader SOURCES perf/BenchCameraLoader.cpp DEPS occnl_trainer occ::synth)
     occnl_add_benchmark(bench_protoocc_step SOURCES perf/BenchProtoOccStep.cpp DEPS occnl_trainer)
     target_link_libraries(bench_protoocc_step PRIVATE occnl_allocator)
+    target_compile_definitions(bench_protoocc_step PRIVATE OCCNL_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+        OCCNL_TCMALLOC_PATH="${OCCNL_TCMALLOC_LIBRARY}")
     # bench_train_step allocates as occnl-train does; bench_methods preloads tcmalloc into the
     # children that measure it, and runs others on glibc's allocator for the comparison.
     target_link_libraries(bench_train_step PRIVATE occnl_allocator)

@@ -2,18 +2,26 @@
 // backward, AdamW) on the CPU, per configuration: its parameter count, the median step time and
 // the process's peak resident memory. Inputs are random images with KITTI's calibration and
 // random labels (the step's cost does not depend on their values), batch 2 (the depth net's
-// BatchNorm1d needs two samples). Run one configuration per process for its own peak memory:
+// BatchNorm1d needs two samples). Then the same network's step in PyTorch (Debian's
+// python3-torch, tcmalloc preloaded as the trainer's allocator; benchmark/perf/protoocc_step.py
+// on tests/trainer/protoocc_network.py) in the same run, after checking that its parameters'
+// names and shapes are the C++ model's. Run one configuration per process for its own peak memory:
 //   bench_protoocc_step --config trainer/configs/protoocc-small.yaml [--steps 3] [--batch 2]
-//                       [--threads 2]
+//                       [--threads 2] [--python benchmark/perf/protoocc_step.py | --python none]
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <map>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "BenchTimer.hpp"
 #include "Config.hpp"
 #include "Downsample.hpp"
 #include "methods/Method.hpp"
+#include "occ/core/Sha256.hpp"
 #include "protoocc/ProtoOccModel.hpp"
 
 namespace {
@@ -48,8 +56,63 @@ double PeakRssGiB() {
     return static_cast<double>(u.ru_maxrss) / (1024.0 * 1024.0);  // KiB -> GiB
 }
 
+// SHA-256 of the model's sorted "name AxBxC" lines (protoocc_network.parameter_names).
+std::string NamesDigest(const torch::nn::Module& model) {
+    std::vector<std::string> lines;
+    for (const auto& p : model.named_parameters()) {
+        std::string shape;
+        for (const std::int64_t d : p.value().sizes())
+            shape += (shape.empty() ? "" : "x") + std::to_string(d);
+        lines.push_back(p.key() + " " + shape);
+    }
+    std::sort(lines.begin(), lines.end());
+    std::string text;
+    for (const std::string& l : lines) text += l + "\n";
+    return occ::Sha256::Hex(text.data(), text.size());
+}
+
+// The JSON the Python step reads (protoocc_network.CONFIG_KEYS).
+std::string PythonConfig(const TrainConfig& c, const ProtoOccModelOptions& o) {
+    const occ::GridSpec splat = Coarsen(o.grid, 2);
+    const auto dims = [](const occ::GridSpec& g) {
+        return "[" + std::to_string(g.dims[0]) + "," + std::to_string(g.dims[1]) + "," +
+               std::to_string(g.dims[2]) + "]";
+    };
+    const ProtoOccConfig& p = c.protoocc;
+    std::ostringstream j;
+    j.precision(17);
+    j << "{\"backbone\":\"" << p.image_backbone << "\",\"stem\":" << p.image_width
+      << ",\"neck\":" << p.neck_channels << ",\"context\":" << p.context
+      << ",\"voxel\":" << p.voxel_channels << ",\"proto\":" << p.proto_dims
+      << ",\"blocks\":" << p.convnext_blocks << ",\"groups\":" << p.noisy_groups
+      << ",\"points\":" << p.query_points << ",\"width\":" << c.camera.image.width
+      << ",\"height\":" << c.camera.image.height << ",\"d_min\":" << c.camera.depth.d_min
+      << ",\"d_step\":" << c.camera.depth.step << ",\"bins\":" << c.camera.depth.Bins()
+      << ",\"origin\":[" << double{splat.origin.x()} << "," << double{splat.origin.y()} << ","
+      << double{splat.origin.z()} << "],\"splat_voxel\":" << double{splat.voxel_size}
+      << ",\"splat_dims\":" << dims(splat) << ",\"grid_dims\":" << dims(o.grid) << "}";
+    return j.str();
+}
+
+// Runs the Python step; its "key value" lines, empty when it failed.
+std::map<std::string, std::string> PythonStep(const std::string& script, const std::string& config,
+                                              std::int64_t batch, int steps, int threads,
+                                              double lr) {
+    std::string cmd = std::string("LD_PRELOAD=") + OCCNL_TCMALLOC_PATH + " /usr/bin/python3 " +
+                      script + " '" + config + "' " + std::to_string(batch) + " " +
+                      std::to_string(steps) + " " + std::to_string(threads) + " " +
+                      std::to_string(lr);
+    std::map<std::string, std::string> out;
+    FILE* p = ::popen(cmd.c_str(), "r");
+    if (p == nullptr) return out;
+    char key[64], value[128];
+    while (std::fscanf(p, "%63s %127s", key, value) == 2) out[key] = value;
+    if (::pclose(p) != 0) out.clear();
+    return out;
+}
+
 int Run(int argc, char** argv) {
-    std::string config_path;
+    std::string config_path, python = OCCNL_BENCH_DIR "/perf/protoocc_step.py";
     int steps = 3;
     std::int64_t batch = 2;
     int threads = 2;
@@ -59,13 +122,15 @@ int Run(int argc, char** argv) {
         if (a == "--steps") steps = std::stoi(argv[i + 1]);
         if (a == "--batch") batch = std::stoll(argv[i + 1]);
         if (a == "--threads") threads = std::stoi(argv[i + 1]);
+        if (a == "--python") python = argv[i + 1];
     }
     const int default_threads = torch::get_num_threads();
     torch::set_num_threads(threads);
     if (config_path.empty()) {
         std::fprintf(
             stderr,
-            "usage: bench_protoocc_step --config FILE [--steps N] [--batch B] [--threads T]\n");
+            "usage: bench_protoocc_step --config FILE [--steps N] [--batch B] [--threads T] "
+            "[--python FILE|none]\n");
         return 2;
     }
     const TrainConfig c = LoadTrainConfig(config_path);
@@ -123,8 +188,29 @@ int Run(int argc, char** argv) {
                 occ::bench::CpuModel().c_str(), torch::get_num_threads(), default_threads,
                 static_cast<long long>(batch));
     std::printf("parameters %lld\n", static_cast<long long>(CountParameters(*model)));
-    std::printf("step %.3f s (median of %d), loss %.3f, peak RSS %.2f GiB\n", s, steps, loss,
+    std::printf("C++ step %.3f s (median of %d), loss %.3f, peak RSS %.2f GiB\n", s, steps, loss,
                 PeakRssGiB());
+    std::fflush(stdout);
+    if (python == "none") return 0;
+    const auto py = PythonStep(python, PythonConfig(c, o), batch, steps, threads, c.lr);
+    if (py.count("step") == 0) {
+        std::printf("Python step: %s failed (python3-torch and python3-scipy installed?)\n",
+                    python.c_str());
+        return 1;
+    }
+    if (py.at("parameters") != std::to_string(CountParameters(*model)) ||
+        py.at("names") != NamesDigest(*model)) {
+        std::printf("Python step: not the same network (parameters %s, names %s; C++ names %s)\n",
+                    py.at("parameters").c_str(), py.at("names").c_str(),
+                    NamesDigest(*model).c_str());
+        return 1;
+    }
+    const double py_s = std::stod(py.at("step"));
+    std::printf(
+        "Python step %.3f s (median of %d; the same parameter names and shapes), loss %s, peak "
+        "RSS %.2f GiB\n",
+        py_s, steps, py.at("loss").c_str(), std::stod(py.at("rss")));
+    std::printf("Python / C++ %.2fx\n", py_s / s);
     return 0;
 }
 
