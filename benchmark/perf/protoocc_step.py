@@ -19,19 +19,13 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
                                 "trainer"))
 import protoocc_network as pn  # noqa: E402
 
-P2 = [718.856, 0.0, 607.1928, 45.38225, 0.0, 718.856, 185.2157, -0.1130887, 0.0, 0.0, 1.0,
-      0.003779761]
-TR = [4.276802385584e-04, -9.999672484946e-01, -8.084491683471e-03, -1.198459927713e-02,
-      -7.210626507497e-03, 8.081198471645e-03, -9.999413164504e-01, -5.403984729748e-02,
-      9.999738645903e-01, 4.859485810390e-04, -7.206933692422e-03, -2.921968648686e-01]
-
 
 def inputs(cfg, b):
     w, h = cfg["width"], cfg["height"]
-    p2 = torch.tensor(P2, dtype=torch.float64).view(3, 4)
+    p2 = torch.tensor(pn.KITTI_P2, dtype=torch.float64).view(3, 4)
     p2[:2] *= w / 1241.0
     tr = torch.eye(4, dtype=torch.float64)
-    tr[:3] = torch.tensor(TR, dtype=torch.float64).view(3, 4)
+    tr[:3] = torch.tensor(pn.KITTI_TR, dtype=torch.float64).view(3, 4)
     f64 = dict(dtype=torch.float64)
     geometry = (p2.repeat(b, 1, 1), tr.repeat(b, 1, 1), torch.eye(3, **f64).repeat(b, 1, 1),
                 torch.zeros(b, 3, **f64), torch.eye(4, **f64).repeat(b, 1, 1))

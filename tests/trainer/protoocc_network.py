@@ -30,6 +30,12 @@ CONFIG_KEYS = ("backbone", "stem", "neck", "context", "voxel", "proto", "blocks"
 DEPTHS = {"resnet18": ((2, 2, 2, 2), False), "resnet34": ((3, 4, 6, 3), False),
           "resnet50": ((3, 4, 6, 3), True), "resnet101": ((3, 4, 23, 3), True)}
 CLASSES, HEADS = 20, 8
+# Sequence 00's P2 and Tr (calib.txt), for the inputs of the oracle and of the step benchmark.
+KITTI_P2 = [718.856, 0.0, 607.1928, 45.38225, 0.0, 718.856, 185.2157, -0.1130887, 0.0, 0.0, 1.0,
+            0.003779761]
+KITTI_TR = [4.276802385584e-04, -9.999672484946e-01, -8.084491683471e-03, -1.198459927713e-02,
+            -7.210626507497e-03, 8.081198471645e-03, -9.999413164504e-01, -5.403984729748e-02,
+            9.999738645903e-01, 4.859485810390e-04, -7.206933692422e-03, -2.921968648686e-01]
 # SemanticKITTI's class frequencies (the released class_frequencies), for the query tables.
 FREQ = [5.41773033e09, 1.57835390e07, 1.25136000e05, 1.18809000e05, 6.46799000e05,
         8.21951000e05, 2.62978000e05, 2.83696000e05, 2.04750000e05, 6.16887030e07,
@@ -360,8 +366,7 @@ def main(weights_out, oracle_out):
         net.cnn3d_decoder.classifier.weight.mul_(CLASSIFIER_GAIN)
     torch.save({k: v.detach().clone() for k, v in net.state_dict().items()}, weights_out)
     b = 2
-    p2 = torch.tensor([718.856, 0.0, 607.1928, 45.38225, 0.0, 718.856, 185.2157, -0.1130887,
-                       0.0, 0.0, 1.0, 0.003779761], dtype=torch.float64).view(3, 4).repeat(b, 1, 1)
+    p2 = torch.tensor(KITTI_P2, dtype=torch.float64).view(3, 4).repeat(b, 1, 1)
     p2[:, :2] *= TINY["width"] / 1241.0
     tr = torch.eye(4, dtype=torch.float64).repeat(b, 1, 1)
     tr[:, :3, :3] = torch.tensor([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]],
