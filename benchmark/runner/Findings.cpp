@@ -36,8 +36,11 @@ using Samples = std::vector<const RowSample*>;
 
 struct Difference {
     std::string what;  ///< "dpr-occ - agce"
+    /// NaN where a seed's numbers do not define it (a share of a clean value of 0): such a seed
+    /// can neither support the claim nor refute it, so the claim is not resolved.
     std::function<double(const Samples&)> value;
     bool strict = true;  ///< the claim is value > 0 (false: value >= 0, on the paper's numbers)
+    std::string undefined_why;  ///< what makes a seed's value undefined, for the evidence
 };
 
 class Claim {
@@ -56,8 +59,10 @@ class Claim {
     const RowNumbers* Get(std::size_t i) const { return rows_[i]; }
     bool Complete() const { return missing_.empty(); }
 
-    void Add(std::string what, std::function<double(const Samples&)> value, bool strict = true) {
-        differences_.push_back({std::move(what), std::move(value), strict});
+    void Add(std::string what, std::function<double(const Samples&)> value, bool strict = true,
+             std::string undefined_why = {}) {
+        differences_.push_back(
+            {std::move(what), std::move(value), strict, std::move(undefined_why)});
     }
 
     // `evidence` describes the rows' means.
@@ -100,6 +105,16 @@ class Claim {
                 for (std::size_t i = 0; i < rows_.size(); ++i)
                     s.push_back(&rows_[i]->samples[pick[i]]);
                 values.push_back(d.value(s));
+            }
+            const auto undefined =
+                std::count_if(values.begin(), values.end(), [](double v) { return std::isnan(v); });
+            if (undefined > 0) {
+                all_above = false;
+                point_holds = false;
+                diffs += (diffs.empty() ? "" : ", ") + d.what +
+                         Str(" undefined on ", undefined, " of ", n, n == 1 ? " seed" : " seeds");
+                if (!d.undefined_why.empty()) diffs += " (" + d.undefined_why + ")";
+                continue;
             }
             const Interval i = MeanInterval(values);
             point_holds = point_holds && (d.strict ? i.mean > 0 : i.mean >= 0);
@@ -200,10 +215,13 @@ std::vector<Finding> CheckFindings(const NumbersOf& numbers, Decide mode) {
             ev = "at 90 % IoU keeps " + Fixed2(100 * c.Get(a90)->iou / c.Get(a0)->iou) +
                  " % of its clean value, mIoU " + Fixed2(100 * c.Get(a90)->miou / c.Get(a0)->miou) +
                  " %";
-        c.Add("IoU share - mIoU share", [=](const Samples& s) {
-            if (!(Iou(s[a0]) > 0 && Miou(s[a0]) > 0)) return -HUGE_VAL;
-            return Iou(s[a90]) / Iou(s[a0]) - Miou(s[a90]) / Miou(s[a0]);
-        });
+        c.Add(
+            "IoU share - mIoU share",
+            [=](const Samples& s) {
+                if (!(Iou(s[a0]) > 0 && Miou(s[a0]) > 0)) return std::nan("");
+                return Iou(s[a90]) / Iou(s[a0]) - Miou(s[a90]) / Miou(s[a0]);
+            },
+            true, "a clean IoU or mIoU of 0 keeps no share");
         out.push_back(c.Decide(mode, ev));
     }
     {

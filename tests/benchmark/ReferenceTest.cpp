@@ -197,6 +197,29 @@ TEST(Findings, OnSeedsAClaimHoldsOnlyWhenEveryIntervalExcludesZero) {
               "does not hold");
 }
 
+TEST(Findings, ASeedWhoseCleanRowScoresZeroLeavesTheShareClaimUnresolvedAndSaysWhy) {
+    // A collapsed clean run (mIoU 0 on seed 1, as a cpu-camera seed gave): the share of its
+    // clean value is undefined on that seed, which neither supports nor refutes the claim.
+    auto zero = Seeded(1.0, 0.0);
+    RowNumbers& clean = zero["I"]["asym-0"];
+    std::vector<RowSample> s = clean.samples;
+    s[0].miou = 0.0;
+    clean = Summarize({1, 2, 3}, s, true);
+    const std::string claim = "Table I: semantics degrade before structure";
+    for (const Finding& x : CheckFindings(Lookup(zero), Decide::kInterval)) {
+        if (x.claim.rfind(claim, 0) != 0) continue;
+        EXPECT_EQ(x.verdict, "not resolved at 3 seeds");
+        EXPECT_NE(x.evidence.find("IoU share - mIoU share undefined on 1 of 3 seeds (a clean IoU "
+                                  "or mIoU of 0 keeps no share)"),
+                  std::string::npos)
+            << x.evidence;
+        EXPECT_EQ(x.evidence.find("inf"), std::string::npos) << x.evidence;
+        EXPECT_EQ(x.evidence.find("nan"), std::string::npos) << x.evidence;
+    }
+    EXPECT_EQ(VerdictOf(CheckFindings(Lookup(Seeded(1.0, 0.0)), Decide::kInterval), claim),
+              "holds");
+}
+
 TEST(PairedComparisons, AMethodAgainstItselfDiffersByZeroAndTheIntervalContainsZero) {
     const auto seeded = Seeded(1.0, 0.0);
     const RowNumbers& dpr = seeded.at("II").at("asym-70/dpr-occ");
