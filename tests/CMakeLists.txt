@@ -31,6 +31,7 @@ occnl_add_test(camera
     DEPS occ::camera occ::synth)
 occnl_add_test(synth
     SOURCES synth/GeometryTest.cpp synth/StreetTest.cpp synth/ScenarioTest.cpp synth/SequenceWriterTest.cpp synth/CameraTest.cpp
+        synth/ClassSharesTest.cpp
     DEPS occ::synth)
 add_dependencies(occnl_synth_tests occnl)
 occnl_add_test(fusion

@@ -53,12 +53,25 @@ void RunSynth(const SynthOptions& opt) {
         static_cast<long long>(sum.points), static_cast<long long>(sum.min_points),
         static_cast<long long>(sum.max_points), sum.objects, sum.moving_objects);
     const ClassTable& classes = io::DefaultClassTable();
-    std::printf("points per class:\n");
+    const std::map<std::uint16_t, double>& kitti = io::DefaultContentShares();
+    std::printf("points per class (share of all points; SemanticKITTI's, the class table's "
+                "content):\n");
+    std::int64_t moving = 0;
     for (const auto& [raw, n] : sum.points_per_class) {
-        std::printf("  %3u %-22s %10lld  %6.2f %%\n", unsigned{raw}, classes.Raw(raw).name.c_str(),
-                    static_cast<long long>(n),
-                    100.0 * static_cast<double>(n) / static_cast<double>(sum.points));
+        const double share = 100.0 * static_cast<double>(n) / static_cast<double>(sum.points);
+        const auto k = kitti.find(raw);
+        char ref[32] = "";
+        if (k != kitti.end()) std::snprintf(ref, sizeof ref, "%8.2f %%", 100.0 * k->second);
+        std::printf("  %3u %-22s %10lld  %6.2f %%  %s\n", unsigned{raw},
+                    classes.Raw(raw).name.c_str(), static_cast<long long>(n), share, ref);
+        if (classes.Raw(raw).moving) moving += n;
     }
+    double kitti_moving = 0.0;
+    for (const auto& [raw, share] : kitti) kitti_moving += classes.Raw(raw).moving ? share : 0.0;
+    std::printf("  moving classes together %17lld  %6.2f %%  %6.2f %%\n",
+                static_cast<long long>(moving),
+                100.0 * static_cast<double>(moving) / static_cast<double>(sum.points),
+                100.0 * kitti_moving);
 }
 
 }  // namespace

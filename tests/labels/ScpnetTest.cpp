@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 const std::string kOracle = std::string(OCCNL_TESTS_DIR) + "/labels/scpnet_oracle.py";
 const std::string kClasses = std::string(OCCNL_BUILD_DATA_DIR_FOR_TESTS) + "/semantic-kitti.yaml";
 
-// A standard-preset sequence (moving cars and people, cyclists) voxelized on SemanticKITTI's grid.
+// A dense-traffic sequence (moving cars and people, cyclists) voxelized on SemanticKITTI's grid.
 class ScpnetData {
   public:
     static const ScpnetData& Get() {
@@ -37,7 +37,7 @@ class ScpnetData {
 
   private:
     ScpnetData() {
-        synth::SynthConfig config = synth::LoadSynthPreset("standard");
+        synth::SynthConfig config = synth::LoadSynthPreset("dense-traffic");
         config.camera.enabled = false;  // LiDAR only: no photographs to render
         const synth::Scenario sc(config, 8, 28);
         synth::SynthWriteOptions o;

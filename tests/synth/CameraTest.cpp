@@ -55,8 +55,9 @@ TEST(SyntheticCamera, LidarPointsLandOnPixelsOfTheirOwnClass) {
     }
 }
 
+// On the dense-traffic street, whose first frame has several cars in view.
 TEST(SyntheticCamera, ShowsSkyGroundAndThingsWithNoTwoCarsAlike) {
-    const Scenario sc(LoadSynthPreset("standard"), 11, 10);
+    const Scenario sc(LoadSynthPreset("dense-traffic"), 11, 10);
     const CameraFrame f = sc.Photograph(0);
     ASSERT_EQ(f.image.width, 1241);
     ASSERT_EQ(f.image.height, 376);
@@ -96,6 +97,24 @@ TEST(SyntheticCamera, ShowsSkyGroundAndThingsWithNoTwoCarsAlike) {
     for (std::size_t i = 0; i < f.labels.size(); ++i)
         if (SemanticOf(f.labels[i]) == 40) road_tones.insert(f.image.rgb[3 * i]);
     EXPECT_GT(road_tones.size(), 30u);
+}
+
+// The camera sees the standard suburb's scenery: the verges, hedges and fences, the houses, trees
+// with trunks, and the unlabelled sheds (raw 0 at a finite depth, unlike the sky).
+TEST(SyntheticCamera, ShowsTheStandardSuburb) {
+    const Scenario sc(LoadSynthPreset("standard"), 11, 10);
+    std::map<std::uint16_t, long> classes;
+    long unlabeled_things = 0;
+    for (const int scan : {0, 5}) {
+        const CameraFrame f = sc.Photograph(scan);
+        for (std::size_t i = 0; i < f.labels.size(); ++i) {
+            ++classes[SemanticOf(f.labels[i])];
+            if (f.labels[i] == 0u && !std::isinf(f.depth[i])) ++unlabeled_things;
+        }
+    }
+    for (const int raw : {10, 40, 48, 50, 51, 70, 71, 72})
+        EXPECT_GT(classes[static_cast<std::uint16_t>(raw)], 1000) << raw;
+    EXPECT_GT(unlabeled_things, 100);
 }
 
 TEST(SyntheticCamera, ImagesAreByteIdenticalWhateverTheThreadCount) {

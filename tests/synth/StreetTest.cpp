@@ -8,8 +8,9 @@
 namespace occ::synth {
 namespace {
 
-Street TestStreet() {
+Street TestStreet(const std::string& layout = "city") {
     StreetConfig c;
+    c.layout = layout;
     c.straight_before = 60;
     c.turn_radius = 35;
     c.turn_angle_deg = 80;
@@ -56,6 +57,35 @@ TEST(Street, GroundLabelsFollowTheCrossSection) {
     EXPECT_TRUE(outer == 72 || outer == 49) << outer;
     EXPECT_TRUE(label(-90, -8.25) == 44 || label(-90, -8.25) == 48);
     EXPECT_EQ(label(90, -8.25), 48);  // no parking in the turn
+}
+
+TEST(Street, SuburbGroundLabelsFollowItsCrossSection) {
+    const Street st = TestStreet("suburb");
+    const auto label = [&](double s, double d) { return st.GroundLabel(st.ToWorld(s, d)); };
+    EXPECT_EQ(label(10, -1.75), 40);  // road: one lane each way
+    EXPECT_EQ(label(10, 1.75), 40);
+    EXPECT_EQ(label(1.0, 0.0), 60);   // dashed centre line, on a dash (s mod 9 < 3)
+    EXPECT_EQ(label(5.0, 0.0), 40);   // between dashes
+    EXPECT_EQ(label(10, -5.0), st.HasParking(10, -1) ? 44 : 72);  // a parking bay or a verge
+    EXPECT_EQ(label(10, -6.5), 48);   // sidewalk
+    EXPECT_EQ(label(10, -6.5), label(10, 6.5));
+    EXPECT_EQ(label(90, -5.0), 72);   // no bays in the turn: a verge
+    // Bays of 12 m in every 35 m on each side: a 35 m stretch of the right side has 12 m of them.
+    int bay = 0;
+    for (double s = -60.0; s < -25.0; s += 0.25) bay += label(s, -5.0) == 44 ? 1 : 0;
+    EXPECT_EQ(bay, 48);
+    // Front gardens (terrain) beyond the sidewalk, crossed by 3 m driveways (other-ground) that
+    // reach 6 m into the plot.
+    int driveway = 0;
+    for (double s = 100.0; s < 147.0; s += 0.25) {
+        const std::uint16_t g = label(s + 120.0, -10.0);
+        EXPECT_TRUE(g == 72 || g == 49) << s;
+        driveway += g == 49 ? 1 : 0;
+        if (g == 49) {
+            EXPECT_EQ(label(s + 120.0, -14.5), 72) << s;
+        }
+    }
+    EXPECT_EQ(driveway, 12);
 }
 
 }  // namespace

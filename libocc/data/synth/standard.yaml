@@ -1,5 +1,7 @@
-# The `standard` synthetic preset: a 64-beam HDL-64E-like sensor (about 110k points per scan) on a
-# street with a left turn, parked and moving traffic. Every key is optional (defaults in
+# The `standard` synthetic preset, the embedded default: a 64-beam HDL-64E-like sensor on a
+# residential street with a left turn, made to SemanticKITTI's class shares (issue #31; measured in
+# docs/synthetic.md): one lane each way, parking bays and grass verges with trees, sidewalks,
+# hedges and fences along front gardens, houses set back, and light traffic. Every key is optional (defaults in
 # libocc/include/occ/synth/SynthConfig.hpp); unknown keys are errors.
 name: standard
 scans: 200                  # default number of scans (20 s at 10 Hz); --scans overrides
@@ -17,6 +19,7 @@ lidar:
   outlier_rate: 0.0005      # spurious short returns, labelled outlier (raw 1)
   rate_hz: 10.0
 street:
+  layout: suburb
   straight_before: 60.0     # m of straight road before the left turn
   turn_radius: 35.0
   turn_angle_deg: 80.0
@@ -29,23 +32,28 @@ ego:
   pitch_deg: 0.5
   roll_deg: 0.3
 traffic:
-  same_speed_cars: 2        # ego lane, ego speed: the longest trails when fused
-  overtaking_cars: 2
-  oncoming_cars: 4
-  starting_cars: 1          # parked, then drives off (raw 10, then 252)
-  trucks: 1
-  buses: 1
-  other_vehicles: 1
-  persons: 8
-  bicyclists: 2
+  same_speed_cars: 0
+  overtaking_cars: 0        # the suburb has one lane each way
+  oncoming_cars: 1
+  starting_cars: 0
+  trucks: 0
+  buses: 0
+  other_vehicles: 0
+  persons: 2
+  bicyclists: 1
 scenery:
-  parked_car_spacing: 7.0
-  parked_car_prob: 0.7
-  tree_spacing: 16.0
-  pole_spacing: 27.0
-  sign_prob: 0.45
-  building_gap_prob: 0.3
-  other_object_spacing: 35.0
+  parked_car_spacing: 6.0
+  parked_car_prob: 0.8
+  tree_spacing: 28.0        # street trees in the verges
+  pole_spacing: 30.0
+  sign_prob: 0.4
+  building_gap_prob: 0.3    # (city layout only)
+  other_object_spacing: 18.0  # bins on the sidewalk
+  hedge_prob: 0.65
+  shrub_prob: 0.6            # shrubs in the verges
+  house_prob: 0.85
+  garden_tree_prob: 0.2
+  unlabeled_prob: 0.35
 camera:                     # the left colour camera, image_2 (KITTI's: 1241 x 376, sequence 00's P2)
   enabled: true             # false: no image_2/ (calib.txt keeps P2)
   width: 1241

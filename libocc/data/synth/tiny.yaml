@@ -16,6 +16,7 @@ lidar:
   outlier_rate: 0.002
   rate_hz: 10.0
 street:
+  layout: city              # the unit tests need traffic in 30 scans: the dense-traffic world
   straight_before: 30.0
   turn_radius: 35.0
   turn_angle_deg: 80.0

@@ -83,6 +83,28 @@ ClassTable LoadClassTable(const std::filesystem::path& path) {
     return ClassTable(std::move(data), file);
 }
 
+std::map<std::uint16_t, double> LoadContentShares(const std::filesystem::path& path) {
+    const std::string file = path.string();
+    const YAML::Node content = yaml::LoadFile(file)["content"];
+    std::map<std::uint16_t, double> out;
+    if (!content) return out;
+    if (!content.IsMap()) Fail(file, ": content: expected a mapping of raw id to share");
+    for (const auto& e : content) {
+        const int raw = As<int>(e.first, file + ": content key");
+        const double share = As<double>(e.second, file + ": content." + std::to_string(raw));
+        if (raw < 0 || raw > 65535 || !(share >= 0.0 && share <= 1.0))
+            Fail(file, ": content.", raw, ": expected a raw id and a share in [0, 1]");
+        out[static_cast<std::uint16_t>(raw)] = share;
+    }
+    return out;
+}
+
+const std::map<std::uint16_t, double>& DefaultContentShares() {
+    static const std::map<std::uint16_t, double> shares =
+        LoadContentShares(DataFile("semantic-kitti.yaml"));
+    return shares;
+}
+
 const ClassTable& DefaultClassTable() {
     static const ClassTable table = LoadClassTable(DataFile("semantic-kitti.yaml"));
     return table;

@@ -5,12 +5,14 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
 #include <mutex>
 #include <set>
 
 #include "occ/core/Error.hpp"
 #include "occ/core/Stopwatch.hpp"
 #include "occ/core/Version.hpp"
+#include "occ/io/ClassTableIo.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/OutputDir.hpp"
 #include "occ/io/Png.hpp"
@@ -21,7 +23,33 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string ScenarioYaml(const Scenario& sc, const SynthWriteOptions& opt) {
+// The realised class shares: points per raw id over all scans (names from the shipped table).
+std::string ClassSharesYaml(const std::map<std::uint16_t, std::int64_t>& per_class) {
+    std::int64_t total = 0;
+    std::int64_t moving = 0;
+    const ClassTable& table = io::DefaultClassTable();
+    for (const auto& [raw, n] : per_class) {
+        total += n;
+        if (table.Raw(raw).moving) moving += n;
+    }
+    const auto share = [&](std::int64_t n) {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%.6f", total > 0 ? double(n) / double(total) : 0.0);
+        return std::string(buf);
+    };
+    std::string y = "class_shares:   # realised: each raw id's points over all scans, and their share\n";
+    y += "  points: " + std::to_string(total) + "\n";
+    y += "  moving: " + share(moving) + "   # raw 252-259 together\n";
+    y += "  classes:\n";
+    for (const auto& [raw, n] : per_class) {
+        y += "    - {raw: " + std::to_string(raw) + ", name: " + table.Raw(raw).name +
+             ", points: " + std::to_string(n) + ", share: " + share(n) + "}\n";
+    }
+    return y;
+}
+
+std::string ScenarioYaml(const Scenario& sc, const SynthWriteOptions& opt,
+                         const std::map<std::uint16_t, std::int64_t>& per_class) {
     std::string y;
     y += "# OccNL synthetic sequence: what made it (occnl synth). Regenerate with the same "
          "values.\n";
@@ -54,7 +82,7 @@ std::string ScenarioYaml(const Scenario& sc, const SynthWriteOptions& opt) {
              ", speed: " + std::to_string(o.speed) +
              ", start_time: " + std::to_string(o.start_time) + "}\n";
     }
-    return y;
+    return y + ClassSharesYaml(per_class);
 }
 
 void WritePhotograph(const fs::path& dir, const std::string& name, const CameraFrame& frame,
@@ -132,7 +160,10 @@ SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc,
         std::vector<TruthBox> all;
         for (const auto& t : truth) all.insert(all.end(), t.begin(), t.end());
         WriteTruthBoxes(tmp / "truth" / "boxes.txt", all);
-        io::WriteAtomic(tmp / "truth" / "scenario.yaml", ScenarioYaml(sc, opt));
+        std::map<std::uint16_t, std::int64_t> per_class;
+        for (const auto& scan_classes : classes)
+            for (const auto& [raw, n] : scan_classes) per_class[raw] += n;
+        io::WriteAtomic(tmp / "truth" / "scenario.yaml", ScenarioYaml(sc, opt, per_class));
         staged.Commit();
     } catch (const Error& e) {
         throw Error(staged.Public(e.what()));

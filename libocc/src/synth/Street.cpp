@@ -6,7 +6,8 @@
 namespace occ::synth {
 
 Street::Street(const StreetConfig& config, double s_min, double s_max)
-    : l1_(config.straight_before),
+    : suburb_(config.layout == "suburb"),
+      l1_(config.straight_before),
       r_(config.turn_radius),
       theta_(config.turn_angle_deg * M_PI / 180.0),
       arc_(config.turn_radius * config.turn_angle_deg * M_PI / 180.0),
@@ -61,25 +62,44 @@ StreetPoint Street::FromWorld(const Eigen::Vector2d& q) const {
 
 bool Street::HasParking(double s, int side) const {
     if (InTurn(s - 8.0) || InTurn(s + 8.0) || InTurn(s)) return false;  // no parking in the turn
-    // Parking in stretches of 60 m out of every 80 m, offset per side.
-    const double period = 80.0;
-    const double phase = std::fmod(s - s_min_ + (side > 0 ? 30.0 : 0.0), period);
-    return phase < 60.0;
+    // city: parking in stretches of 60 m out of every 80 m, offset per side. suburb: bays of 12 m
+    // (two cars) out of every 35 m, grass verges between them.
+    const double period = suburb_ ? 35.0 : 80.0;
+    const double phase = std::fmod(s - s_min_ + (side > 0 ? (suburb_ ? 17.0 : 30.0) : 0.0), period);
+    return phase < (suburb_ ? 12.0 : 60.0);
+}
+
+bool Street::Driveway(double s, int side) const {
+    // 3 m wide, one every 47 m on each side, offset between the sides.
+    const double phase = std::fmod(std::fmod(s + (side > 0 ? 23.0 : 0.0), 47.0) + 47.0, 47.0);
+    return phase < 3.0;
 }
 
 std::uint16_t Street::GroundLabel(const Eigen::Vector2d& xy) const {
     const StreetPoint p = FromWorld(xy);
     const double ad = std::abs(p.d);
     const int side = p.d >= 0.0 ? 1 : -1;
-    if (ad < kRoadHalf) {
-        constexpr double kHalfLine = 0.075;
+    const CrossSection& x = Section();
+    constexpr double kHalfLine = 0.075;
+    if (suburb_) {
+        if (ad < x.road_half) {
+            // One lane each way: a dashed centre line.
+            const bool dash = std::fmod(std::fmod(p.s, 9.0) + 9.0, 9.0) < 3.0;
+            return ad < kHalfLine && dash ? 60 : 40;
+        }
+        if (ad < x.parking_outer) return HasParking(p.s, side) ? 44 : 72;  // bay or grass verge
+        if (ad < x.sidewalk_outer) return 48;
+        // Front gardens (terrain), crossed by paved driveways (other-ground).
+        return Driveway(p.s, side) && ad < x.sidewalk_outer + kDrivewayLength ? 49 : 72;
+    }
+    if (ad < x.road_half) {
         if (ad < kHalfLine) return 60;  // solid centre line
         const bool dash = std::fmod(std::fmod(p.s, 9.0) + 9.0, 9.0) < 3.0;
-        if (std::abs(ad - kLane) < kHalfLine && dash) return 60;  // dashed lane divider
+        if (std::abs(ad - x.lane) < kHalfLine && dash) return 60;  // dashed lane divider
         return 40;
     }
-    if (ad < kParkingOuter) return HasParking(p.s, side) ? 44 : 48;
-    if (ad < kSidewalkOuter) return 48;
+    if (ad < x.parking_outer) return HasParking(p.s, side) ? 44 : 48;
+    if (ad < x.sidewalk_outer) return 48;
     // Beyond the sidewalk: terrain, with paved plazas (other-ground) in some stretches.
     const double phase = std::fmod(std::fmod(p.s + (side > 0 ? 40.0 : 0.0), 110.0) + 110.0, 110.0);
     return phase < 18.0 ? 49 : 72;

@@ -41,6 +41,12 @@ void SynthConfig::Validate() const {
     if (street.turn_radius < 30.0)
         Fail("synth preset '", name, "': street.turn_radius must be >= 30 m");
     positive(street.margin, "street.margin");
+    if (street.layout != "suburb" && street.layout != "city")
+        Fail("synth preset '", name, "': street.layout must be suburb or city, got '",
+             street.layout, "'");
+    if (street.layout == "suburb" && traffic.overtaking_cars > 0)
+        Fail("synth preset '", name,
+             "': traffic.overtaking_cars needs a second lane each way (street.layout: city)");
     positive(ego.wobble_period, "ego.wobble_period");
     if (ego.speed < 0.0) Fail("synth preset '", name, "': ego.speed must be >= 0");
     if (std::abs(ego.speed_wobble * 2.0 * M_PI / ego.wobble_period) >= ego.speed &&
@@ -54,6 +60,14 @@ void SynthConfig::Validate() const {
     unit(scenery.parked_car_prob, "scenery.parked_car_prob");
     unit(scenery.sign_prob, "scenery.sign_prob");
     unit(scenery.building_gap_prob, "scenery.building_gap_prob");
+    unit(scenery.hedge_prob, "scenery.hedge_prob");
+    unit(scenery.house_prob, "scenery.house_prob");
+    unit(scenery.shrub_prob, "scenery.shrub_prob");
+    unit(scenery.garden_tree_prob, "scenery.garden_tree_prob");
+    unit(scenery.unlabeled_prob, "scenery.unlabeled_prob");
+    if (scenery.garden_tree_prob + scenery.unlabeled_prob > 1.0)
+        Fail("synth preset '", name,
+             "': scenery.garden_tree_prob + scenery.unlabeled_prob must be at most 1");
     if (camera.width < 8 || camera.height < 8 || camera.width > 8192 || camera.height > 8192)
         Fail("synth preset '", name, "': camera.width and camera.height must be in 8..8192");
     positive(camera.focal, "camera.focal");
@@ -73,7 +87,7 @@ void SynthConfig::Validate() const {
 
 namespace {
 
-using Field = std::variant<int*, double*, bool*>;
+using Field = std::variant<int*, double*, bool*, std::string*>;
 
 // A mapping of class name to a value read by `read`, e.g. reflectivity: {road: 0.12}.
 template <typename Read>
@@ -116,7 +130,7 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
                                                : DataDir() / "synth" / (name_or_path + ".yaml");
     const std::string file = path.string();
     if (!is_path && !std::filesystem::exists(path)) {
-        Fail("synth: unknown preset '", name_or_path, "' (no ", file, "); presets: tiny, standard");
+        Fail("synth: unknown preset '", name_or_path, "' (no ", file, "); presets: tiny, standard, dense-traffic");
     }
     const YAML::Node root = yaml::LoadFile(file);
     if (!root.IsMap()) Fail(file, ": expected a mapping at the top level");
@@ -144,7 +158,8 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
                  {"rate_hz", &l.rate_hz}});
     StreetConfig& s = c.street;
     ReadSection(root["street"], file, "street",
-                {{"straight_before", &s.straight_before},
+                {{"layout", &s.layout},
+                 {"straight_before", &s.straight_before},
                  {"turn_radius", &s.turn_radius},
                  {"turn_angle_deg", &s.turn_angle_deg},
                  {"margin", &s.margin}});
@@ -175,7 +190,12 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
                  {"pole_spacing", &g.pole_spacing},
                  {"sign_prob", &g.sign_prob},
                  {"building_gap_prob", &g.building_gap_prob},
-                 {"other_object_spacing", &g.other_object_spacing}});
+                 {"other_object_spacing", &g.other_object_spacing},
+                 {"hedge_prob", &g.hedge_prob},
+                 {"house_prob", &g.house_prob},
+                 {"shrub_prob", &g.shrub_prob},
+                 {"garden_tree_prob", &g.garden_tree_prob},
+                 {"unlabeled_prob", &g.unlabeled_prob}});
     ReadClassMap(
         root["reflectivity"], file, "reflectivity",
         [&](std::uint16_t raw, const YAML::Node& v) { c.reflectivity[raw] = v.as<double>(); });

@@ -78,7 +78,11 @@ World::World(const SynthConfig& config, std::uint64_t seed, const Street& street
     Rng scenery_rng(CounterHash(seed, 1));
     Rng parked_rng(CounterHash(seed, 2));
     Rng traffic_rng(CounterHash(seed, 3));
-    AddScenery(scenery_rng);
+    if (street_.Suburb()) {
+        AddSuburbScenery(scenery_rng);
+    } else {
+        AddScenery(scenery_rng);
+    }
     AddParked(parked_rng);
     AddTraffic(traffic_rng, duration);
     for (Object& o : objects_) {
@@ -183,6 +187,186 @@ void World::AddScenery(Rng& rng) {
     }
 }
 
+void World::AddTree(std::uint16_t crown_semantic, double s, double d, double trunk_r,
+                    double crown_r, double crown_bottom, double crown_half_z) {
+    const Eigen::Vector2d xy = street_.ToWorld(s, d);
+    // The trunk (71) reaches the crown's centre.
+    const double cz = crown_bottom + crown_half_z;
+    Primitive trunk = Cylinder(xy.x(), xy.y(), 0.0, cz, trunk_r);
+    trunk.semantic = 71;
+    scenery_.push_back(trunk);
+    Primitive crown = Ellipsoid({xy.x(), xy.y(), cz}, {crown_r, crown_r, crown_half_z});
+    crown.semantic = crown_semantic;
+    scenery_.push_back(crown);
+}
+
+void World::AddRow(std::uint16_t semantic, int side, double s0, double s1, double d_inner,
+                   double thickness, double height) {
+    // Pieces of at most 4 m follow the turn's curve (a longer straight box would cut across the
+    // sidewalk); driveways leave a gap.
+    double a = s0;
+    while (a < s1) {
+        while (a < s1 && street_.Driveway(a, side)) a += 0.25;
+        double b = a;
+        while (b < s1 && b - a < 4.0 && !street_.Driveway(b, side)) b += 0.25;
+        b = std::min(b, s1);
+        if (b - a >= 0.5) {
+            const double d = d_inner + thickness / 2;
+            const double stretch = street_.InTurn(0.5 * (a + b)) ? 1.0 - side * d / street_.TurnRadius()
+                                                                 : 1.0;
+            PlaceBox(semantic, 0.5 * (a + b), side * d,
+                     {stretch * (b - a) / 2, thickness / 2, height / 2}, 0.0);
+        }
+        a = b;
+    }
+}
+
+void World::AddSuburbScenery(Rng& rng) {
+    const SceneryConfig& sc = config_.scenery;
+    const double s_min = street_.SMin();
+    const double s_max = street_.SMax();
+    // Which plots have a hedge and which a house: shares hedge_prob and house_prob spread evenly
+    // along the street (a low-discrepancy sequence with a random phase), so that a 20 s drive sees
+    // them in those shares rather than in a run of luck.
+    const auto every = [](double p, double phase, int k) {
+        return std::floor((k + 1) * p + phase) > std::floor(k * p + phase);
+    };
+    for (const int side : {-1, 1}) {
+        AddStreetFurniture(rng, side);
+        const double hedge_phase = rng.Uniform();
+        const double house_phase = rng.Uniform();
+        // Plots along the sidewalk, shorter on the inner side of the turn.
+        int k = 0;
+        for (double s = s_min; s < s_max; ++k) {
+            const bool inner_turn = side > 0 && street_.InTurn(s);
+            const double len = inner_turn ? rng.Uniform(9.0, 13.0) : rng.Uniform(14.0, 24.0);
+            AddPlot(rng, side, s, std::min(len, s_max - s), every(sc.hedge_prob, hedge_phase, k),
+                    every(sc.house_prob, house_phase, k));
+            s += len;
+        }
+    }
+}
+
+void World::AddStreetFurniture(Rng& rng, int side) {
+    const SceneryConfig& sc = config_.scenery;
+    const CrossSection& x = street_.Section();
+    const double s_min = street_.SMin();
+    const double s_max = street_.SMax();
+    // Street trees in the grass verges between the parking bays, at the verge's outer edge so
+    // that their crowns stay off the road; shrubs (70) in beds between them.
+    const double verge = x.parking_outer - 0.6;
+    const auto in_verge = [&](double s) {
+        return !street_.HasParking(s - 3.0, side) && !street_.HasParking(s, side) &&
+               !street_.HasParking(s + 3.0, side);
+    };
+    for (double s = s_min + rng.Uniform(0.0, sc.tree_spacing); s < s_max;
+         s += sc.tree_spacing * rng.Uniform(0.6, 1.4)) {
+        const double trunk_r = rng.Uniform(0.1, 0.18);
+        const double crown_r = rng.Uniform(1.4, 1.9);
+        const double bottom = rng.Uniform(2.4, 3.0);
+        const double half_z = rng.Uniform(1.2, 1.8);
+        if (in_verge(s)) AddTree(70, s, side * verge, trunk_r, crown_r, bottom, half_z);
+    }
+    for (double s = s_min + rng.Uniform(0.0, 4.0); s < s_max; s += rng.Uniform(2.5, 5.0)) {
+        const double r = rng.Uniform(0.5, 0.8);
+        const double h = rng.Uniform(0.7, 1.1);
+        if (!in_verge(s) || !rng.Bernoulli(sc.shrub_prob)) continue;
+        const Eigen::Vector2d xy = street_.ToWorld(s, side * (x.road_half + 0.3 + r));
+        Primitive shrub = Ellipsoid({xy.x(), xy.y(), 0.5 * h}, {r, r, 0.5 * h + 0.1});
+        shrub.semantic = 70;
+        scenery_.push_back(shrub);
+    }
+    // Poles (80) at the sidewalk's inner edge, some with a traffic sign (81) over the sidewalk.
+    for (double s = s_min + rng.Uniform(0.0, sc.pole_spacing); s < s_max;
+         s += sc.pole_spacing * rng.Uniform(0.7, 1.3)) {
+        const Eigen::Vector2d xy = street_.ToWorld(s, side * (x.parking_outer + 0.3));
+        Primitive pole = Cylinder(xy.x(), xy.y(), 0.0, rng.Uniform(5.0, 7.5), 0.1);
+        pole.semantic = 80;
+        scenery_.push_back(pole);
+        if (rng.Bernoulli(sc.sign_prob)) {
+            PlaceBox(81, s, side * (x.parking_outer + 0.55), {0.03, 0.35, 0.35},
+                     rng.Uniform(2.2, 2.8));
+        }
+    }
+    // Bins (99) on the sidewalk's outer edge, out of the walkers' way.
+    for (double s = s_min + rng.Uniform(0.0, sc.other_object_spacing); s < s_max;
+         s += sc.other_object_spacing * rng.Uniform(0.5, 1.5)) {
+        if (street_.Driveway(s, side)) continue;
+        PlaceBox(99, s, side * (x.sidewalk_outer - 0.25), {0.3, 0.2, 0.5}, 0.0);
+    }
+}
+
+void World::AddPlot(Rng& rng, int side, double s, double len, bool hedge, bool house) {
+    const SceneryConfig& sc = config_.scenery;
+    const double front = street_.Section().sidewalk_outer;  // the plot's boundary
+    // The boundary: a hedge (70) or a fence (51) along the sidewalk, open at driveways.
+    if (hedge) {
+        AddRow(70, side, s, s + len, front, rng.Uniform(0.6, 0.9), rng.Uniform(1.0, 1.7));
+    } else {
+        AddRow(51, side, s, s + len, front, 0.08, rng.Uniform(1.0, 1.8));
+    }
+    // A fence between this plot and the previous one, from the boundary to the back.
+    if (rng.Bernoulli(0.7)) {
+        const double depth = rng.Uniform(8.0, 14.0);
+        PlaceBox(51, s + 0.1, side * (front + 0.9 + depth / 2), {0.04, depth / 2, rng.Uniform(0.5, 0.9)},
+                 0.0);
+    }
+    // The house (50), set back behind its front garden (terrain), or none: a garden.
+    const double setback = front + rng.Uniform(3.5, 6.0);
+    const double depth = rng.Uniform(8.0, 12.0);
+    const double height = rng.Uniform(6.0, 10.0);
+    const double side_gap = rng.Uniform(3.0, 6.0);
+    const double mid = s + len / 2;
+    const double garden_end = house ? setback : front + 9.0;
+    if (house && len - side_gap > 4.0) {
+        const double d = setback + depth / 2;
+        const double stretch = street_.InTurn(mid) ? 1.0 - side * d / street_.TurnRadius() : 1.0;
+        PlaceBox(50, mid, side * d, {stretch * (len - side_gap) / 2, depth / 2, height / 2}, 0.0);
+    }
+    // The front garden's things, from |d| = front + 2.2 (clear of the hedge and of persons
+    // standing at front + 1.5) to the house, each in its own stretch of the plot.
+    const double g0 = front + 2.2;
+    const int slots = std::max(1, static_cast<int>(len / 5.0));
+    const double slot_len = len / slots;
+    for (int k = 0; k < slots; ++k) {
+        const double cs = s + (k + 0.5) * slot_len;
+        const double u = rng.Uniform();
+        const double room = garden_end - g0;
+        if (u < sc.garden_tree_prob && room > 1.0) {
+            AddTree(70, cs, side * (g0 + rng.Uniform(0.5, std::max(0.6, room - 0.5))),
+                    rng.Uniform(0.12, 0.2), rng.Uniform(2.0, 3.0), rng.Uniform(2.1, 2.6),
+                    rng.Uniform(1.4, 2.2));
+        } else if (u < sc.garden_tree_prob + sc.unlabeled_prob && room > 2.2) {
+            const double hd = rng.Uniform(0.8, 1.1);
+            PlaceBox(0, cs, side * (g0 + hd + rng.Uniform(0.0, room - 2.0 * hd)),
+                     {std::min(slot_len / 2 - 0.3, rng.Uniform(1.0, 1.8)), hd,
+                      rng.Uniform(1.1, 1.4)},
+                     0.0);
+        } else {
+            const double r = rng.Uniform(0.6, 1.2);
+            const Eigen::Vector2d xy =
+                street_.ToWorld(cs, side * (g0 + r + rng.Uniform(0.0, std::max(0.0, room - 2 * r))));
+            Primitive bush = Ellipsoid({xy.x(), xy.y(), 0.5 * r}, {r, r, 0.8 * r});
+            bush.semantic = 70;
+            scenery_.push_back(bush);
+        }
+    }
+    // Behind the house: the back garden's trees, seen between the houses and far off.
+    const double behind = house ? setback + depth : garden_end;
+    const int back = rng.Bernoulli(0.5) ? 2 : 1;
+    for (int k = 0; k < back; ++k) {
+        const double at = s + len * rng.Uniform(0.15, 0.85);
+        const double r = rng.Uniform(2.5, 4.0);
+        const double d = behind + r + rng.Uniform(0.5, 2.0);
+        const double trunk_r = rng.Uniform(0.2, 0.35);
+        const double bottom = rng.Uniform(1.2, 3.0);
+        const double half_z = rng.Uniform(2.0, 3.5);
+        // Not past the turn's centre on its inner side.
+        if (side > 0 && street_.InTurn(at) && d + r > street_.TurnRadius() - 3.0) continue;
+        AddTree(70, at, side * d, trunk_r, r, bottom, half_z);
+    }
+}
+
 Object& World::NewObject(const std::string& kind, std::uint16_t static_semantic,
                          std::uint16_t moving_semantic) {
     Object o;
@@ -204,7 +388,7 @@ void World::AddParked(Rng& rng) {
             if (!street_.HasParking(s, side) || !rng.Bernoulli(sc.parked_car_prob)) continue;
             const double u = rng.Uniform();
             Object* o = nullptr;
-            if (!truck_parked && side < 0 && u < 0.08) {
+            if (!truck_parked && side < 0 && u < 0.08 && !street_.Suburb()) {  // too wide for a bay
                 o = &NewObject("truck", 18, 258);
                 truck_parked = true;
                 s += sc.parked_car_spacing;  // takes two slots
@@ -221,16 +405,42 @@ void World::AddParked(Rng& rng) {
             o->parts = PartsOf(o->kind, rng);
             o->motion = Motion::kStatic;
             o->s0 = s + (o->kind == "truck" ? sc.parked_car_spacing / 2 : 0.0);
-            o->d = side * 8.25;
+            o->d = side * street_.Section().parked;
             o->facing_back = side > 0 ? rng.Bernoulli(0.8) : rng.Bernoulli(0.1);
         }
     }
 }
 
+namespace {
+
+// Lateral offsets (d, metres) of the traffic's lanes and the walkers' lines, by layout.
+struct Lanes {
+    double ego;             // the ego's lane: cars at its speed
+    double overtaking;      // faster cars of the ego's direction (city only)
+    double bicyclists;      // bicyclists at the right edge of their lane
+    double bicyclist_speed;  // m/s along s: city with the ego (which passes them), suburb oncoming
+    double oncoming_inner;  // oncoming cars and trucks
+    double oncoming_outer;  // oncoming buses, other vehicles and the starting cars
+    double walk_forward;    // walkers towards +s (both sides)
+    double walk_back;       // walkers towards -s
+    double stand;           // persons standing still
+};
+
+constexpr Lanes kCityLanes{-1.75, -5.0, -6.5, 4.5, 1.75, 5.25, 10.3, 11.2, 12.7};
+// One lane each way: the slow oncoming vehicles share the inner lane, kept 0.3 m off the centre
+// so that the widest (a bus) passes an oncoming bicyclist at the road's edge (|d| <= 3.45);
+// persons stand in the front gardens, clear of the hedges (|d| <= 8.9) and of the gardens' things
+// (|d| >= 10.2).
+constexpr Lanes kSuburbLanes{-1.75, 0.0, 3.2, -4.5, 1.6, 1.6, 6.55, 7.25, 9.5};
+
+}  // namespace
+
 void World::AddTraffic(Rng& rng, double duration) {
     const TrafficConfig& tc = config_.traffic;
     const double ego_s0 = EgoArclength(config_.ego, 0.0);
     const double v = config_.ego.speed;
+    const bool suburb = street_.Suburb();
+    const Lanes& lane = suburb ? kSuburbLanes : kCityLanes;
     const auto add = [&](const std::string& kind, std::uint16_t st, std::uint16_t mv, Motion motion,
                          double s0, double d, double speed) -> Object& {
         Object& o = NewObject(kind, st, mv);
@@ -247,54 +457,70 @@ void World::AddTraffic(Rng& rng, double duration) {
     for (int k = 0; k < tc.same_speed_cars; ++k) {
         const double gap =
             (k % 2 == 0 ? 1.0 : -1.0) * (14.0 + 16.0 * (k / 2)) + rng.Uniform(-1.0, 1.0);
-        add("car", 10, 252, Motion::kFollowEgo, gap, -1.75, v);
+        add("car", 10, 252, Motion::kFollowEgo, gap, lane.ego, v);
     }
-    // Left lane of the ego's direction (d = -5.0): faster cars that come from behind and pass.
+    // Left lane of the ego's direction (city, d = -5.0): faster cars that come from behind and
+    // pass.
     for (int k = 0; k < tc.overtaking_cars; ++k) {
-        add("car", 10, 252, Motion::kConstant, ego_s0 - 25.0 - 30.0 * k, -5.0, v + 4.0);
+        add("car", 10, 252, Motion::kConstant, ego_s0 - 25.0 - 30.0 * k, lane.overtaking, v + 4.0);
     }
-    // Bicyclists at the right edge (d = -6.5), slower than the ego.
+    // Bicyclists at the right edge of their lane: city d = -6.5, slower than the ego, which
+    // passes them; suburb d = +3.2, oncoming.
     for (int k = 0; k < tc.bicyclists; ++k) {
-        add("bicyclist", 31, 253, Motion::kConstant, ego_s0 + 25.0 + 35.0 * k, -6.5, 4.5);
+        add("bicyclist", 31, 253, Motion::kConstant, ego_s0 + 25.0 + 35.0 * k, lane.bicyclists,
+            lane.bicyclist_speed);
     }
-    // Oncoming inner lane (d = +1.75): cars, then trucks, all at one lane speed.
+    // Oncoming inner lane (city d = +1.75, suburb +1.6): cars, then trucks, at one lane speed.
     const double oncoming = -rng.Uniform(8.0, 11.0);
     int slot = 0;
     for (int k = 0; k < tc.oncoming_cars; ++k, ++slot) {
-        add("car", 10, 252, Motion::kConstant, ego_s0 + 45.0 + 32.0 * slot, 1.75, oncoming);
+        add("car", 10, 252, Motion::kConstant, ego_s0 + 45.0 + 32.0 * slot, lane.oncoming_inner,
+            oncoming);
     }
     for (int k = 0; k < tc.trucks; ++k, ++slot) {
-        add("truck", 18, 258, Motion::kConstant, ego_s0 + 45.0 + 32.0 * slot, 1.75, oncoming);
+        add("truck", 18, 258, Motion::kConstant, ego_s0 + 45.0 + 32.0 * slot, lane.oncoming_inner,
+            oncoming);
     }
-    // Oncoming outer lane (d = +5.25), slower: bus and other vehicles, and upstream of them cars
-    // that wait (parked id) and drive off part-way through the sequence.
-    const double slow = -rng.Uniform(5.0, 7.0);
+    // Oncoming outer lane (city d = +5.25), slower: bus and other vehicles, and upstream of them
+    // cars that wait (parked id) and drive off part-way through the sequence. The suburb has one
+    // oncoming lane: they queue behind the cars and trucks, at the same speed.
+    const double slow_draw = -rng.Uniform(5.0, 7.0);
+    const double slow = suburb ? oncoming : slow_draw;
+    const double first = suburb ? 45.0 + 32.0 * slot : 40.0;
+    const double spacing = suburb ? 32.0 : 30.0;
     slot = 0;
     for (int k = 0; k < tc.buses; ++k, ++slot) {
-        add("bus", 13, 257, Motion::kConstant, ego_s0 + 40.0 + 30.0 * slot, 5.25, slow);
+        add("bus", 13, 257, Motion::kConstant, ego_s0 + first + spacing * slot,
+            lane.oncoming_outer, slow);
     }
     for (int k = 0; k < tc.other_vehicles; ++k, ++slot) {
-        add("other-vehicle", 20, 259, Motion::kConstant, ego_s0 + 40.0 + 30.0 * slot, 5.25, slow);
+        add("other-vehicle", 20, 259, Motion::kConstant, ego_s0 + first + spacing * slot,
+            lane.oncoming_outer, slow);
     }
     for (int k = 0; k < tc.starting_cars; ++k, ++slot) {
-        Object& o = add("car", 10, 252, Motion::kConstant, ego_s0 + 40.0 + 30.0 * slot, 5.25, slow);
+        Object& o = add("car", 10, 252, Motion::kConstant, ego_s0 + first + spacing * slot,
+                        lane.oncoming_outer, slow);
         o.start_time = duration * rng.Uniform(0.3, 0.5);
     }
-    // Persons: walkers on two lines of each sidewalk (+s at |d| = 10.3, -s at |d| = 11.2), and a
-    // few standing still at the sidewalk's outer edge (|d| = 12.7, clear of trunks and bins).
+    // Persons: walkers on two lines of each sidewalk (+s at walk_forward, -s at walk_back), and a
+    // few standing still (city: at the sidewalk's outer edge, clear of trunks and bins; suburb: in
+    // the front gardens).
     for (int k = 0; k < tc.persons; ++k) {
         const int side = k % 2 == 0 ? -1 : 1;
         const double s0 = ego_s0 + rng.Uniform(-10.0, 90.0);
         if (k % 4 == 3) {
-            add("person", 30, 254, Motion::kStatic, s0, side * 12.7, 0.0);
+            add("person", 30, 254, Motion::kStatic, s0, side * lane.stand, 0.0);
         } else if (k % 4 == 1) {
-            add("person", 30, 254, Motion::kConstant, s0, side * 11.2, -rng.Uniform(1.1, 1.5));
+            add("person", 30, 254, Motion::kConstant, s0, side * lane.walk_back,
+                -rng.Uniform(1.1, 1.5));
         } else {
-            add("person", 30, 254, Motion::kConstant, s0, side * 10.3, rng.Uniform(1.1, 1.6));
+            add("person", 30, 254, Motion::kConstant, s0, side * lane.walk_forward,
+                rng.Uniform(1.1, 1.6));
         }
     }
     // Walkers on one line move at different speeds and could meet: give each line one speed.
-    for (const double line : {-10.3, 10.3, -11.2, 11.2}) {
+    for (const double line : {-lane.walk_forward, lane.walk_forward, -lane.walk_back,
+                              lane.walk_back}) {
         double speed = 0.0;
         for (Object& o : objects_) {
             if (o.kind != "person" || o.d != line || o.motion != Motion::kConstant) continue;

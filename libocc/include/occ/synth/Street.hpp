@@ -13,15 +13,24 @@ struct StreetPoint {
     double d = 0.0;
 };
 
-/// The street centreline (straight, constant-radius left turn, straight) and its cross-section:
-/// road |d| < 7 with lane markings, parking strips, sidewalks, then terrain or other-ground.
-/// Immutable; thread-safe.
+/// Where things stand across the street, |d| in metres, on each side.
+struct CrossSection {
+    double lane;            ///< lane width
+    double road_half;       ///< the road's edge
+    double parking_outer;   ///< outer edge of the parking strip or bay (suburb: or grass verge)
+    double sidewalk_outer;  ///< outer edge of the sidewalk
+    double parked;          ///< where parked vehicles stand (centre)
+};
+
+/// The street centreline (straight, constant-radius left turn, straight) and its cross-section,
+/// by layout. city: road |d| < 7 (two lanes each way), parking strips, sidewalks, then terrain or
+/// other-ground. suburb: road |d| < 3.5 (one lane each way), parking bays or grass verges,
+/// sidewalks, then front gardens (terrain). Immutable; thread-safe.
 class Street {
   public:
-    static constexpr double kLane = 3.5;          ///< lane width, metres (two lanes per direction)
-    static constexpr double kRoadHalf = 7.0;      ///< |d| of the road edge
-    static constexpr double kParkingOuter = 9.5;  ///< |d| of the outer edge of the parking strip
-    static constexpr double kSidewalkOuter = 12.5;  ///< |d| of the outer edge of the sidewalk
+    static constexpr CrossSection kCity{3.5, 7.0, 9.5, 12.5, 8.25};
+    static constexpr CrossSection kSuburb{3.5, 3.5, 5.7, 8.0, 4.6};
+    static constexpr double kDrivewayLength = 6.0;  ///< suburb: metres from the sidewalk
 
     Street(const StreetConfig& config, double s_min, double s_max);
 
@@ -39,11 +48,16 @@ class Street {
     double SMax() const { return s_max_; }
     /// Whether s lies in a stretch with a parking strip on the given side (+1 left, -1 right).
     bool HasParking(double s, int side) const;
+    /// Whether (s, side) crosses a suburb driveway (other-ground from the sidewalk into the plot).
+    bool Driveway(double s, int side) const;
     /// Whether s lies in the turn.
     bool InTurn(double s) const { return s > l1_ && s < l1_ + arc_; }
     double TurnRadius() const { return r_; }
+    bool Suburb() const { return suburb_; }
+    const CrossSection& Section() const { return suburb_ ? kSuburb : kCity; }
 
   private:
+    bool suburb_;   // layout
     double l1_;     // straight before the turn
     double r_;      // turn radius
     double theta_;  // turn angle, radians

@@ -24,8 +24,13 @@ struct LidarConfig {
     double rate_hz = 10.0;         ///< scans per second
 };
 
-/// The street: a straight, a left turn of constant radius, another straight.
+/// The street: a straight, a left turn of constant radius, another straight, and what lines it.
 struct StreetConfig {
+    /// "suburb": a residential street as SemanticKITTI's (one lane each way, parking bays and
+    /// grass verges with trees, sidewalks, hedges and fences along front gardens, houses set
+    /// back); "city": a four-lane street canyon (parking strips, wide sidewalks, buildings from
+    /// 14 m), the `dense-traffic` preset's. docs/synthetic.md has both cross-sections.
+    std::string layout = "suburb";
     double straight_before = 60.0;  ///< metres of straight road before the turn starts
     double turn_radius = 35.0;      ///< metres, centreline radius of the turn
     double turn_angle_deg = 80.0;   ///< left turn
@@ -44,26 +49,35 @@ struct EgoConfig {
 
 /// Moving traffic: counts per kind.
 struct TrafficConfig {
-    int same_speed_cars = 2;  ///< in the ego lane at the ego's speed (one ahead, one behind...)
-    int overtaking_cars = 2;  ///< in the left lane of the ego's direction, faster than the ego
-    int oncoming_cars = 4;    ///< in the opposite lanes
-    int starting_cars = 1;    ///< parked (raw 10), then drive off (raw 252) part-way through
-    int trucks = 1;           ///< oncoming moving-truck
-    int buses = 1;            ///< moving-bus
-    int other_vehicles = 1;   ///< moving-other-vehicle
-    int persons = 8;          ///< walking on the sidewalks
-    int bicyclists = 2;       ///< riding at the right edge of the road
+    int same_speed_cars = 0;  ///< in the ego lane at the ego's speed (one ahead, one behind...)
+    int overtaking_cars = 0;  ///< in the left lane of the ego's direction (city layout only)
+    int oncoming_cars = 1;    ///< in the opposite lanes
+    int starting_cars = 0;    ///< parked (raw 10), then drive off (raw 252) part-way through
+    int trucks = 0;           ///< oncoming moving-truck
+    int buses = 0;            ///< moving-bus
+    int other_vehicles = 0;   ///< moving-other-vehicle
+    int persons = 2;          ///< on the sidewalks: walking, every fourth standing
+    int bicyclists = 1;       ///< riding at the right edge of the road
 };
 
 /// Static scenery density.
 struct SceneryConfig {
-    double parked_car_spacing = 7.0;  ///< metres between parking slots
-    double parked_car_prob = 0.7;     ///< probability a slot holds a car
-    double tree_spacing = 16.0;       ///< mean metres between trees on each side
-    double pole_spacing = 27.0;       ///< mean metres between poles on each side
-    double sign_prob = 0.45;          ///< probability a pole carries a traffic sign
-    double building_gap_prob = 0.3;   ///< probability of a gap (fence or bushes) between buildings
-    double other_object_spacing = 35.0;  ///< mean metres between other-objects (bins, raw 99)
+    double parked_car_spacing = 6.0;  ///< metres between parking slots
+    double parked_car_prob = 0.8;     ///< probability a slot holds a car
+    double tree_spacing = 28.0;       ///< mean metres between (street) trees on each side
+    double pole_spacing = 30.0;       ///< mean metres between poles on each side
+    double sign_prob = 0.4;           ///< probability a pole carries a traffic sign
+    double building_gap_prob = 0.3;   ///< city: probability of a gap (fence or bushes) between buildings
+    double other_object_spacing = 18.0;  ///< mean metres between other-objects (bins, raw 99)
+    // The suburb layout's plots (the city layout ignores these):
+    double hedge_prob = 0.65;  ///< share of plots fronted by a hedge, not a fence
+    double house_prob = 0.85;  ///< share of plots that hold a house (else a garden)
+    double shrub_prob = 0.6;   ///< probability of a shrub every 2.5-5 m of a grass verge
+    /// What stands in each 5 m stretch of a front garden: a tree with this probability, else a
+    /// shed labelled unlabeled (raw 0, as SemanticKITTI leaves such clutter) with
+    /// `unlabeled_prob`, else a bush. The two sum to at most 1.
+    double garden_tree_prob = 0.2;
+    double unlabeled_prob = 0.35;
 };
 
 /// The left colour camera (image_2): a KITTI-like pinhole whose P2 is written to calib.txt, and

@@ -63,6 +63,13 @@ class World {
 
   private:
     void AddScenery(Rng& rng);
+    void AddSuburbScenery(Rng& rng);
+    void AddStreetFurniture(Rng& rng, int side);
+    void AddPlot(Rng& rng, int side, double s, double len, bool hedge, bool house);
+    void AddTree(std::uint16_t crown_semantic, double s, double d, double trunk_r, double crown_r,
+                 double crown_bottom, double crown_half_z);
+    void AddRow(std::uint16_t semantic, int side, double s0, double s1, double d_inner,
+                double thickness, double height);
     void AddParked(Rng& rng);
     void AddTraffic(Rng& rng, double duration);
     Object& NewObject(const std::string& kind, std::uint16_t static_semantic,
