@@ -4,7 +4,7 @@
 // 384 x 1280), then the whole sample (also the LiDAR depth targets from the frame's scan and the
 // normalised tensor). A ProtoOcc step consumes about 4 frames per second on one GPU.
 //   bench_camera_loader [--input ROOT --sequence XX] [--frames 12] [--passes 3]
-// Without --input it writes a synthetic sequence (standard preset, 1241 x 376 images) first.
+// Without --input it writes a synthetic sequence (dense-traffic preset, 1241 x 376 images) first.
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
     fs::path tmp;
     if (input.empty()) {
         tmp = fs::temp_directory_path() / ("occnl-bench-camera-" + std::to_string(::getpid()));
-        const occ::synth::Scenario sc(occ::synth::LoadSynthPreset("standard"), 1, frames);
+        const occ::synth::Scenario sc(occ::synth::LoadSynthPreset("dense-traffic"), 1, frames);
         occ::synth::WriteSyntheticSequence(tmp, sc, {});
         input = tmp.string();
     }

@@ -1,4 +1,4 @@
-// bench_voxelize: frames per second of the voxelizer on the `standard` synthetic preset (64 beams,
+// bench_voxelize: frames per second of the voxelizer on the `dense-traffic` synthetic preset (64 beams,
 // ~116k points per scan, 256 x 256 x 32 grid), mild and moderate windows, with the split between
 // fusion and ray casting, against the naive single-threaded reference of the official algorithm
 // (std::map votes, uncached-structure ray casting) measured in the same run.
@@ -124,11 +124,11 @@ int main(int argc, char** argv) {
         std::filesystem::temp_directory_path() / "occnl-bench-voxelize";
     occ::synth::SynthWriteOptions w;
     w.force = true;
-    occ::synth::SynthConfig sensor = occ::synth::LoadSynthPreset("standard");
+    occ::synth::SynthConfig sensor = occ::synth::LoadSynthPreset("dense-traffic");
     if (points > 0) sensor = occ::synth::WithPointsPerScan(sensor, 1, points);
     sensor.camera.enabled = false;  // the voxelizer reads no images
     const occ::synth::Scenario sc(sensor, 1, scans);
-    std::printf("standard preset, %d firings per revolution%s\n", sensor.lidar.azimuth_steps,
+    std::printf("dense-traffic preset, %d firings per revolution%s\n", sensor.lidar.azimuth_steps,
                 points > 0
                     ? (" (scaled to about " + std::to_string(points) + " points per scan)").c_str()
                     : "");

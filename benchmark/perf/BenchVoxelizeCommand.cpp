@@ -109,7 +109,7 @@ int main(int argc, char** argv) {
     int failed = 0;
     for (const int points : densities) {
         const fs::path dataset = root / ("p" + std::to_string(points));
-        occ::synth::SynthConfig config = occ::synth::LoadSynthPreset("standard");
+        occ::synth::SynthConfig config = occ::synth::LoadSynthPreset("dense-traffic");
         if (points > 0) config = occ::synth::WithPointsPerScan(config, 1, points);
         config.camera.enabled = false;  // the voxelizer reads no images
         const occ::synth::Scenario sc(config, 1, scans);

@@ -1,5 +1,5 @@
 # The `dense-traffic` synthetic preset: the `standard` sensor on a four-lane street canyon full of
-# traffic (about 15 % of the points on moving objects, 60 times SemanticKITTI's share), for stress
+# traffic (11-15 % of the points on moving objects, about 50 times SemanticKITTI's share), for stress
 # tests of trailing. It was the `standard` preset until issue #31 and writes the same bytes as it
 # did. Every key is optional (defaults in libocc/include/occ/synth/SynthConfig.hpp); unknown keys
 # are errors.

@@ -1,5 +1,6 @@
-# The `tiny` synthetic preset for unit tests and quick demos: the `standard` world seen by a sparse
-# 16-beam sensor (a few thousand points per scan), with less traffic. Keys as in standard.yaml.
+# The `tiny` synthetic preset for unit tests and quick demos: the `dense-traffic` street canyon seen
+# by a sparse 16-beam sensor (a few thousand points per scan), with less traffic. Keys as in
+# standard.yaml.
 name: tiny
 scans: 30
 lidar:
