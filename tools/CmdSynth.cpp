@@ -54,8 +54,9 @@ void RunSynth(const SynthOptions& opt) {
         static_cast<long long>(sum.max_points), sum.objects, sum.moving_objects);
     const ClassTable& classes = io::DefaultClassTable();
     const std::map<std::uint16_t, double>& kitti = io::DefaultContentShares();
-    std::printf("points per class (share of all points; SemanticKITTI's, the class table's "
-                "content):\n");
+    std::printf(
+        "points per class (share of all points; SemanticKITTI's, the class table's "
+        "content):\n");
     std::int64_t moving = 0;
     for (const auto& [raw, n] : sum.points_per_class) {
         const double share = 100.0 * static_cast<double>(n) / static_cast<double>(sum.points);

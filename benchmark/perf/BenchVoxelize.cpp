@@ -1,11 +1,11 @@
-// bench_voxelize: frames per second of the voxelizer on the `dense-traffic` synthetic preset (64 beams,
-// ~116k points per scan, 256 x 256 x 32 grid), mild and moderate windows, with the split between
-// fusion and ray casting, against the naive single-threaded reference of the official algorithm
-// (std::map votes, uncached-structure ray casting) measured in the same run.
-// Each measurement is repeated (--repeat, interleaved: fast 1 thread, fast N threads, reference)
-// and the fastest repetition of each is reported, which keeps a noisy shared host's stalls out of
-// the ratios.
-// With --points-per-scan N the sensor is scaled to about N points per scan (occnl synth's option).
+// bench_voxelize: frames per second of the voxelizer on the `dense-traffic` synthetic preset (64
+// beams, ~116k points per scan, 256 x 256 x 32 grid), mild and moderate windows, with the split
+// between fusion and ray casting, against the naive single-threaded reference of the official
+// algorithm (std::map votes, uncached-structure ray casting) measured in the same run. Each
+// measurement is repeated (--repeat, interleaved: fast 1 thread, fast N threads, reference) and the
+// fastest repetition of each is reported, which keeps a noisy shared host's stalls out of the
+// ratios. With --points-per-scan N the sensor is scaled to about N points per scan (occnl synth's
+// option).
 //   bench_voxelize [--scans 120] [--frames 4] [--reference-frames 1] [--threads 2] [--repeat 3]
 //                  [--points-per-scan N]
 #include <tbb/global_control.h>

@@ -29,7 +29,7 @@ std::map<int, double> KittiContent() {
 struct Realised {
     std::map<int, std::int64_t> points;  // raw id -> points over all scans
     std::int64_t total = 0;
-    YAML::Node scenario;                 // truth/scenario.yaml
+    YAML::Node scenario;  // truth/scenario.yaml
     double Share(int raw) const {
         const auto it = points.find(raw);
         return it == points.end() ? 0.0 : double(it->second) / double(total);

@@ -64,12 +64,12 @@ TEST(Street, SuburbGroundLabelsFollowItsCrossSection) {
     const auto label = [&](double s, double d) { return st.GroundLabel(st.ToWorld(s, d)); };
     EXPECT_EQ(label(10, -1.75), 40);  // road: one lane each way
     EXPECT_EQ(label(10, 1.75), 40);
-    EXPECT_EQ(label(1.0, 0.0), 60);   // dashed centre line, on a dash (s mod 9 < 3)
-    EXPECT_EQ(label(5.0, 0.0), 40);   // between dashes
+    EXPECT_EQ(label(1.0, 0.0), 60);  // dashed centre line, on a dash (s mod 9 < 3)
+    EXPECT_EQ(label(5.0, 0.0), 40);  // between dashes
     EXPECT_EQ(label(10, -5.0), st.HasParking(10, -1) ? 44 : 72);  // a parking bay or a verge
-    EXPECT_EQ(label(10, -6.5), 48);   // sidewalk
+    EXPECT_EQ(label(10, -6.5), 48);                               // sidewalk
     EXPECT_EQ(label(10, -6.5), label(10, 6.5));
-    EXPECT_EQ(label(90, -5.0), 72);   // no bays in the turn: a verge
+    EXPECT_EQ(label(90, -5.0), 72);  // no bays in the turn: a verge
     // Bays of 12 m in every 35 m on each side: a 35 m stretch of the right side has 12 m of them.
     int bay = 0;
     for (double s = -60.0; s < -25.0; s += 0.25) bay += label(s, -5.0) == 44 ? 1 : 0;

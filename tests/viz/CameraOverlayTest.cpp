@@ -20,7 +20,8 @@ using test::RunTool;
 double OverlayAgreement(const std::string& preset) {
     const test::TempDir dir;
     const std::string root = (dir / "kitti").string();
-    auto r = RunTool("synth " + root + " --scans 3 --seed 5 --save-camera-truth --preset " + preset);
+    auto r =
+        RunTool("synth " + root + " --scans 3 --seed 5 --save-camera-truth --preset " + preset);
     EXPECT_EQ(r.code, 0) << r.output;
     if (r.code != 0) return 0.0;
     // One scan (and the next) fused: the voxels are surfaces the camera sees, without trails.

@@ -37,7 +37,8 @@ std::string ClassSharesYaml(const std::map<std::uint16_t, std::int64_t>& per_cla
         std::snprintf(buf, sizeof buf, "%.6f", total > 0 ? double(n) / double(total) : 0.0);
         return std::string(buf);
     };
-    std::string y = "class_shares:   # realised: each raw id's points over all scans, and their share\n";
+    std::string y =
+        "class_shares:   # realised: each raw id's points over all scans, and their share\n";
     y += "  points: " + std::to_string(total) + "\n";
     y += "  moving: " + share(moving) + "   # raw 252-259 together\n";
     y += "  classes:\n";

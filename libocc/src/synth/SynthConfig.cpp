@@ -130,7 +130,8 @@ SynthConfig LoadSynthPreset(const std::string& name_or_path) {
                                                : DataDir() / "synth" / (name_or_path + ".yaml");
     const std::string file = path.string();
     if (!is_path && !std::filesystem::exists(path)) {
-        Fail("synth: unknown preset '", name_or_path, "' (no ", file, "); presets: tiny, standard, dense-traffic");
+        Fail("synth: unknown preset '", name_or_path, "' (no ", file,
+             "); presets: tiny, standard, dense-traffic");
     }
     const YAML::Node root = yaml::LoadFile(file);
     if (!root.IsMap()) Fail(file, ": expected a mapping at the top level");

@@ -212,8 +212,8 @@ void World::AddRow(std::uint16_t semantic, int side, double s0, double s1, doubl
         b = std::min(b, s1);
         if (b - a >= 0.5) {
             const double d = d_inner + thickness / 2;
-            const double stretch = street_.InTurn(0.5 * (a + b)) ? 1.0 - side * d / street_.TurnRadius()
-                                                                 : 1.0;
+            const double stretch =
+                street_.InTurn(0.5 * (a + b)) ? 1.0 - side * d / street_.TurnRadius() : 1.0;
             PlaceBox(semantic, 0.5 * (a + b), side * d,
                      {stretch * (b - a) / 2, thickness / 2, height / 2}, 0.0);
         }
@@ -308,8 +308,8 @@ void World::AddPlot(Rng& rng, int side, double s, double len, bool hedge, bool h
     // A fence between this plot and the previous one, from the boundary to the back.
     if (rng.Bernoulli(0.7)) {
         const double depth = rng.Uniform(8.0, 14.0);
-        PlaceBox(51, s + 0.1, side * (front + 0.9 + depth / 2), {0.04, depth / 2, rng.Uniform(0.5, 0.9)},
-                 0.0);
+        PlaceBox(51, s + 0.1, side * (front + 0.9 + depth / 2),
+                 {0.04, depth / 2, rng.Uniform(0.5, 0.9)}, 0.0);
     }
     // The house (50), set back behind its front garden (terrain), or none: a garden.
     const double setback = front + rng.Uniform(3.5, 6.0);
@@ -338,14 +338,14 @@ void World::AddPlot(Rng& rng, int side, double s, double len, bool hedge, bool h
                     rng.Uniform(1.4, 2.2));
         } else if (u < sc.garden_tree_prob + sc.unlabeled_prob && room > 2.2) {
             const double hd = rng.Uniform(0.8, 1.1);
-            PlaceBox(0, cs, side * (g0 + hd + rng.Uniform(0.0, room - 2.0 * hd)),
-                     {std::min(slot_len / 2 - 0.3, rng.Uniform(1.0, 1.8)), hd,
-                      rng.Uniform(1.1, 1.4)},
-                     0.0);
+            PlaceBox(
+                0, cs, side * (g0 + hd + rng.Uniform(0.0, room - 2.0 * hd)),
+                {std::min(slot_len / 2 - 0.3, rng.Uniform(1.0, 1.8)), hd, rng.Uniform(1.1, 1.4)},
+                0.0);
         } else {
             const double r = rng.Uniform(0.6, 1.2);
-            const Eigen::Vector2d xy =
-                street_.ToWorld(cs, side * (g0 + r + rng.Uniform(0.0, std::max(0.0, room - 2 * r))));
+            const Eigen::Vector2d xy = street_.ToWorld(
+                cs, side * (g0 + r + rng.Uniform(0.0, std::max(0.0, room - 2 * r))));
             Primitive bush = Ellipsoid({xy.x(), xy.y(), 0.5 * r}, {r, r, 0.8 * r});
             bush.semantic = 70;
             scenery_.push_back(bush);
@@ -415,23 +415,23 @@ namespace {
 
 // Lateral offsets (d, metres) of the traffic's lanes and the walkers' lines, by layout.
 struct Lanes {
-    double ego;             // the ego's lane: cars at its speed
-    double overtaking;      // faster cars of the ego's direction (city only)
-    double bicyclists;      // bicyclists at the right edge of their lane
+    double ego;              // the ego's lane: cars at its speed
+    double overtaking;       // faster cars of the ego's direction (city only)
+    double bicyclists;       // bicyclists at the right edge of their lane
     double bicyclist_speed;  // m/s along s: city with the ego (which passes them), suburb oncoming
-    double oncoming_inner;  // oncoming cars and trucks
-    double oncoming_outer;  // oncoming buses, other vehicles and the starting cars
-    double walk_forward;    // walkers towards +s (both sides)
-    double walk_back;       // walkers towards -s
-    double stand;           // persons standing still
+    double oncoming_inner;   // oncoming cars and trucks
+    double oncoming_outer;   // oncoming buses, other vehicles and the starting cars
+    double walk_forward;     // walkers towards +s (both sides)
+    double walk_back;        // walkers towards -s
+    double stand;            // persons standing still (0: none, they walk)
 };
 
 constexpr Lanes kCityLanes{-1.75, -5.0, -6.5, 4.5, 1.75, 5.25, 10.3, 11.2, 12.7};
 // One lane each way: the slow oncoming vehicles share the inner lane, kept 0.3 m off the centre
-// so that the widest (a bus) passes an oncoming bicyclist at the road's edge (|d| <= 3.45);
-// persons stand in the front gardens, clear of the hedges (|d| <= 8.9) and of the gardens' things
-// (|d| >= 10.2).
-constexpr Lanes kSuburbLanes{-1.75, 0.0, 3.2, -4.5, 1.6, 1.6, 6.55, 7.25, 9.5};
+// so that the widest (a bus) passes an oncoming bicyclist at the road's edge (|d| <= 3.45). The
+// sidewalk is too narrow to stand on beside two walking lines and the gardens' fences could cut
+// through a person placed at random: every suburb person walks.
+constexpr Lanes kSuburbLanes{-1.75, 0.0, 3.2, -4.5, 1.6, 1.6, 6.55, 7.25, 0.0};
 
 }  // namespace
 
@@ -490,8 +490,8 @@ void World::AddTraffic(Rng& rng, double duration) {
     const double spacing = suburb ? 32.0 : 30.0;
     slot = 0;
     for (int k = 0; k < tc.buses; ++k, ++slot) {
-        add("bus", 13, 257, Motion::kConstant, ego_s0 + first + spacing * slot,
-            lane.oncoming_outer, slow);
+        add("bus", 13, 257, Motion::kConstant, ego_s0 + first + spacing * slot, lane.oncoming_outer,
+            slow);
     }
     for (int k = 0; k < tc.other_vehicles; ++k, ++slot) {
         add("other-vehicle", 20, 259, Motion::kConstant, ego_s0 + first + spacing * slot,
@@ -502,13 +502,12 @@ void World::AddTraffic(Rng& rng, double duration) {
                         lane.oncoming_outer, slow);
         o.start_time = duration * rng.Uniform(0.3, 0.5);
     }
-    // Persons: walkers on two lines of each sidewalk (+s at walk_forward, -s at walk_back), and a
-    // few standing still (city: at the sidewalk's outer edge, clear of trunks and bins; suburb: in
-    // the front gardens).
+    // Persons: walkers on two lines of each sidewalk (+s at walk_forward, -s at walk_back), and in
+    // the city every fourth standing still at the sidewalk's outer edge, clear of trunks and bins.
     for (int k = 0; k < tc.persons; ++k) {
         const int side = k % 2 == 0 ? -1 : 1;
         const double s0 = ego_s0 + rng.Uniform(-10.0, 90.0);
-        if (k % 4 == 3) {
+        if (k % 4 == 3 && lane.stand > 0.0) {
             add("person", 30, 254, Motion::kStatic, s0, side * lane.stand, 0.0);
         } else if (k % 4 == 1) {
             add("person", 30, 254, Motion::kConstant, s0, side * lane.walk_back,
@@ -519,8 +518,8 @@ void World::AddTraffic(Rng& rng, double duration) {
         }
     }
     // Walkers on one line move at different speeds and could meet: give each line one speed.
-    for (const double line : {-lane.walk_forward, lane.walk_forward, -lane.walk_back,
-                              lane.walk_back}) {
+    for (const double line :
+         {-lane.walk_forward, lane.walk_forward, -lane.walk_back, lane.walk_back}) {
         double speed = 0.0;
         for (Object& o : objects_) {
             if (o.kind != "person" || o.d != line || o.motion != Motion::kConstant) continue;

@@ -56,7 +56,7 @@ struct TrafficConfig {
     int trucks = 0;           ///< oncoming moving-truck
     int buses = 0;            ///< moving-bus
     int other_vehicles = 0;   ///< moving-other-vehicle
-    int persons = 2;          ///< on the sidewalks: walking, every fourth standing
+    int persons = 2;          ///< on the sidewalks: walking (city: every fourth standing)
     int bicyclists = 1;       ///< riding at the right edge of the road
 };
 
@@ -67,7 +67,8 @@ struct SceneryConfig {
     double tree_spacing = 28.0;       ///< mean metres between (street) trees on each side
     double pole_spacing = 30.0;       ///< mean metres between poles on each side
     double sign_prob = 0.4;           ///< probability a pole carries a traffic sign
-    double building_gap_prob = 0.3;   ///< city: probability of a gap (fence or bushes) between buildings
+    double building_gap_prob =
+        0.3;  ///< city: probability of a gap (fence or bushes) between buildings
     double other_object_spacing = 18.0;  ///< mean metres between other-objects (bins, raw 99)
     // The suburb layout's plots (the city layout ignores these):
     double hedge_prob = 0.65;  ///< share of plots fronted by a hedge, not a fence
