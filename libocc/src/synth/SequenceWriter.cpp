@@ -161,10 +161,10 @@ SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc,
         std::vector<TruthBox> all;
         for (const auto& t : truth) all.insert(all.end(), t.begin(), t.end());
         WriteTruthBoxes(tmp / "truth" / "boxes.txt", all);
-        std::map<std::uint16_t, std::int64_t> per_class;
         for (const auto& scan_classes : classes)
-            for (const auto& [raw, n] : scan_classes) per_class[raw] += n;
-        io::WriteAtomic(tmp / "truth" / "scenario.yaml", ScenarioYaml(sc, opt, per_class));
+            for (const auto& [raw, n] : scan_classes) sum.points_per_class[raw] += n;
+        io::WriteAtomic(tmp / "truth" / "scenario.yaml",
+                        ScenarioYaml(sc, opt, sum.points_per_class));
         staged.Commit();
     } catch (const Error& e) {
         throw Error(staged.Public(e.what()));
@@ -174,10 +174,7 @@ SynthSummary WriteSyntheticSequence(const fs::path& root, const Scenario& sc,
     sum.images = photograph ? sc.NumScans() : 0;
     sum.min_points = counts.empty() ? 0 : *std::min_element(counts.begin(), counts.end());
     sum.max_points = counts.empty() ? 0 : *std::max_element(counts.begin(), counts.end());
-    for (std::size_t i = 0; i < counts.size(); ++i) {
-        sum.points += counts[i];
-        for (const auto& [raw, n] : classes[i]) sum.points_per_class[raw] += n;
-    }
+    for (const std::int64_t n : counts) sum.points += n;
     sum.objects = static_cast<int>(sc.GetWorld().Objects().size());
     for (const Object& o : sc.GetWorld().Objects()) sum.moving_objects += EverMoves(o) ? 1 : 0;
     sum.seconds = clock.Seconds();
