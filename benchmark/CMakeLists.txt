@@ -71,4 +71,6 @@ if(TARGET occnl_train_config)
     install(TARGETS occnl-bench)
     install(DIRECTORY tables profiles reference leaderboard DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl/benchmark
             FILES_MATCHING PATTERN "*.yaml")
+    # The example method plugin, to build against the installed package (docs/benchmark.md).
+    install(DIRECTORY leaderboard/plugin-example DESTINATION ${CMAKE_INSTALL_DATADIR}/occnl/benchmark/leaderboard)
 endif()

@@ -24,7 +24,9 @@ occ_add_module(core
 add_dependencies(occ_core occnl_version_info)
 target_compile_definitions(occ_core PRIVATE
     OCCNL_BUILD_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-    OCCNL_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/occnl")
+    OCCNL_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/occnl"
+    OCCNL_INSTALL_REL_DATADIR="${CMAKE_INSTALL_DATADIR}"
+    OCCNL_INSTALL_REL_LIBDIR="${CMAKE_INSTALL_LIBDIR}")
 
 occ_add_module(io
     SOURCES src/io/Files.cpp src/io/TextParse.cpp src/io/PointCloudIo.cpp src/io/PoseIo.cpp src/io/StrictYaml.cpp

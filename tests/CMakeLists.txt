@@ -65,6 +65,7 @@ if(TARGET occnl_trainer)
         SOURCES trainer/ModelTest.cpp trainer/LossesTest.cpp trainer/MethodsTest.cpp trainer/TrainerTest.cpp
                 trainer/TrainToolTest.cpp trainer/DistributedTest.cpp trainer/CameraDataTest.cpp
                 trainer/MatchingTest.cpp trainer/ProtoOccTest.cpp trainer/QueryLossTest.cpp
+                trainer/PythonDatasetTest.cpp
         DEPS occnl_trainer occ::synth)
     target_compile_definitions(occnl_trainer_tests PRIVATE OCCNL_TRAIN_PATH="$<TARGET_FILE:occnl-train>")
     add_dependencies(occnl_trainer_tests occnl-train occnl)
@@ -102,4 +103,12 @@ if(TARGET occnl_bench)
                 ${CMAKE_CURRENT_BINARY_DIR}/plugins ${PROJECT_SOURCE_DIR})
     set_tests_properties(benchmark_plugins_build PROPERTIES FIXTURES_SETUP benchmark_plugins
         LABELS benchmark TIMEOUT 600)
+endif()
+
+if(TARGET occnl_bench)
+    # The .deb and a user's flow from its unpacked files alone, the source and build trees hidden
+    # (tests/install/installed_flow.sh; bubblewrap, dpkg-deb).
+    add_test(NAME installed_flow
+        COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/installed_flow.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+    set_tests_properties(installed_flow PROPERTIES LABELS install TIMEOUT 900)
 endif()

@@ -6,11 +6,13 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <tuple>
+#include <vector>
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
 #include "OutputOption.hpp"
 #include "Progress.hpp"
+#include "occ/core/DataPath.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/JobScript.hpp"
@@ -27,9 +29,14 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string DefaultRecipe() {
-    // benchmark/packs/occnl-v1.yaml beside the source tree, or installed beside the data.
-    for (const fs::path& p : {fs::path(OCCNL_SOURCE_DIR) / "benchmark/packs/occnl-v1.yaml",
-                              fs::path(OCCNL_INSTALL_SHARE_DIR) / "packs/occnl-v1.yaml"}) {
+    // Installed beside the data of this program, or benchmark/packs/occnl-v1.yaml of the source
+    // tree it was built from, or in the configured prefix.
+    std::vector<fs::path> candidates;
+    if (const fs::path share = InstalledShareDir(); !share.empty())
+        candidates.push_back(share / "packs/occnl-v1.yaml");
+    candidates.push_back(fs::path(OCCNL_SOURCE_DIR) / "benchmark/packs/occnl-v1.yaml");
+    candidates.push_back(fs::path(OCCNL_INSTALL_SHARE_DIR) / "packs/occnl-v1.yaml");
+    for (const fs::path& p : candidates) {
         std::error_code ec;
         if (fs::exists(p, ec)) return p.string();
     }

@@ -10,6 +10,7 @@
 #include "Plan.hpp"
 #include "YamlUtil.hpp"
 #include "methods/MethodYaml.hpp"
+#include "occ/core/DataPath.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/io/Files.hpp"
 
@@ -30,6 +31,13 @@ fs::path FirstExisting(const char* env, const std::vector<fs::path>& candidates,
         tried += (tried.empty() ? "" : ", ") + c.string();
     }
     Fail("cannot find the ", what, " (", probe, "); tried ", tried, "; set ", env);
+}
+
+// The installed program's own share/occnl/<sub> (InstalledShareDir) first, then `rest`.
+std::vector<fs::path> Installed(const std::string& sub, std::vector<fs::path> rest) {
+    if (const fs::path share = InstalledShareDir(); !share.empty())
+        rest.insert(rest.begin(), share / sub);
+    return rest;
 }
 
 }  // namespace
@@ -79,13 +87,15 @@ const std::vector<std::string>& TableOrder() {
 }  // namespace
 
 fs::path BenchDir() {
-    return FirstExisting("OCCNL_BENCH_DIR", {OCCNL_BENCH_SOURCE_DIR, OCCNL_BENCH_INSTALL_DIR},
+    return FirstExisting("OCCNL_BENCH_DIR",
+                         Installed("benchmark", {OCCNL_BENCH_SOURCE_DIR, OCCNL_BENCH_INSTALL_DIR}),
                          "tables", "benchmark data directory");
 }
 
 fs::path TrainerConfigDir() {
     return FirstExisting("OCCNL_TRAINER_CONFIGS",
-                         {OCCNL_TRAINER_CONFIG_SOURCE_DIR, OCCNL_TRAINER_CONFIG_INSTALL_DIR},
+                         Installed("trainer-configs", {OCCNL_TRAINER_CONFIG_SOURCE_DIR,
+                                                       OCCNL_TRAINER_CONFIG_INSTALL_DIR}),
                          "tiny-cpu.yaml", "trainer configurations");
 }
 

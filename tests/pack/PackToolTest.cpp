@@ -232,7 +232,7 @@ TEST(PackTool, PythonReaderAgreesWithTheCppReader) {
     for (const auto& [variant, seq, frame] :
          {std::tuple<std::string, std::string, int>{"asym-50", "00", 10}, {"refined", "08", 0}}) {
         const std::string cmd = "/usr/bin/python3 " + std::string(OCCNL_SOURCE_DIR_FOR_TESTS) +
-                                "/scripts/occnl_pack.py " + p + " --variant " + variant +
+                                "/scripts/occnl_pack " + p + " --variant " + variant +
                                 " --sequence " + seq + " --frame " + std::to_string(frame) +
                                 " --verify --raw " + (d / "frame.raw").string() + " > /dev/null";
         ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
@@ -266,7 +266,7 @@ TEST(PackTool, PythonReaderAgreesWithTheCppReader) {
     bytes.back() ^= 0x80;
     test::WriteRaw(d / "p" / e.file, bytes);
     const std::string cmd = "/usr/bin/python3 " + std::string(OCCNL_SOURCE_DIR_FOR_TESTS) +
-                            "/scripts/occnl_pack.py " + p +
+                            "/scripts/occnl_pack " + p +
                             " --variant asym-50 --sequence 00 --frame 5 --verify > /dev/null 2>&1";
     EXPECT_NE(std::system(cmd.c_str()), 0);
 }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "occ/core/DataPath.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Version.hpp"
 #include "occ/viz/Plugin.hpp"
@@ -30,6 +31,8 @@ Loaded Load() {
     if (env != nullptr && *env != '\0') {
         tried.emplace_back(env);
     } else {
+        if (const fs::path lib = InstalledLibDir(); !lib.empty())
+            tried.push_back(lib / "occnl-viz.so");
         tried.emplace_back(OCCNL_VIZ_BUILD_PLUGIN);
         tried.emplace_back(OCCNL_VIZ_INSTALL_PLUGIN);
     }

@@ -15,9 +15,14 @@ T[c, n] voxels with refined train id c and noisy train id n, over the voxels eva
 sides; with ignored=True it returns (T, clean_only, noisy_only), the per-class voxels ignored on
 the other side. Row sums plus clean_only are the refined frames' class counts.
 
-Command line:
-    occnl_pack.py PACK [--variant refined] [--sequence 08] [--frame 0] [--npy OUT.npy] [--verify]
-    occnl_pack.py PACK --variant asym-50 --transitions train [--npy T.npy]
+occnl_pack.torch.PackDataset(pack, variant, split, input_root) is a torch Dataset of (input
+occupancy, target) pairs, the batches occnl-train trains on (needs python3-torch).
+
+Installed by the OccNL package on python3's path (lib/python3/dist-packages); from a source tree,
+put scripts/ on PYTHONPATH. Command line:
+    python3 -m occnl_pack PACK [--variant refined] [--sequence 08] [--frame 0] [--npy OUT.npy] [--verify]
+    python3 -m occnl_pack PACK --variant asym-50 --transitions train [--npy T.npy]
+    (from a source tree: python3 scripts/occnl_pack ...)
 """
 import argparse
 import hashlib
@@ -159,7 +164,3 @@ def main():
     print("%s %s %s/%06d: %s voxels, %d occupied, %d ignored, %d invalid%s" % (
         pack.pack_id, args.variant, "%02d" % int(args.sequence), args.frame, "x".join(map(str, labels.shape)),
         occupied, int((labels == 255).sum()), int(invalid.sum()), ", verified" if args.verify else ""))
-
-
-if __name__ == "__main__":
-    sys.exit(main())
