@@ -51,6 +51,7 @@ occ_add_module(synth
 occ_add_module(fusion
     SOURCES src/fusion/FusionConfig.cpp src/fusion/ScanWindow.cpp src/fusion/ScanStore.cpp src/fusion/Fuser.cpp
             src/fusion/RayCaster.cpp src/fusion/Reference.cpp src/fusion/Voxelizer.cpp
+            src/fusion/VoxelRelease.cpp
     PUBLIC_DEPS occ::core occ::io
     PRIVATE_DEPS yaml-cpp TBB::tbb nlohmann_json::nlohmann_json)
 

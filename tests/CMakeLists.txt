@@ -47,7 +47,7 @@ occnl_add_test(eval
     DEPS occ::eval)
 add_dependencies(occnl_eval_tests occnl)
 occnl_add_test(pack
-    SOURCES pack/PackTest.cpp pack/PackToolTest.cpp pack/SafetyToolTest.cpp
+    SOURCES pack/PackTest.cpp pack/PackToolTest.cpp pack/SafetyToolTest.cpp pack/ShiftedVoxelsTest.cpp
     DEPS occ::pack occ::synth)
 add_dependencies(occnl_pack_tests occnl)
 

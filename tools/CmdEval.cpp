@@ -4,9 +4,11 @@
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
+#include "OutputOption.hpp"
 #include "Progress.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/eval/Evaluator.hpp"
+#include "occ/fusion/VoxelRelease.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/OutputDir.hpp"
 #include "occ/pack/Pack.hpp"
@@ -27,8 +29,24 @@ struct EvalCliOptions {
     int threads = 0;
     bool allow_partial = false;
     bool force = false;
+    bool allow_shifted_voxels = false;
     ClassesOption classes;
 };
+
+// --labels voxels: the dataset's voxels/ must not be the pre-2020-08 release (shifted up one
+// voxel), checked where the sequence has its scans; the SSC download alone cannot be checked.
+void RefuseShiftedGroundTruth(const EvalCliOptions& opt) {
+    for (const std::string& s : opt.sequences) {
+        const fs::path dir = fs::path(opt.dataset) / "sequences" / s;
+        std::error_code ec;
+        if (!fs::is_directory(dir / "velodyne", ec) ||
+            !fs::is_regular_file(dir / "poses.txt", ec) ||
+            !fs::is_regular_file(dir / "calib.txt", ec) || !fs::is_directory(dir / "voxels", ec))
+            continue;
+        fusion::RefuseShiftedVoxels(io::KittiSequence::Open(dir), dir / "voxels",
+                                    opt.allow_shifted_voxels);
+    }
+}
 
 void PrintProblems(const std::vector<eval::SubmissionProblem>& problems, const char* verb) {
     const std::size_t shown = std::min<std::size_t>(problems.size(), 40);
@@ -58,6 +76,7 @@ void RunEval(EvalCliOptions& opt) {
     const ClassTable& classes = opt.classes.Get();
     std::unique_ptr<eval::GroundTruth> gt;
     if (opt.labels == "voxels") {
+        RefuseShiftedGroundTruth(opt);
         gt = eval::OpenDatasetVoxels(opt.dataset, opt.sequences, classes);
     } else if (pack::IsPack(opt.labels)) {
         pack::CheckClassTable(pack::Pack::Open(opt.labels), classes);
@@ -124,6 +143,7 @@ void RegisterEval(CLI::App& app) {
         ->capture_default_str();
     cmd->add_flag("--allow-partial", opt->allow_partial,
                   "Score the good frames of a broken submission and list the skipped ones");
+    AddAllowShifted(cmd, opt->allow_shifted_voxels);
     opt->classes.AddTo(cmd);
     cmd->footer(
         "A voxel is evaluated iff its ground truth is not ignored and not invalid; predictions\n"

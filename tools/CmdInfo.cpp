@@ -9,6 +9,7 @@
 #include "Commands.hpp"
 #include "Progress.hpp"
 #include "occ/core/Error.hpp"
+#include "occ/fusion/VoxelRelease.hpp"
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/KittiSequence.hpp"
@@ -180,6 +181,9 @@ void RunInfo(InfoOptions& opt) {
         bar.Update(seq.NumScans() + static_cast<int>(i) + 1);
     }
     CheckImages(seq, images, bar, seq.NumScans() + static_cast<int>(voxel_frames.size()));
+    // Which release voxels/ is: the .bin of a few frames against their scans voxelized here.
+    const fusion::ReleaseCheck release =
+        voxel_frames.empty() ? fusion::ReleaseCheck{} : fusion::CheckVoxelRelease(seq, voxels);
     bar.Finish();
     unknown_points.Throw(seq.Name() + "/labels", "point");
     unknown_voxels.Throw(seq.Name() + "/voxels", "voxel");
@@ -202,6 +206,12 @@ void RunInfo(InfoOptions& opt) {
     if (seq.HasImages())
         std::printf("images        %zu voxel frames' images decoded, all %d x %d 8-bit RGB\n",
                     seq.VoxelFrames().size(), images.first->width, images.first->height);
+    if (!voxel_frames.empty()) {
+        if (release.release == fusion::VoxelRelease::kShifted ||
+            release.release == fusion::VoxelRelease::kMixed)
+            Fail(release.Describe(voxels));
+        std::printf("voxel release %s\n", release.Describe(voxels).c_str());
+    }
     std::printf("check         ok: every scan, label, voxel file and image is valid\n");
 }
 

@@ -49,6 +49,7 @@ struct BuildCli {
     int threads = 0;
     bool force = false;
     bool prepare = false;
+    bool allow_shifted_voxels = false;
     ClassesOption classes;
 };
 
@@ -67,6 +68,7 @@ void RunBuild(BuildCli& o) {
     opt.threads = o.threads;
     opt.force = o.force;
     opt.prepare_only = o.prepare;
+    opt.allow_shifted_voxels = o.allow_shifted_voxels;
     std::unique_ptr<Progress> bar;
     opt.on_progress = [&](int done, int total, const std::string& what) {
         if (!bar) bar = std::make_unique<Progress>("pack " + recipe.Label(), total);
@@ -131,6 +133,7 @@ void RunPlan(PlanCli& o) {
     if (!o.build.classes.path.empty())
         common.insert(common.end(), {"--classes", abs(o.build.classes.path)});
     if (o.build.force) common.push_back("--force");
+    if (o.build.allow_shifted_voxels) common.push_back("--allow-shifted-voxels");
     io::JobPlan plan;
     plan.name = "occnl-pack";
     plan.what = Str("pack ", recipe.Label(), " of ", abs(o.build.root), " into ", abs(o.build.out),
@@ -476,6 +479,7 @@ void RegisterPack(CLI::App& app) {
         "--prepare", b->prepare,
         "Check the inputs, hash the sources (cached in OUT_DIR) and claim OUT_DIR, then "
         "stop: the first job of a sharded build (occnl pack plan)");
+    AddAllowShifted(build, b->allow_shifted_voxels);
     b->classes.AddTo(build);
     build->footer(
         "Example:\n  occnl pack build /data/kitti /data/occnl-v1 --recipe "
@@ -511,6 +515,7 @@ void RegisterPack(CLI::App& app) {
     plan->add_option("--partition", pl->task.partition, "Slurm partition");
     plan->add_option("--sbatch", pl->sbatch, "A further sbatch option for every job (repeatable)");
     plan->add_flag("--build-force", pl->build.force, "Pass --force to every build task");
+    AddAllowShifted(plan, pl->build.allow_shifted_voxels);
     AddForce(plan, pl->force, "plan.json");
     pl->build.classes.AddTo(plan);
     plan->footer(

@@ -6,6 +6,7 @@
 #include "Commands.hpp"
 #include "OutputOption.hpp"
 #include "occ/core/Error.hpp"
+#include "occ/fusion/VoxelRelease.hpp"
 #include "occ/io/ClassTableIo.hpp"
 #include "occ/labels/RefineDirectory.hpp"
 
@@ -23,6 +24,7 @@ struct RefineCliOptions {
     int mask_scans = -1;
     std::vector<std::string> scpnet_off;
     bool force = false;
+    bool allow_shifted_voxels = false;
     ClassesOption classes;
 };
 
@@ -41,6 +43,7 @@ void RunRefine(RefineCliOptions& opt) {
             throw CLI::ValidationError("--scpnet-off", "applies to --mode scpnet");
         config.scpnet = labels::ScpnetQuirksWithout(opt.scpnet_off);
     }
+    fusion::RefuseShiftedVoxels(seq, opt.voxel_dir, opt.allow_shifted_voxels);
     labels::RefineRun run;
     WriteStaged(opt.out_dir, io::RefineOutput(), {opt.voxel_dir, opt.sequence_dir}, opt.force,
                 [&](const std::filesystem::path& dir) {
@@ -86,6 +89,7 @@ void RegisterRefine(CLI::App& app) {
         ->delimiter(',')
         ->check(CLI::IsMember(labels::ScpnetQuirkNames()));
     AddForce(cmd, opt->force, "refine.json");
+    AddAllowShifted(cmd, opt->allow_shifted_voxels);
     opt->classes.AddTo(cmd);
     cmd->footer(
         "A voxel with a dynamic label outside every box of the current scan's instances is "

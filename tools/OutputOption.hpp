@@ -19,6 +19,14 @@ inline void AddForce(CLI::App* cmd, bool& force, const std::string& record) {
                       "); nothing else is ever replaced");
 }
 
+/// --allow-shifted-voxels: the commands that read a dataset's voxels/ refuse the pre-2020-08
+/// release shifted up one voxel (fusion::CheckVoxelRelease) without it.
+inline void AddAllowShifted(CLI::App* cmd, bool& allow) {
+    cmd->add_flag("--allow-shifted-voxels", allow,
+                  "Read voxels/ even when they are the pre-2020-08 SemanticKITTI release, shifted "
+                  "up one voxel (semantic-kitti-api #49)");
+}
+
 /// Runs `write(dir)` into a staging directory for `out`, then commits it as `out`. On any error
 /// the staging directory is removed, `out` is left as it was, and the message names `out`.
 template <typename Write>

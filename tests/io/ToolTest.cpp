@@ -48,6 +48,25 @@ TEST(Tool, BadInputIsOneLineAndExitsOne) {
         << r.output;
 }
 
+// The calib.txt of KITTI's image archives has P0-P3 and no Tr: a user who unpacked image_2 over
+// SemanticKITTI's sequence gets told which calib.txt has it, and which file is wrong.
+TEST(Tool, ACalibWithoutTrSaysWhichCalibHasIt) {
+    test::TempDir root;
+    test::WriteTinySequence(root / "08", 6, 5);
+    test::WriteText(root / "08/calib.txt",
+                    "P0: 7.188560e+02 0 6.071928e+02 0 0 7.188560e+02 1.852157e+02 0 0 0 1 0\n"
+                    "P2: 7.188560e+02 0 6.071928e+02 4.538225e+01 0 7.188560e+02 1.852157e+02 "
+                    "-1.130887e-01 0 0 1 3.779761e-03\n");
+    const RunResult r = RunTool("info " + (root / "08").string());
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.output.find("occnl: error: "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("08/calib.txt"), std::string::npos) << r.output;
+    for (const char* part :
+         {"no 'Tr:' line", "image archives (data_odometry_color / _gray) has none",
+          "SemanticKITTI's calib.txt", "data_odometry_calib.zip"})
+        EXPECT_NE(r.output.find(part), std::string::npos) << part << "\n" << r.output;
+}
+
 // #33 case 17: a FIFO in place of a scan blocked every reader forever, and a file linked to a
 // device was read without end. `timeout` turns a regression into a failure instead of a hang.
 TEST(Tool, AFifoOrADeviceInPlaceOfAFileIsRefusedAtOnce) {

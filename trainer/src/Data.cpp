@@ -5,8 +5,7 @@
 #include "Downsample.hpp"
 #include "occ/core/Error.hpp"
 #include "occ/core/Random.hpp"
-#include "occ/fusion/Fuser.hpp"
-#include "occ/fusion/ScanStore.hpp"
+#include "occ/fusion/VoxelRelease.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/VoxelIo.hpp"
 
@@ -42,16 +41,7 @@ std::vector<std::uint8_t> FrameSource::InputOccupancy(const FrameRef& f) const {
     std::error_code ec;
     if (fs::exists(bin, ec)) return io::ReadVoxelBits(bin, pack_->Grid());
     // No voxels/*.bin: the current scan alone, filtered and voxelized as the official tool does.
-    fusion::FusionConfig c;
-    c.grid = pack_->Grid();
-    const fusion::FilteredScan scan = fusion::FilterScan(seq.Load(f.frame), c);
-    // The official tool moves even the anchor scan by inv(T_a) * T_a, which is not exactly the
-    // identity in float32: the same product keeps the bits of voxels/*.bin.
-    const Eigen::Matrix4f self = fusion::AnchorTransform(seq.Pose(f.frame), seq.Pose(f.frame));
-    const fusion::FusedGrid g = fusion::Fuse({&scan}, {self}, c.grid);
-    std::vector<std::uint8_t> occ(g.labels.size());
-    for (std::size_t i = 0; i < occ.size(); ++i) occ[i] = g.labels[i] > 0 ? 1 : 0;
-    return occ;
+    return fusion::ScanOccupancy(seq, f.frame, pack_->Grid());
 }
 
 std::pair<torch::Tensor, torch::Tensor> FrameSource::Load(std::size_t i, bool flip_x,

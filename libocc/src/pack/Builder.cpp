@@ -20,6 +20,7 @@
 #include "occ/core/Sha256.hpp"
 #include "occ/core/Stopwatch.hpp"
 #include "occ/core/Version.hpp"
+#include "occ/fusion/VoxelRelease.hpp"
 #include "occ/fusion/Voxelizer.hpp"
 #include "occ/io/Files.hpp"
 #include "occ/io/OutputDir.hpp"
@@ -394,7 +395,8 @@ std::set<std::string> SequencesToBuild(const Recipe& recipe) {
 }
 
 // Phase 2. One sequence, opened and checked before any work.
-SequenceData OpenSequence(const fs::path& root, const Recipe& recipe, const std::string& s) {
+SequenceData OpenSequence(const fs::path& root, const Recipe& recipe, const std::string& s,
+                          bool allow_shifted_voxels) {
     const fs::path dir = root / "sequences" / s;
     std::error_code ec;
     if (!fs::is_directory(dir, ec)) {
@@ -425,6 +427,7 @@ SequenceData OpenSequence(const fs::path& root, const Recipe& recipe, const std:
             Fail(io::ShortPath(d.voxels / (io::FrameName(f) + ".label")), ": frame ", f,
                  " but the sequence has ", d.seq.NumScans(), " scans");
     }
+    fusion::RefuseShiftedVoxels(d.seq, d.voxels, allow_shifted_voxels);
     return d;
 }
 
@@ -732,7 +735,8 @@ BuildSummary BuildPack(const fs::path& root, const fs::path& out_dir, const Reci
     const Recipe recipe = RestrictRecipe(full_recipe, opt);
     const std::set<std::string> seq_names = SequencesToBuild(recipe);
     std::map<std::string, SequenceData> data;
-    for (const std::string& s : seq_names) data.emplace(s, OpenSequence(root, recipe, s));
+    for (const std::string& s : seq_names)
+        data.emplace(s, OpenSequence(root, recipe, s, opt.allow_shifted_voxels));
 
     // Before anything is written: an OUT that is not this command's own is refused.
     CheckBuildOutput(root, out_dir, "", opt.force);

@@ -20,6 +20,9 @@ struct BuildOptions {
     /// Check the inputs, hash the sources (cached in OUT) and claim OUT (build.json), then stop:
     /// the first job of a sharded build, so that its shards find the hashes cached.
     bool prepare_only = false;
+    /// Build from voxels/ folders that are the pre-2020-08 release shifted up one voxel
+    /// (fusion::CheckVoxelRelease); refused otherwise.
+    bool allow_shifted_voxels = false;
     /// Called (one thread at a time) after each frame: done, total, and what is being built.
     std::function<void(int done, int total, const std::string& what)> on_progress;
 };
