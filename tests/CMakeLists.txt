@@ -79,7 +79,7 @@ if(TARGET occnl_bench)
     occnl_add_test(benchmark
         SOURCES benchmark/ReferenceTest.cpp benchmark/PlanTest.cpp benchmark/RunnerTest.cpp
                 benchmark/StatsTest.cpp
-                benchmark/LeaderboardTest.cpp
+                benchmark/LeaderboardTest.cpp benchmark/RenderTest.cpp
         DEPS occnl_bench occ::synth occ::pack)
     occnl_add_test(benchmark_plugins
         SOURCES benchmark/PluginTest.cpp
