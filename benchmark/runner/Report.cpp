@@ -510,13 +510,18 @@ std::map<std::string, std::map<std::string, RowNumbers>> PaperNumbers(const Refe
     return out;
 }
 
-void WriteReport(const fs::path& results, const fs::path& out, bool force) {
+namespace {
+
+using Table2 = std::map<std::string, std::map<std::string, RowNumbers>>;
+
+// The results directory's profile, description and data note (from the profile file for results
+// made before the marker recorded them).
+std::map<std::string, std::string> ResultsInfo(const fs::path& results) {
     const std::string profile_name = ResultsProfile(results);
     if (profile_name.empty())
         Fail(results.string(), ": not an occnl-bench results directory (no occnl-bench.json)");
     std::map<std::string, std::string> info = ResultsProfileInfo(results);
     if (info["description"].empty() && info["data_note"].empty()) {
-        // Results made before the marker recorded them: the profile file, when it is still there.
         try {
             const Profile p =
                 LoadProfile(info["profile_file"].empty() ? info["profile"] : info["profile_file"]);
@@ -526,167 +531,268 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
             info["data_note"] = "(the profile's data note was not recorded)";
         }
     }
-    std::error_code ec;
-    if (!fs::exists(results / "rows.json", ec)) Fail(results.string(), ": no rows have run yet");
-    viz::LoadVizPlugin();  // the report's plots: fail before writing anything
-    const RowIndex index = LoadRowIndex(results);
-    const Reference ref = LoadPaperReference();
-    const auto paper = PaperNumbers(ref);
-    const std::vector<int> order = PaperOrder(ref);
-    const std::vector<TableSpec> specs = LoadTables();
+    return info;
+}
 
-    // Our numbers, per (table, row), from the recorded plan.
-    std::map<std::string, std::map<std::string, RowNumbers>> ours;
-    std::vector<ReportTable> tables;
-    Provenance p;
-    p.profile = info.at("profile");
-    p.description = info.at("description");
-    p.data_note = info.at("data_note");
+// What the runs have in common or not, gathered over every row (the provenance block).
+struct RunSets {
     std::set<std::string> models, grids, frames, devices, tools, packs, runs_seen, runs_done;
     std::set<int> seed_counts;
+    double seconds = 0;
+
+    // One done run: its device, tools, pack, and its model, grid and frames from train/log.json.
+    void Add(const fs::path& results, const std::string& id, const RunResult& res) {
+        if (runs_done.insert(id).second) seconds += res.seconds;
+        devices.insert(Str(res.device, ", threads per run: ", res.threads));
+        tools.insert(Str("occnl ", res.tool_version, " (", res.tool_commit, ")"));
+        packs.insert(res.pack_id);
+        const json log = json::parse(io::ReadText(RunDir(results, id) / "train" / "log.json"));
+        const json& g = log.at("grid");
+        models.insert(Str(log.at("model").get<std::string>(), ", ",
+                          log.at("parameters").get<long long>(), " parameters"));
+        grids.insert(
+            Str(g.at("dims")[0].get<int>(), " x ", g.at("dims")[1].get<int>(), " x ",
+                g.at("dims")[2].get<int>(), " at ", Fixed2(g.at("voxel_size").get<double>()),
+                " m (pack grid / ", g.at("downsample").get<int>(), ", labels coarsened by ",
+                g.at("label_downscale").get<std::string>(), "'s rule); scored at the pack grid"));
+        frames.insert(Str(log.at("train_frames").get<int>(), " training frames, ",
+                          log.at("valid_frames").get<int>(), " valid frames (refined labels)"));
+    }
+};
+
+json IntervalJson(const Interval& i) {
+    return json{{"mean", i.mean},
+                {"n", i.n},
+                {"sd", i.has_interval ? json(i.sd) : json(nullptr)},
+                {"half_width", i.has_interval ? json(i.half_width) : json(nullptr)}};
+}
+
+// A row's numbers in report.json; ours carry their seeds and intervals.
+json NumbersJson(const RowNumbers& n, bool with_intervals) {
+    json c = json::object(), ci = json::object();
+    for (int k = 1; k < 20; ++k) {
+        const std::size_t u = static_cast<std::size_t>(k);
+        const std::string name = eval::OfficialClassName(io::DefaultClassTable(), k);
+        if (std::isfinite(n.classes[u])) c[name] = n.classes[u];
+        if (with_intervals) ci[name] = IntervalJson(n.class_ci[u]);
+    }
+    json j = {{"iou", n.iou}, {"miou", n.miou}, {"classes", c}};
+    if (with_intervals) {
+        j["seeds"] = n.seeds;
+        j["iou_interval"] = IntervalJson(n.iou_ci);
+        j["miou_interval"] = IntervalJson(n.miou_ci);
+        j["class_intervals"] = ci;
+    }
+    return j;
+}
+
+// One planned row of a table: its done seeds summarised, the state of the others, the paper's
+// numbers beside it; `jr` is its entry in report.json.
+ReportRow CollectRow(const fs::path& results, const std::string& table, const RowSpec& r,
+                     const std::vector<std::string>& ids, const Table2& paper, RunSets& sets,
+                     json& jr) {
+    ReportRow row;
+    row.spec = &r;
+    row.run_ids = ids;
+    row.seeds_planned = static_cast<int>(ids.size());
+    std::vector<std::uint64_t> seeds;
+    std::vector<RowSample> samples;
+    std::map<std::string, int> not_done;
+    json per_seed = json::array();
+    for (const std::string& id : ids) {
+        sets.runs_seen.insert(id);
+        const auto res = LoadResult(results, id);
+        if (!res) {
+            // The run rows.json names is the plan's own: never stale.
+            ++not_done[StateName(StateOfRun(results, id))];
+            continue;
+        }
+        seeds.push_back(res->seed);
+        samples.push_back(SampleOf(*res));
+        per_seed.push_back({{"seed", res->seed},
+                            {"run_id", id},
+                            {"iou", res->iou},
+                            {"miou", res->miou},
+                            {"class_iou", res->classes}});
+        sets.Add(results, id, *res);
+    }
+    if (!samples.empty()) {
+        row.ours = Summarize(seeds, samples, true);
+        sets.seed_counts.insert(static_cast<int>(samples.size()));
+    }
+    if (not_done.empty()) {
+        row.state = "done";
+    } else {
+        for (const auto& [state, count] : not_done)
+            row.state +=
+                (row.state.empty() ? "" : ", ") + (ids.size() > 1 ? Str(count, " ", state) : state);
+    }
+    const auto pt = paper.find(table);
+    if (pt != paper.end()) {
+        const auto pr = pt->second.find(r.id);
+        if (pr != pt->second.end()) row.paper = &pr->second;
+    }
+    jr = {{"id", r.id}, {"cells", r.cells}, {"run_ids", row.run_ids}, {"state", row.state}};
+    if (row.ours) {
+        jr["ours"] = NumbersJson(*row.ours, true);
+        jr["ours"]["per_seed"] = per_seed;
+    }
+    if (row.paper) jr["paper"] = NumbersJson(*row.paper, false);
+    return row;
+}
+
+// Every table's planned rows, with our numbers per (table, row) and report.json's "tables".
+struct Collected {
+    std::vector<ReportTable> tables;
+    Table2 ours;
     json jtables = json::object();
+    RunSets sets;
+};
+
+Collected CollectTables(const fs::path& results, const std::vector<TableSpec>& specs,
+                        const Table2& paper) {
+    const RowIndex index = LoadRowIndex(results);
+    Collected c;
     for (const TableSpec& t : specs) {
         ReportTable rt;
         rt.spec = &t;
         json jrows = json::array();
         for (const RowSpec& r : t.rows) {
-            const std::string key = t.table + "/" + r.id;
-            const std::vector<std::string> ids = RowRunIds(index, key);
+            const std::vector<std::string> ids = RowRunIds(index, t.table + "/" + r.id);
             if (ids.empty()) continue;
-            ReportRow row;
-            row.spec = &r;
-            row.run_ids = ids;
-            row.seeds_planned = static_cast<int>(ids.size());
-            std::vector<std::uint64_t> seeds;
-            std::vector<RowSample> samples;
-            std::map<std::string, int> not_done;
-            json per_seed = json::array();
-            for (const std::string& id : ids) {
-                runs_seen.insert(id);
-                const fs::path dir = RunDir(results, id);
-                const auto res = LoadResult(results, id);
-                if (!res) {
-                    // The run rows.json names is the plan's own: never stale.
-                    ++not_done[StateName(StateOfRun(results, id))];
-                    continue;
-                }
-                seeds.push_back(res->seed);
-                samples.push_back(SampleOf(*res));
-                per_seed.push_back({{"seed", res->seed},
-                                    {"run_id", id},
-                                    {"iou", res->iou},
-                                    {"miou", res->miou},
-                                    {"class_iou", res->classes}});
-                if (runs_done.insert(id).second) p.seconds += res->seconds;
-                devices.insert(Str(res->device, ", threads per run: ", res->threads));
-                tools.insert(Str("occnl ", res->tool_version, " (", res->tool_commit, ")"));
-                packs.insert(res->pack_id);
-                const json log = json::parse(io::ReadText(dir / "train" / "log.json"));
-                const json& g = log.at("grid");
-                models.insert(Str(log.at("model").get<std::string>(), ", ",
-                                  log.at("parameters").get<long long>(), " parameters"));
-                grids.insert(Str(g.at("dims")[0].get<int>(), " x ", g.at("dims")[1].get<int>(),
-                                 " x ", g.at("dims")[2].get<int>(), " at ",
-                                 Fixed2(g.at("voxel_size").get<double>()), " m (pack grid / ",
-                                 g.at("downsample").get<int>(), ", labels coarsened by ",
-                                 g.at("label_downscale").get<std::string>(),
-                                 "'s rule); scored at the pack grid"));
-                frames.insert(Str(log.at("train_frames").get<int>(), " training frames, ",
-                                  log.at("valid_frames").get<int>(),
-                                  " valid frames (refined labels)"));
-            }
-            if (!samples.empty()) {
-                row.ours = Summarize(seeds, samples, true);
-                ours[t.table][r.id] = *row.ours;
-                seed_counts.insert(static_cast<int>(samples.size()));
-            }
-            if (not_done.empty()) {
-                row.state = "done";
-            } else {
-                for (const auto& [state, count] : not_done)
-                    row.state += (row.state.empty() ? "" : ", ") +
-                                 (ids.size() > 1 ? Str(count, " ", state) : state);
-            }
-            const auto pt = paper.find(t.table);
-            if (pt != paper.end()) {
-                const auto pr = pt->second.find(r.id);
-                if (pr != pt->second.end()) row.paper = &pr->second;
-            }
-            json jr = {
-                {"id", r.id}, {"cells", r.cells}, {"run_ids", row.run_ids}, {"state", row.state}};
-            const auto interval = [](const Interval& i) {
-                return json{{"mean", i.mean},
-                            {"n", i.n},
-                            {"sd", i.has_interval ? json(i.sd) : json(nullptr)},
-                            {"half_width", i.has_interval ? json(i.half_width) : json(nullptr)}};
-            };
-            const auto nums = [&](const RowNumbers& n, bool with_intervals) {
-                json c = json::object(), ci = json::object();
-                for (int k = 1; k < 20; ++k) {
-                    const std::size_t u = static_cast<std::size_t>(k);
-                    const std::string name = eval::OfficialClassName(io::DefaultClassTable(), k);
-                    if (std::isfinite(n.classes[u])) c[name] = n.classes[u];
-                    if (with_intervals) ci[name] = interval(n.class_ci[u]);
-                }
-                json j = {{"iou", n.iou}, {"miou", n.miou}, {"classes", c}};
-                if (with_intervals) {
-                    j["seeds"] = n.seeds;
-                    j["iou_interval"] = interval(n.iou_ci);
-                    j["miou_interval"] = interval(n.miou_ci);
-                    j["class_intervals"] = ci;
-                }
-                return j;
-            };
-            if (row.ours) {
-                jr["ours"] = nums(*row.ours, true);
-                jr["ours"]["per_seed"] = per_seed;
-            }
-            if (row.paper) jr["paper"] = nums(*row.paper, false);
+            json jr;
+            ReportRow row = CollectRow(results, t.table, r, ids, paper, c.sets, jr);
+            if (row.ours) c.ours[t.table][r.id] = *row.ours;
             jrows.push_back(jr);
             rt.rows.push_back(std::move(row));
         }
         if (!rt.rows.empty()) {
-            jtables[t.table] = {{"title", t.title}, {"rows", jrows}};
-            tables.push_back(std::move(rt));
+            c.jtables[t.table] = {{"title", t.title}, {"rows", jrows}};
+            c.tables.push_back(std::move(rt));
         }
     }
-    if (tables.empty()) Fail(results.string(), ": no table rows recorded");
-    p.runs_total = static_cast<int>(runs_seen.size());
-    p.runs_done = static_cast<int>(runs_done.size());
-    p.model = JoinSet(models);
-    p.grid = JoinSet(grids);
-    p.frames = JoinSet(frames);
-    p.devices = JoinSet(devices);
-    p.tools = JoinSet(tools) + "; report by occnl-bench " + Version() + " (" + GitCommit() + "), " +
-              UtcNow();
-    p.packs = JoinSet(packs);
+    return c;
+}
 
-    const auto lookup = [](const std::map<std::string, std::map<std::string, RowNumbers>>& m) {
-        return [&m](const std::string& table, const std::string& row) -> const RowNumbers* {
-            const auto t = m.find(table);
-            if (t == m.end()) return nullptr;
-            const auto r = t->second.find(row);
-            return r == t->second.end() ? nullptr : &r->second;
-        };
+Provenance MakeProvenance(const std::map<std::string, std::string>& info, const RunSets& s) {
+    Provenance p;
+    p.profile = info.at("profile");
+    p.description = info.at("description");
+    p.data_note = info.at("data_note");
+    p.seconds = s.seconds;
+    p.runs_total = static_cast<int>(s.runs_seen.size());
+    p.runs_done = static_cast<int>(s.runs_done.size());
+    p.model = JoinSet(s.models);
+    p.grid = JoinSet(s.grids);
+    p.frames = JoinSet(s.frames);
+    p.devices = JoinSet(s.devices);
+    p.tools = JoinSet(s.tools) + "; report by occnl-bench " + Version() + " (" + GitCommit() +
+              "), " + UtcNow();
+    p.packs = JoinSet(s.packs);
+    p.seeds = s.seed_counts.empty() ? "none done"
+              : s.seed_counts.size() == 1
+                  ? Str(*s.seed_counts.begin(), " per row")
+                  : Str(*s.seed_counts.begin(), " to ", *s.seed_counts.rbegin(), " per row");
+    return p;
+}
+
+NumbersOf LookupIn(const Table2& m) {
+    return [&m](const std::string& table, const std::string& row) -> const RowNumbers* {
+        const auto t = m.find(table);
+        if (t == m.end()) return nullptr;
+        const auto r = t->second.find(row);
+        return r == t->second.end() ? nullptr : &r->second;
     };
-    const NumbersOf ours_of = lookup(ours), paper_of = lookup(paper);
+}
+
+// What report.json says beyond the tables: the paired comparisons and the findings.
+json ComparisonsJson(const std::vector<Comparison>& comparisons) {
+    const auto test = [](const PairedTest& t) {
+        const Interval& d = t.difference;
+        return json{{"mean_difference", d.mean},
+                    {"half_width", d.has_interval ? json(d.half_width) : json(nullptr)},
+                    {"t", std::isfinite(t.t) ? json(t.t) : json(nullptr)},
+                    {"p", std::isfinite(t.p) ? json(t.p) : json(nullptr)}};
+    };
+    json jc = json::array();
+    for (const Comparison& c : comparisons)
+        jc.push_back({{"setting", c.setting},
+                      {"a", c.a},
+                      {"b", c.b},
+                      {"seeds", c.seeds},
+                      {"miou", test(c.miou)},
+                      {"iou", test(c.iou)},
+                      {"finding", c.finding}});
+    return jc;
+}
+
+json FindingsJson(const std::vector<Finding>& ours, const std::vector<Finding>& paper) {
+    json jf = json::array();
+    for (std::size_t i = 0; i < ours.size(); ++i)
+        jf.push_back({{"claim", ours[i].claim},
+                      {"ours", ours[i].verdict},
+                      {"evidence", ours[i].evidence},
+                      {"paper", paper[i].verdict}});
+    return jf;
+}
+
+std::string ReportJson(const Provenance& p, const json& findings, const json& comparisons,
+                       const json& tables) {
+    return json{{"format", kReportFormat},
+                {"profile", p.profile},
+                {"provenance",
+                 {{"backbone", p.model},
+                  {"grid", p.grid},
+                  {"data", p.frames},
+                  {"data_note", p.data_note},
+                  {"pack", p.packs},
+                  {"device", p.devices},
+                  {"tool", p.tools},
+                  {"seeds", p.seeds},
+                  {"runs_done", p.runs_done},
+                  {"runs_total", p.runs_total},
+                  {"training_seconds", p.seconds}}},
+                {"findings", findings},
+                {"statistics", kStatistics},
+                {"comparisons", comparisons},
+                {"tables", tables}}
+               .dump(1) +
+           "\n";
+}
+
+// `out` may be new or an earlier report of occnl-bench (replaced with --force); nothing else.
+void CheckReportOutput(const fs::path& out, bool force) {
+    std::error_code ec;
+    if (!fs::exists(out, ec)) return;
+    const bool ours_before =
+        fs::exists(out / "report.json", ec) &&
+        json::parse(io::ReadText(out / "report.json")).value("format", "") == kReportFormat;
+    if (!ours_before)
+        Fail(out.string(), ": exists and is not an occnl-bench report; choose another --out");
+    if (!force) Fail(out.string(), ": holds an earlier report (--force replaces it)");
+}
+
+}  // namespace
+
+void WriteReport(const fs::path& results, const fs::path& out, bool force) {
+    const std::map<std::string, std::string> info = ResultsInfo(results);
+    std::error_code ec;
+    if (!fs::exists(results / "rows.json", ec)) Fail(results.string(), ": no rows have run yet");
+    viz::LoadVizPlugin();  // the report's plots: fail before writing anything
+    const Reference ref = LoadPaperReference();
+    const Table2 paper = PaperNumbers(ref);
+    const std::vector<int> order = PaperOrder(ref);
+    const std::vector<TableSpec> specs = LoadTables();
+
+    const Collected c = CollectTables(results, specs, paper);
+    if (c.tables.empty()) Fail(results.string(), ": no table rows recorded");
+    const Provenance p = MakeProvenance(info, c.sets);
+    const NumbersOf ours_of = LookupIn(c.ours), paper_of = LookupIn(paper);
     const std::vector<Finding> f_ours = CheckFindings(ours_of, Decide::kInterval);
     const std::vector<Finding> f_paper = CheckFindings(paper_of, Decide::kPoint);
     const std::vector<Comparison> comparisons = PairedComparisons(ours_of);
-    p.seeds = seed_counts.empty() ? "none done"
-              : seed_counts.size() == 1
-                  ? Str(*seed_counts.begin(), " per row")
-                  : Str(*seed_counts.begin(), " to ", *seed_counts.rbegin(), " per row");
 
-    // Everything is written into a fresh directory beside `out`, then renamed into place.
-    if (fs::exists(out, ec)) {
-        const bool ours_before =
-            fs::exists(out / "report.json", ec) &&
-            json::parse(io::ReadText(out / "report.json")).value("format", "") == kReportFormat;
-        if (!ours_before)
-            Fail(out.string(), ": exists and is not an occnl-bench report; choose another --out");
-        if (!force) Fail(out.string(), ": holds an earlier report (--force replaces it)");
-    }
+    CheckReportOutput(out, force);
     // Staged and renamed into place whole (io/OutputDir), replacing only an earlier report.
     static const io::OutputKind kReport{"occnl-bench report",
                                         "report.json",
@@ -694,56 +800,14 @@ void WriteReport(const fs::path& results, const fs::path& out, bool force) {
                                         {"report.md", "report.html", "report.tex", "plots"}};
     io::StagedOutput staged(out, kReport, {}, true);
     const fs::path tmp = staged.Dir();
-    {
-        const std::vector<std::string> plots = Plots(tmp / "plots", ours_of, paper_of, order);
-        io::WriteAtomic(tmp / "report.md",
-                        Markdown(tables, f_ours, f_paper, comparisons, p, order, plots));
-        io::WriteAtomic(tmp / "report.html",
-                        Html(tables, f_ours, f_paper, comparisons, p, order, plots));
-        json jc = json::array();
-        const auto test = [](const PairedTest& t) {
-            const Interval& d = t.difference;
-            return json{{"mean_difference", d.mean},
-                        {"half_width", d.has_interval ? json(d.half_width) : json(nullptr)},
-                        {"t", std::isfinite(t.t) ? json(t.t) : json(nullptr)},
-                        {"p", std::isfinite(t.p) ? json(t.p) : json(nullptr)}};
-        };
-        for (const Comparison& c : comparisons)
-            jc.push_back({{"setting", c.setting},
-                          {"a", c.a},
-                          {"b", c.b},
-                          {"seeds", c.seeds},
-                          {"miou", test(c.miou)},
-                          {"iou", test(c.iou)},
-                          {"finding", c.finding}});
-        io::WriteAtomic(tmp / "report.tex", Latex(tables, p, order));
-        json jf = json::array();
-        for (std::size_t i = 0; i < f_ours.size(); ++i)
-            jf.push_back({{"claim", f_ours[i].claim},
-                          {"ours", f_ours[i].verdict},
-                          {"evidence", f_ours[i].evidence},
-                          {"paper", f_paper[i].verdict}});
-        io::WriteAtomic(tmp / "report.json", json{{"format", kReportFormat},
-                                                  {"profile", p.profile},
-                                                  {"provenance",
-                                                   {{"backbone", p.model},
-                                                    {"grid", p.grid},
-                                                    {"data", p.frames},
-                                                    {"data_note", p.data_note},
-                                                    {"pack", p.packs},
-                                                    {"device", p.devices},
-                                                    {"tool", p.tools},
-                                                    {"seeds", p.seeds},
-                                                    {"runs_done", p.runs_done},
-                                                    {"runs_total", p.runs_total},
-                                                    {"training_seconds", p.seconds}}},
-                                                  {"findings", jf},
-                                                  {"statistics", kStatistics},
-                                                  {"comparisons", jc},
-                                                  {"tables", jtables}}
-                                                     .dump(1) +
-                                                 "\n");
-    }
+    const std::vector<std::string> plots = Plots(tmp / "plots", ours_of, paper_of, order);
+    io::WriteAtomic(tmp / "report.md",
+                    Markdown(c.tables, f_ours, f_paper, comparisons, p, order, plots));
+    io::WriteAtomic(tmp / "report.html",
+                    Html(c.tables, f_ours, f_paper, comparisons, p, order, plots));
+    io::WriteAtomic(tmp / "report.tex", Latex(c.tables, p, order));
+    io::WriteAtomic(tmp / "report.json", ReportJson(p, FindingsJson(f_ours, f_paper),
+                                                    ComparisonsJson(comparisons), c.jtables));
     staged.Commit();
     std::printf("report: %s/report.{md,html,tex,json}, plots/ (%d of %d runs done)\n", out.c_str(),
                 p.runs_done, p.runs_total);
