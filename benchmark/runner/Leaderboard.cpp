@@ -311,37 +311,37 @@ int Submit(const SubmitOptions& o) {
     return 0;
 }
 
-void RenderLeaderboard(const fs::path& results) {
-    const LeaderboardSpec spec = LoadLeaderboardSpec();
-    const std::string profile = ResultsProfile(results);
-    json rows = json::array();
+namespace {
+
+// The in-tree methods run under the same profile by the table rows, every seed the plan had.
+void AddInTreeRows(const fs::path& results, const LeaderboardSpec& spec, const std::string& profile,
+                   json& rows) {
     std::error_code ec;
-    // Submissions.
-    for (json& row : LoadEntryRows(results / "leaderboard" / "entries")) rows.push_back(row);
-    // In-tree methods run under the same profile by the table rows, every seed the plan had.
-    if (fs::exists(results / "rows.json", ec)) {
-        const RowIndex index = LoadRowIndex(results);
-        for (const auto& [m, label] : kInTree) {
-            json s = json::object();
-            for (const std::string& v : spec.settings) {
-                const std::string table = spec.reference_rows.at(v).first;
-                const std::string key =
-                    m == "base" ? (table == "II" ? "I/" + v : "") : table + "/" + v + "/" + m;
-                if (key.empty()) continue;
-                std::vector<RunResult> runs;
-                for (const std::string& id : RowRunIds(index, key))
-                    if (const auto r = LoadResult(results, id)) runs.push_back(*r);
-                if (!runs.empty()) s[v] = SeedSet(runs);
-            }
-            if (!s.empty())
-                rows.push_back({{"name", label},
-                                {"group", "in-tree"},
-                                {"kind", "in-tree method"},
-                                {"provenance", "profile " + profile + ", the tables' own runs"},
-                                {"settings", s}});
+    if (!fs::exists(results / "rows.json", ec)) return;
+    const RowIndex index = LoadRowIndex(results);
+    for (const auto& [m, label] : kInTree) {
+        json s = json::object();
+        for (const std::string& v : spec.settings) {
+            const std::string table = spec.reference_rows.at(v).first;
+            const std::string key =
+                m == "base" ? (table == "II" ? "I/" + v : "") : table + "/" + v + "/" + m;
+            if (key.empty()) continue;
+            std::vector<RunResult> runs;
+            for (const std::string& id : RowRunIds(index, key))
+                if (const auto r = LoadResult(results, id)) runs.push_back(*r);
+            if (!runs.empty()) s[v] = SeedSet(runs);
         }
+        if (!s.empty())
+            rows.push_back({{"name", label},
+                            {"group", "in-tree"},
+                            {"kind", "in-tree method"},
+                            {"provenance", "profile " + profile + ", the tables' own runs"},
+                            {"settings", s}});
     }
-    // The paper's rows: another backbone and data; shown for reference, never ranked with ours.
+}
+
+// The paper's rows: another backbone and data; shown for reference, never ranked with ours.
+void AddPaperRows(const LeaderboardSpec& spec, json& rows) {
     const Reference ref = LoadPaperReference();
     const auto paper = PaperNumbers(ref);
     for (const auto& [m, label] : kInTree) {
@@ -363,8 +363,11 @@ void RenderLeaderboard(const fs::path& results) {
                          "profile's numbers"},
                         {"settings", s}});
     }
-    // The mean mIoU over the settings a row has, and its t-interval over the seeds that every
-    // one of those settings ran (each seed's mean over the settings, then the mean over seeds).
+}
+
+// The mean mIoU over the settings a row has, and its t-interval over the seeds that every one of
+// those settings ran (each seed's mean over the settings, then the mean over seeds).
+void AddMeans(const LeaderboardSpec& spec, json& rows) {
     for (json& r : rows) {
         double sum = 0;
         int n = 0;
@@ -390,8 +393,11 @@ void RenderLeaderboard(const fs::path& results) {
         r["seeds_n"] = static_cast<int>(per_seed.size());
         r["settings_done"] = n;
     }
-    // Ranks: by the mean; a row's rank is 1 + the number of rows (with as many settings) whose
-    // interval lies wholly above its own, so rows whose intervals overlap tie.
+}
+
+// Ranks: by the mean; a row's rank is 1 + the number of rows (with as many settings) whose
+// interval lies wholly above its own, so rows whose intervals overlap tie.
+void AddRanks(json& rows) {
     const auto interval_of = [](const json& r) {
         Interval i;
         i.mean = r.at("mean_miou").get<double>();
@@ -421,9 +427,10 @@ void RenderLeaderboard(const fs::path& results) {
             if (o.contains("rank") && o.at("rank") == r.at("rank")) ++same;
         r["tied"] = same > 1;
     }
+}
 
-    const fs::path dir = results / "leaderboard";
-    io::MakeDirectories(dir);
+std::string LeaderboardMarkdown(const json& rows, const LeaderboardSpec& spec,
+                                const std::string& profile) {
     const auto F = [](const json& v) { return Fixed2(v.get<double>()); };
     std::ostringstream md;
     md << "# OccNL leaderboard: profile `" << profile << "`\n\n"
@@ -479,10 +486,13 @@ void RenderLeaderboard(const fs::path& results) {
         }
         md << " " << MdCell(r.at("provenance").get<std::string>()) << " |\n";
     }
-    io::WriteAtomic(dir / "leaderboard.md", md.str());
+    return md.str();
+}
 
-    // A static page: the rows as JSON, the table built and sorted by the page's own script
-    // (no network, no external files).
+// A static page: the rows as JSON, the table built and sorted by the page's own script (no
+// network, no external files).
+std::string LeaderboardHtml(const json& rows, const LeaderboardSpec& spec,
+                            const std::string& profile) {
     json data = {{"profile", profile}, {"settings", spec.settings}, {"rows", rows}};
     std::string payload = data.dump();
     // Script data ends at "</script" and changes state at "<!--": no "<" may reach it. In JSON a
@@ -562,7 +572,25 @@ function render() {
 render();
 </script></body></html>
 )";
-    io::WriteAtomic(dir / "leaderboard.html", html.str());
+    return html.str();
+}
+
+}  // namespace
+
+void RenderLeaderboard(const fs::path& results) {
+    const LeaderboardSpec spec = LoadLeaderboardSpec();
+    const std::string profile = ResultsProfile(results);
+    json rows = json::array();
+    // Submissions, then the in-tree methods and the paper's rows.
+    for (json& row : LoadEntryRows(results / "leaderboard" / "entries")) rows.push_back(row);
+    AddInTreeRows(results, spec, profile, rows);
+    AddPaperRows(spec, rows);
+    AddMeans(spec, rows);
+    AddRanks(rows);
+    const fs::path dir = results / "leaderboard";
+    io::MakeDirectories(dir);
+    io::WriteAtomic(dir / "leaderboard.md", LeaderboardMarkdown(rows, spec, profile));
+    io::WriteAtomic(dir / "leaderboard.html", LeaderboardHtml(rows, spec, profile));
 }
 
 }  // namespace occ::bench
