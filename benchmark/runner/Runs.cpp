@@ -543,348 +543,426 @@ RunResult ScoreRun(const fs::path& run_dir, const PlannedRow& row, const Profile
     return r;
 }
 
-std::vector<std::string> RunRows(const Profile& profile, const std::vector<PlannedRow>& rows,
-                                 const RunnerOptions& options) {
-    const fs::path root = options.results;
-    OpenResults(root, profile, true, {options.pack, options.input});
-    const fs::path trainer = FindTrainer(options.trainer);
-    const fs::path pack = fs::absolute(options.pack);
-    const fs::path input = fs::absolute(options.input);
+namespace {
 
-    // Record the plan (row -> run id) so that a later change shows as stale. Several runners may
-    // share a results directory (the tasks of a Slurm array): the index is read, changed and
-    // written under an exclusive lock, and each run is trained under its own (below).
-    {
-        const FileLock index_lock(root / ".lock", true);
-        json index = json::object();
-        std::error_code ec;
-        if (fs::exists(root / "rows.json", ec))
-            index = json::parse(io::ReadText(root / "rows.json"));
-        // Each planned row's entries are replaced: its seeds now; no plain key of a results
-        // directory from before seeds, and no seed that the row no longer has.
+// Records the plan (row -> run id) in rows.json so that a later change shows as stale. Several
+// runners may share a results directory (the tasks of a Slurm array): the index is read, changed
+// and written under an exclusive lock.
+void RecordPlan(const fs::path& root, const std::vector<PlannedRow>& rows) {
+    const FileLock index_lock(root / ".lock", true);
+    json index = json::object();
+    std::error_code ec;
+    if (fs::exists(root / "rows.json", ec)) index = json::parse(io::ReadText(root / "rows.json"));
+    // Each planned row's entries are replaced: its seeds now; no plain key of a results
+    // directory from before seeds, and no seed that the row no longer has.
+    for (const PlannedRow& r : rows) {
+        index.erase(r.key);
+        for (auto it = index.begin(); it != index.end();) {
+            const std::optional<std::uint64_t> seed = SeedOfIndexKey(it.key(), r.key);
+            const bool gone = seed && std::find(r.all_seeds.begin(), r.all_seeds.end(), *seed) ==
+                                          r.all_seeds.end();
+            it = gone ? index.erase(it) : std::next(it);
+        }
+    }
+    for (const PlannedRow& r : rows) index[r.IndexKey()] = r.run_id;
+    WriteJson(root / "rows.json", index);
+}
+
+// Appends the command line to a run's train.log, never through a link (a run directory may have
+// been tampered with).
+void AppendLogHeader(const fs::path& log, const std::vector<std::string>& argv) {
+    std::string header = "# occnl-bench " + UtcNow() + ":";
+    for (const std::string& a : argv) header += ' ' + a;
+    header += "\n";
+    const int fd =
+        ::open(log.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd < 0)
+        Fail(io::ShortPath(log), ": cannot append (", std::strerror(errno), "; a link is refused)");
+    const bool ok =
+        ::write(fd, header.data(), header.size()) == static_cast<ssize_t>(header.size());
+    ::close(fd);
+    if (!ok) Fail(io::ShortPath(log), ": write failed");
+}
+
+// In the child: torchrun's variables for a multi-process run, the log as stdout and stderr, the
+// thread count and the sandbox's file-size limit, then occnl-train. Never returns.
+[[noreturn]] void ExecRank(const std::vector<std::string>& argv, const fs::path& rank_log, int rank,
+                           int processes, int port, unsigned threads,
+                           const RunnerOptions& options) {
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (processes > 1) {
+        // torchrun's variables: occnl-train joins the others on this machine.
+        ::setenv("RANK", std::to_string(rank).c_str(), 1);
+        ::setenv("LOCAL_RANK", std::to_string(rank).c_str(), 1);
+        ::setenv("WORLD_SIZE", std::to_string(processes).c_str(), 1);
+        ::setenv("MASTER_ADDR", "127.0.0.1", 1);
+        ::setenv("MASTER_PORT", std::to_string(port).c_str(), 1);
+    }
+    const int fd = ::open(rank_log.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_NOFOLLOW, 0644);
+    if (fd < 0) ::_exit(126);  // a link where the log should be: refused
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    ::close(fd);
+    ::setenv("OMP_NUM_THREADS",
+             std::to_string(std::max(1u, threads / static_cast<unsigned>(processes))).c_str(), 1);
+    if (options.sandbox && options.sandbox_file_bytes > 0) {
+        struct rlimit lim {};
+        lim.rlim_cur = lim.rlim_max = static_cast<rlim_t>(options.sandbox_file_bytes);
+        ::setrlimit(RLIMIT_FSIZE, &lim);
+    }
+    std::vector<char*> args;
+    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    ::execvp(args[0], args.data());
+    std::fprintf(stderr, "occnl-bench: cannot run %s: %s\n", args[0], std::strerror(errno));
+    ::_exit(127);
+}
+
+// SIGINT and SIGTERM set g_interrupted while it lives; the old handlers come back after.
+class InterruptGuard {
+  public:
+    InterruptGuard() {
+        struct sigaction sa {};
+        sa.sa_handler = OnSignal;
+        sigemptyset(&sa.sa_mask);
+        sigaction(SIGINT, &sa, &old_int_);
+        sigaction(SIGTERM, &sa, &old_term_);
+        g_interrupted = 0;
+    }
+    ~InterruptGuard() {
+        sigaction(SIGINT, &old_int_, nullptr);
+        sigaction(SIGTERM, &old_term_, nullptr);
+    }
+    InterruptGuard(const InterruptGuard&) = delete;
+    InterruptGuard& operator=(const InterruptGuard&) = delete;
+
+  private:
+    struct sigaction old_int_ {};
+    struct sigaction old_term_ {};
+};
+
+// The runs of one RunRows call: the distinct runs still to do, trained `jobs` at a time (each
+// under its lock, runs/ID/.lock, held until it ends: a run that another runner holds is left to
+// it, and one that another runner finished meanwhile is skipped, so that runners sharing a
+// results directory share out the work), each scored when its occnl-train ends.
+class RunQueue {
+  public:
+    RunQueue(const Profile& profile, const std::vector<PlannedRow>& rows,
+             const RunnerOptions& options, fs::path trainer)
+        : profile_(profile),
+          options_(options),
+          root_(options.results),
+          trainer_(std::move(trainer)),
+          pack_(fs::absolute(options.pack)),
+          input_(fs::absolute(options.input)),
+          jobs_(std::max(1, options.jobs)),
+          threads_(std::max(1u, AvailableCores() / static_cast<unsigned>(jobs_))),
+          planned_(rows.size()) {
+        std::set<std::string> seen;
         for (const PlannedRow& r : rows) {
-            index.erase(r.key);
-            for (auto it = index.begin(); it != index.end();) {
-                const std::optional<std::uint64_t> seed = SeedOfIndexKey(it.key(), r.key);
-                const bool gone = seed && std::find(r.all_seeds.begin(), r.all_seeds.end(),
-                                                    *seed) == r.all_seeds.end();
-                it = gone ? index.erase(it) : std::next(it);
+            keys_of_[r.run_id].push_back(r.Label());
+            if (!seen.insert(r.run_id).second) continue;
+            if (StateOf(root_, r) == RunState::kDone) {
+                ++already_;
+                continue;
+            }
+            todo_.push_back(&r);
+        }
+        distinct_ = seen.size();
+    }
+
+    std::vector<std::string> Run();
+
+  private:
+    bool Take(const PlannedRow& r);
+    std::vector<std::string> CommandLine(const fs::path& dir, bool resume);
+    void Launch(const PlannedRow& row);
+    void Finish(const Child& c, int status);
+    std::string Score(const Child& c, std::string& problem);
+    void Reap(Child& c, int& status);
+    void StopAll();
+    void Summarise();
+
+    const Profile& profile_;
+    const RunnerOptions& options_;
+    const fs::path root_, trainer_, pack_, input_;
+    const int jobs_;
+    const unsigned threads_;
+    const std::size_t planned_;
+    std::size_t distinct_ = 0;
+    int already_ = 0;
+    std::vector<const PlannedRow*> todo_;
+    std::map<std::string, std::vector<std::string>> keys_of_;  // run id -> the rows that use it
+    std::map<std::string, std::unique_ptr<FileLock>> run_locks_;
+    std::vector<std::string> busy_, failed_;
+    bool cannot_start_ = false;
+    std::vector<Child> running_;
+    std::map<pid_t, int> reaped_;  // statuses of ranks > 0 that ended before their rank 0
+    std::size_t next_ = 0;
+    int finished_ = 0, skipped_ = 0;
+    double finished_seconds_ = 0.0;
+    Stopwatch clock_;
+};
+
+bool RunQueue::Take(const PlannedRow& r) {
+    io::MakeDirectories(RunDir(root_, r.run_id));
+    auto lock = std::make_unique<FileLock>(RunDir(root_, r.run_id) / ".lock", false);
+    if (!lock->Held()) {
+        busy_.push_back(r.Label());
+        return false;
+    }
+    if (StateOf(root_, r) == RunState::kDone) return false;
+    run_locks_[r.run_id] = std::move(lock);
+    return true;
+}
+
+// occnl-train's command line for a run, inside bubblewrap when the runner sandboxes.
+std::vector<std::string> RunQueue::CommandLine(const fs::path& dir, bool resume) {
+    const fs::path train_dir = dir / "train";
+    std::vector<std::string> command_line = {trainer_.string(),
+                                             std::string("--config"),
+                                             (dir / "config.yaml").string(),
+                                             std::string("--pack"),
+                                             fs::absolute(pack_).string(),
+                                             std::string("--input"),
+                                             fs::absolute(input_).string(),
+                                             std::string("--out"),
+                                             train_dir.string(),
+                                             std::string("--device"),
+                                             profile_.device,
+                                             std::string("--predict")};
+    if (profile_.predict_ema) command_line.push_back("--predict-ema");
+    if (resume) command_line.push_back("--resume");
+    for (const std::string& a : options_.train_args) command_line.push_back(a);
+    std::vector<std::string> argv;
+    if (options_.sandbox) {
+        io::MakeDirectories(train_dir);
+        std::vector<fs::path> readable = SandboxReadable(trainer_, command_line);
+        readable.push_back(dir / "config.yaml");
+        argv = SandboxArgs(train_dir, readable, options_.sandbox_seconds);
+    }
+    for (const std::string& a : command_line) argv.push_back(a);
+    return argv;
+}
+
+void RunQueue::Launch(const PlannedRow& row) {
+    if (!Take(row)) {
+        ++skipped_;
+        return;
+    }
+    std::error_code ec;
+    const fs::path dir = fs::absolute(RunDir(root_, row.run_id));
+    io::MakeDirectories(dir);
+    io::WriteAtomic(dir / "config.yaml", row.config_yaml);
+    fs::remove(dir / "failed.json", ec);
+    const fs::path train_dir = dir / "train";
+    // Predictions are rewritten by every invocation (this runner's own files).
+    fs::remove_all(train_dir / "predictions", ec);
+    const bool resume = fs::exists(train_dir / "checkpoints" / "last.pt", ec);
+    double previous = 0.0;
+    if (fs::exists(dir / "seconds", ec)) previous = std::stod(io::ReadText(dir / "seconds"));
+    const std::vector<std::string> argv = CommandLine(dir, resume);
+    const fs::path log = dir / "train.log";
+    AppendLogHeader(log, argv);
+    const int epochs_before = EpochsRecorded(train_dir);
+    std::fflush(stdout);
+    const int processes = std::max(1, profile_.processes);
+    const int port = processes > 1 ? FreePort() : 0;
+    Child c;
+    for (int rank = processes - 1; rank >= 0; --rank) {
+        const fs::path rank_log = rank == 0 ? log : dir / Str("train.rank", rank, ".log");
+        const pid_t pid = ::fork();
+        if (pid < 0) Fail("cannot start occnl-train: ", std::strerror(errno));
+        if (pid == 0) ExecRank(argv, rank_log, rank, processes, port, threads_, options_);
+        if (rank > 0)
+            c.ranks.push_back(pid);
+        else
+            c.pid = pid;
+    }
+    c.run_id = row.run_id;
+    c.row = &row;
+    c.clock.Restart();
+    c.previous_seconds = previous;
+    running_.push_back(c);
+    if (!options_.quiet) {
+        std::printf("occnl-bench: [%d/%zu] %s %s (run %s)%s\n",
+                    finished_ + static_cast<int>(running_.size()), todo_.size(),
+                    resume ? "resuming" : "starting", row.Label().c_str(), row.run_id.c_str(),
+                    resume ? Str(" from epoch ", epochs_before + 1).c_str() : "");
+        std::fflush(stdout);
+    }
+}
+
+// A run whose occnl-train exited 0: its folders checked, scored, its predictions and older
+// checkpoints removed. Returns the progress line; sets `problem` when scoring failed.
+std::string RunQueue::Score(const Child& c, std::string& problem) {
+    const fs::path dir = RunDir(root_, c.run_id);
+    const double seconds = c.previous_seconds + c.clock.Seconds();
+    std::error_code ec;
+    try {
+        // Before anything is scored or removed: the folders are the run's own.
+        CheckRunFolders(dir / "train");
+        const RunResult r =
+            ScoreRun(dir, *c.row, profile_, pack_, seconds, static_cast<int>(threads_));
+        if (!options_.keep_predictions) fs::remove_all(dir / "train" / "predictions", ec);
+        KeepLastCheckpoint(dir / "train" / "checkpoints");
+        return Str("IoU ", std::round(r.iou * 100) / 100, " mIoU ", std::round(r.miou * 100) / 100);
+    } catch (const std::exception& e) {
+        problem = Str("scoring failed: ", e.what());
+        return "";
+    }
+}
+
+void RunQueue::Finish(const Child& c, int status) {
+    const fs::path dir = RunDir(root_, c.run_id);
+    // The run's lock, released when this returns (after its result or failure is written).
+    const std::unique_ptr<FileLock> held = std::move(run_locks_[c.run_id]);
+    run_locks_.erase(c.run_id);
+    const double seconds = c.previous_seconds + c.clock.Seconds();
+    io::WriteAtomic(dir / "seconds", Str(seconds, "\n"));
+    std::string line;
+    std::string problem;
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+        line = Score(c, problem);
+    } else if (WIFSIGNALED(status)) {
+        problem = Str("occnl-train killed by signal ", WTERMSIG(status));
+    } else {
+        problem = Str("occnl-train exited with status ", WEXITSTATUS(status));
+        // 127: the program could not be started (see ExecRank): every other run would fail the
+        // same way, so none is started.
+        if (WEXITSTATUS(status) == 127) cannot_start_ = true;
+    }
+    ++finished_;
+    if (!problem.empty()) {
+        const std::string tail = Tail(dir / "train.log", 20);
+        WriteJson(dir / "failed.json", {{"run_id", c.run_id},
+                                        {"rows", keys_of_[c.run_id]},
+                                        {"problem", problem},
+                                        {"error", ErrorLine(tail)},
+                                        {"log_tail", tail},
+                                        {"when", UtcNow()}});
+        for (const std::string& k : keys_of_[c.run_id]) failed_.push_back(k);
+        line = "FAILED: " + problem + ": " + ErrorLine(tail);
+    } else {
+        finished_seconds_ += seconds - c.previous_seconds;
+    }
+    if (!options_.quiet) {
+        const int left = static_cast<int>(todo_.size()) - finished_ - skipped_;
+        std::string eta;
+        if (left > 0 && finished_seconds_ > 0) {
+            const double per = clock_.Seconds() / static_cast<double>(finished_);
+            eta = ", ETA " + Minutes(per * left);
+        }
+        std::printf("occnl-bench: [%d/%zu] %s %s in %s: %s (%d left%s)\n", finished_, todo_.size(),
+                    problem.empty() ? "done" : "failed", c.row->Label().c_str(),
+                    Minutes(seconds).c_str(), line.c_str(), left, eta.c_str());
+        std::fflush(stdout);
+    }
+}
+
+// The other ranks end with rank 0 (or within their time-out when it failed: they are stopped);
+// a rank that failed fails the run.
+void RunQueue::Reap(Child& c, int& status) {
+    for (const pid_t r : c.ranks) {
+        if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) ::kill(r, SIGTERM);
+        int rs = 0;
+        if (const auto done = reaped_.find(r); done != reaped_.end()) {
+            rs = done->second;
+            reaped_.erase(done);
+        } else {
+            while (::waitpid(r, &rs, 0) < 0 && errno == EINTR) {
             }
         }
-        for (const PlannedRow& r : rows) index[r.IndexKey()] = r.run_id;
-        WriteJson(root / "rows.json", index);
+        if (WIFEXITED(status) && WEXITSTATUS(status) == 0 &&
+            !(WIFEXITED(rs) && WEXITSTATUS(rs) == 0))
+            status = rs;
     }
+}
 
-    std::error_code ec;
-    // The distinct runs still to do, and the rows that use each.
-    std::vector<const PlannedRow*> todo;
-    std::map<std::string, std::vector<std::string>> keys_of;
-    std::set<std::string> seen;
-    int already = 0;
-    for (const PlannedRow& r : rows) {
-        keys_of[r.run_id].push_back(r.Label());
-        if (!seen.insert(r.run_id).second) continue;
-        if (StateOf(root, r) == RunState::kDone) {
-            ++already;
-            continue;
-        }
-        todo.push_back(&r);
+// Interrupted: every running occnl-train is stopped; its checkpoints stay, the next run resumes.
+void RunQueue::StopAll() {
+    for (const Child& c : running_) {
+        ::kill(c.pid, SIGTERM);
+        for (const pid_t r : c.ranks) ::kill(r, SIGTERM);
     }
-    // Each run is trained under its lock (runs/ID/.lock), taken when it starts and held until it
-    // ends: a run that another runner holds is left to it, and one that another runner finished
-    // meanwhile is skipped, so that runners sharing a results directory share out the work.
-    std::map<std::string, std::unique_ptr<FileLock>> run_locks;
-    std::vector<std::string> busy;
-    const auto take = [&](const PlannedRow& r) {
-        io::MakeDirectories(RunDir(root, r.run_id));
-        auto lock = std::make_unique<FileLock>(RunDir(root, r.run_id) / ".lock", false);
-        if (!lock->Held()) {
-            busy.push_back(r.Label());
-            return false;
-        }
-        if (StateOf(root, r) == RunState::kDone) return false;
-        run_locks[r.run_id] = std::move(lock);
-        return true;
-    };
-    const int jobs = std::max(1, options.jobs);
-    const unsigned cores = AvailableCores();
-    const unsigned threads = std::max(1u, cores / static_cast<unsigned>(jobs));
-    if (!options.quiet)
+    for (const Child& c : running_) {
+        int status = 0;
+        ::waitpid(c.pid, &status, 0);
+        for (const pid_t r : c.ranks) ::waitpid(r, &status, 0);
+        io::WriteAtomic(RunDir(root_, c.run_id) / "seconds",
+                        Str(c.previous_seconds + c.clock.Seconds(), "\n"));
+    }
+}
+
+void RunQueue::Summarise() {
+    if (options_.quiet) return;
+    if (!busy_.empty()) {
+        std::printf("occnl-bench: %zu runs were being trained by another occnl-bench (left to it):",
+                    busy_.size());
+        for (const std::string& b : busy_) std::printf(" %s", b.c_str());
+        std::printf("\n");
+    }
+    std::printf("occnl-bench: %d runs in %s, %zu rows failed\n", finished_,
+                Minutes(clock_.Seconds()).c_str(), failed_.size());
+}
+
+std::vector<std::string> RunQueue::Run() {
+    if (!options_.quiet)
         std::printf(
             "occnl-bench: %zu rows, %zu distinct runs: %d done, %zu to run (%d at a time, "
             "%u threads each) in %s\n",
-            rows.size(), seen.size(), already, todo.size(), jobs, threads, root.c_str());
+            planned_, distinct_, already_, todo_.size(), jobs_, threads_, root_.c_str());
     std::fflush(stdout);
-
-    struct sigaction sa {};
-    sa.sa_handler = OnSignal;
-    sigemptyset(&sa.sa_mask);
-    struct sigaction old_int {
-    }, old_term{};
-    sigaction(SIGINT, &sa, &old_int);
-    sigaction(SIGTERM, &sa, &old_term);
-    g_interrupted = 0;
-
-    std::vector<std::string> failed;
-    bool cannot_start = false;
-    std::vector<Child> running;
-    std::map<pid_t, int> reaped;  // statuses of ranks > 0 that ended before their rank 0
-    std::size_t next = 0;
-    int finished = 0;
-    double finished_seconds = 0.0;
-    const Stopwatch run_clock;
-
-    int skipped = 0;
-    const auto launch = [&](const PlannedRow& row) {
-        if (!take(row)) {
-            ++skipped;
-            return;
-        }
-        const fs::path dir = fs::absolute(RunDir(root, row.run_id));
-        io::MakeDirectories(dir);
-        io::WriteAtomic(dir / "config.yaml", row.config_yaml);
-        fs::remove(dir / "failed.json", ec);
-        const fs::path train_dir = dir / "train";
-        // Predictions are rewritten by every invocation (this runner's own files).
-        fs::remove_all(train_dir / "predictions", ec);
-        const bool resume = fs::exists(train_dir / "checkpoints" / "last.pt", ec);
-        double previous = 0.0;
-        if (fs::exists(dir / "seconds", ec)) previous = std::stod(io::ReadText(dir / "seconds"));
-        std::vector<std::string> command_line = {trainer.string(),
-                                                 std::string("--config"),
-                                                 (dir / "config.yaml").string(),
-                                                 std::string("--pack"),
-                                                 fs::absolute(pack).string(),
-                                                 std::string("--input"),
-                                                 fs::absolute(input).string(),
-                                                 std::string("--out"),
-                                                 train_dir.string(),
-                                                 std::string("--device"),
-                                                 profile.device,
-                                                 std::string("--predict")};
-        if (profile.predict_ema) command_line.push_back("--predict-ema");
-        if (resume) command_line.push_back("--resume");
-        for (const std::string& a : options.train_args) command_line.push_back(a);
-        std::vector<std::string> argv;
-        if (options.sandbox) {
-            io::MakeDirectories(train_dir);
-            std::vector<fs::path> readable = SandboxReadable(trainer, command_line);
-            readable.push_back(dir / "config.yaml");
-            argv = SandboxArgs(train_dir, readable, options.sandbox_seconds);
-        }
-        for (const std::string& a : command_line) argv.push_back(a);
-        const fs::path log = dir / "train.log";
-        {
-            // Never through a link (a run directory may have been tampered with).
-            std::string header = "# occnl-bench " + UtcNow() + ":";
-            for (const std::string& a : argv) header += ' ' + a;
-            header += "\n";
-            const int fd =
-                ::open(log.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
-            if (fd < 0)
-                Fail(io::ShortPath(log), ": cannot append (", std::strerror(errno),
-                     "; a link is refused)");
-            const bool ok =
-                ::write(fd, header.data(), header.size()) == static_cast<ssize_t>(header.size());
-            ::close(fd);
-            if (!ok) Fail(io::ShortPath(log), ": write failed");
-        }
-        const int epochs_before = EpochsRecorded(train_dir);
-        std::fflush(stdout);
-        const int processes = std::max(1, profile.processes);
-        const int port = processes > 1 ? FreePort() : 0;
-        Child c;
-        for (int rank = processes - 1; rank >= 0; --rank) {
-            const fs::path rank_log = rank == 0 ? log : dir / Str("train.rank", rank, ".log");
-            const pid_t pid = ::fork();
-            if (pid < 0) Fail("cannot start occnl-train: ", std::strerror(errno));
-            if (pid == 0) {
-                ::prctl(PR_SET_PDEATHSIG, SIGTERM);
-                if (processes > 1) {
-                    // torchrun's variables: occnl-train joins the others on this machine.
-                    ::setenv("RANK", std::to_string(rank).c_str(), 1);
-                    ::setenv("LOCAL_RANK", std::to_string(rank).c_str(), 1);
-                    ::setenv("WORLD_SIZE", std::to_string(processes).c_str(), 1);
-                    ::setenv("MASTER_ADDR", "127.0.0.1", 1);
-                    ::setenv("MASTER_PORT", std::to_string(port).c_str(), 1);
-                }
-                const int fd =
-                    ::open(rank_log.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_NOFOLLOW, 0644);
-                if (fd < 0) ::_exit(126);  // a link where the log should be: refused
-                {
-                    ::dup2(fd, 1);
-                    ::dup2(fd, 2);
-                    ::close(fd);
-                }
-                ::setenv("OMP_NUM_THREADS",
-                         std::to_string(std::max(1u, threads / static_cast<unsigned>(processes)))
-                             .c_str(),
-                         1);
-                if (options.sandbox && options.sandbox_file_bytes > 0) {
-                    struct rlimit lim {};
-                    lim.rlim_cur = lim.rlim_max = static_cast<rlim_t>(options.sandbox_file_bytes);
-                    ::setrlimit(RLIMIT_FSIZE, &lim);
-                }
-                std::vector<char*> args;
-                for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-                args.push_back(nullptr);
-                ::execvp(args[0], args.data());
-                std::fprintf(stderr, "occnl-bench: cannot run %s: %s\n", args[0],
-                             std::strerror(errno));
-                ::_exit(127);
-            }
-            if (rank > 0)
-                c.ranks.push_back(pid);
-            else
-                c.pid = pid;
-        }
-        c.run_id = row.run_id;
-        c.row = &row;
-        c.clock.Restart();
-        c.previous_seconds = previous;
-        running.push_back(c);
-        if (!options.quiet) {
-            std::printf("occnl-bench: [%d/%zu] %s %s (run %s)%s\n",
-                        finished + static_cast<int>(running.size()), todo.size(),
-                        resume ? "resuming" : "starting", row.Label().c_str(), row.run_id.c_str(),
-                        resume ? Str(" from epoch ", epochs_before + 1).c_str() : "");
-            std::fflush(stdout);
-        }
-    };
-
-    const auto finish = [&](const Child& c, int status) {
-        const fs::path dir = RunDir(root, c.run_id);
-        // The run's lock, released when this returns (after its result or failure is written).
-        const std::unique_ptr<FileLock> held = std::move(run_locks[c.run_id]);
-        run_locks.erase(c.run_id);
-        const double seconds = c.previous_seconds + c.clock.Seconds();
-        io::WriteAtomic(dir / "seconds", Str(seconds, "\n"));
-        std::string line;
-        std::string problem;
-        if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-            try {
-                // Before anything is scored or removed: the folders are the run's own.
-                CheckRunFolders(dir / "train");
-                const RunResult r =
-                    ScoreRun(dir, *c.row, profile, pack, seconds, static_cast<int>(threads));
-                line = Str("IoU ", std::round(r.iou * 100) / 100, " mIoU ",
-                           std::round(r.miou * 100) / 100);
-                if (!options.keep_predictions) fs::remove_all(dir / "train" / "predictions", ec);
-                KeepLastCheckpoint(dir / "train" / "checkpoints");
-            } catch (const std::exception& e) {
-                problem = Str("scoring failed: ", e.what());
-            }
-        } else if (WIFSIGNALED(status)) {
-            problem = Str("occnl-train killed by signal ", WTERMSIG(status));
-        } else {
-            problem = Str("occnl-train exited with status ", WEXITSTATUS(status));
-            // 127: the program could not be started (see the child above): every other run
-            // would fail the same way, so none is started.
-            if (WEXITSTATUS(status) == 127) cannot_start = true;
-        }
-        ++finished;
-        if (!problem.empty()) {
-            const std::string tail = Tail(dir / "train.log", 20);
-            WriteJson(dir / "failed.json", {{"run_id", c.run_id},
-                                            {"rows", keys_of[c.run_id]},
-                                            {"problem", problem},
-                                            {"error", ErrorLine(tail)},
-                                            {"log_tail", tail},
-                                            {"when", UtcNow()}});
-            for (const std::string& k : keys_of[c.run_id]) failed.push_back(k);
-            line = "FAILED: " + problem + ": " + ErrorLine(tail);
-        } else {
-            finished_seconds += seconds - c.previous_seconds;
-        }
-        if (!options.quiet) {
-            const int left = static_cast<int>(todo.size()) - finished - skipped;
-            std::string eta;
-            if (left > 0 && finished_seconds > 0) {
-                const double per = run_clock.Seconds() / static_cast<double>(finished);
-                eta = ", ETA " + Minutes(per * left);
-            }
-            std::printf("occnl-bench: [%d/%zu] %s %s in %s: %s (%d left%s)\n", finished,
-                        todo.size(), problem.empty() ? "done" : "failed", c.row->Label().c_str(),
-                        Minutes(seconds).c_str(), line.c_str(), left, eta.c_str());
-            std::fflush(stdout);
-        }
-    };
-
-    while ((next < todo.size() || !running.empty()) && g_interrupted == 0) {
-        while (next < todo.size() && static_cast<int>(running.size()) < jobs &&
-               g_interrupted == 0 && !cannot_start)
-            launch(*todo[next++]);
-        if (running.empty()) break;
+    const InterruptGuard guard;
+    clock_.Restart();
+    while ((next_ < todo_.size() || !running_.empty()) && g_interrupted == 0) {
+        while (next_ < todo_.size() && static_cast<int>(running_.size()) < jobs_ &&
+               g_interrupted == 0 && !cannot_start_)
+            Launch(*todo_[next_++]);
+        if (running_.empty()) break;
         int status = 0;
         const pid_t pid = ::waitpid(-1, &status, 0);
         if (pid < 0) {
             if (errno == EINTR) continue;
             break;
         }
-        const auto it = std::find_if(running.begin(), running.end(),
+        const auto it = std::find_if(running_.begin(), running_.end(),
                                      [&](const Child& c) { return c.pid == pid; });
-        if (it == running.end()) {
-            reaped[pid] = status;  // a rank > 0 of a multi-process run, ended first
+        if (it == running_.end()) {
+            reaped_[pid] = status;  // a rank > 0 of a multi-process run, ended first
             continue;
         }
         Child c = *it;
-        running.erase(it);
-        // The other ranks end with rank 0 (or within their time-out when it failed: they are
-        // stopped); a rank that failed fails the run.
-        for (const pid_t r : c.ranks) {
-            if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) ::kill(r, SIGTERM);
-            int rs = 0;
-            if (const auto done = reaped.find(r); done != reaped.end()) {
-                rs = done->second;
-                reaped.erase(done);
-            } else {
-                while (::waitpid(r, &rs, 0) < 0 && errno == EINTR) {
-                }
-            }
-            if (WIFEXITED(status) && WEXITSTATUS(status) == 0 &&
-                !(WIFEXITED(rs) && WEXITSTATUS(rs) == 0))
-                status = rs;
-        }
+        running_.erase(it);
+        Reap(c, status);
         if (g_interrupted != 0) {
             // Interrupted while this one ran: its checkpoints stay, the next run resumes.
-            io::WriteAtomic(RunDir(root, c.run_id) / "seconds",
+            io::WriteAtomic(RunDir(root_, c.run_id) / "seconds",
                             Str(c.previous_seconds + c.clock.Seconds(), "\n"));
             continue;
         }
-        finish(c, status);
+        Finish(c, status);
     }
     if (g_interrupted != 0) {
-        for (const Child& c : running) {
-            ::kill(c.pid, SIGTERM);
-            for (const pid_t r : c.ranks) ::kill(r, SIGTERM);
-        }
-        for (const Child& c : running) {
-            int status = 0;
-            ::waitpid(c.pid, &status, 0);
-            for (const pid_t r : c.ranks) ::waitpid(r, &status, 0);
-            io::WriteAtomic(RunDir(root, c.run_id) / "seconds",
-                            Str(c.previous_seconds + c.clock.Seconds(), "\n"));
-        }
-        sigaction(SIGINT, &old_int, nullptr);
-        sigaction(SIGTERM, &old_term, nullptr);
-        Fail("interrupted: ", todo.size() - static_cast<std::size_t>(finished),
+        StopAll();
+        Fail("interrupted: ", todo_.size() - static_cast<std::size_t>(finished_),
              " runs not finished; the same command resumes them from their checkpoints");
     }
-    sigaction(SIGINT, &old_int, nullptr);
-    sigaction(SIGTERM, &old_term, nullptr);
-    if (cannot_start)
-        Fail("cannot run ", trainer.string(), " (see the failed run's train.log); ",
-             todo.size() - next, " runs were not started");
-    if (!busy.empty() && !options.quiet) {
-        std::printf("occnl-bench: %zu runs were being trained by another occnl-bench (left to it):",
-                    busy.size());
-        for (const std::string& b : busy) std::printf(" %s", b.c_str());
-        std::printf("\n");
-    }
-    if (!options.quiet)
-        std::printf("occnl-bench: %d runs in %s, %zu rows failed\n", finished,
-                    Minutes(run_clock.Seconds()).c_str(), failed.size());
-    return failed;
+    if (cannot_start_)
+        Fail("cannot run ", trainer_.string(), " (see the failed run's train.log); ",
+             todo_.size() - next_, " runs were not started");
+    Summarise();
+    return failed_;
+}
+
+}  // namespace
+
+std::vector<std::string> RunRows(const Profile& profile, const std::vector<PlannedRow>& rows,
+                                 const RunnerOptions& options) {
+    OpenResults(options.results, profile, true, {options.pack, options.input});
+    fs::path trainer = FindTrainer(options.trainer);
+    RecordPlan(options.results, rows);
+    return RunQueue(profile, rows, options, std::move(trainer)).Run();
 }
 
 }  // namespace occ::bench
