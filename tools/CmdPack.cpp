@@ -611,7 +611,12 @@ void RegisterPack(CLI::App& app) {
         "export", "Write a variant in SemanticKITTI's voxel layout for existing loaders");
     exp->add_option("DIR", e->dir, "Pack directory")->required();
     exp->add_option("OUT", e->out, "Output root (OUT/sequences/XX/voxels/)")->required();
-    exp->add_option("--layout", e->layout, "semantickitti")->capture_default_str();
+    exp->add_option("--layout", e->layout,
+                    "semantickitti: ignored voxels as raw 0 + .invalid (LMSCNet, MonoScene, "
+                    "ProtoOcc); scpnet: as raw 1 + .invalid, for loaders that read only .label "
+                    "(SCPNet)")
+        ->check(CLI::IsMember({"semantickitti", "scpnet"}))
+        ->capture_default_str();
     exp->add_option("--variant", e->variant, "Variant to export")->capture_default_str();
     exp->add_option("--dataset", e->dataset,
                     "Also copy each frame's .bin input and .occluded from this dataset");
@@ -619,14 +624,14 @@ void RegisterPack(CLI::App& app) {
     AddForce(exp, e->force, "export.json, in each sequence's voxels/");
     e->classes.AddTo(exp);
     exp->callback([e] {
-        if (e->layout != "semantickitti")
-            FailUsage("--layout ", e->layout, ": only semantickitti is supported");
         const pack::Pack p = pack::Pack::Open(e->dir);
         pack::CheckClassTable(p, e->classes.Get());
-        const int n = pack::ExportSemanticKitti(p, e->variant, e->out, e->classes.Get(), e->dataset,
-                                                e->sequences, e->force);
-        std::printf("exported %d frames of %s (%s) to %s/sequences/XX/voxels\n", n,
-                    e->variant.c_str(), p.GetManifest().pack_id.c_str(), e->out.c_str());
+        const int n =
+            pack::ExportSemanticKitti(p, e->variant, e->out, e->classes.Get(), e->dataset,
+                                      e->sequences, e->force, pack::ParseExportLayout(e->layout));
+        std::printf("exported %d frames of %s (%s, %s layout) to %s/sequences/XX/voxels\n", n,
+                    e->variant.c_str(), p.GetManifest().pack_id.c_str(), e->layout.c_str(),
+                    e->out.c_str());
     });
 }
 

@@ -154,7 +154,10 @@ std::vector<json> LoadEntryRows(const fs::path& entries) {
 
 }  // namespace
 
-int Submit(const SubmitOptions& o) {
+namespace {
+
+// The submission's name and kind, before anything is read.
+void CheckSubmitOptions(const SubmitOptions& o) {
     if (!std::regex_match(o.name, std::regex("[A-Za-z0-9][A-Za-z0-9_-]{0,63}")))
         FailUsage("--name '", o.name, "': use letters, digits, - and _ (at most 64)");
     const int kinds = (!o.predictions.empty() ? 1 : 0) + (!o.plugin.empty() ? 1 : 0) +
@@ -165,6 +168,131 @@ int Submit(const SubmitOptions& o) {
             "FILE], --predictions DIR");
     if (!o.plugin.empty() && o.plugin_method.empty())
         FailUsage("--plugin needs --method-name (the plugin's method to train)");
+}
+
+// Data only: every setting's folder is checked exactly as occnl eval checks it, all before
+// anything is written. Returns the entry's settings.
+json ScorePredictionSet(const SubmitOptions& o, const LeaderboardSpec& spec,
+                        const train::TrainConfig& base) {
+    std::set<std::string> want(spec.settings.begin(), spec.settings.end());
+    CheckOwnTree(o.predictions, "submissions hold their own files");
+    for (const auto& e : fs::directory_iterator(o.predictions)) {
+        if (want.count(e.path().filename().string()) == 0) {
+            std::string list;
+            for (const std::string& v : spec.settings) list += (list.empty() ? "" : ", ") + v;
+            Fail(e.path().string(), ": not a leaderboard setting (settings: ", list, ")");
+        }
+    }
+    json settings = json::object();
+    std::error_code ec;
+    for (const std::string& v : spec.settings) {
+        const fs::path dir = o.predictions / v;
+        if (!fs::is_directory(dir, ec))
+            Fail(dir.string(), ": missing (one SemanticKITTI-layout folder per setting)");
+        const RunResult r = ScorePredictions(dir, v, base, o.pack);
+        settings[v] = SeedSet({r});
+    }
+    return settings;
+}
+
+// A plugin's runs: the consent, its hash in the entry and the run ids, its trainer arguments and
+// sandbox, and the check that it loads and registers the method before any run starts.
+void PreparePlugin(const SubmitOptions& o, const std::string& method_in_yaml, RunnerOptions& ro,
+                   json& entry, std::string& extra) {
+    if (!o.method_yaml.empty() && method_in_yaml != o.plugin_method)
+        Fail(o.method_yaml.string(), ": method.name '", method_in_yaml, "' is not --method-name '",
+             o.plugin_method, "'");
+    std::printf("occnl-bench: a plugin is code: %s runs %s on this machine%s\n",
+                o.sandbox ? "the sandbox" : "occnl-train", o.plugin.c_str(),
+                o.sandbox ? " under bubblewrap (no network, inputs read-only, only its run "
+                            "directory writable, time and file-size limits)"
+                          : " with your rights");
+    if (!o.sandbox && !o.trust)
+        Fail("refusing to run an unsandboxed plugin without --yes (or use --sandbox)");
+    const fs::path plugin = fs::absolute(o.plugin);
+    const std::string sha = FileSha256(plugin);
+    entry["plugin"] = {{"file", plugin.filename().string()}, {"sha256", sha}};
+    extra = "# plugin " + sha + "\n";
+    ro.train_args = {"--plugin", plugin.string()};
+    ro.sandbox = o.sandbox;
+    ro.sandbox_seconds = o.sandbox_minutes * 60;
+    ro.sandbox_file_bytes = 1LL << 30;
+    const CheckResult check = CheckPlugin(plugin, o.plugin_method, ro, o.results);
+    if (!check.ok) Fail(o.plugin.string(), ": ", check.message);
+}
+
+// A method (a YAML of registered parts, or a plugin's) trained on every setting and seed of the
+// profile through the runner. Returns the entry's settings; fills its kind, method and seeds.
+json TrainSettings(const SubmitOptions& o, const Profile& profile, const LeaderboardSpec& spec,
+                   const std::string& pack_id, json& entry) {
+    std::string description;
+    std::string method;
+    train::MethodParams params;
+    params.where = "--method-name";
+    if (!o.method_yaml.empty())
+        std::tie(method, params) = ReadMethodYaml(o.method_yaml, description);
+    RunnerOptions ro;
+    ro.pack = o.pack;
+    ro.input = o.input;
+    ro.results = o.results;
+    ro.jobs = o.jobs;
+    std::string extra;
+    if (!o.plugin.empty()) {
+        PreparePlugin(o, method, ro, entry, extra);
+        method = o.plugin_method;
+        entry["kind"] = o.sandbox ? "plugin (sandboxed)" : "plugin";
+    } else {
+        entry["kind"] = "method";
+    }
+    if (!description.empty()) entry["description"] = description;
+    std::vector<PlannedRow> rows;
+    const std::vector<std::uint64_t> seeds = SeedsOf(profile, {});
+    for (const std::string& v : spec.settings) {
+        for (const std::uint64_t seed : seeds) {
+            PlannedRow r;
+            r.table = "leaderboard";
+            r.row = o.name + "/" + v;
+            r.key = "leaderboard/" + r.row;
+            r.variant = v;
+            r.method = method;
+            r.seed = seed;
+            r.row_seeds = static_cast<int>(seeds.size());
+            r.config_yaml =
+                ResolveConfig(profile, v, method, params,
+                              (o.method_yaml.empty() ? o.plugin : o.method_yaml).string(), seed,
+                              o.plugin.empty());
+            r.run_id = RunId(r.config_yaml, pack_id, profile.RunDevice(), extra);
+            rows.push_back(std::move(r));
+        }
+    }
+    const std::vector<std::string> failed = RunRows(profile, rows, ro);
+    if (!failed.empty())
+        Fail(failed.size(), " of ", rows.size(),
+             " settings failed (RESULTS/runs/<run>/failed.json); the entry was not added");
+    std::map<std::string, std::vector<RunResult>> per_setting;
+    std::map<std::string, json> config_sha;
+    for (const PlannedRow& r : rows) {
+        const auto res = LoadResult(o.results, r.run_id);
+        if (!res) Fail(r.Label(), ": no result");
+        per_setting[r.variant].push_back(*res);
+        config_sha[r.run_id] = HashText(r.config_yaml);
+        entry["device"] = res->device;
+    }
+    json settings = json::object();
+    for (auto& [v, runs] : per_setting) {
+        settings[v] = SeedSet(runs);
+        for (json& s : settings[v]["seeds"])
+            s["config_sha256"] = config_sha.at(s.at("run_id").get<std::string>());
+    }
+    entry["method"] = method;
+    entry["seeds"] = seeds;
+    return settings;
+}
+
+}  // namespace
+
+int Submit(const SubmitOptions& o) {
+    CheckSubmitOptions(o);
     const Profile profile = LoadProfile(o.profile);
     const LeaderboardSpec spec = LoadLeaderboardSpec();
     const std::string pack_id = PackId(o.pack);
@@ -187,116 +315,13 @@ int Submit(const SubmitOptions& o) {
                   {"pack_id", pack_id},
                   {"tool", {{"version", Version()}, {"commit", GitCommit()}}},
                   {"submitted", UtcNow()}};
-    json settings = json::object();
-
     if (!o.predictions.empty()) {
-        // Data only: every setting's folder is checked exactly as occnl eval checks it, all
-        // before anything is written.
         entry["kind"] = "predictions";
-        std::set<std::string> want(spec.settings.begin(), spec.settings.end());
-        CheckOwnTree(o.predictions, "submissions hold their own files");
-        for (const auto& e : fs::directory_iterator(o.predictions)) {
-            if (want.count(e.path().filename().string()) == 0)
-                Fail(
-                    e.path().string(), ": not a leaderboard setting (settings: ",
-                    [&] {
-                        std::string s;
-                        for (const std::string& v : spec.settings) s += (s.empty() ? "" : ", ") + v;
-                        return s;
-                    }(),
-                    ")");
-        }
-        for (const std::string& v : spec.settings) {
-            const fs::path dir = o.predictions / v;
-            if (!fs::is_directory(dir, ec))
-                Fail(dir.string(), ": missing (one SemanticKITTI-layout folder per setting)");
-            const RunResult r = ScorePredictions(dir, v, base, o.pack);
-            settings[v] = SeedSet({r});
-        }
+        entry["settings"] = ScorePredictionSet(o, spec, base);
         entry["device"] = "n/a (predictions)";
     } else {
-        std::string description;
-        std::string method;
-        train::MethodParams params;
-        params.where = "--method-name";
-        if (!o.method_yaml.empty())
-            std::tie(method, params) = ReadMethodYaml(o.method_yaml, description);
-        RunnerOptions ro;
-        ro.pack = o.pack;
-        ro.input = o.input;
-        ro.results = o.results;
-        ro.jobs = o.jobs;
-        std::string extra;
-        if (!o.plugin.empty()) {
-            if (!o.method_yaml.empty() && method != o.plugin_method)
-                Fail(o.method_yaml.string(), ": method.name '", method, "' is not --method-name '",
-                     o.plugin_method, "'");
-            method = o.plugin_method;
-            std::printf("occnl-bench: a plugin is code: %s runs %s on this machine%s\n",
-                        o.sandbox ? "the sandbox" : "occnl-train", o.plugin.c_str(),
-                        o.sandbox ? " under bubblewrap (no network, inputs read-only, only its run "
-                                    "directory writable, time and file-size limits)"
-                                  : " with your rights");
-            if (!o.sandbox && !o.trust)
-                Fail("refusing to run an unsandboxed plugin without --yes (or use --sandbox)");
-            const fs::path plugin = fs::absolute(o.plugin);
-            const std::string sha = FileSha256(plugin);
-            entry["plugin"] = {{"file", plugin.filename().string()}, {"sha256", sha}};
-            extra = "# plugin " + sha + "\n";
-            ro.train_args = {"--plugin", plugin.string()};
-            ro.sandbox = o.sandbox;
-            ro.sandbox_seconds = o.sandbox_minutes * 60;
-            ro.sandbox_file_bytes = 1LL << 30;
-            // The plugin must load and register the method before any run starts.
-            const CheckResult check = CheckPlugin(plugin, o.plugin_method, ro, o.results);
-            if (!check.ok) Fail(o.plugin.string(), ": ", check.message);
-            entry["kind"] = o.sandbox ? "plugin (sandboxed)" : "plugin";
-        } else {
-            entry["kind"] = "method";
-        }
-        if (!description.empty()) entry["description"] = description;
-        std::vector<PlannedRow> rows;
-        const std::vector<std::uint64_t> seeds = SeedsOf(profile, {});
-        for (const std::string& v : spec.settings) {
-            for (const std::uint64_t seed : seeds) {
-                PlannedRow r;
-                r.table = "leaderboard";
-                r.row = o.name + "/" + v;
-                r.key = "leaderboard/" + r.row;
-                r.variant = v;
-                r.method = method;
-                r.seed = seed;
-                r.row_seeds = static_cast<int>(seeds.size());
-                r.config_yaml =
-                    ResolveConfig(profile, v, method, params,
-                                  (o.method_yaml.empty() ? o.plugin : o.method_yaml).string(), seed,
-                                  o.plugin.empty());
-                r.run_id = RunId(r.config_yaml, pack_id, profile.RunDevice(), extra);
-                rows.push_back(std::move(r));
-            }
-        }
-        const std::vector<std::string> failed = RunRows(profile, rows, ro);
-        if (!failed.empty())
-            Fail(failed.size(), " of ", rows.size(),
-                 " settings failed (RESULTS/runs/<run>/failed.json); the entry was not added");
-        std::map<std::string, std::vector<RunResult>> per_setting;
-        std::map<std::string, json> config_sha;
-        for (const PlannedRow& r : rows) {
-            const auto res = LoadResult(o.results, r.run_id);
-            if (!res) Fail(r.Label(), ": no result");
-            per_setting[r.variant].push_back(*res);
-            config_sha[r.run_id] = HashText(r.config_yaml);
-            entry["device"] = res->device;
-        }
-        for (auto& [v, runs] : per_setting) {
-            settings[v] = SeedSet(runs);
-            for (json& s : settings[v]["seeds"])
-                s["config_sha256"] = config_sha.at(s.at("run_id").get<std::string>());
-        }
-        entry["method"] = method;
-        entry["seeds"] = seeds;
+        entry["settings"] = TrainSettings(o, profile, spec, pack_id, entry);
     }
-    entry["settings"] = settings;
     io::MakeDirectories(entries);
     const fs::path mine = entries / (o.name + ".json");
     io::WriteAtomic(mine, entry.dump(1) + "\n");

@@ -411,6 +411,50 @@ TEST(PackExport, RoundTripsThroughTheSemanticKittiLayout) {
     }
 }
 
+// A loader that reads only .label (SCPNet's SemKITTI_sk_multiscan) maps raw ids through the
+// completion LUT, re-derived here from its rule: learning_map, then every raw id mapped to 0 but
+// raw 0 itself becomes 255. With the scpnet layout it sees exactly the pack's labels, ignored
+// voxels included; with the default layout it sees those as empty (it does not read .invalid).
+TEST(PackExport, TheScpnetLayoutKeepsIgnoredVoxelsIgnoredForALabelOnlyLoader) {
+    const Pack p = Pack::Open(ReferencePack());
+    std::vector<std::uint8_t> lut(65536);
+    for (std::size_t raw = 0; raw < lut.size(); ++raw) {
+        const std::uint8_t t = Classes().TrainId(static_cast<std::uint16_t>(raw));
+        lut[raw] = raw != 0 && t == 0 ? 255 : t;
+    }
+    const auto label_only = [&](const fs::path& root, int f) {
+        const std::vector<std::uint16_t> raw = io::ReadVoxelLabels(
+            root / "sequences/00/voxels" / (io::FrameName(f) + ".label"), test::PackTestGrid());
+        std::vector<std::uint8_t> t(raw.size());
+        for (std::size_t i = 0; i < t.size(); ++i) t[i] = lut[raw[i]];
+        return t;
+    };
+    test::TempDir out;
+    ExportSemanticKitti(p, "asym-90", out / "scpnet", Classes(), {}, {"00"}, false,
+                        ExportLayout::kScpnet);
+    ExportSemanticKitti(p, "asym-90", out / "default", Classes(), {}, {"00"});
+    for (const int f : {0, 15}) {
+        const std::vector<std::uint8_t> want = p.ReadFrame("asym-90", "00", f).labels;
+        const long long ignored = std::count(want.begin(), want.end(), std::uint8_t{255});
+        ASSERT_GT(ignored, 0);
+        EXPECT_EQ(label_only(out / "scpnet", f), want) << f;
+        const std::vector<std::uint8_t> seen = label_only(out / "default", f);
+        long long empty_instead = 0;
+        for (std::size_t i = 0; i < want.size(); ++i)
+            empty_instead += want[i] == 255 && seen[i] == 0 ? 1 : 0;
+        EXPECT_EQ(empty_instead, ignored) << f;
+        // Loaders that read .invalid see the same labels from both.
+        const VoxelFrame v =
+            io::ReadVoxelFrame(out / "scpnet/sequences/00/voxels", io::FrameName(f),
+                               test::PackTestGrid(), {"bin", "occluded"});
+        EXPECT_EQ(Train(v), want) << f;
+    }
+    EXPECT_NE(test::ErrorOf([] {
+                  ParseExportLayout("monoscene");
+              }).find("expected semantickitti or scpnet"),
+              std::string::npos);
+}
+
 TEST(PackEval, ScoresAgainstThePacksRefinedLabels) {
     const Pack p = Pack::Open(ReferencePack());
     test::TempDir out;

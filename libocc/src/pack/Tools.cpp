@@ -130,9 +130,18 @@ void CheckExportDataset(const Pack& pack, const VariantEntry& v, const std::set<
 
 }  // namespace
 
+ExportLayout ParseExportLayout(const std::string& name) {
+    if (name == "semantickitti") return ExportLayout::kSemanticKitti;
+    if (name == "scpnet") return ExportLayout::kScpnet;
+    Fail("export layout '", name, "': expected semantickitti or scpnet");
+}
+
 int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::path& out,
                         const ClassTable& classes, const fs::path& dataset_root,
-                        const std::vector<std::string>& sequences, bool force) {
+                        const std::vector<std::string>& sequences, bool force,
+                        ExportLayout layout) {
+    // SCPNet's LUT sends raw 1 ("outlier", learning_map 0) to 255; raw 0 stays empty.
+    const std::uint16_t ignored_raw = layout == ExportLayout::kScpnet ? 1 : 0;
     const VariantEntry& v = pack.GetManifest().Variant(variant);
     const GridSpec& grid = pack.Grid();
     std::set<std::string> want;
@@ -160,7 +169,7 @@ int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::
                 std::vector<std::uint8_t> invalid(f.labels.size());
                 for (std::size_t i = 0; i < raw.size(); ++i) {
                     const bool ignored = f.labels[i] == ClassTable::kIgnore;
-                    raw[i] = ignored ? std::uint16_t{0} : classes.RawOfTrain(f.labels[i]);
+                    raw[i] = ignored ? ignored_raw : classes.RawOfTrain(f.labels[i]);
                     invalid[i] = ignored || f.invalid[i] != 0 ? 1 : 0;
                 }
                 const std::string name = io::FrameName(e.frame);
@@ -176,10 +185,12 @@ int ExportSemanticKitti(const Pack& pack, const std::string& variant, const fs::
                 numbers.push_back(e.frame);
                 ++frames;
             }
-            const nlohmann::json info = {{"exported_from", pack.GetManifest().pack_id},
-                                         {"variant", variant},
-                                         {"frames", numbers},
-                                         {"grid", detail::GridToJson(grid)}};
+            const nlohmann::json info = {
+                {"exported_from", pack.GetManifest().pack_id},
+                {"variant", variant},
+                {"layout", layout == ExportLayout::kScpnet ? "scpnet" : "semantickitti"},
+                {"frames", numbers},
+                {"grid", detail::GridToJson(grid)}};
             io::WriteAtomic(dir / "export.json", info.dump(2) + "\n");
         }
         if (frames == 0)

@@ -28,10 +28,25 @@ struct VerifyReport {
 /// temporary files included). Never throws for a damaged pack: every problem is reported.
 VerifyReport VerifyPack(const std::filesystem::path& dir, int threads = 0);
 
+/// How ignored voxels (train id 255) are written by ExportSemanticKitti.
+enum class ExportLayout {
+    /// raw 0 with the .invalid bit set: for loaders that read .invalid and set its voxels to 255
+    /// (LMSCNet, MonoScene, ProtoOcc, the official evaluator); a loader that reads only .label
+    /// sees them as empty.
+    kSemanticKitti,
+    /// raw 1 ("outlier") with the .invalid bit set: SCPNet's loader reads only .label, through
+    /// the completion LUT (raw ids that learning_map sends to 0, but raw 0, become 255), so the
+    /// voxels stay ignored there too; the other loaders read them as before (the same LUT).
+    kScpnet,
+};
+
+/// "semantickitti" | "scpnet"; throws occ::Error naming the choices otherwise.
+ExportLayout ParseExportLayout(const std::string& name);
+
 /// Writes a variant in SemanticKITTI's voxel layout, OUT/sequences/XX/voxels/NNNNNN.label (raw
 /// uint16 ids, learning_map_inv of the train ids) and .invalid, so the data loaders of LMSCNet,
-/// MonoScene or ProtoOcc read it unchanged. Voxels with train id 255 are written as raw 0 with the
-/// invalid bit set (every loader ignores invalid voxels; raw 0 is empty). With `dataset_root`, the
+/// MonoScene or ProtoOcc read it unchanged. Voxels with train id 255 are written as `layout`
+/// says, always with the invalid bit set. With `dataset_root`, the
 /// input occupancy (.bin) and .occluded of each frame are copied from the dataset's voxels/.
 /// Each OUT/sequences/XX/voxels/ is written all at once (io::StagedOutput, record export.json);
 /// one that exists is refused unless it is an earlier export and `force`. Returns the frames
@@ -39,7 +54,8 @@ VerifyReport VerifyPack(const std::filesystem::path& dir, int threads = 0);
 int ExportSemanticKitti(const Pack& pack, const std::string& variant,
                         const std::filesystem::path& out, const ClassTable& classes,
                         const std::filesystem::path& dataset_root = {},
-                        const std::vector<std::string>& sequences = {}, bool force = false);
+                        const std::vector<std::string>& sequences = {}, bool force = false,
+                        ExportLayout layout = ExportLayout::kSemanticKitti);
 
 /// Voxel transitions between two variants over their common frames: counts[a][b], slots 0..19 and
 /// 20 (= 255).
