@@ -1,6 +1,7 @@
 // occnl eval: the official SSC metrics of a submission against voxel labels.
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 #include "ClassesOption.hpp"
 #include "Commands.hpp"
@@ -34,7 +35,7 @@ struct EvalCliOptions {
 };
 
 // --labels voxels: the dataset's voxels/ must not be the pre-2020-08 release (shifted up one
-// voxel), checked where the sequence has its scans; the SSC download alone cannot be checked.
+// voxel), checked where the sequence has readable scans; the SSC download alone cannot be checked.
 void RefuseShiftedGroundTruth(const EvalCliOptions& opt) {
     for (const std::string& s : opt.sequences) {
         const fs::path dir = fs::path(opt.dataset) / "sequences" / s;
@@ -43,8 +44,13 @@ void RefuseShiftedGroundTruth(const EvalCliOptions& opt) {
             !fs::is_regular_file(dir / "poses.txt", ec) ||
             !fs::is_regular_file(dir / "calib.txt", ec) || !fs::is_directory(dir / "voxels", ec))
             continue;
-        fusion::RefuseShiftedVoxels(io::KittiSequence::Open(dir), dir / "voxels",
-                                    opt.allow_shifted_voxels);
+        std::optional<io::KittiSequence> seq;
+        try {
+            seq = io::KittiSequence::Open(dir);
+        } catch (const Error&) {
+            continue;  // scans the check cannot read; the voxels are scored without it
+        }
+        fusion::RefuseShiftedVoxels(*seq, dir / "voxels", opt.allow_shifted_voxels);
     }
 }
 
@@ -76,8 +82,8 @@ void RunEval(EvalCliOptions& opt) {
     const ClassTable& classes = opt.classes.Get();
     std::unique_ptr<eval::GroundTruth> gt;
     if (opt.labels == "voxels") {
-        RefuseShiftedGroundTruth(opt);
         gt = eval::OpenDatasetVoxels(opt.dataset, opt.sequences, classes);
+        RefuseShiftedGroundTruth(opt);  // after the ground truth's own checks
     } else if (pack::IsPack(opt.labels)) {
         pack::CheckClassTable(pack::Pack::Open(opt.labels), classes);
         gt = pack::OpenPackGroundTruth(opt.labels, opt.sequences, opt.pack_variant);

@@ -43,6 +43,8 @@ void RunRefine(RefineCliOptions& opt) {
             throw CLI::ValidationError("--scpnet-off", "applies to --mode scpnet");
         config.scpnet = labels::ScpnetQuirksWithout(opt.scpnet_off);
     }
+    // The refinement's own checks first, then the voxel release (it reads the same files).
+    labels::CheckRefineInputs(opt.voxel_dir, seq);
     fusion::RefuseShiftedVoxels(seq, opt.voxel_dir, opt.allow_shifted_voxels);
     labels::RefineRun run;
     WriteStaged(opt.out_dir, io::RefineOutput(), {opt.voxel_dir, opt.sequence_dir}, opt.force,

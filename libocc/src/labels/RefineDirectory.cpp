@@ -30,9 +30,7 @@ nlohmann::json ScpnetQuirksJson(const RefineConfig& c) {
 
 }  // namespace
 
-RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& seq,
-                          const fs::path& out_dir, const RefineConfig& config,
-                          const ClassTable& classes, const fusion::FusionConfig& filters) {
+void CheckRefineInputs(const fs::path& voxel_dir, const io::KittiSequence& seq) {
     if (!seq.HasLabels())
         Fail(io::ShortPath(seq.Dir() / "labels", 2),
              ": missing; refinement finds the moving objects by their point labels and instances");
@@ -44,6 +42,13 @@ RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& se
                  " but the sequence has ", seq.NumScans(), " scans");
         }
     }
+}
+
+RefineRun RefineDirectory(const fs::path& voxel_dir, const io::KittiSequence& seq,
+                          const fs::path& out_dir, const RefineConfig& config,
+                          const ClassTable& classes, const fusion::FusionConfig& filters) {
+    CheckRefineInputs(voxel_dir, seq);
+    const auto [grid, frames] = io::ListVoxelDir(voxel_dir);
     io::MakeDirectories(out_dir);
     const std::vector<Eigen::Matrix4f> scpnet_poses =
         config.mode == RefineMode::kScpnet ? ScpnetPoses(seq) : std::vector<Eigen::Matrix4f>{};

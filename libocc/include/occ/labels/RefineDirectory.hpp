@@ -16,6 +16,11 @@ struct RefineRun {
     std::map<std::uint16_t, std::int64_t> per_class;
 };
 
+/// The checks RefineDirectory makes before it writes anything: `sequence` has point labels,
+/// `voxel_dir` was made from it, and every frame has its scan. Throws occ::Error naming the
+/// problem.
+void CheckRefineInputs(const std::filesystem::path& voxel_dir, const io::KittiSequence& sequence);
+
 /// Refines every frame NNNNNN.label of `voxel_dir` (a SemanticKITTI `voxels/` directory or an
 /// `occnl voxelize` output) with the scans of `sequence`, writing the four files of each frame to
 /// `out_dir` (labels refined, `.invalid` updated when filling ignore, `.bin` and `.occluded`
