@@ -1,5 +1,5 @@
 # The Debian package: `cmake --build build --target package` writes occnl_<version>_<arch>.deb
-# with the programs (occnl, occnl-train, occnl-bench), the viz plug-in, the data (class tables,
+# with the programs (occnl, occnl-train, occnl-bench, occnl-reproduce), the viz plug-in, the data (class tables,
 # presets, pack recipes, benchmark tables, profiles, reference numbers, trainer configurations),
 # the method-plugin CMake package and the Python reader (occnl_pack, on python3's path).
 # Installed into a prefix instead (cmake --install build --prefix P), the same tree works from
@@ -10,6 +10,10 @@ set(OCCNL_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
     "Where the occnl_pack Python module is installed, relative to the prefix")
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/scripts/occnl_pack DESTINATION ${OCCNL_PYTHON_INSTALL_DIR}
         FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
+
+# scripts/reproduce.sh as `occnl-reproduce`: from an installed tree it runs the programs beside it.
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/reproduce.sh DESTINATION ${CMAKE_INSTALL_BINDIR}
+        RENAME occnl-reproduce)
 
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME occnl)

@@ -4,7 +4,8 @@
 # link, then runs a user's whole flow from the unpacked files alone: synth -> info --check ->
 # voxelize -> pack build (the installed default recipe) -> a smoke training row (occnl-bench, the
 # installed tables and profiles) -> eval, the Python reader and dataset from the installed module,
-# and the example method plugin built against the installed CMake package. The flow runs in a
+# the example method plugin built against the installed CMake package, and occnl-reproduce (Table
+# I under the smoke profile on a small synthetic default). The flow runs in a
 # bubblewrap namespace in which the source and build trees are empty directories and no OCCNL_*
 # variable is set, from a directory outside both.
 #   installed_flow.sh BUILD_DIR SOURCE_DIR
@@ -22,7 +23,8 @@ deb=$(ls "$work"/cpack/occnl_*.deb)
 say "built $(basename "$deb") ($(du -h "$deb" | cut -f1))"
 root="$work/root"
 dpkg-deb -x "$deb" "$root"
-for f in usr/bin/occnl usr/bin/occnl-train usr/bin/occnl-bench usr/share/occnl/semantic-kitti.yaml \
+for f in usr/bin/occnl usr/bin/occnl-train usr/bin/occnl-bench usr/bin/occnl-reproduce \
+         usr/share/occnl/semantic-kitti.yaml \
          usr/share/occnl/packs/occnl-v1.yaml usr/share/occnl/benchmark/tables/table1.yaml \
          usr/share/occnl/benchmark/profiles/smoke.yaml usr/share/occnl/benchmark/reference/paper.yaml \
          usr/share/occnl/trainer-configs/tiny-cpu.yaml usr/lib/python3/dist-packages/occnl_pack/__init__.py \
@@ -82,6 +84,10 @@ ds = PackDataset('pack', 'asym-50', 'train', 'kitti', downsample=2)
 x, y = ds[0]
 assert tuple(x.shape) == (16, 128, 128) and tuple(y.shape) == (128, 128, 16), (x.shape, y.shape)
 print('PackDataset', len(ds), 'frames', tuple(x.shape), tuple(y.shape))" > dataset.log
+# The one-command reproduction, installed: a small synthetic default and Table I's smoke rows.
+mkdir repro && (cd repro && OCCNL_REPRO_SCANS=30 OCCNL_REPRO_PRESET=tiny OCCNL_REPRO_FRAMES=0:10 \
+    OCCNL_REPRO_PROFILE=smoke OCCNL_REPRO_TABLES=I occnl-reproduce > ../reproduce.log 2>&1)
+[[ -s repro/reproduce/report-smoke/report.md ]]
 ex=$ROOT/usr/share/occnl/benchmark/leaderboard/plugin-example
 cmake -S "$ex" -B plugin-build -G Ninja -DCMAKE_PREFIX_PATH="$ROOT/usr" -DCMAKE_BUILD_TYPE=Release > plugin.log 2>&1 ||
     { cat plugin.log >&2; exit 1; }
@@ -102,4 +108,5 @@ sed 's/^/installed_flow: /' "$work/dataset.log"
 [[ -s $work/bev.png && -s $work/report/report.md ]] || fail "no BEV figure or report"
 grep -q "asym-50" "$work/report/report.md" || fail "the report has no asym-50 row"
 grep -q "verified" "$work/reader.log" || fail "the installed Python reader did not verify the frame"
-say "passed: synth, info, voxelize, pack build, render, occnl-bench run + report, eval, occnl_pack, the plugin"
+grep -q "asym-90" "$work/repro/reproduce/report-smoke/report.md" || fail "occnl-reproduce's report has no asym-90 row"
+say "passed: synth, info, voxelize, pack build, render, occnl-bench run + report, eval, occnl_pack, occnl-reproduce, the plugin"
