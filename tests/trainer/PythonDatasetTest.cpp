@@ -8,27 +8,14 @@
 
 #include "Data.hpp"
 #include "Downsample.hpp"
+#include "TrainerPack.hpp"
 #include "eval/PythonOracle.hpp"
 #include "occ/io/Files.hpp"
-#include "occ/pack/Builder.hpp"
-#include "pack/PackFixture.hpp"
 
 namespace occ::train {
 namespace {
 
 namespace fs = std::filesystem;
-
-const fs::path& DatasetPack() {
-    static test::TempDir dir;
-    static const fs::path path = [] {
-        pack::BuildOptions o;
-        o.variants = {"asym-50"};
-        pack::BuildPack(test::PackData::Get().Root(), dir / "pack",
-                        test::PackData::Get().MakeRecipe(), io::DefaultClassTable(), o);
-        return dir / "pack";
-    }();
-    return path;
-}
 
 void Append(std::string& out, const torch::Tensor& t) {
     const torch::Tensor c = t.contiguous();
@@ -38,7 +25,7 @@ void Append(std::string& out, const torch::Tensor& t) {
 TEST(PythonDataset, YieldsTheTrainersBatchesByteForByte) {
     OCCNL_NEEDS(test::RunPython("-c 'import numpy, zstandard, torch' > /dev/null 2>&1") == 0,
                 "/usr/bin/python3 with numpy, zstandard and torch");
-    const auto pack = std::make_shared<const pack::Pack>(pack::Pack::Open(DatasetPack()));
+    const auto pack = std::make_shared<const pack::Pack>(pack::Pack::Open(test::Asym50TestPack()));
     const std::vector<std::string>& train = pack->GetManifest().recipe.train;
     ASSERT_FALSE(train.empty());
     for (const auto& [k, rule] : std::vector<std::pair<int, std::string>>{
@@ -61,9 +48,9 @@ TEST(PythonDataset, YieldsTheTrainersBatchesByteForByte) {
         test::TempDir d;
         const std::string args =
             std::string(OCCNL_TESTS_DIR) + "/trainer/pack_dataset_batches.py " +
-            OCCNL_SOURCE_DIR_FOR_TESTS + "/scripts " + DatasetPack().string() + " asym-50 train " +
-            test::PackData::Get().Root().string() + " " + std::to_string(k) + " " + rule + " " +
-            (d / "frames.txt").string() + " " + (d / "batches.raw").string();
+            OCCNL_SOURCE_DIR_FOR_TESTS + "/scripts " + test::Asym50TestPack().string() +
+            " asym-50 train " + test::PackData::Get().Root().string() + " " + std::to_string(k) +
+            " " + rule + " " + (d / "frames.txt").string() + " " + (d / "batches.raw").string();
         ASSERT_EQ(test::RunPython(args), 0) << args;
         EXPECT_EQ(io::ReadText(d / "frames.txt"), want_frames);
         const std::string got = io::ReadText(d / "batches.raw");
@@ -80,17 +67,19 @@ TEST(PythonDataset, NamesAMissingInputFileAndAnUnknownSplit) {
         "import sys; sys.path.insert(0, \"" + std::string(OCCNL_SOURCE_DIR_FOR_TESTS) +
         "/scripts\")\nfrom occnl_pack.torch import PackDataset\n"
         "try:\n    PackDataset(\"" +
-        DatasetPack().string() +
+        test::Asym50TestPack().string() +
         "\", \"asym-50\", \"nope\", \"/\")\n"
         "except KeyError as e:\n    print(\"split:\", e)\n"
         "ds = PackDataset(\"" +
-        DatasetPack().string() + "\", \"asym-50\", \"train\", \"" + (d / "empty").string() +
+        test::Asym50TestPack().string() + "\", \"asym-50\", \"train\", \"" +
+        (d / "empty").string() +
         "\")\n"
         "try:\n    ds[0]\nexcept FileNotFoundError as e:\n    print(\"input:\", e)\n";
     test::WriteText(d / "t.py", code);
     ASSERT_EQ(test::RunPython((d / "t.py").string() + " > " + (d / "out.txt").string()), 0);
     const std::string out = io::ReadText(d / "out.txt");
-    EXPECT_NE(out.find("split: '" + DatasetPack().string() + ": no split nope"), std::string::npos)
+    EXPECT_NE(out.find("split: '" + test::Asym50TestPack().string() + ": no split nope"),
+              std::string::npos)
         << out;
     EXPECT_NE(out.find("input: " + (d / "empty").string() + "/sequences/00/voxels/000000.bin"),
               std::string::npos)

@@ -14,6 +14,7 @@
 #include "ProtoOccFixture.hpp"
 #include "TorchOracle.hpp"
 #include "Trainer.hpp"
+#include "TrainerPack.hpp"
 #include "eval/PythonOracle.hpp"
 #include "occ/core/Sha256.hpp"
 #include "occ/io/Files.hpp"
@@ -27,17 +28,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path& TestPack() {
-    static test::TempDir dir;
-    static const fs::path path = [] {
-        pack::BuildOptions o;
-        o.variants = {"asym-50"};
-        pack::BuildPack(test::PackData::Get().Root(), dir / "pack",
-                        test::PackData::Get().MakeRecipe(), io::DefaultClassTable(), o);
-        return dir / "pack";
-    }();
-    return path;
-}
+const fs::path& TestPack() { return test::Asym50TestPack(); }
 
 TrainConfig SmallConfig() {
     TrainConfig c = ParseTrainConfig(
