@@ -29,13 +29,10 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string DefaultRecipe() {
-    // Installed beside the data of this program, or benchmark/packs/occnl-v1.yaml of the source
-    // tree it was built from, or in the configured prefix.
-    std::vector<fs::path> candidates;
-    if (const fs::path share = InstalledShareDir(); !share.empty())
-        candidates.push_back(share / "packs/occnl-v1.yaml");
-    candidates.push_back(fs::path(OCCNL_SOURCE_DIR) / "benchmark/packs/occnl-v1.yaml");
-    candidates.push_back(fs::path(OCCNL_INSTALL_SHARE_DIR) / "packs/occnl-v1.yaml");
+    // Installed beside this program's data, or the source tree's, or the configured prefix's.
+    const std::vector<fs::path> candidates = InstalledFirst(
+        "packs/occnl-v1.yaml", {fs::path(OCCNL_SOURCE_DIR) / "benchmark/packs/occnl-v1.yaml",
+                                fs::path(OCCNL_INSTALL_SHARE_DIR) / "packs/occnl-v1.yaml"});
     for (const fs::path& p : candidates) {
         std::error_code ec;
         if (fs::exists(p, ec)) return p.string();

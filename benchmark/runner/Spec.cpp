@@ -33,13 +33,6 @@ fs::path FirstExisting(const char* env, const std::vector<fs::path>& candidates,
     Fail("cannot find the ", what, " (", probe, "); tried ", tried, "; set ", env);
 }
 
-// The installed program's own share/occnl/<sub> (InstalledShareDir) first, then `rest`.
-std::vector<fs::path> Installed(const std::string& sub, std::vector<fs::path> rest) {
-    if (const fs::path share = InstalledShareDir(); !share.empty())
-        rest.insert(rest.begin(), share / sub);
-    return rest;
-}
-
 }  // namespace
 
 train::MethodParams ReadMethodParams(const YAML::Node& node, const std::string& where) {
@@ -87,15 +80,16 @@ const std::vector<std::string>& TableOrder() {
 }  // namespace
 
 fs::path BenchDir() {
-    return FirstExisting("OCCNL_BENCH_DIR",
-                         Installed("benchmark", {OCCNL_BENCH_SOURCE_DIR, OCCNL_BENCH_INSTALL_DIR}),
-                         "tables", "benchmark data directory");
+    return FirstExisting(
+        "OCCNL_BENCH_DIR",
+        InstalledFirst("benchmark", {OCCNL_BENCH_SOURCE_DIR, OCCNL_BENCH_INSTALL_DIR}), "tables",
+        "benchmark data directory");
 }
 
 fs::path TrainerConfigDir() {
     return FirstExisting("OCCNL_TRAINER_CONFIGS",
-                         Installed("trainer-configs", {OCCNL_TRAINER_CONFIG_SOURCE_DIR,
-                                                       OCCNL_TRAINER_CONFIG_INSTALL_DIR}),
+                         InstalledFirst("trainer-configs", {OCCNL_TRAINER_CONFIG_SOURCE_DIR,
+                                                            OCCNL_TRAINER_CONFIG_INSTALL_DIR}),
                          "tiny-cpu.yaml", "trainer configurations");
 }
 

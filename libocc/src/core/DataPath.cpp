@@ -33,6 +33,12 @@ fs::path InstalledLibDir() {
     return p.empty() ? p : p / OCCNL_INSTALL_REL_LIBDIR / "occnl";
 }
 
+std::vector<fs::path> InstalledFirst(const std::string& sub, std::vector<fs::path> rest) {
+    if (const fs::path share = InstalledShareDir(); !share.empty())
+        rest.insert(rest.begin(), share / sub);
+    return rest;
+}
+
 fs::path DataDir() {
     std::vector<fs::path> tried;
     if (const char* env = std::getenv("OCCNL_DATA_DIR"); env != nullptr && *env != '\0') {

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace occ {
 
@@ -16,6 +17,12 @@ std::filesystem::path InstalledShareDir();
 /// InstalledPrefix() / the library directory (lib or lib/<multiarch>) / occnl, or empty when
 /// not installed.
 std::filesystem::path InstalledLibDir();
+
+/// `rest` with InstalledShareDir() / `sub` in front when the program is installed: the search
+/// order of an installed file (the installation's own, then the source tree the program was built
+/// from, then the configured prefix).
+std::vector<std::filesystem::path> InstalledFirst(const std::string& sub,
+                                                  std::vector<std::filesystem::path> rest);
 
 /// The directory holding libocc's data files (class table, presets). Searched in order:
 /// $OCCNL_DATA_DIR, the installed share/occnl of the running program (InstalledShareDir), the
